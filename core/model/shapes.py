@@ -1,0 +1,121 @@
+"""Rasterisation of shapes into voxel-centre points (thesis 4.3.2).
+
+Each shape is sampled once per voxel size on a lattice of spacing ``v`` in its
+own frame; the points that fall inside become the shape's voxels. The lattice
+is centred on the shape and, for curved shapes, shifted by half a voxel along
+those axes where that brings the count of points closer to the analytic
+volume (the choice is deterministic). Boxes and the height of a cylinder use
+``round(extent / v)`` points. The points are then moved into the segment frame
+by the shape's placement. A pose moves them further with the segment's world
+transform (see :mod:`core.measure`).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from core.errors import ModelError
+from core.model.body import Body, Box, EllipticCylinder, Shape
+
+
+def _axis_positions(lo: float, hi: float, v: float, phase: float) -> np.ndarray:
+    """Lattice positions of spacing v covering [lo, hi], centred, shifted by ``phase`` voxels."""
+    c = 0.5 * (lo + hi)
+    n = int(np.ceil((hi - lo) / (2 * v))) + 1
+    return c + (np.arange(-n, n + 1) + phase) * v
+
+
+def _count_positions(lo: float, hi: float, v: float) -> np.ndarray:
+    """``round(extent / v)`` positions of spacing v, centred on [lo, hi] (at least one)."""
+    n = max(1, int(round((hi - lo) / v)))
+    return 0.5 * (lo + hi) + (np.arange(n) - (n - 1) / 2.0) * v
+
+
+def rasterise_shape_local(shape: Shape, voxel_size: float) -> np.ndarray:
+    """Voxel-centre points ``(K, 3)`` of ``shape`` in the shape's own frame."""
+    v = float(voxel_size)
+    if not np.isfinite(v) or v <= 0:
+        raise ModelError(f"voxel size must be a positive length in metres, got {voxel_size!r}")
+    lo, hi = shape.bounds()
+    if isinstance(shape, Box):
+        axes = [_count_positions(lo[k], hi[k], v) for k in range(3)]
+        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    free = (0, 1) if isinstance(shape, EllipticCylinder) else (0, 1, 2)
+    best = None
+    for phases in itertools.product((0.0, 0.5), repeat=len(free)):
+        axes = []
+        for k in range(3):
+            if k in free:
+                axes.append(_axis_positions(lo[k], hi[k], v, phases[free.index(k)]))
+            else:
+                axes.append(_count_positions(lo[k], hi[k], v))
+        pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        if isinstance(shape, EllipticCylinder):  # height handled by the count positions
+            inside = (pts[:, 0] / shape.r1) ** 2 + (pts[:, 1] / shape.r2) ** 2 <= 1.0
+        else:
+            inside = shape.contains(pts)
+        pts = pts[inside]
+        err = abs(len(pts) * v**3 - shape.volume)
+        if best is None or err < best[0]:
+            best = (err, pts)
+    return best[1]
+
+
+def rasterise_shape(shape: Shape, voxel_size: float) -> np.ndarray:
+    """Voxel-centre points ``(K, 3)`` of ``shape`` in its segment's frame."""
+    pts = rasterise_shape_local(shape, voxel_size)
+    M = shape.placement.matrix()
+    return pts @ M[:3, :3].T + M[:3, 3]
+
+
+@dataclass(frozen=True)
+class RasterisedBody:
+    """All shapes of a body as points in their segments' frames, at one voxel size.
+
+    Attributes
+    ----------
+    voxel_size : float
+    points : (P, 3) ndarray
+        Voxel centres, metres, each in its segment's frame; grouped by segment.
+    segment : (P,) int ndarray
+        The segment each point belongs to.
+    offsets : (S + 1,) int ndarray
+        Points of segment ``s`` are ``points[offsets[s]:offsets[s + 1]]``.
+    """
+
+    voxel_size: float
+    points: np.ndarray
+    segment: np.ndarray
+    offsets: np.ndarray
+
+    def counts(self) -> np.ndarray:
+        return np.diff(self.offsets)
+
+    def posed(self, T: np.ndarray) -> np.ndarray:
+        """World positions ``(P, 3)`` of the points for segment transforms ``T (S, 4, 4)``."""
+        Ts = T[self.segment]
+        return np.einsum("pij,pj->pi", Ts[:, :3, :3], self.points) + Ts[:, :3, 3]
+
+
+@lru_cache(maxsize=16)
+def rasterise_body(body: Body, voxel_size: float) -> RasterisedBody:
+    """Rasterise every shape of ``body`` (cached per body and voxel size)."""
+    chunks, seg = [], []
+    offsets = [0]
+    for s, segment in enumerate(body.segments):
+        n = 0
+        for shape in segment.shapes:
+            p = rasterise_shape(shape, voxel_size)
+            chunks.append(p)
+            n += len(p)
+        seg.append(np.full(n, s, dtype=np.int64))
+        offsets.append(offsets[-1] + n)
+    points = np.concatenate(chunks) if chunks else np.zeros((0, 3))
+    out = RasterisedBody(float(voxel_size), points, np.concatenate(seg), np.array(offsets, dtype=np.int64))
+    for a in (out.points, out.segment, out.offsets):
+        a.setflags(write=False)
+    return out
