@@ -1,0 +1,161 @@
+"""The ``wombat`` command.
+
+::
+
+    wombat                         the demo (the workbench window once it exists)
+    wombat demo [--frames N]       headless demo of the body model
+    wombat model check FILE [--json]
+    wombat model default [--height M] [--out FILE]
+    wombat bench [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from core.errors import WombatError
+
+
+def _cmd_model_check(args) -> int:
+    from core.model.xml import load_body
+
+    try:
+        body = load_body(args.file)
+    except WombatError as exc:
+        if args.json:
+            print(json.dumps({"valid": False, "file": str(args.file), "error": str(exc)}))
+        else:
+            print(f"invalid model: {exc}", file=sys.stderr)
+        return 1
+    summary = body.summary()
+    if args.json:
+        print(json.dumps({"valid": True, "file": str(args.file), **summary}, indent=2))
+        return 0
+    print(f"{args.file}: model {body.name!r} is valid")
+    print(f"  {body.n_segments} segments, {body.n_dofs} DOFs, {body.n_points} evaluation points")
+    depth = {}
+    for seg in summary["segments"]:
+        d = 0 if seg["parent"] is None else depth[seg["parent"]] + 1
+        depth[seg["name"]] = d
+        dofs = ", ".join(x.split(".", 1)[1] for x in seg["dofs"]) or "-"
+        shapes = ", ".join(seg["shapes"]) or "-"
+        print(f"  {'  ' * d}{seg['name']:<{24 - 2 * d}} joint {seg['joint']:<14} dofs {dofs:<18} shapes {shapes}")
+    print(f"  evaluation points: {', '.join(summary['eval_points'])}")
+    return 0
+
+
+def _cmd_model_default(args) -> int:
+    from core.model.adapt import scale_to_height
+    from core.model.default import build_default_body
+    from core.model.xml import dumps_body, save_body
+
+    body = build_default_body()
+    if args.height is not None:
+        body = scale_to_height(body, args.height)
+    if args.out:
+        save_body(body, args.out)
+        print(f"wrote {args.out}: {body.n_segments} segments, {body.n_dofs} DOFs")
+    else:
+        sys.stdout.write(dumps_body(body).decode("utf-8"))
+    return 0
+
+
+def _cmd_bench(args) -> int:
+    from core.bench import run_bench
+
+    result = run_bench()
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        for k, v in result.items():
+            print(f"{k:>22}: {v}")
+    return 0
+
+
+def _cmd_demo(args) -> int:
+    """A headless tour of the body model on a walk the project makes itself."""
+    from core.model.adapt import body_height, fit_to_joints, scale_to_height
+    from core.model.default import DEFAULT_MODEL_PATH, default_body
+    from core.model.ik import solve_ik
+    from core.model.kinematics import forward_kinematics_batch
+    from core.model.motion import synthetic_walk
+    from core.model.shapes import rasterise_body
+
+    t0 = time.perf_counter()
+    body = default_body()
+    print(f"wombat demo — model {DEFAULT_MODEL_PATH.name}: {body.n_segments} segments, {body.n_dofs} DOFs, "
+          f"{body.n_points} evaluation points, {body_height(body):.2f} m tall")
+    n = args.frames
+    Q = synthetic_walk(body, n, fps=30.0)
+    T, P = forward_kinematics_batch(body, Q)
+    print(f"walk: {n} frames at 30 fps, pelvis moves {P[-1, 0, 1] - P[0, 0, 1]:.2f} m along +y")
+    voxel = 0.02
+    raster = rasterise_body(body, voxel)
+    counts = []
+    for k in range(n):
+        world = raster.posed(T[k])
+        counts.append(len(np.unique(np.floor(world / voxel).astype(np.int64), axis=0)))
+    print(f"rasterised at {voxel * 100:.0f} cm: {len(raster.points)} model points, "
+          f"{min(counts)}–{max(counts)} occupied voxels per frame")
+    errors = []
+    t_ik = time.perf_counter()
+    for k in range(0, n, max(1, n // 10)):
+        r = solve_ik(body, P[k])
+        errors.append(r.max_error)
+    t_ik = (time.perf_counter() - t_ik) / len(errors)
+    print(f"inverse kinematics on {len(errors)} frames: worst joint off by {max(errors) * 1000:.2f} mm "
+          f"({t_ik * 1000:.0f} ms per frame)")
+    subject = scale_to_height(body, 1.62)
+    _, Ps = forward_kinematics_batch(subject, synthetic_walk(subject, 1))
+    fit = fit_to_joints(body, Ps[0], height=1.62)
+    print(f"adaptation to a 1.62 m subject from its height and one frame of joints: height {body_height(fit.body):.3f} m, "
+          f"worst joint off by {np.nanmax(fit.errors) * 1000:.2f} mm")
+    print(f"done in {time.perf_counter() - t0:.1f} s. Next: `wombat model check {DEFAULT_MODEL_PATH}`, "
+          "`wombat bench`.")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="wombat", description="working environment for model-based tracking")
+    sub = parser.add_subparsers(dest="command")
+
+    demo = sub.add_parser("demo", help="headless demo of the body model")
+    demo.add_argument("--frames", type=int, default=60, help="frames of the walk (default 60)")
+    demo.set_defaults(func=_cmd_demo)
+
+    model = sub.add_parser("model", help="body model files")
+    msub = model.add_subparsers(dest="model_command", required=True)
+    check = msub.add_parser("check", help="validate a model file and describe it")
+    check.add_argument("file")
+    check.add_argument("--json", action="store_true", help="print a JSON object")
+    check.set_defaults(func=_cmd_model_check)
+    default = msub.add_parser("default", help="write the default model (optionally scaled to a height)")
+    default.add_argument("--height", type=float, help="standing height in metres")
+    default.add_argument("--out", help="file to write (default: standard output)")
+    default.set_defaults(func=_cmd_model_default)
+
+    bench = sub.add_parser("bench", help="measure the core kernels")
+    bench.add_argument("--json", action="store_true", help="print a JSON object")
+    bench.set_defaults(func=_cmd_bench)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        args = parser.parse_args(["demo"])
+    try:
+        return int(args.func(args) or 0)
+    except WombatError as exc:
+        print(f"wombat: {exc}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

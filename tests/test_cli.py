@@ -1,0 +1,69 @@
+"""The ``wombat`` command: model check, model default, bench, demo."""
+
+import json
+
+import pytest
+
+from core.cli import main
+from core.model.default import DEFAULT_MODEL_PATH, build_default_body
+from core.model.xml import load_body
+
+
+def test_model_check_json(capsys):
+    assert main(["model", "check", str(DEFAULT_MODEL_PATH), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["valid"] is True
+    assert out["dofs"] == 39
+    assert len(out["dof_names"]) == 39 and out["dof_names"][0] == "root.tx"
+    assert out["eval_points"][:3] == ["pelvis", "thorax", "head"]
+    assert len(out["segments"]) == 18
+
+
+def test_model_check_text(capsys):
+    assert main(["model", "check", str(DEFAULT_MODEL_PATH)]) == 0
+    out = capsys.readouterr().out
+    assert "39 DOFs" in out and "knee_l" in out
+
+
+def test_model_check_invalid(tmp_path, capsys):
+    bad = tmp_path / "bad.xml"
+    bad.write_text("<body name='x' format='wombat-body' version='1'><segment name='a'>")
+    assert main(["model", "check", str(bad)]) == 1
+    err = capsys.readouterr().err
+    assert str(bad) in err and "line" in err
+    assert main(["model", "check", str(bad), "--json"]) == 1
+    out = json.loads(capsys.readouterr().out)
+    assert out["valid"] is False and str(bad) in out["error"]
+
+
+def test_model_check_missing_file(tmp_path, capsys):
+    assert main(["model", "check", str(tmp_path / "nope.xml")]) == 1
+    assert "nope.xml" in capsys.readouterr().err
+
+
+def test_model_default_writes_loadable_file(tmp_path):
+    out = tmp_path / "m.xml"
+    assert main(["model", "default", "--height", "1.80", "--out", str(out)]) == 0
+    from core.model.adapt import body_height
+
+    assert body_height(load_body(out)) == pytest.approx(1.80)
+
+
+def test_resource_file_is_generated_from_builder():
+    """resources/models/human39.xml is exactly what `wombat model default` writes."""
+    from core.model.xml import dumps_body
+
+    assert DEFAULT_MODEL_PATH.read_bytes() == dumps_body(build_default_body())
+
+
+def test_bench_json(capsys, monkeypatch):
+    import core.bench as bench
+
+    result = bench.run_bench(n_poses=500, repeats=1)
+    assert result["fk_poses_per_s"] > 0 and result["dofs"] == 39
+
+
+def test_demo_runs(capsys):
+    assert main(["demo", "--frames", "6"]) == 0
+    out = capsys.readouterr().out
+    assert "39 DOFs" in out and "inverse kinematics" in out
