@@ -31,5 +31,26 @@ class ModelFileError(ModelError):
         super().__init__(where + message)
 
 
+class _FileError(WombatError, ValueError):
+    """A file that cannot be read: the message names the file and the problem."""
+
+    def __init__(self, message: str, path=None):
+        self.path = None if path is None else str(path)
+        self.reason = message
+        super().__init__(f"{path}: {message}" if path is not None else message)
+
+
+class VolumeFileError(_FileError):
+    """A volume grid or sequence file (HDF5 sequence, plain .npz) that cannot be read or written."""
+
+
+class MocapFileError(_FileError):
+    """A motion-capture file (BVH, ASF/AMC, C3D, joint .npz) that cannot be read."""
+
+
+class RigFileError(_FileError):
+    """A camera rig file (OpenCV YAML, .npz) that cannot be read."""
+
+
 class StateError(WombatError, ValueError):
     """A state vector of the wrong size or with values the body cannot take."""
