@@ -1,0 +1,282 @@
+"""Calibrated camera rigs, OpenCV conventions.
+
+A rig holds ``C`` pinhole cameras: intrinsics ``K (C, 3, 3)``, extrinsics
+``R (C, 3, 3)``, ``t (C, 3)`` with ``x_cam = R · x_world + t`` (camera looks
+along its +z, image x to the right, y down), and one image ``size`` (width,
+height) in pixels. Lens distortion is not modelled (virtual rigs have none;
+undistort real footage first).
+
+Files: ``.npz`` with keys ``K, R, t, size`` (and optional ``names``), or
+OpenCV YAML (``cv2.FileStorage``) with ``num_cameras``, ``image_width``,
+``image_height`` and per camera ``K_<i>``, ``R_<i>`` (or a Rodrigues vector
+``rvec_<i>``) and ``t_<i>``.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from core.errors import RigFileError
+from core.model.rotations import euler_zyx
+
+
+@dataclass(frozen=True, eq=False)
+class CameraRig:
+    """``C`` calibrated pinhole cameras sharing one image size.
+
+    Attributes
+    ----------
+    K : (C, 3, 3) ndarray
+    R : (C, 3, 3) ndarray
+    t : (C, 3) ndarray
+    size : (2,) int ndarray
+        Image width and height, pixels.
+    names : tuple of str
+    """
+
+    K: np.ndarray
+    R: np.ndarray
+    t: np.ndarray
+    size: np.ndarray
+    names: tuple = field(default=())
+
+    def __post_init__(self):
+        K = np.asarray(self.K, dtype=float)
+        R = np.asarray(self.R, dtype=float)
+        t = np.asarray(self.t, dtype=float).reshape(-1, 3) if np.size(self.t) else np.zeros((0, 3))
+        size = np.asarray(self.size).astype(int).reshape(-1)
+        C = K.shape[0] if K.ndim == 3 else -1
+        if K.shape != (C, 3, 3) or R.shape != (C, 3, 3) or t.shape != (C, 3) or C < 1:
+            raise ValueError(f"camera rig needs K (C,3,3), R (C,3,3), t (C,3); got {K.shape}, {R.shape}, {t.shape}")
+        if size.shape != (2,) or np.any(size <= 0):
+            raise ValueError(f"image size must be (width, height) > 0, got {self.size!r}")
+        for a, what in ((K, "K"), (R, "R"), (t, "t")):
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"camera {what} contains NaN or infinite values")
+        if not np.allclose(np.einsum("cij,ckj->cik", R, R), np.eye(3), atol=1e-6):
+            raise ValueError("camera R matrices must be rotations (orthonormal)")
+        names = tuple(self.names) if self.names else tuple(f"cam{i}" for i in range(C))
+        if len(names) != C:
+            raise ValueError(f"{len(names)} camera names for {C} cameras")
+        for name, value in (("K", K), ("R", R), ("t", t), ("size", size), ("names", names)):
+            object.__setattr__(self, name, value)
+
+    @property
+    def n_cameras(self) -> int:
+        return self.K.shape[0]
+
+    @property
+    def width(self) -> int:
+        return int(self.size[0])
+
+    @property
+    def height(self) -> int:
+        return int(self.size[1])
+
+    def centres(self) -> np.ndarray:
+        """Camera centres in the world, ``(C, 3)``: ``-Rᵀ t``."""
+        return -np.einsum("cji,cj->ci", self.R, self.t)
+
+    def project(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """Project world points ``(N, 3)``: pixels ``(C, N, 2)`` (u, v) and depths ``(C, N)``."""
+        X = np.asarray(points, dtype=float).reshape(-1, 3)
+        cam = np.einsum("cij,nj->cni", self.R, X) + self.t[:, None, :]
+        depth = cam[..., 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            uvw = np.einsum("cij,cnj->cni", self.K, cam)
+            uv = uvw[..., :2] / uvw[..., 2:3]
+        return uv, depth
+
+    def subset(self, cameras) -> "CameraRig":
+        """A rig of the cameras with the given indices."""
+        idx = np.asarray(cameras, dtype=int)
+        return CameraRig(self.K[idx], self.R[idx], self.t[idx], self.size, tuple(self.names[i] for i in idx))
+
+    def perturbed(self, rng: np.random.Generator, rotation_deg: float = 0.5, translation_m: float = 0.01):
+        """The rig with a small calibration error: each camera rotated and moved at random."""
+        R, t = self.R.copy(), self.t.copy()
+        for c in range(self.n_cameras):
+            dR = euler_zyx(*np.radians(rng.normal(0.0, rotation_deg, 3)))
+            R[c] = dR @ R[c]
+            t[c] = t[c] + rng.normal(0.0, translation_m, 3)
+        return CameraRig(self.K, R, t, self.size, self.names)
+
+    def __eq__(self, other):
+        if not isinstance(other, CameraRig):
+            return NotImplemented
+        return (self.names == other.names and np.array_equal(self.size, other.size)
+                and all(np.allclose(a, b, rtol=0, atol=1e-12) for a, b in
+                        ((self.K, other.K), (self.R, other.R), (self.t, other.t))))
+
+    # -- files ---------------------------------------------------------------
+    def save(self, path) -> None:
+        """Write ``.npz`` or OpenCV ``.yaml``/``.yml``/``.xml`` (by extension), atomically."""
+        path = Path(path)
+        ext = path.suffix.lower()
+        if ext not in (".npz", ".yaml", ".yml", ".xml"):
+            raise RigFileError("unknown rig file type; use .npz, .yaml, .yml or .xml", path)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=ext, dir=path.parent or ".")
+        os.close(fd)
+        try:
+            if ext == ".npz":
+                with open(tmp, "wb") as fh:
+                    np.savez(fh, K=self.K, R=self.R, t=self.t, size=self.size, names=np.array(self.names, dtype=str))
+            else:
+                import cv2
+
+                fs = cv2.FileStorage(tmp, cv2.FILE_STORAGE_WRITE)
+                fs.write("num_cameras", self.n_cameras)
+                fs.write("image_width", self.width)
+                fs.write("image_height", self.height)
+                for i in range(self.n_cameras):
+                    fs.write(f"name_{i}", self.names[i])
+                    fs.write(f"K_{i}", self.K[i])
+                    fs.write(f"R_{i}", self.R[i])
+                    fs.write(f"t_{i}", self.t[i].reshape(3, 1))
+                fs.release()
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+
+
+def load_rig(path) -> CameraRig:
+    """Read a rig from ``.npz`` or OpenCV YAML/XML; :class:`RigFileError` on any problem."""
+    path = Path(path)
+    if not path.is_file():
+        raise RigFileError("no such file", path)
+    ext = path.suffix.lower()
+    try:
+        if ext == ".npz":
+            return _load_npz(path)
+        if ext in (".yaml", ".yml", ".xml"):
+            return _load_opencv(path)
+    except RigFileError:
+        raise
+    except ValueError as exc:  # CameraRig's own checks
+        raise RigFileError(str(exc), path) from None
+    raise RigFileError("unknown rig file type; expected .npz, .yaml, .yml or .xml", path)
+
+
+def _load_npz(path: Path) -> CameraRig:
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            missing = [k for k in ("K", "R", "t", "size") if k not in data.files]
+            if missing:
+                raise RigFileError(f"missing key(s) {', '.join(missing)}; expected K, R, t, size", path)
+            arrays = {k: data[k] for k in ("K", "R", "t", "size")}
+            names = tuple(str(n) for n in data["names"]) if "names" in data.files else ()
+    except RigFileError:
+        raise
+    except ValueError as exc:
+        if "pickle" in str(exc).lower():
+            raise RigFileError("holds pickled objects, which are not allowed", path) from None
+        raise RigFileError(f"not a valid .npz file ({exc})", path) from None
+    except (OSError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+        raise RigFileError(f"not a valid .npz file ({exc})", path) from None
+    for k, a in arrays.items():
+        if a.dtype.kind not in "fiu":
+            raise RigFileError(f"{k} must be numeric, got dtype {a.dtype}", path)
+    return CameraRig(arrays["K"], arrays["R"], arrays["t"], arrays["size"], names)
+
+
+def _load_opencv(path: Path) -> CameraRig:
+    import cv2
+
+    try:
+        fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
+    except cv2.error as exc:
+        raise RigFileError(f"not a readable OpenCV file ({str(exc).strip().splitlines()[-1]})", path) from None
+    if not fs.isOpened():
+        raise RigFileError("not a readable OpenCV YAML/XML file", path)
+    try:
+        def real(key):
+            node = fs.getNode(key)
+            if node.empty() or not node.isReal() and not node.isInt():
+                raise RigFileError(f"missing or non-numeric field {key!r}", path)
+            return node.real()
+
+        def mat(key, shape):
+            node = fs.getNode(key)
+            m = None if node.empty() else node.mat()
+            if m is None:
+                raise RigFileError(f"missing matrix {key!r}", path)
+            m = np.asarray(m, dtype=float)
+            if m.size != int(np.prod(shape)):
+                raise RigFileError(f"{key!r} has shape {m.shape}, expected {shape}", path)
+            return m.reshape(shape)
+
+        n = real("num_cameras")
+        if n != int(n) or not 1 <= n <= 1000:
+            raise RigFileError(f"num_cameras must be a whole number from 1 to 1000, got {n}", path)
+        n = int(n)
+        size = (real("image_width"), real("image_height"))
+        K, R, t, names = [], [], [], []
+        for i in range(n):
+            K.append(mat(f"K_{i}", (3, 3)))
+            if not fs.getNode(f"R_{i}").empty():
+                R.append(mat(f"R_{i}", (3, 3)))
+            else:
+                R.append(cv2.Rodrigues(mat(f"rvec_{i}", (3, 1)))[0])
+            t.append(mat(f"t_{i}", (3,)))
+            node = fs.getNode(f"name_{i}")
+            names.append(node.string() if not node.empty() and node.isString() else f"cam{i}")
+    except cv2.error as exc:
+        raise RigFileError(f"malformed OpenCV file ({str(exc).strip().splitlines()[-1]})", path) from None
+    finally:
+        fs.release()
+    return CameraRig(np.array(K), np.array(R), np.array(t), np.array(size), tuple(names))
+
+
+def look_at(centre, target, up=(0.0, 0.0, 1.0)) -> tuple[np.ndarray, np.ndarray]:
+    """``R, t`` of a camera at ``centre`` looking at ``target`` with world ``up`` up in the image."""
+    c = np.asarray(centre, dtype=float)
+    z = np.asarray(target, dtype=float) - c
+    z /= np.linalg.norm(z)
+    x = np.cross(z, up)
+    if np.linalg.norm(x) < 1e-9:
+        raise ValueError("camera looks straight along the up direction")
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    R = np.stack([x, y, z])
+    return R, -R @ c
+
+
+def ring_rig(lo, hi, n_cameras: int = 8, size=(640, 480), distance: float = 2.5,
+             heights=(0.9, 2.4), margin: float = 0.97) -> CameraRig:
+    """A virtual rig: ``n_cameras`` on a ring around the box ``lo..hi`` (metres), at alternating heights.
+
+    The ring's radius is the box's half diagonal in xy plus ``distance``; all
+    cameras look at the box centre and share one focal length, the largest
+    for which every corner of the box lies inside every image (times ``margin``).
+    """
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    if n_cameras < 1:
+        raise ValueError("a rig needs at least one camera")
+    centre = 0.5 * (lo + hi)
+    radius = 0.5 * np.hypot(*(hi - lo)[:2]) + distance
+    Rs, ts = [], []
+    for i in range(n_cameras):
+        a = 2 * np.pi * i / n_cameras
+        z = lo[2] + heights[i % len(heights)]
+        R, t = look_at((centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a), z), centre)
+        Rs.append(R)
+        ts.append(t)
+    R, t = np.array(Rs), np.array(ts)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    cam = np.einsum("cij,nj->cni", R, corners) + t[:, None]
+    if np.any(cam[..., 2] <= 0.1):
+        raise ValueError("the capture box reaches behind a camera; increase the distance")
+    w, h = size
+    f = margin * min((w / 2) / np.max(np.abs(cam[..., 0] / cam[..., 2])),
+                     (h / 2) / np.max(np.abs(cam[..., 1] / cam[..., 2])))
+    K = np.array([[f, 0.0, (w - 1) / 2.0], [0.0, f, (h - 1) / 2.0], [0.0, 0.0, 1.0]])
+    return CameraRig(np.repeat(K[None], n_cameras, axis=0), R, t, np.array(size))

@@ -1,0 +1,99 @@
+"""A body surface for synthesis, made from a recorded skeleton.
+
+Scenes are made from real motion capture: the 15 evaluation joints of each
+frame drive a body of **capsules** (segments with a radius: limbs, a pelvis
+across the hips, a trunk, a shoulder girdle, neck, head and feet). It is
+deliberately not the tracker's model of elliptic cylinders, so that the
+tracker is never tested against its own shapes.
+
+Radii are those of an average adult, scaled by the subject's thigh length
+(relative to 0.42 m, clamped to 0.8–1.25).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+EVAL_JOINTS = ("pelvis", "thorax", "head", "shoulder_l", "elbow_l", "wrist_l", "shoulder_r", "elbow_r",
+               "wrist_r", "hip_l", "knee_l", "ankle_l", "hip_r", "knee_r", "ankle_r")
+_J = {n: i for i, n in enumerate(EVAL_JOINTS)}
+
+#: capsule name -> radius (metres) for an average adult
+RADII = {
+    "pelvis": 0.10, "trunk": 0.115, "chest": 0.085, "neck": 0.05, "head": 0.10,
+    "upperarm": 0.048, "forearm": 0.038, "hand": 0.035,
+    "thigh": 0.075, "shank": 0.05, "foot": 0.04,
+}
+
+
+@dataclass(frozen=True)
+class Capsules:
+    """``M`` capsules: segments ``a (M, 3)`` -> ``b (M, 3)`` with ``radius (M,)``, metres."""
+
+    a: np.ndarray
+    b: np.ndarray
+    radius: np.ndarray
+    names: tuple
+
+    def volume(self) -> float:
+        """Sum of the capsules' volumes (overlaps counted twice), cubic metres."""
+        L = np.linalg.norm(self.b - self.a, axis=1)
+        r = self.radius
+        return float(np.sum(np.pi * r**2 * L + 4.0 / 3.0 * np.pi * r**3))
+
+    def contains(self, points) -> np.ndarray:
+        """(N,) bool: which world points lie inside some capsule."""
+        p = np.asarray(points, dtype=float).reshape(-1, 1, 3)
+        e = self.b - self.a
+        ee = np.maximum(np.sum(e * e, axis=1), 1e-18)
+        w = np.clip(np.sum((p - self.a) * e, axis=2) / ee, 0.0, 1.0)
+        d = p - (self.a + w[..., None] * e)
+        return np.any(np.sum(d * d, axis=2) <= self.radius**2, axis=1)
+
+
+def _unit(v):
+    n = np.linalg.norm(v)
+    return v / n if n > 1e-9 else v * 0.0
+
+
+def capsules_from_joints(joints) -> Capsules:
+    """The synthesis body for one frame of the 15 evaluation joints ``(15, 3)``."""
+    P = np.asarray(joints, dtype=float)
+    if P.shape != (15, 3) or not np.all(np.isfinite(P)):
+        raise ValueError("capsules_from_joints needs the 15 evaluation joints (15, 3), all finite")
+    j = {n: P[i] for n, i in _J.items()}
+    thigh = 0.5 * (np.linalg.norm(j["hip_l"] - j["knee_l"]) + np.linalg.norm(j["hip_r"] - j["knee_r"]))
+    k = float(np.clip(thigh / 0.42, 0.8, 1.25))
+    up = _unit(j["thorax"] - j["pelvis"])
+    left = _unit(j["hip_l"] - j["hip_r"])
+    forward = _unit(np.cross(left, up))  # subject faces forward: left x up
+    caps = []
+
+    def add(name, a, b, kind=None):
+        caps.append((name, np.asarray(a, float), np.asarray(b, float), RADII[kind or name] * k))
+
+    add("pelvis", j["hip_l"] + 0.02 * up, j["hip_r"] + 0.02 * up)
+    add("trunk", j["pelvis"] + 0.06 * up, j["thorax"] - 0.10 * up)
+    mid_sh = 0.5 * (j["shoulder_l"] + j["shoulder_r"])
+    add("chest", j["shoulder_l"] + 0.3 * (mid_sh - j["shoulder_l"]) - 0.05 * up,
+        j["shoulder_r"] + 0.3 * (mid_sh - j["shoulder_r"]) - 0.05 * up)
+    head_dir = _unit(j["head"] - j["thorax"])
+    add("neck", j["thorax"], j["head"] - 0.06 * head_dir)
+    add("head", j["head"] - 0.01 * head_dir, j["head"] + 0.02 * head_dir)
+    for s in ("l", "r"):
+        sh, el, wr = j[f"shoulder_{s}"], j[f"elbow_{s}"], j[f"wrist_{s}"]
+        add(f"upperarm_{s}", sh, el, "upperarm")
+        add(f"forearm_{s}", el, wr, "forearm")
+        add(f"hand_{s}", wr + 0.02 * _unit(wr - el), wr + 0.09 * _unit(wr - el), "hand")
+        hip, kn, an = j[f"hip_{s}"], j[f"knee_{s}"], j[f"ankle_{s}"]
+        add(f"thigh_{s}", hip, kn, "thigh")
+        add(f"shank_{s}", kn, an, "shank")
+        shank = _unit(an - kn)
+        toe = forward - np.dot(forward, shank) * shank  # perpendicular to the shank, forwards
+        toe = _unit(toe) if np.linalg.norm(toe) > 1e-6 else forward
+        add(f"foot_{s}", an - 0.04 * toe, an + 0.14 * toe, "foot")
+    names = tuple(c[0] for c in caps)
+    return Capsules(np.array([c[1] for c in caps]), np.array([c[2] for c in caps]),
+                    np.array([c[3] for c in caps]), names)
