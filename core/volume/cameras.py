@@ -188,13 +188,20 @@ def _load_npz(path: Path) -> CameraRig:
     return CameraRig(arrays["K"], arrays["R"], arrays["t"], arrays["size"], names)
 
 
+def _reason(exc: Exception) -> str:
+    lines = str(exc).strip().splitlines()
+    return lines[-1] if lines else type(exc).__name__
+
+
 def _load_opencv(path: Path) -> CameraRig:
     import cv2
 
+    if path.stat().st_size == 0:
+        raise RigFileError("the file is empty", path)
     try:
         fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
-    except cv2.error as exc:
-        raise RigFileError(f"not a readable OpenCV file ({str(exc).strip().splitlines()[-1]})", path) from None
+    except (cv2.error, SystemError) as exc:  # OpenCV's parser raises both
+        raise RigFileError(f"not a readable OpenCV file ({_reason(exc)})", path) from None
     if not fs.isOpened():
         raise RigFileError("not a readable OpenCV YAML/XML file", path)
     try:
@@ -229,8 +236,8 @@ def _load_opencv(path: Path) -> CameraRig:
             t.append(mat(f"t_{i}", (3,)))
             node = fs.getNode(f"name_{i}")
             names.append(node.string() if not node.empty() and node.isString() else f"cam{i}")
-    except cv2.error as exc:
-        raise RigFileError(f"malformed OpenCV file ({str(exc).strip().splitlines()[-1]})", path) from None
+    except (cv2.error, SystemError) as exc:
+        raise RigFileError(f"malformed OpenCV file ({_reason(exc)})", path) from None
     finally:
         fs.release()
     return CameraRig(np.array(K), np.array(R), np.array(t), np.array(size), tuple(names))

@@ -79,8 +79,8 @@ def noisy_silhouettes(sil: np.ndarray, rng: np.random.Generator, level: float) -
     """Silhouettes with the errors of real segmentation, ``level`` in [0, 1].
 
     Boundary pixels flip with probability ``level`` (ragged edges), and
-    specks of ``level / 50`` of all pixels flip anywhere (sensor noise and
-    shadows), each grown to 3x3 blobs. ``level = 0`` returns a copy.
+    specks seeded at ``level / 1000`` of all pixels flip anywhere (sensor noise
+    and shadows), each grown to a 3x3 blob. ``level = 0`` returns a copy.
     """
     import cv2
 
@@ -94,7 +94,7 @@ def noisy_silhouettes(sil: np.ndarray, rng: np.random.Generator, level: float) -
         s = sil[c]
         edge = cv2.dilate(s, kernel) != cv2.erode(s, kernel)
         flip = edge & (rng.random(s.shape) < level)
-        specks = (rng.random(s.shape) < level / 50.0).astype(np.uint8)
+        specks = (rng.random(s.shape) < level / 1000.0).astype(np.uint8)
         flip |= cv2.dilate(specks, kernel).astype(bool)
         out[c] = np.where(flip, 1 - s, s)
     return out
