@@ -4,7 +4,8 @@ Each shape is sampled once per voxel size on a lattice of spacing ``v`` in its
 own frame; the points that fall inside become the shape's voxels. The lattice
 is centred on the shape and, for curved shapes, shifted by half a voxel along
 those axes where that brings the count of points closer to the analytic
-volume (the choice is deterministic). Boxes and the height of a cylinder use
+volume (the choice is deterministic), a shift that leaves no point inside being
+taken only when every shift does. Boxes and the height of a cylinder use
 ``round(extent / v)`` points. The points are then moved into the segment frame
 by the shape's placement. A pose moves them further with the segment's world
 transform (see :mod:`core.measure`).
@@ -59,7 +60,9 @@ def rasterise_shape_local(shape: Shape, voxel_size: float) -> np.ndarray:
         else:
             inside = shape.contains(pts)
         pts = pts[inside]
-        err = abs(len(pts) * v**3 - shape.volume)
+        # an empty point set is never preferred to a non-empty one: a shape thinner than a voxel
+        # (a 3 mm disc at 1 cm) would otherwise vanish because "no points" is nearer its volume
+        err = (len(pts) == 0, abs(len(pts) * v**3 - shape.volume))
         if best is None or err < best[0]:
             best = (err, pts)
     return best[1]

@@ -2,8 +2,9 @@
 
 A voxel is occupied when its centre projects inside the silhouette in at
 least ``min_views`` of the ``C`` cameras (default: all of them). The result
-is the visual hull, which is solid: its interior is filled by construction
-(thesis 4.1 needs filled volumes, not shells). The kernel stops testing a
+is the visual hull, which is solid but for rare enclosed cavities (where no
+camera sees a gap between limbs); those are filled (thesis 4.1 needs filled
+volumes, not shells), within the occupied bounding box only, to stay fast. The kernel stops testing a
 voxel as soon as too many cameras have rejected it, so empty space is cheap.
 """
 
@@ -32,10 +33,24 @@ def _check(silhouettes, rig, spec, min_views):
     return sil, k
 
 
-def carve(silhouettes, rig: CameraRig, spec, min_views: int | None = None, out=None) -> np.ndarray:
+def fill_cavities(occ: np.ndarray) -> np.ndarray:
+    """Fill enclosed cavities of a uint8 grid in place (within its occupied bounding box)."""
+    import scipy.ndimage as ndi
+
+    nz = [np.flatnonzero(occ.any(axis=tuple(a for a in range(3) if a != k))) for k in range(3)]
+    if any(len(n) == 0 for n in nz):
+        return occ
+    box = tuple(slice(n[0], n[-1] + 1) for n in nz)
+    occ[box] = ndi.binary_fill_holes(occ[box])
+    return occ
+
+
+def carve(silhouettes, rig: CameraRig, spec, min_views: int | None = None, out=None,
+          fill: bool = True) -> np.ndarray:
     """Carve silhouettes ``(C, H, W)`` into an occupancy grid ``spec.shape`` (uint8 0/1).
 
-    ``spec`` has ``shape (X, Y, Z)``, ``origin`` (centre of voxel 0, metres) and ``voxel_size``.
+    ``spec`` has ``shape (X, Y, Z)``, ``origin`` (centre of voxel 0, metres) and
+    ``voxel_size``. With ``fill``, enclosed cavities are filled (:func:`fill_cavities`).
     """
     sil, k = _check(silhouettes, rig, spec, min_views)
     shape = tuple(int(n) for n in spec.shape)
@@ -45,10 +60,11 @@ def carve(silhouettes, rig: CameraRig, spec, min_views: int | None = None, out=N
         raise ValueError(f"out must be a C-contiguous uint8 array of shape {shape}")
     origin = np.asarray(spec.origin, dtype=np.float64)
     _kernels.carve(sil, projection_matrices(rig), origin, float(spec.voxel_size), *shape, k, out)
-    return out
+    return fill_cavities(out) if fill else out
 
 
-def carve_numpy(silhouettes, rig: CameraRig, spec, min_views: int | None = None) -> np.ndarray:
+def carve_numpy(silhouettes, rig: CameraRig, spec, min_views: int | None = None,
+                fill: bool = True) -> np.ndarray:
     """Plain-numpy twin of :func:`carve`."""
     sil, k = _check(silhouettes, rig, spec, min_views)
     shape = tuple(int(n) for n in spec.shape)
@@ -66,4 +82,5 @@ def carve_numpy(silhouettes, rig: CameraRig, spec, min_views: int | None = None)
         hit = np.zeros(len(pts), bool)
         hit[ok] = sil[c, v[ok].astype(int), u[ok].astype(int)] != 0
         votes += hit
-    return (votes >= k).astype(np.uint8).reshape(shape)
+    occ = (votes >= k).astype(np.uint8).reshape(shape)
+    return fill_cavities(occ) if fill else occ

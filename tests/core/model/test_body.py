@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -567,8 +568,6 @@ def test_summary_and_repr():
                                 "shapes": ["box"]}
     assert s["segments"][0]["shapes"] == ["sphere"] and s["segments"][0]["parent"] is None
     assert s["segments"][3]["shapes"] == [] and s["segments"][3]["dofs"] == ["c.ry"]
-    import json
-
     assert json.loads(json.dumps(s)) == s  # plain data
     assert repr(body) == "Body('small', segments=4, dofs=10, points=3)"
 
