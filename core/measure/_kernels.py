@@ -1,0 +1,103 @@
+"""numba kernel of the weighting function. Arrays and scalars only; called
+through :mod:`core.measure.weight`, which validates the inputs and holds the
+plain-numpy twin."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+
+#: scratch cell layout (uint16): bit 0 = observed, bits 1-5 = owning part, bits 6-15 = particle mark
+MAX_PARTS = 31
+MAX_MARK = 1023
+
+
+@njit(cache=True)
+def _refill(occ, grid):
+    X, Y, Z = occ.shape
+    for i in range(X):
+        for j in range(Y):
+            for k in range(Z):
+                grid[i, j, k] = occ[i, j, k]
+
+
+@njit(parallel=True, cache=True, fastmath=True)
+def count_batch(T, points, offsets, occ, scratch, marks, origin, inv_voxel,
+                hits_first, hits_any, model, overlap):
+    """Per particle and part: counts of the posed model's points against the grid.
+
+    T (N, S, 4, 4) segment world transforms; points (P, 3) in segment frames,
+    grouped by segment (offsets (S + 1,)); occ (X, Y, Z) uint8 observation,
+    voxel (0, 0, 0) centred on origin. scratch (W, X, Y, Z) uint16 holds one
+    copy of the observation per worker (bit 0), on which each particle marks
+    the cells it visits with its mark and the visiting part — one memory access
+    per point, and a grid small enough to stay in cache. marks (W,) int64 is
+    each worker's last mark (0: grid not loaded yet); after MAX_MARK particles
+    the worker reloads its grid from occ.
+
+    Writes (N, S) int32 arrays:
+      hits_first  observed voxels first claimed by the part (in segment order)
+      hits_any    points of the part on observed voxels (no claiming)
+      model       voxels first visited by the part, plus its points outside the grid
+      overlap     points landing on a voxel another part visited first
+    """
+    N = T.shape[0]
+    S = offsets.shape[0] - 1
+    W = scratch.shape[0]
+    X = scratch.shape[1]
+    Y = scratch.shape[2]
+    Z = scratch.shape[3]
+    for w in prange(W):
+        grid = scratch[w]
+        for n in range(w, N, W):
+            mark = marks[w] + 1
+            if mark > MAX_MARK or marks[w] == 0:
+                _refill(occ, grid)
+                mark = 1
+            marks[w] = mark
+            for s in range(S):
+                # world -> voxel: idx = (R p + t - origin) / v, rounded to the nearest centre
+                r00 = T[n, s, 0, 0] * inv_voxel
+                r01 = T[n, s, 0, 1] * inv_voxel
+                r02 = T[n, s, 0, 2] * inv_voxel
+                r10 = T[n, s, 1, 0] * inv_voxel
+                r11 = T[n, s, 1, 1] * inv_voxel
+                r12 = T[n, s, 1, 2] * inv_voxel
+                r20 = T[n, s, 2, 0] * inv_voxel
+                r21 = T[n, s, 2, 1] * inv_voxel
+                r22 = T[n, s, 2, 2] * inv_voxel
+                t0 = (T[n, s, 0, 3] - origin[0]) * inv_voxel + 0.5
+                t1 = (T[n, s, 1, 3] - origin[1]) * inv_voxel + 0.5
+                t2 = (T[n, s, 2, 3] - origin[2]) * inv_voxel + 0.5
+                tag = np.uint16((mark << 6) | (s << 1))
+                hf = 0
+                ha = 0
+                md = 0
+                ov = 0
+                for p in range(offsets[s], offsets[s + 1]):
+                    x = points[p, 0]
+                    y = points[p, 1]
+                    z = points[p, 2]
+                    fi = r00 * x + r01 * y + r02 * z + t0
+                    fj = r10 * x + r11 * y + r12 * z + t1
+                    fk = r20 * x + r21 * y + r22 * z + t2
+                    if fi < 0.0 or fj < 0.0 or fk < 0.0 or fi >= X or fj >= Y or fk >= Z:
+                        md += 1
+                        continue
+                    i = int(fi)
+                    j = int(fj)
+                    k = int(fk)
+                    cell = grid[i, j, k]
+                    o = cell & 1
+                    ha += o
+                    if (cell >> 6) != mark:
+                        grid[i, j, k] = tag | o
+                        md += 1
+                        hf += o
+                    elif ((cell >> 1) & 31) != s:
+                        ov += 1
+                hits_first[n, s] = hf
+                hits_any[n, s] = ha
+                model[n, s] = md
+                overlap[n, s] = ov

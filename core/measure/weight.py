@@ -1,0 +1,289 @@
+"""The weighting function (thesis 4.6): how well a posed model fills the observed voxels.
+
+The body's shapes are rasterised once (:func:`core.model.shapes.rasterise_body`)
+at the observation's voxel size; a pose moves each part's points with its
+segment's world transform into the observed grid, and every point lands in
+the voxel whose centre is nearest. Per particle and part the kernel counts:
+
+``hits_first``  observed voxels the part claims first (parts in segment order,
+                so the trunk claims before the limbs: *overlap detection*,
+                thesis 5.1.2 — an observed voxel counts once however many
+                parts land on it);
+``hits_any``    the part's points on observed voxels, claimed or not;
+``model``       voxels the part visits first (the posed model's volume ``|M|``),
+                plus its points outside the grid;
+``overlap``     the part's points on voxels another part visited first
+                (self-overlap, thesis 6.2).
+
+Two forms combine them into a weight in [0, 1], 1 for a perfect match:
+
+* ``"dice"`` (default): ``2 |M ∩ O| / (|M| + |O|)`` — symmetric: an observed
+  voxel nobody explains costs as much as a model voxel in empty space.
+* ``"thesis"``: the thesis implementation, ``Σ_s m_s · h_s / n_s``: each part's
+  fraction of points on observed voxels (not yet claimed, with overlap
+  detection) under a normalised per-part weight mask ``m`` (default: each
+  part's share of the model's points). It does not see observed voxels the
+  model leaves unexplained.
+
+An optional penalty ``λ · overlap / n`` subtracts the share of points on which
+parts overlap each other. Without overlap detection the Dice form uses
+``hits_any`` and the point count for ``|M|`` (and is clipped to 1).
+
+The observed grid is cropped to the occupied voxels' bounding box plus a
+margin (default 5 cm) before weighting; that keeps the scratch grids in
+cache. Points outside the crop cannot land on observed voxels and count as
+model voxels in empty space (each point one voxel: the only approximation,
+and only for poses already far off).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.measure import _kernels
+from core.model.body import Body
+from core.model.kinematics import forward_kinematics_batch
+from core.model.shapes import RasterisedBody, rasterise_body
+
+FORMS = ("dice", "thesis")
+
+
+@dataclass(frozen=True)
+class WeightParams:
+    """Parameters of the weighting function (the thesis's "weighting" group).
+
+    Attributes
+    ----------
+    form : {"dice", "thesis"}
+    overlap_detection : bool
+        Count each observed voxel once, for the part that claims it first.
+    self_overlap_penalty : float
+        ``λ >= 0``: weight lost per unit share of points on which parts overlap.
+    part_weights : tuple of float, optional
+        The thesis form's per-part mask, one value per segment (normalised to
+        sum 1); default: proportional to each part's number of points.
+    roi_margin : float
+        Metres of empty space kept around the observed voxels (see module doc).
+    """
+
+    form: str = "dice"
+    overlap_detection: bool = True
+    self_overlap_penalty: float = 0.0
+    part_weights: tuple | None = None
+    roi_margin: float = 0.05
+
+    def __post_init__(self):
+        if self.form not in FORMS:
+            raise ValueError(f"weighting form must be one of {', '.join(FORMS)}, got {self.form!r}")
+        if not (np.isfinite(self.self_overlap_penalty) and self.self_overlap_penalty >= 0):
+            raise ValueError(f"self-overlap penalty must be >= 0, got {self.self_overlap_penalty}")
+        if not (np.isfinite(self.roi_margin) and self.roi_margin >= 0):
+            raise ValueError(f"ROI margin must be >= 0 m, got {self.roi_margin}")
+        if self.part_weights is not None:
+            w = np.asarray(self.part_weights, dtype=float)
+            if w.ndim != 1 or np.any(w < 0) or not np.all(np.isfinite(w)) or w.sum() <= 0:
+                raise ValueError("part weights must be non-negative numbers with a positive sum")
+            object.__setattr__(self, "part_weights", tuple(float(x) for x in w))
+
+
+class Observation:
+    """One observed frame, prepared for weighting: the occupied region of the grid.
+
+    Parameters
+    ----------
+    occupancy : (X, Y, Z) array_like
+        The observed grid (non-zero = occupied).
+    origin : (3,) array_like
+        World position of the centre of voxel (0, 0, 0), metres.
+    voxel_size : float
+        Metres.
+    margin : float
+        Metres of empty space kept around the occupied voxels.
+    """
+
+    def __init__(self, occupancy, origin, voxel_size: float, margin: float = 0.05):
+        occ = np.asarray(occupancy)
+        if occ.ndim != 3:
+            raise ValueError(f"occupancy must be (X, Y, Z), got shape {occ.shape}")
+        self.voxel_size = float(voxel_size)
+        if not (np.isfinite(self.voxel_size) and self.voxel_size > 0):
+            raise ValueError(f"voxel size must be positive, got {voxel_size!r}")
+        origin = np.asarray(origin, dtype=np.float64)
+        occupied = occ != 0
+        self.n_occupied = int(np.count_nonzero(occupied))
+        m = int(np.ceil(margin / self.voxel_size))
+        if self.n_occupied:
+            lo = [int(np.flatnonzero(occupied.any(axis=tuple(a for a in range(3) if a != k)))[0]) for k in range(3)]
+            hi = [int(np.flatnonzero(occupied.any(axis=tuple(a for a in range(3) if a != k)))[-1]) for k in range(3)]
+            lo = [max(0, x - m) for x in lo]
+            hi = [min(occ.shape[k] - 1, x + m) for k, x in enumerate(hi)]
+        else:
+            lo, hi = [0, 0, 0], [0, 0, 0]
+        box = tuple(slice(a, b + 1) for a, b in zip(lo, hi))
+        self.occupancy = np.ascontiguousarray(occupied[box], dtype=np.uint8)
+        self.origin = origin + self.voxel_size * np.asarray(lo, dtype=np.float64)
+        self.offset = np.asarray(lo)
+
+    @classmethod
+    def from_grid(cls, grid, margin: float = 0.05) -> "Observation":
+        """From a :class:`core.volume.grid.VoxelGrid`."""
+        return cls(grid.occupancy, grid.origin, grid.voxel_size, margin)
+
+
+@dataclass(frozen=True)
+class PartCounts:
+    """Per particle and part counts of one weighting call, all ``(N, S)`` int arrays,
+    plus ``n_points (S,)`` and the frame's ``n_occupied``."""
+
+    hits_first: np.ndarray
+    hits_any: np.ndarray
+    model: np.ndarray
+    overlap: np.ndarray
+    n_points: np.ndarray
+    n_occupied: int
+
+    def part_scores(self, overlap_detection: bool = True) -> np.ndarray:
+        """``(N, S)`` share of each part's points on observed voxels (NaN for parts without points)."""
+        h = self.hits_first if overlap_detection else self.hits_any
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(self.n_points > 0, h / np.maximum(self.n_points, 1), np.nan)
+
+
+def combine(counts: PartCounts, params: WeightParams, parts=None) -> np.ndarray:
+    """Weights ``(N,)`` in [0, 1] from part counts; ``parts`` (S,) bool restricts to some parts.
+
+    Restricted to parts (for partitioned search), the Dice form compares the
+    parts' model volume with the observed voxels they claim plus those nobody
+    claims, so a partition is still penalised for leaving voxels unexplained.
+    """
+    S = counts.n_points.shape[0]
+    sel = np.ones(S, bool) if parts is None else np.asarray(parts, bool)
+    n = counts.n_points[sel].sum()
+    if params.overlap_detection:
+        hits = counts.hits_first
+        model = counts.model
+    else:
+        hits = counts.hits_any
+        model = np.broadcast_to(counts.n_points, counts.hits_any.shape)
+    if params.form == "dice":
+        h = hits[:, sel].sum(axis=1).astype(np.float64)
+        if parts is None:
+            denom = model.sum(axis=1) + counts.n_occupied
+        else:  # observed voxels claimed by the other parts are not this subset's to explain
+            claimed_elsewhere = hits[:, ~sel].sum(axis=1)
+            denom = model[:, sel].sum(axis=1) + np.maximum(counts.n_occupied - claimed_elsewhere, 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w = np.where(denom > 0, 2.0 * h / denom, 0.0)
+    else:
+        m = counts.n_points.astype(float) if params.part_weights is None else np.asarray(params.part_weights)
+        if m.shape != (S,):
+            raise ValueError(f"part weights give {m.shape[0]} values for {S} parts")
+        m = np.where(sel, m, 0.0)
+        m = m / m.sum() if m.sum() > 0 else m
+        frac = hits / np.maximum(counts.n_points, 1)
+        w = frac @ m
+    if params.self_overlap_penalty > 0 and n > 0:
+        w = w - params.self_overlap_penalty * counts.overlap[:, sel].sum(axis=1) / n
+    return np.clip(w, 0.0, 1.0)
+
+
+class Scorer:
+    """Weighs poses of one body against observed frames (keeps its scratch grids).
+
+    >>> scorer = Scorer(body, voxel_size=0.02)                      # doctest: +SKIP
+    >>> w = scorer.weigh(Observation.from_grid(frame), states)      # doctest: +SKIP
+    """
+
+    def __init__(self, body: Body, voxel_size: float, params: WeightParams = WeightParams(),
+                 workers: int | None = None):
+        if body.n_segments > _kernels.MAX_PARTS:
+            raise ValueError(f"the weighting kernel supports at most {_kernels.MAX_PARTS} segments")
+        from numba import get_num_threads
+
+        self.body = body
+        self.params = params
+        self.raster: RasterisedBody = rasterise_body(body, float(voxel_size))
+        self.points = np.ascontiguousarray(self.raster.points)
+        self.offsets = np.ascontiguousarray(self.raster.offsets)
+        self.workers = int(workers or get_num_threads())
+        self._scratch_grid = np.zeros((self.workers, 1, 1, 1), np.uint16)
+        self._marks = np.zeros(self.workers, np.int64)
+        self._scratch_for = None      # the Observation the scratch grids hold
+        self.evaluations = 0
+
+    @property
+    def voxel_size(self) -> float:
+        return self.raster.voxel_size
+
+    def _scratch(self, obs: Observation) -> None:
+        """Point the workers' scratch grids at a new observation (loaded lazily by the kernel)."""
+        if self._scratch_for is obs:
+            return
+        shape = obs.occupancy.shape
+        if self._scratch_grid.shape[1:] != shape:
+            self._scratch_grid = np.empty((self.workers,) + shape, np.uint16)
+        self._marks[:] = 0
+        self._scratch_for = obs
+
+    def counts(self, obs: Observation, T) -> PartCounts:
+        """Part counts for segment transforms ``T (N, S, 4, 4)``."""
+        T = np.ascontiguousarray(T, dtype=np.float64)
+        if T.ndim != 4 or T.shape[1:] != (self.body.n_segments, 4, 4):
+            raise ValueError(f"transforms must be (N, {self.body.n_segments}, 4, 4), got {T.shape}")
+        if abs(obs.voxel_size - self.voxel_size) > 1e-12:
+            raise ValueError(f"observation has {obs.voxel_size} m voxels, the scorer {self.voxel_size} m")
+        N, S = T.shape[0], self.body.n_segments
+        out = [np.empty((N, S), np.int32) for _ in range(4)]
+        self._scratch(obs)
+        _kernels.count_batch(T, self.points, self.offsets, obs.occupancy, self._scratch_grid, self._marks,
+                             obs.origin, 1.0 / self.voxel_size, *out)
+        self.evaluations += N
+        return PartCounts(*out, n_points=np.diff(self.offsets), n_occupied=obs.n_occupied)
+
+    def state_counts(self, obs: Observation, states) -> PartCounts:
+        """Part counts for states ``(N, D)``."""
+        T, _ = forward_kinematics_batch(self.body, states)
+        return self.counts(obs, T)
+
+    def weigh(self, obs: Observation, states, parts=None) -> np.ndarray:
+        """Weights ``(N,)`` of states ``(N, D)`` (see :func:`combine`)."""
+        return combine(self.state_counts(obs, states), self.params, parts)
+
+
+def count_numpy(T, raster: RasterisedBody, obs: Observation) -> PartCounts:
+    """Plain-numpy twin of the kernel behind :meth:`Scorer.counts`."""
+    T = np.asarray(T, dtype=np.float64)
+    N, S = T.shape[0], raster.offsets.shape[0] - 1
+    shape = np.array(obs.occupancy.shape)
+    res = [np.zeros((N, S), np.int64) for _ in range(4)]
+    hits_first, hits_any, model, overlap = res
+    seg = raster.segment
+    for n in range(N):
+        Ts = T[n, seg]
+        world = np.einsum("pij,pj->pi", Ts[:, :3, :3], raster.points) + Ts[:, :3, 3]
+        f = (world - obs.origin) / obs.voxel_size + 0.5
+        inside = np.all(f >= 0, axis=1)
+        idx = np.floor(np.where(inside[:, None], f, 0)).astype(np.int64)
+        inside &= np.all(idx < shape, axis=1)
+        np.add.at(model[n], seg[~inside], 1)
+        pi = np.flatnonzero(inside)
+        flat = np.ravel_multi_index(tuple(idx[pi].T), tuple(shape))
+        o = obs.occupancy.reshape(-1)[flat].astype(np.int64)
+        np.add.at(hits_any[n], seg[pi], o)
+        _, first = np.unique(flat, return_index=True)       # first visit in point (segment) order
+        is_first = np.zeros(len(pi), bool)
+        is_first[first] = True
+        np.add.at(model[n], seg[pi[is_first]], 1)
+        np.add.at(hits_first[n], seg[pi[is_first]], o[is_first])
+        first_owner = np.empty(len(pi), np.int64)
+        order = np.argsort(flat, kind="stable")
+        sorted_flat = flat[order]
+        starts = np.r_[0, np.flatnonzero(np.diff(sorted_flat)) + 1]
+        owner_of_group = seg[pi[order[starts]]]
+        group = np.cumsum(np.r_[0, (np.diff(sorted_flat) != 0).astype(np.int64)])
+        first_owner[order] = owner_of_group[group]
+        rev = ~is_first & (first_owner != seg[pi])
+        np.add.at(overlap[n], seg[pi[rev]], 1)
+    return PartCounts(*res, n_points=np.diff(raster.offsets), n_occupied=obs.n_occupied)
