@@ -1,0 +1,95 @@
+"""The annealed particle filter's search within one frame (thesis 4.4.2, algorithm 2).
+
+:func:`anneal` knows nothing about bodies: it moves ``(N, D)`` particles
+through ``M`` layers against any ``weigh(states) -> (N,)`` function, within
+limits, perturbing only the ``active`` DOFs (one partition). Per layer it
+weighs, picks β for the survival rate α, records the diagnostics, carries
+the elites over unchanged (thesis 5.1.3; their weights are reused, not
+recomputed), resamples the rest and diffuses them.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from core.tracking.annealing import choose_beta, log_weights, normalised, survival
+from core.tracking.diffusion import diffuse, respect_limits, weighted_mean
+from core.tracking.params import AnnealingParams
+from core.tracking.resampling import RESAMPLERS
+
+#: the per-layer diagnostics, in column order
+DIAGNOSTICS = ("best", "mean", "std", "beta", "alpha", "evaluations", "seconds")
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """Outcome of one annealing search.
+
+    Attributes
+    ----------
+    estimate : (D,) ndarray
+    weight : float
+        The weight of the best particle of the last layer.
+    best : (D,) ndarray
+        That particle.
+    particles, weights, pi : the last layer's set, raw weights and normalised π.
+    diagnostics : (M, 7) ndarray
+        Per layer: best, mean and std of the raw weights, β, achieved survival
+        rate, evaluations, seconds (columns :data:`DIAGNOSTICS`).
+    """
+
+    estimate: np.ndarray
+    weight: float
+    best: np.ndarray
+    particles: np.ndarray
+    weights: np.ndarray
+    pi: np.ndarray
+    diagnostics: np.ndarray
+
+
+def anneal(weigh: Callable[[np.ndarray], np.ndarray], particles, active, lower, upper, circular,
+           base_sigma, params: AnnealingParams, rng: np.random.Generator) -> SearchResult:
+    """Run ``params.layers`` annealing layers from an initial set ``particles (N, D)``.
+
+    ``base_sigma (D,)`` is the first layer's spread (constant strategy) and the
+    floor's scale. Circular DOFs wrap, the others are reflected into their limits.
+    """
+    S = np.array(particles, dtype=float)
+    N, D = S.shape
+    active = np.asarray(active, bool)
+    circular = np.asarray(circular, bool)
+    base = np.where(active, np.asarray(base_sigma, dtype=float), 0.0)
+    floor = np.where(active, 1e-3 * base, 0.0)
+    t0 = time.perf_counter()
+    w = np.asarray(weigh(S), dtype=float)
+    evals = N
+    diags = []
+    n_elite = min(params.elites, N - 1)
+    resample = RESAMPLERS[params.resampling]
+    for layer in range(params.layers):
+        logw = log_weights(w)
+        beta = choose_beta(logw, params.survival)
+        pi = normalised(logw, beta)
+        diags.append((w.max(), w.mean(), w.std(), beta, survival(logw, beta), evals,
+                      time.perf_counter() - t0))
+        if layer == params.layers - 1:
+            break
+        t0 = time.perf_counter()
+        order = np.argsort(-w, kind="stable")
+        elite = order[:n_elite]
+        idx = resample(pi, N - n_elite, rng)
+        noise = diffuse(params.diffusion, rng, N - n_elite, S, pi, circular, base, layer,
+                        params.diffusion_scale, params.decay, floor)
+        noise[:, ~active] = 0.0
+        new = respect_limits(S[idx] + noise, lower, upper, circular)
+        S = np.concatenate([S[elite], new])
+        w = np.concatenate([w[elite], np.asarray(weigh(new), dtype=float)])
+        evals = N - n_elite
+    k = int(np.argmax(w))
+    estimate = weighted_mean(S, pi, circular) if params.estimate == "mean" else S[k].copy()
+    estimate = respect_limits(estimate[None], lower, upper, circular)[0]
+    return SearchResult(estimate, float(w[k]), S[k].copy(), S, w, pi, np.array(diags, dtype=float))

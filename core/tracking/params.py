@@ -1,0 +1,186 @@
+"""Filter parameters: frozen dataclasses, validated at construction.
+
+Grouped as in the thesis's workbench (A.3.1): rasterisation (the voxel size is
+the observation's), weighting (:class:`core.measure.weight.WeightParams`),
+partitioning, annealing — plus the transition between frames. An out-of-range
+value raises ``ValueError`` naming the field before anything runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields, replace
+
+from core.measure.weight import WeightParams
+from core.tracking.diffusion import STRATEGIES
+from core.tracking.resampling import RESAMPLERS
+
+ESTIMATES = ("mean", "best")
+SCHEMES = ("global", "thesis", "custom")
+
+
+@dataclass(frozen=True)
+class AnnealingParams:
+    """The annealed particle filter (thesis 4.4).
+
+    Attributes
+    ----------
+    particles : int
+        Particles per layer, ``N >= 2``.
+    layers : int
+        Annealing layers per search, ``M >= 1`` (each one weighing).
+    survival : float
+        Survival rate ``α`` in (0, 1): each layer's β keeps ``D = α·N`` (eq. 4.9).
+    resampling : {"multinomial", "systematic", "residual"}
+    diffusion : {"constant", "variance", "covariance"}
+    diffusion_scale : float
+        Multiplier of the particle set's spread (variance/covariance strategies).
+    decay : float
+        Per-layer factor of the constant strategy, in (0, 1].
+    elites : int
+        Best particles carried into the next layer unchanged (thesis 5.1.3), ``< N``.
+    estimate : {"mean", "best"}
+        Weighted mean of the last layer (eq. 4.5) or its best particle.
+    seed : int
+    """
+
+    particles: int = 100
+    layers: int = 20
+    survival: float = 0.5
+    resampling: str = "multinomial"
+    diffusion: str = "covariance"
+    diffusion_scale: float = 0.5
+    decay: float = 0.8
+    elites: int = 5
+    estimate: str = "mean"
+    seed: int = 0
+
+    def __post_init__(self):
+        _int(self, "particles", 2, 1_000_000)
+        _int(self, "layers", 1, 10_000)
+        _int(self, "elites", 0, self.particles - 1)
+        _int(self, "seed", 0, 2**63 - 1)
+        if not 0.0 < self.survival < 1.0:
+            raise ValueError(f"survival rate alpha must be in (0, 1), got {self.survival}")
+        _choice(self, "resampling", tuple(RESAMPLERS))
+        _choice(self, "diffusion", STRATEGIES)
+        _choice(self, "estimate", ESTIMATES)
+        if not 0.0 < self.diffusion_scale <= 10.0:
+            raise ValueError(f"diffusion_scale must be in (0, 10], got {self.diffusion_scale}")
+        if not 0.0 < self.decay <= 1.0:
+            raise ValueError(f"decay must be in (0, 1], got {self.decay}")
+
+
+@dataclass(frozen=True)
+class TransitionParams:
+    """Re-seeding the particles around the last estimate for the next frame (thesis 4.4.4).
+
+    Spreads are sized from the frame rate: ``σ = speed / fps`` per DOF.
+
+    Attributes
+    ----------
+    angular_speed : float
+        Typical joint angular speed, rad/s.
+    linear_speed : float
+        Typical root speed, m/s.
+    wide_fraction : float
+        Share of particles seeded with a wider spread, in [0, 1).
+    wide_factor : float
+        How much wider, >= 1.
+    """
+
+    angular_speed: float = 3.0
+    linear_speed: float = 1.5
+    wide_fraction: float = 0.2
+    wide_factor: float = 3.0
+
+    def __post_init__(self):
+        if not 0.0 < self.angular_speed <= 100.0:
+            raise ValueError(f"angular_speed must be in (0, 100] rad/s, got {self.angular_speed}")
+        if not 0.0 < self.linear_speed <= 50.0:
+            raise ValueError(f"linear_speed must be in (0, 50] m/s, got {self.linear_speed}")
+        if not 0.0 <= self.wide_fraction < 1.0:
+            raise ValueError(f"wide_fraction must be in [0, 1), got {self.wide_fraction}")
+        if not 1.0 <= self.wide_factor <= 100.0:
+            raise ValueError(f"wide_factor must be in [1, 100], got {self.wide_factor}")
+
+
+@dataclass(frozen=True)
+class PartitionParams:
+    """Search-space partitioning (thesis 4.5.1).
+
+    Attributes
+    ----------
+    scheme : {"global", "thesis", "custom"}
+        ``global``: all DOFs at once; ``thesis``: fig. 4.8, the torso with upper
+        arms and thighs first, then the rest; ``custom``: ``partitions``.
+    partitions : tuple of tuple of str
+        DOF names (or joint names, meaning all their DOFs) per partition, searched in order.
+    """
+
+    scheme: str = "global"
+    partitions: tuple = ()
+
+    def __post_init__(self):
+        _choice(self, "scheme", SCHEMES)
+        parts = tuple(tuple(str(n) for n in p) for p in self.partitions)
+        object.__setattr__(self, "partitions", parts)
+        if self.scheme == "custom" and (not parts or any(len(p) == 0 for p in parts)):
+            raise ValueError("a custom partition scheme needs non-empty partitions of DOF names")
+
+
+@dataclass(frozen=True)
+class FilterParams:
+    """Everything a tracking run is configured by."""
+
+    weighting: WeightParams = field(default_factory=WeightParams)
+    partitioning: PartitionParams = field(default_factory=PartitionParams)
+    annealing: AnnealingParams = field(default_factory=AnnealingParams)
+    transition: TransitionParams = field(default_factory=TransitionParams)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["partitioning"]["partitions"] = [list(p) for p in self.partitioning.partitions]
+        if d["weighting"]["part_weights"] is not None:
+            d["weighting"]["part_weights"] = list(d["weighting"]["part_weights"])
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "FilterParams":
+        """Build from a (possibly partial) dict; unknown keys are an error naming them."""
+        if not isinstance(d, dict):
+            raise ValueError("filter parameters must be a mapping of groups")
+        groups = {"weighting": WeightParams, "partitioning": PartitionParams,
+                  "annealing": AnnealingParams, "transition": TransitionParams}
+        unknown = set(d) - set(groups)
+        if unknown:
+            raise ValueError(f"unknown parameter group(s): {', '.join(sorted(unknown))}")
+        kwargs = {}
+        for name, klass in groups.items():
+            values = d.get(name, {}) or {}
+            if not isinstance(values, dict):
+                raise ValueError(f"parameter group {name!r} must be a mapping")
+            known = {f.name for f in fields(klass)}
+            bad = set(values) - known
+            if bad:
+                raise ValueError(f"unknown {name} parameter(s): {', '.join(sorted(bad))}")
+            values = dict(values)
+            for k in ("partitions", "part_weights"):
+                if k in values and values[k] is not None:
+                    values[k] = tuple(tuple(p) if isinstance(p, (list, tuple)) else p for p in values[k])
+            kwargs[name] = klass(**values)
+        return cls(**kwargs)
+
+    def with_annealing(self, **changes) -> "FilterParams":
+        return replace(self, annealing=replace(self.annealing, **changes))
+
+
+def _int(obj, name, lo, hi):
+    v = getattr(obj, name)
+    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+        raise ValueError(f"{name} must be a whole number from {lo} to {hi}, got {v!r}")
+
+
+def _choice(obj, name, options):
+    v = getattr(obj, name)
+    if v not in options:
+        raise ValueError(f"{name} must be one of {', '.join(options)}, got {v!r}")

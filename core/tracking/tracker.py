@@ -1,0 +1,188 @@
+"""Tracking runs: the annealed particle filter over a volume sequence.
+
+Per frame: re-seed particles around the last estimate (thesis 4.4.4: spreads
+sized from the frame rate, a share of them wider), then search the
+partitions in order (thesis 4.5.1; one partition of all DOFs is the global
+search), each weighed on its own parts, and record the estimate, its weight,
+its evaluation points and every layer's diagnostics.
+
+The filter itself (:func:`core.tracking.apf.anneal`) knows nothing about
+bodies; :class:`Tracker` connects it to a body, a scorer and observations.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from core.measure.weight import Observation, Scorer
+from core.model.body import Body
+from core.model.kinematics import forward_kinematics
+from core.tracking.apf import DIAGNOSTICS, anneal
+from core.tracking.params import FilterParams
+
+#: thesis fig. 4.8: the torso with upper arms and thighs first, then the rest
+THESIS_FIRST_PARTITION = ("root", "lumbar", "thoracic", "shoulder_l", "shoulder_r", "hip_l", "hip_r")
+
+
+@dataclass(frozen=True)
+class Partition:
+    """DOFs searched together (``dofs (D,) bool``) and the parts they are weighed on (``parts (S,) bool``)."""
+
+    name: str
+    dofs: np.ndarray
+    parts: np.ndarray | None
+
+
+def _names_to_mask(body: Body, names: Sequence[str], what: str) -> np.ndarray:
+    mask = np.zeros(body.n_dofs, bool)
+    joints = {n.split(".", 1)[0] for n in body.dof_names}
+    for n in names:
+        if n in body.dof_names:
+            mask[body.dof(n)] = True
+        elif n in joints:
+            mask |= np.array([d.split(".", 1)[0] == n for d in body.dof_names])
+        else:
+            raise ValueError(f"{what}: {n!r} is neither a DOF nor a joint of body {body.name!r}")
+    return mask
+
+
+def parts_of(body: Body, dofs: np.ndarray) -> np.ndarray:
+    """Segments a partition is weighed on: those carrying one of its DOFs, and the DOF-less
+    segments hanging from them."""
+    own = np.zeros(body.n_segments, bool)
+    own[np.unique(body.dof_segment[dofs])] = True
+    has_dofs = np.zeros(body.n_segments, bool)
+    has_dofs[np.unique(body.dof_segment)] = True
+    for s in range(body.n_segments):
+        p = body.parents[s]
+        if not has_dofs[s] and p >= 0 and own[p]:
+            own[s] = True
+    return own
+
+
+def resolve_partitions(body: Body, params: FilterParams) -> list[Partition]:
+    """The partitions of ``params.partitioning`` for ``body`` (every DOF in exactly one)."""
+    p = params.partitioning
+    if p.scheme == "global":
+        return [Partition("global", np.ones(body.n_dofs, bool), None)]
+    if p.scheme == "thesis":
+        first = _names_to_mask(body, THESIS_FIRST_PARTITION, "thesis partition")
+        masks = [first, ~first]
+        names = ["torso+upper limbs", "rest"]
+    else:
+        masks = [_names_to_mask(body, g, f"partition {i + 1}") for i, g in enumerate(p.partitions)]
+        names = [f"partition {i + 1}" for i in range(len(masks))]
+        overlap = np.sum(masks, axis=0)
+        if np.any(overlap > 1):
+            dup = [body.dof_names[i] for i in np.flatnonzero(overlap > 1)]
+            raise ValueError(f"DOFs in more than one partition: {', '.join(dup)}")
+        if np.any(overlap == 0):  # the rest forms a last partition
+            masks.append(overlap == 0)
+            names.append("rest")
+    return [Partition(n, m, parts_of(body, m)) for n, m in zip(names, masks) if m.any()]
+
+
+def transition_sigma(body: Body, params: FilterParams, fps: float) -> np.ndarray:
+    """Per-DOF spread between frames: typical speed divided by the frame rate."""
+    t = params.transition
+    return np.where(body.dof_axis < 3, t.linear_speed, t.angular_speed) / float(fps)
+
+
+@dataclass
+class FrameResult:
+    """One tracked frame."""
+
+    state: np.ndarray
+    points: np.ndarray
+    weight: float
+    diagnostics: np.ndarray          # (L, 7), all partitions' layers in order
+    partition_of_layer: np.ndarray   # (L,) partition index of each layer
+    evaluations: int
+    seconds: float
+
+
+class Tracker:
+    """Tracks a body through observed frames with the annealed particle filter.
+
+    Parameters
+    ----------
+    body : Body
+    voxel_size : float
+        The observations' voxel size (the model is rasterised at it).
+    params : FilterParams
+    fps : float
+        Frame rate of the observations (sizes the transition spreads).
+    """
+
+    def __init__(self, body: Body, voxel_size: float, params: FilterParams = FilterParams(), fps: float = 30.0):
+        self.body = body
+        self.params = params
+        self.fps = float(fps)
+        self.scorer = Scorer(body, voxel_size, params.weighting)
+        self.partitions = resolve_partitions(body, params)
+        self.sigma = transition_sigma(body, params, fps)
+        self.rng = np.random.default_rng(params.annealing.seed)
+
+    def seed_particles(self, centre: np.ndarray, active: np.ndarray) -> np.ndarray:
+        """``N`` particles around ``centre``; a share of them with the wider spread."""
+        a, t = self.params.annealing, self.params.transition
+        N = a.particles
+        sigma = np.where(active, self.sigma, 0.0)
+        n_wide = int(round(t.wide_fraction * N))
+        scale = np.ones((N, 1))
+        scale[N - n_wide:] = t.wide_factor
+        S = centre + self.rng.normal(size=(N, self.body.n_dofs)) * sigma * scale
+        S[0] = centre  # the last estimate itself competes too
+        from core.tracking.diffusion import respect_limits
+
+        return respect_limits(S, self.body.lower, self.body.upper, self.body.circular)
+
+    def track_frame(self, obs: Observation, previous: np.ndarray) -> FrameResult:
+        """Search one frame starting from the previous frame's estimate."""
+        t0 = time.perf_counter()
+        b = self.body
+        estimate = b.clip(np.asarray(previous, dtype=float))
+        evals0 = self.scorer.evaluations
+        diags, owner = [], []
+        for k, part in enumerate(self.partitions):
+            S = self.seed_particles(estimate, part.dofs)
+            result = anneal(lambda X, parts=part.parts: self.scorer.weigh(obs, X, parts), S, part.dofs,
+                            b.lower, b.upper, b.circular, self.sigma, self.params.annealing, self.rng)
+            estimate = np.where(part.dofs, result.estimate, estimate)
+            diags.append(result.diagnostics)
+            owner += [k] * len(result.diagnostics)
+        weight = float(self.scorer.weigh(obs, estimate[None])[0])
+        _, P = forward_kinematics(b, estimate)
+        return FrameResult(estimate, P, weight, np.concatenate(diags), np.array(owner),
+                           self.scorer.evaluations - evals0, time.perf_counter() - t0)
+
+    def run(self, frames, initial_state, indices: Sequence[int] | None = None,
+            on_frame: Callable[[int, FrameResult], None] | None = None,
+            should_stop: Callable[[], bool] | None = None) -> list[FrameResult]:
+        """Track ``frames`` (anything with ``frame(k) -> VoxelGrid`` and ``len``) from ``initial_state``.
+
+        ``on_frame(k, result)`` is called after each frame (for progress and
+        saving); ``should_stop()`` is polled between frames (cancel).
+        """
+        idx = list(range(len(frames))) if indices is None else list(indices)
+        state = np.asarray(initial_state, dtype=float)
+        out = []
+        margin = self.params.weighting.roi_margin
+        for k in idx:
+            if should_stop is not None and should_stop():
+                break
+            obs = Observation.from_grid(frames.frame(k), margin)
+            r = self.track_frame(obs, state)
+            state = r.state
+            out.append(r)
+            if on_frame is not None:
+                on_frame(k, r)
+        return out
+
+
+__all__ = ["DIAGNOSTICS", "FrameResult", "Partition", "Tracker", "parts_of", "resolve_partitions",
+           "transition_sigma"]
