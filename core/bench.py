@@ -43,6 +43,7 @@ def run_bench(n_poses: int = 10_000, repeats: int = 5, seed: int = 0) -> dict:
     fk_np = _best_rate(lambda: forward_kinematics_numpy(body, Qn), len(Qn), 2)
     from numba import get_num_threads
 
+    carve = bench_carve(repeats=repeats)
     return {
         "fk_poses_per_s": round(fk),
         "fk_numpy_poses_per_s": round(fk_np),
@@ -50,8 +51,36 @@ def run_bench(n_poses: int = 10_000, repeats: int = 5, seed: int = 0) -> dict:
         "model": body.name,
         "segments": body.n_segments,
         "dofs": body.n_dofs,
+        **carve,
         "threads": get_num_threads(),
         "cpus": os.cpu_count(),
         "machine": platform.machine(),
         "python": platform.python_version(),
     }
+
+
+def bench_carve(repeats: int = 5) -> dict:
+    """Shape from silhouette of one frame: 8 cameras of 640x480, 2 cm voxels, 2.5 x 2.5 x 2.2 m."""
+    from core.model.default import default_body
+    from core.model.kinematics import forward_kinematics
+    from core.model.motion import synthetic_walk
+    from core.volume.cameras import ring_rig
+    from core.volume.carve import carve
+    from core.volume.grid import GridSpec
+    from core.volume.render import render_silhouettes
+    from core.volume.surface import capsules_from_joints
+
+    body = default_body()
+    spec = GridSpec.from_bounds((-1.25, -1.25, 0.0), (1.25, 1.25, 2.2), 0.02)
+    rig = ring_rig(*spec.bounds(), n_cameras=8, size=(640, 480))
+    q = synthetic_walk(body, 8)[7]
+    q[body.dof("root.ty")] = 0.0
+    _, joints = forward_kinematics(body, q)
+    caps = capsules_from_joints(joints)
+    sil = render_silhouettes(rig, caps)
+    out = np.empty(spec.shape, np.uint8)
+    carve(sil, rig, spec, out=out)  # warm-up
+    rate = _best_rate(lambda: carve(sil, rig, spec, out=out), 1, repeats)
+    render = _best_rate(lambda: render_silhouettes(rig, caps), 1, repeats)
+    return {"carve_frames_per_s": round(rate, 1), "carve_grid": list(spec.shape),
+            "carve_occupied_voxels": int(out.sum()), "render_frames_per_s": round(render, 1)}

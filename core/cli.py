@@ -6,6 +6,9 @@
     wombat demo [--frames N]       headless demo of the body model
     wombat model check FILE [--json]
     wombat model default [--height M] [--out FILE]
+    wombat scene from-mocap FILE --out DIR [--fps 30] [--start S] [--frames N] [--voxel 0.02] ...
+    wombat scene from-video --rig RIG --camera DIR ... --bounds ... --out DIR
+    wombat scene export-npz DIR OUT.npz | import-npz IN.npz [--truth T.npz] --out DIR | info DIR
     wombat bench [--json]
 """
 
@@ -139,6 +142,10 @@ def build_parser() -> argparse.ArgumentParser:
     default.add_argument("--out", help="file to write (default: standard output)")
     default.set_defaults(func=_cmd_model_default)
 
+    from core import cli_scene
+
+    cli_scene.add_parser(sub)
+
     bench = sub.add_parser("bench", help="measure the core kernels")
     bench.add_argument("--json", action="store_true", help="print a JSON object")
     bench.set_defaults(func=_cmd_bench)
@@ -152,7 +159,7 @@ def main(argv=None) -> int:
         args = parser.parse_args(["demo"])
     try:
         return int(args.func(args) or 0)
-    except WombatError as exc:
+    except (WombatError, ValueError) as exc:  # our typed errors, and validation of parameters
         print(f"wombat: {exc}", file=sys.stderr)
         return 1
 

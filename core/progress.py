@@ -9,6 +9,8 @@ import time
 class ProgressBar:
     """``bar = ProgressBar(n, "carving"); bar(k)`` after each item; ``bar.close()`` at the end.
 
+    Also usable as a ``progress(done, total)`` callback.
+
     Redraws at most ten times a second; on a non-terminal stream it prints a
     line every 10 %, so logs stay short.
     """
@@ -25,7 +27,10 @@ class ProgressBar:
         dt = time.perf_counter() - self.start
         return done / dt if dt > 0 else 0.0
 
-    def __call__(self, done: int, extra: str = "") -> None:
+    def __call__(self, done: int, total: int | None = None, extra: str = "") -> None:
+        """Report ``done`` items (of ``total``, which may change), with an ``extra`` note."""
+        if total is not None:
+            self.total = int(total)
         now = time.perf_counter()
         frac = done / self.total if self.total else 1.0
         text = (f"{self.label} {done}/{self.total} {self.unit} ({100 * frac:5.1f} %, "

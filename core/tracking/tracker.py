@@ -13,7 +13,7 @@ bodies; :class:`Tracker` connects it to a body, a scorer and observations.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import RigFileError
+from core.fileio import default_file_mode
 from core.model.rotations import euler_zyx
 
 
@@ -139,6 +140,7 @@ class CameraRig:
                     fs.write(f"R_{i}", self.R[i])
                     fs.write(f"t_{i}", self.t[i].reshape(3, 1))
                 fs.release()
+            os.chmod(tmp, default_file_mode())
             os.replace(tmp, path)
         except BaseException:
             if os.path.exists(tmp):

@@ -8,7 +8,7 @@ from core.model.default import build_default_body
 from core.model.kinematics import forward_kinematics_batch
 from core.model.motion import synthetic_walk
 from core.model.shapes import rasterise_body
-from core.measure.weight import Observation, PartCounts, Scorer, WeightParams, combine, count_numpy
+from core.measure.weight import Observation, Scorer, WeightParams, combine, count_numpy
 
 V = 0.02
 

@@ -1,0 +1,166 @@
+"""``wombat scene ...``: make scenes from motion capture, footage, or plain .npz files."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from core.progress import ProgressBar
+
+
+def _bounds(text):
+    try:
+        v = [float(x) for x in text.replace(",", " ").split()]
+    except ValueError:
+        raise argparse.ArgumentTypeError("bounds are six numbers: x0 y0 z0 x1 y1 z1 (metres)") from None
+    if len(v) != 6:
+        raise argparse.ArgumentTypeError("bounds are six numbers: x0 y0 z0 x1 y1 z1 (metres)")
+    return v[:3], v[3:]
+
+
+def _print_summary(desc: dict, out) -> None:
+    st = desc.get("stats", {})
+    line = f"wrote scene {out}: {desc['frames']} frames at {desc['fps']:g} fps, grid {desc['grid']['shape']}"
+    if "occupied_voxels_mean" in st:
+        line += f", {st['occupied_voxels_mean']:.0f} occupied voxels per frame"
+    if st.get("hull_inflation"):
+        line += f" ({st['hull_inflation']:.2f} x the body's volume)"
+    print(line)
+
+
+def cmd_from_mocap(args) -> int:
+    from core.volume.scene import SceneOptions, scene_from_mocap
+
+    opts = SceneOptions(voxel_size=args.voxel, n_cameras=args.cameras, noise=args.noise,
+                        drop_camera=args.drop_camera, calibration_error_deg=args.calibration_error,
+                        min_views=args.min_views, seed=args.seed)
+    bar = ProgressBar(0, "scene")
+    desc = scene_from_mocap(args.file, args.out, fps=args.fps, start=args.start, frames=args.frames,
+                            options=opts, progress=bar)
+    bar.close()
+    _print_summary(desc, args.out)
+    return 0
+
+
+def cmd_from_video(args) -> int:
+    from core.volume.scene import scene_from_footage
+
+    bar = ProgressBar(0, "carving")
+    desc = scene_from_footage(args.rig, args.camera, args.out, args.bounds, voxel_size=args.voxel, fps=args.fps,
+                              background_paths=args.background or None, method=args.method,
+                              threshold=args.threshold, min_views=args.min_views, progress=bar)
+    bar.close()
+    _print_summary(desc, args.out)
+    return 0
+
+
+def cmd_export_npz(args) -> int:
+    from core.volume.npz import export_sequence_to_npz
+    from core.volume.scene import SCENE_FILES, load_scene
+    from pathlib import Path
+
+    src = Path(args.scene)
+    if src.is_dir():
+        load_scene(src)
+        src = src / SCENE_FILES["volumes"]
+    n = export_sequence_to_npz(src, args.out)
+    print(f"wrote {args.out}: {n} frames")
+    return 0
+
+
+def cmd_import_npz(args) -> int:
+    from core.volume.scene import scene_from_npz
+
+    desc = scene_from_npz(args.file, args.out, args.truth)
+    print(f"wrote scene {args.out}: {desc['frames']} frames at {desc['fps']:g} fps, grid {desc['grid']['shape']}"
+          + (", with truth" if "truth" in desc["files"] else ""))
+    return 0
+
+
+def cmd_info(args) -> int:
+    from core.volume.scene import load_scene
+
+    print(json.dumps(load_scene(args.scene), indent=2))
+    return 0
+
+
+def cmd_snapshot(args) -> int:
+    from core.mocap import load_truth_npz
+    from core.volume.scene import SCENE_FILES, load_scene, open_volumes
+    from core.volume.snapshot import save_png, snapshot
+    from pathlib import Path
+
+    desc = load_scene(args.scene)
+    with open_volumes(args.scene) as seq:
+        if not 0 <= args.frame < len(seq):
+            raise ValueError(f"frame {args.frame} is outside the scene's {len(seq)} frames")
+        grid = seq.frame(args.frame)
+    truth = Path(args.scene) / SCENE_FILES["truth"]
+    joints = load_truth_npz(truth).positions[args.frame] if truth.is_file() else None
+    src = desc.get("source", {}).get("file", "")
+    title = f"{Path(src).name or Path(args.scene).name}  frame {args.frame}  {int(grid.occupancy.sum())} voxels"
+    save_png(args.out, snapshot(grid.occupancy, grid.origin, grid.voxel_size, joints, scale=args.scale,
+                                title=title))
+    print(f"wrote {args.out}")
+    return 0
+
+
+def add_parser(sub) -> None:
+    scene = sub.add_parser("scene", help="volume scenes: from mocap, from footage, plain .npz")
+    ssub = scene.add_subparsers(dest="scene_command", required=True)
+
+    m = ssub.add_parser("from-mocap", help="synthesise a scene from a motion-capture file")
+    m.add_argument("file", help="BVH, AMC (its ASF next to it), C3D, or truth .npz")
+    m.add_argument("--out", required=True, help="scene folder to write")
+    m.add_argument("--fps", type=float, default=30.0, help="scene frame rate (default 30)")
+    m.add_argument("--start", type=int, default=0, help="first frame, at the scene's fps (default 0)")
+    m.add_argument("--frames", type=int, help="number of frames (default: all)")
+    m.add_argument("--voxel", type=float, default=0.02, help="voxel size in metres (default 0.02)")
+    m.add_argument("--cameras", type=int, default=8, help="cameras on the ring (default 8)")
+    m.add_argument("--noise", type=float, default=0.0, help="silhouette noise level 0..1 (default 0)")
+    m.add_argument("--drop-camera", type=int, help="index of a camera left out of the carving")
+    m.add_argument("--calibration-error", type=float, default=0.0,
+                   help="std. dev. of each camera's rotation error in degrees (also moves it that many cm)")
+    m.add_argument("--min-views", type=int, help="cameras that must see a voxel (default: all used)")
+    m.add_argument("--seed", type=int, default=0, help="seed of noise and calibration error")
+    m.set_defaults(func=cmd_from_mocap)
+
+    v = ssub.add_parser("from-video", help="carve real footage into a scene")
+    v.add_argument("--rig", required=True, help="rig file (.yaml or .npz), cameras in --camera order")
+    v.add_argument("--camera", action="append", required=True,
+                   help="one per camera, in rig order: a folder of images or a video file")
+    v.add_argument("--background", action="append",
+                   help="per camera, footage of the empty scene (default: median over the recording)")
+    v.add_argument("--bounds", type=_bounds, required=True, help="capture volume 'x0 y0 z0 x1 y1 z1' in metres")
+    v.add_argument("--out", required=True)
+    v.add_argument("--voxel", type=float, default=0.02)
+    v.add_argument("--fps", type=float, default=30.0)
+    v.add_argument("--method", choices=("median", "mog2"), default="median")
+    v.add_argument("--threshold", type=float, default=30.0)
+    v.add_argument("--min-views", type=int)
+    v.set_defaults(func=cmd_from_video)
+
+    e = ssub.add_parser("export-npz", help="write a scene's volumes as a plain .npz")
+    e.add_argument("scene", help="scene folder or .h5 sequence")
+    e.add_argument("out")
+    e.set_defaults(func=cmd_export_npz)
+
+    i = ssub.add_parser("import-npz", help="make a scene folder from a plain volumes .npz")
+    i.add_argument("file")
+    i.add_argument("--truth", help="joint truth .npz (DESIGN.md format)")
+    i.add_argument("--out", required=True)
+    i.set_defaults(func=cmd_import_npz)
+
+    snap = ssub.add_parser("snapshot", help="PNG of one frame: front and side views with the truth joints")
+    snap.add_argument("scene")
+    snap.add_argument("--frame", type=int, default=0)
+    snap.add_argument("--out", required=True)
+    snap.add_argument("--scale", type=int, default=3, help="pixels per voxel (default 3)")
+    snap.set_defaults(func=cmd_snapshot)
+
+    info = ssub.add_parser("info", help="print a scene's description")
+    info.add_argument("scene")
+    info.set_defaults(func=cmd_info)
+
+

@@ -1,0 +1,135 @@
+"""C3D marker files -> marker positions.
+
+Parsing is left to the ``c3d`` library; this module checks what it finds and
+turns every failure into :class:`~core.errors.MocapFileError`.
+
+Conventions:
+
+* **Units** from ``POINT:UNITS`` (``mm``, ``cm`` or ``m``; ``mm``, the C3D
+  default, when the parameter is missing); positions come out in metres.
+* **Axes**: the lab frame of the file is kept as it is.  C3D labs are z up and
+  right-handed, and so is wombat's world; checked on HDM05, whose markers are z
+  up with the subject's left, up and forward axes right-handed, and whose AMC
+  skeleton (mapped with :data:`~core.mocap._common.Y_UP_TO_Z_UP`) lands on these
+  markers: C3D ``(X, Y, Z) = AMC (Z, X, Y)``, the root 2 cm from the centre of
+  the waist markers, the left knee 6 cm from ``LKNE``.  (The mapping
+  ``C3D (X, Y, Z) = AMC (X, Z, Y)`` that the data README suggests also brings the
+  root near the waist markers, 8 cm, as the take walks roughly along ``X = Y``;
+  but it is a mirror image, and puts the AMC's left knee 32 cm from ``LKNE``.)
+* **Gaps**: a marker whose residual is negative (not seen), or whose
+  coordinates are all exactly zero, or not finite, is NaN in that frame.
+* **Names**: labels with surrounding blanks and any subject prefix (``"dg:"``,
+  ``"Daniel:"``: everything up to the last colon) removed.  A label that is
+  empty, missing or used twice after that becomes ``"<label or point>_<index>"``.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import warnings
+from collections import Counter
+from contextlib import contextmanager
+from pathlib import Path
+
+import c3d
+import numpy as np
+
+from core.errors import MocapFileError
+from core.mocap.motion import MotionData
+
+#: ``POINT:UNITS`` value -> metres per unit.
+UNITS = {"mm": 0.001, "cm": 0.01, "m": 1.0}
+
+
+def _marker_names(labels: list[str], count: int) -> tuple[str, ...]:
+    """Stripped, prefix-free, unique names for ``count`` markers (module docstring)."""
+    names = [label.strip().rsplit(":", 1)[-1].strip() for label in labels[:count]]
+    names += [""] * (count - len(names))
+    uses = Counter(names)
+    return tuple(n if n and uses[n] == 1 else f"{n or 'point'}_{i}" for i, n in enumerate(names))
+
+
+@contextmanager
+def _library_errors(path: Path):
+    """Turn whatever the ``c3d`` library raises on bad bytes into :class:`MocapFileError`.
+
+    The library does not validate its input: struct, index, value, assertion and
+    even unbound-local errors come out of it, hence the broad ``except``.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # it warns about missing parameters and early ends
+        try:
+            yield
+        except Exception as exc:
+            raise MocapFileError(f"not a valid C3D file ({type(exc).__name__}: {exc})", path) from exc
+
+
+def _read(path: Path) -> tuple[np.ndarray, list[str], str | None, float, int]:
+    """Raw points ``(T, N, 4)`` (x, y, z, residual), labels, ``POINT:UNITS``, frame rate, number of markers.
+
+    Raises
+    ------
+    MocapFileError
+        When the file cannot be read, the ``c3d`` library cannot parse it, or it
+        holds fewer frames than it promises.
+    """
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise MocapFileError(f"cannot read the file ({exc.strerror or exc})", path) from exc
+    with _library_errors(path):
+        reader = c3d.Reader(io.BytesIO(data))
+        n_points, n_frames = int(reader.point_used), int(reader.frame_count)
+        rate = float(reader.header.frame_rate)
+        units = reader.get("POINT:UNITS")
+        units = None if units is None else units.string_value
+        labels = [str(label) for label in reader.point_labels] if reader.get("POINT:LABELS") is not None else []
+        word = 4 if reader.point_scale < 0 else 2  # float or int16 data, points and analog alike
+        frame_bytes = word * (4 * n_points + max(int(reader.analog_used) * int(reader.analog_per_frame), 0))
+        available = len(data) - (reader.header.data_block - 1) * 512
+    if n_points < 1 or n_frames < 1:
+        raise MocapFileError(f"no marker data ({n_points} markers, {n_frames} frames)", path)
+    if n_frames * frame_bytes > available:  # checked first: a damaged count must not make the reader loop
+        raise MocapFileError(f"truncated: {n_frames} frames of {n_points} markers need {n_frames * frame_bytes} "
+                             f"bytes of data, the file has {max(available, 0)}", path)
+    with _library_errors(path):
+        frames = [points[:, :4].copy() for _, points, _ in reader.read_frames(copy=False)]
+    if len(frames) != n_frames:
+        raise MocapFileError(f"truncated: the header promises {n_frames} frames, the file holds {len(frames)}",
+                             path)
+    return np.array(frames, dtype=np.float64), labels, units, rate, n_points
+
+
+def read_c3d(path: str | Path) -> MotionData:
+    """Read the markers of a C3D file (module docstring: conventions).
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.c3d`` file.
+
+    Returns
+    -------
+    MotionData
+        ``kind="markers"``, ``parents=None``; metres, z up, NaN where a marker
+        was not seen; fps from the header.
+
+    Raises
+    ------
+    MocapFileError
+        For any file that cannot be read as C3D (not C3D, truncated, unknown
+        units, no markers, bad frame rate); the message names the file and the problem.
+    """
+    path = Path(path)
+    raw, labels, units, rate, n_points = _read(path)
+    unit_name = "mm" if units is None else units.strip().lower()
+    if unit_name not in UNITS:
+        raise MocapFileError(f"POINT:UNITS is {units!r}; expected one of {', '.join(UNITS)}", path)
+    if not (math.isfinite(rate) and rate > 0):
+        raise MocapFileError(f"frame rate in the header is {rate}, expected a positive number", path)
+    with np.errstate(all="ignore"):
+        positions = raw[:, :, :3] * UNITS[unit_name]
+    missing = (raw[:, :, 3] < 0) | np.all(raw[:, :, :3] == 0, axis=2) | ~np.isfinite(positions).all(axis=2)
+    positions[missing] = np.nan
+    return MotionData(positions, _marker_names(labels, n_points), rate, None, str(path), "markers")

@@ -1,0 +1,286 @@
+"""From the points of a reader to the 15 evaluation joints of DESIGN.md.
+
+:func:`to_eval_joints` recognises the skeleton or marker set by its names
+(:func:`detect_family`) and computes, frame by frame, the joints of
+:data:`EVAL_JOINTS` (the HumanEva set; ``_l`` is the subject's left).
+
+Skeletons (the point names are those of :mod:`~core.mocap.bvh` and
+:mod:`~core.mocap.asfamc`)
+----------------------------------------------------------------------------------
+
+============  ==================  =====================  ========================
+joint         ASF/AMC (bone end)  CMU BVH (joint)        Bandai Namco BVH
+============  ==================  =====================  ========================
+pelvis        root                Hips                   Hips
+thorax        lowerneck           Neck                   Neck
+head          see below           see below              see below
+shoulder      lclavicle           LeftShoulder           UpperArm_L
+elbow         lhumerus            LeftElbow              LowerArm_L
+wrist         lwrist              LeftWrist              Hand_L
+hip           lhipjoint           LeftHip                UpperLeg_L
+knee          lfemur              LeftKnee               LowerLeg_L
+ankle         ltibia              LeftAnkle              Foot_L
+============  ==================  =====================  ========================
+
+(right side alike).  An ASF bone is named by its end, a BVH joint sits at its
+bone's start; the CMU BVH is a conversion of CMU's ASF skeleton, so ``Neck`` is
+the end of ``lowerneck`` (the base of the neck: the thorax point), ``Head`` the
+end of ``upperneck``, ``Head_end`` the end of ``head``.  The wrist is the end of
+``lwrist``, not of ``lradius``: Acclaim splits the forearm into ``radius`` and
+``wrist`` (the bone that carries forearm twist; on HDM05 the end of ``lradius``
+lies 8 cm proximal of the wrist markers).  The CMU BVH conversion keeps only the
+``radius`` length (``lhand`` sits at ``LeftWrist``), so its wrist is ``LeftWrist``.
+
+The Acclaim head bone runs along the back of the neck and skull: on HDM05 its
+end lies 6.4 cm behind the centre of the four head markers (std 0.4 cm over the
+take), at the same height.  The head of the Acclaim families is therefore the
+head bone's end moved forward by :data:`ACCLAIM_HEAD_FORWARD`, "forward" being
+``(shoulder_l - shoulder_r) × (head end - head start)``.  The Bandai Namco head
+is ``Head`` (the skull base) moved :data:`BANDAI_HEAD_UP` along ``Neck -> Head``:
+the middle of its 10 cm head End Site, which 8 of the 13 files set to zero
+length.  Pelvis is the root: 10 to 12 cm above the hip midpoint in the CMU and
+HDM05 skeletons, as the centre of the pelvis markers is (the hip midpoint would
+lie 11 cm from it on HDM05).  The Bandai Namco ``Hips`` sits only 2 cm above
+its hip joints, so, relative to the hips, its pelvis point is some 8 cm lower
+than in the other families; the files carry nothing to correct it by.
+
+Vicon / CMU markers (C3D)
+-------------------------
+Joint centres from skin markers, with the local frames
+
+* pelvis: origin the front waist (ASIS) midpoint, y left from the right to the
+  left waist markers, x forward from the back (PSIS) to the front pair, z up;
+  width ``PW = |LFWT - RFWT|``, depth ``PD`` = front to back midpoint;
+* thorax (after ISB): z up from ``mid(T10, STRN)`` to ``mid(C7, CLAV)``, x forward
+  from ``mid(C7, T10)`` to ``mid(CLAV, STRN)``, y left;
+* forearm: x along the forearm from ``LELB`` to the wrist-bar midpoint
+  ``W = mid(LWRA, LWRB)``, y towards the thumb-side marker, z palmar
+  (``x × y`` on the left, ``y × x`` on the right);
+
+and these rules (right side mirrored):
+
+* **pelvis** = mean of ``LFWT RFWT LBWT RBWT``; **thorax** = ``mid(C7, CLAV)``,
+  the base of the neck; **head** = mean of ``LFHD RFHD LBHD RBHD``;
+* **hip**: Harrington et al. (J Biomech 40, 2007) regression in the pelvis
+  frame: x = -0.24 PD - 9.9 mm, y = 0.33 PW + 7.3 mm, z = -0.30 PW - 10.9 mm;
+* **knee** = ``LKNE`` moved medially (-y of the pelvis) by :data:`KNEE_WIDTH_HALF`,
+  half a knee width plus the marker radius (Plug-in-Gait's rule with a default
+  width; the pelvis axis stands in for the knee axis, good for upright motion);
+* **ankle** = ``LANK`` moved medially the same way by :data:`ANKLE_WIDTH_HALF`;
+* **shoulder** = ``LSHO`` moved down the thorax by :data:`SHOULDER_DOWN` and out
+  by :data:`SHOULDER_OUT`;
+* **elbow** = ``LELB`` moved along forearm z by :data:`ELBOW_IN` (the lateral
+  epicondyle marker to the joint centre, half an elbow width; with the forearm in
+  neutral, palmar is medial at the elbow);
+* **wrist** = ``W`` moved :data:`WRIST_DISTAL` along x and :data:`WRIST_PALMAR`
+  along z: the CMU wrist bar sits on the back of the forearm, just proximal of
+  the joint.
+
+The constants are round values of anatomical size; where a choice was needed
+(shoulder, wrist, head) they were set so that the Vicon skeleton of the HDM05
+pair (its AMC, fitted to these very markers) agrees, see ``tests/core/mocap``.
+A missing marker makes the joints that use it NaN in that frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from core.errors import MocapFileError
+from core.mocap.motion import MotionData
+
+#: The evaluation joints, in the order of DESIGN.md.
+EVAL_JOINTS = ("pelvis", "thorax", "head", "shoulder_l", "elbow_l", "wrist_l", "shoulder_r", "elbow_r",
+               "wrist_r", "hip_l", "knee_l", "ankle_l", "hip_r", "knee_r", "ankle_r")
+
+#: Acclaim (CMU, HDM05) head: head centre in front of the head bone's end, metres.
+ACCLAIM_HEAD_FORWARD = 0.065
+#: Bandai Namco head: head centre above the ``Head`` joint along the neck, metres.
+BANDAI_HEAD_UP = 0.05
+#: Knee centre medial of the knee marker, metres.
+KNEE_WIDTH_HALF = 0.06
+#: Ankle centre medial of the ankle marker, metres.
+ANKLE_WIDTH_HALF = 0.045
+#: Shoulder centre below the acromion marker, metres.
+SHOULDER_DOWN = 0.08
+#: Shoulder centre lateral of the acromion marker, metres.
+SHOULDER_OUT = 0.03
+#: Elbow centre from the lateral epicondyle marker, metres.
+ELBOW_IN = 0.04
+#: Wrist centre distal of the wrist-bar midpoint, metres.
+WRIST_DISTAL = 0.02
+#: Wrist centre palmar of the wrist-bar midpoint, metres.
+WRIST_PALMAR = 0.04
+
+_Points = Callable[[str], np.ndarray]
+
+#: Skeleton families: evaluation joint -> point name (head: computed, see _HEAD).
+_SKELETONS = {
+    "acclaim": {"pelvis": "root", "thorax": "lowerneck", "shoulder_l": "lclavicle", "elbow_l": "lhumerus",
+                "wrist_l": "lwrist", "shoulder_r": "rclavicle", "elbow_r": "rhumerus", "wrist_r": "rwrist",
+                "hip_l": "lhipjoint", "knee_l": "lfemur", "ankle_l": "ltibia", "hip_r": "rhipjoint",
+                "knee_r": "rfemur", "ankle_r": "rtibia"},
+    "cmu_bvh": {"pelvis": "Hips", "thorax": "Neck", "shoulder_l": "LeftShoulder", "elbow_l": "LeftElbow",
+                "wrist_l": "LeftWrist", "shoulder_r": "RightShoulder", "elbow_r": "RightElbow",
+                "wrist_r": "RightWrist", "hip_l": "LeftHip", "knee_l": "LeftKnee", "ankle_l": "LeftAnkle",
+                "hip_r": "RightHip", "knee_r": "RightKnee", "ankle_r": "RightAnkle"},
+    "bandai_bvh": {"pelvis": "Hips", "thorax": "Neck", "shoulder_l": "UpperArm_L", "elbow_l": "LowerArm_L",
+                   "wrist_l": "Hand_L", "shoulder_r": "UpperArm_R", "elbow_r": "LowerArm_R", "wrist_r": "Hand_R",
+                   "hip_l": "UpperLeg_L", "knee_l": "LowerLeg_L", "ankle_l": "Foot_L", "hip_r": "UpperLeg_R",
+                   "knee_r": "LowerLeg_R", "ankle_r": "Foot_R"},
+}
+
+#: Head rule and points per skeleton family: (rule, head start, head end or top of the neck).
+_HEAD = {
+    "acclaim": ("acclaim", "upperneck", "head"),
+    "cmu_bvh": ("acclaim", "Head", "Head_end"),
+    "bandai_bvh": ("neck", "Neck", "Head"),
+}
+
+#: Markers of the Vicon / CMU set that :func:`to_eval_joints` uses.
+MARKERS = ("LFHD", "RFHD", "LBHD", "RBHD", "C7", "T10", "CLAV", "STRN", "LSHO", "LELB", "LWRA", "LWRB",
+           "RSHO", "RELB", "RWRA", "RWRB", "LFWT", "RFWT", "LBWT", "RBWT", "LKNE", "LANK", "RKNE", "RANK")
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _frame(forward: np.ndarray, left: np.ndarray | None = None, up: np.ndarray | None = None) -> np.ndarray:
+    """Orthonormal right-handed axes ``(T, 3, 3)`` (columns x forward, y left, z up).
+
+    From ``forward`` and exactly one of ``left`` (kept exactly) or ``up`` (kept
+    exactly); ``forward`` is made orthogonal to it.
+    """
+    kept = left if left is not None else up
+    k = _unit(kept)
+    x = _unit(forward - np.sum(forward * k, axis=-1, keepdims=True) * k)
+    if left is not None:
+        y, z = k, np.cross(x, k)
+    else:
+        y, z = np.cross(k, x), k
+    return np.stack([x, y, z], axis=-1)
+
+
+def _in_frame(axes: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """World vector ``(T, 3)`` of ``local`` coordinates ``(T, 3)`` or ``(3,)`` in ``axes``."""
+    return np.einsum("tij,tj->ti", axes, np.broadcast_to(local, (axes.shape[0], 3)))
+
+
+def _acclaim_head(p: _Points, start: str, end: str, shoulder_l: str, shoulder_r: str) -> np.ndarray:
+    forward = _unit(np.cross(p(shoulder_l) - p(shoulder_r), p(end) - p(start)))
+    return p(end) + ACCLAIM_HEAD_FORWARD * forward
+
+
+def _skeleton_joints(family: str, p: _Points) -> dict[str, np.ndarray]:
+    table = _SKELETONS[family]
+    joints = {joint: p(name) for joint, name in table.items()}
+    rule, a, b = _HEAD[family]
+    if rule == "acclaim":
+        joints["head"] = _acclaim_head(p, a, b, table["shoulder_l"], table["shoulder_r"])
+    else:
+        joints["head"] = p(b) + BANDAI_HEAD_UP * _unit(p(b) - p(a))
+    return joints
+
+
+def _marker_joints(p: _Points) -> dict[str, np.ndarray]:
+    def mid(a: str, b: str) -> np.ndarray:
+        return 0.5 * (p(a) + p(b))
+
+    front, back = mid("LFWT", "RFWT"), mid("LBWT", "RBWT")
+    pelvis = _frame(front - back, left=mid("LFWT", "LBWT") - mid("RFWT", "RBWT"))
+    width = np.linalg.norm(p("LFWT") - p("RFWT"), axis=-1)
+    depth = np.linalg.norm(front - back, axis=-1)
+    thorax = _frame(mid("CLAV", "STRN") - mid("C7", "T10"), up=mid("C7", "CLAV") - mid("T10", "STRN"))
+    joints = {
+        "pelvis": 0.5 * (front + back),
+        "thorax": mid("C7", "CLAV"),
+        "head": 0.5 * (mid("LFHD", "RFHD") + mid("LBHD", "RBHD")),
+    }
+    for side, sign in (("l", 1.0), ("r", -1.0)):
+        s = side.upper()
+        # Harrington et al. 2007, pelvis frame, metres
+        hip_local = np.stack([-0.24 * depth - 0.0099, sign * (0.33 * width + 0.0073), -0.30 * width - 0.0109], -1)
+        joints[f"hip_{side}"] = front + _in_frame(pelvis, hip_local)
+        medial = -sign * pelvis[..., 1]
+        joints[f"knee_{side}"] = p(f"{s}KNE") + KNEE_WIDTH_HALF * medial
+        joints[f"ankle_{side}"] = p(f"{s}ANK") + ANKLE_WIDTH_HALF * medial
+        joints[f"shoulder_{side}"] = (p(f"{s}SHO") - SHOULDER_DOWN * thorax[..., 2]
+                                      + SHOULDER_OUT * sign * thorax[..., 1])
+        wrist_bar = mid(f"{s}WRA", f"{s}WRB")
+        along = _unit(wrist_bar - p(f"{s}ELB"))
+        palmar = sign * _unit(np.cross(along, p(f"{s}WRA") - p(f"{s}WRB")))
+        joints[f"elbow_{side}"] = p(f"{s}ELB") + ELBOW_IN * palmar
+        joints[f"wrist_{side}"] = wrist_bar + WRIST_DISTAL * along + WRIST_PALMAR * palmar
+    return joints
+
+
+#: Families in the order :func:`detect_family` tries them: name -> (kind, names required).
+FAMILIES = {
+    "eval": ("skeleton", EVAL_JOINTS),
+    **{name: ("skeleton", tuple(table.values()) + _HEAD[name][1:]) for name, table in _SKELETONS.items()},
+    "vicon_markers": ("markers", MARKERS),
+}
+
+
+def detect_family(motion: MotionData) -> str:
+    """Which skeleton or marker set ``motion`` is.
+
+    Returns
+    -------
+    str
+        A key of :data:`FAMILIES`: ``"eval"`` (already the evaluation joints, e.g.
+        a truth ``.npz``), ``"acclaim"`` (ASF/AMC), ``"cmu_bvh"``, ``"bandai_bvh"``
+        or ``"vicon_markers"`` (C3D).
+
+    Raises
+    ------
+    MocapFileError
+        For any other set of names; the message lists what each family needs.
+    """
+    names = set(motion.names)
+    for name, (kind, required) in FAMILIES.items():
+        if kind == motion.kind and names.issuperset(required):
+            return name
+    expected = "; ".join(f"{name} ({kind}): {' '.join(required)}" for name, (kind, required) in FAMILIES.items())
+    raise MocapFileError(f"unknown {motion.kind} ({len(names)} points: {' '.join(motion.names[:40])}"
+                         f"{' ...' if len(names) > 40 else ''}); expected the names of one of: {expected}",
+                         motion.source or None)
+
+
+def to_eval_joints(motion: MotionData) -> MotionData:
+    """The 15 evaluation joints of a motion (module docstring: the rules).
+
+    Parameters
+    ----------
+    motion : MotionData
+        From any reader of :mod:`core.mocap`.
+
+    Returns
+    -------
+    MotionData
+        ``kind="skeleton"``, ``names`` = :data:`EVAL_JOINTS`, ``parents=None``,
+        same frames, fps and source.
+
+    Raises
+    ------
+    MocapFileError
+        When the skeleton or marker set is not one :func:`detect_family` knows.
+    """
+    family = detect_family(motion)
+    index = {name: i for i, name in enumerate(motion.names)}
+
+    def p(name: str) -> np.ndarray:
+        return motion.positions[:, index[name]]
+
+    if family == "eval":
+        joints = {name: p(name) for name in EVAL_JOINTS}
+    elif family == "vicon_markers":
+        joints = _marker_joints(p)
+    else:
+        joints = _skeleton_joints(family, p)
+    positions = np.stack([joints[name] for name in EVAL_JOINTS], axis=1)
+    return MotionData(positions, EVAL_JOINTS, motion.fps, None, motion.source, "skeleton")

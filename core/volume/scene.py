@@ -1,0 +1,354 @@
+"""Scenes: volume sequences with known truth, made from real motion capture.
+
+A *scene folder* holds everything the tracker and the evaluation need::
+
+    scene.json     what it is: source, frames, fps, voxel size, cameras, noise, seed,
+                   software version, statistics
+    volumes.h5     the occupancy grids (core.volume.sequence)
+    truth.npz      the truth joints, DESIGN.md format: joints (T, 15, 3), names, fps
+    rig.yaml       the camera rig (OpenCV YAML)
+
+:func:`scene_from_joints` is the road of thesis 2.2 with a virtual studio:
+the joints of each frame drive the capsule body of :mod:`core.volume.surface`,
+the rig's cameras see its silhouettes (ray cast), the silhouettes are carved
+into the grid. Options make the scene as hard as real data: silhouette noise,
+a dropped camera, a calibration error of the rig used for carving.
+:func:`scene_from_footage` takes real footage the same road from its images.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from core.errors import VolumeFileError
+from core.fileio import atomic_write_text
+from core.volume.cameras import CameraRig, load_rig, ring_rig
+from core.volume.carve import carve
+from core.volume.grid import GridSpec
+from core.volume.render import noisy_silhouettes, render_silhouettes
+from core.volume.npz import import_npz_to_sequence
+from core.volume.sequence import VolumeSequence, VolumeSequenceWriter
+from core.volume.surface import EVAL_JOINTS, capsules_from_joints
+
+SCENE_FILES = {"description": "scene.json", "volumes": "volumes.h5", "truth": "truth.npz", "rig": "rig.yaml"}
+
+
+def software_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("wombat")
+    except Exception:  # not installed (running from a checkout)
+        return "unknown"
+
+
+@dataclass(frozen=True)
+class SceneOptions:
+    """How a scene is synthesised.
+
+    Attributes
+    ----------
+    voxel_size : float
+        Metres (default 2 cm).
+    n_cameras : int
+        Cameras on the ring (default 8).
+    image_size : (int, int)
+        Width, height in pixels.
+    noise : float
+        Silhouette noise level in [0, 1] (:func:`core.volume.render.noisy_silhouettes`).
+    drop_camera : int or None
+        Index of a camera whose images are lost: it is left out of the carving.
+    calibration_error_deg : float
+        Std. dev. of a rotation error (degrees) of each camera of the rig used
+        for carving; the cameras also move by ``calibration_error_deg`` cm.
+    min_views : int or None
+        Cameras that must see a voxel inside their silhouette (default: all used).
+    margin : float
+        Space around the motion's extent, metres.
+    seed : int
+        Seed of the noise and calibration error.
+    """
+
+    voxel_size: float = 0.02
+    n_cameras: int = 8
+    image_size: tuple = (640, 480)
+    noise: float = 0.0
+    drop_camera: int | None = None
+    calibration_error_deg: float = 0.0
+    min_views: int | None = None
+    margin: float = 0.3
+    seed: int = 0
+
+    def __post_init__(self):
+        if not (np.isfinite(self.voxel_size) and 0.002 <= self.voxel_size <= 0.5):
+            raise ValueError(f"voxel size must be from 0.002 to 0.5 m, got {self.voxel_size}")
+        if not 2 <= self.n_cameras <= 64:
+            raise ValueError(f"cameras must be from 2 to 64, got {self.n_cameras}")
+        if not 0.0 <= self.noise <= 1.0:
+            raise ValueError(f"silhouette noise must be in [0, 1], got {self.noise}")
+        if self.drop_camera is not None and not 0 <= self.drop_camera < self.n_cameras:
+            raise ValueError(f"drop_camera must be a camera index from 0 to {self.n_cameras - 1}")
+        if self.calibration_error_deg < 0:
+            raise ValueError("calibration error must be >= 0")
+        used = self.n_cameras - (self.drop_camera is not None)
+        if self.min_views is not None and not 1 <= self.min_views <= used:
+            raise ValueError(f"min_views must be from 1 to {used} (cameras used for carving)")
+
+
+def scene_bounds(joints: np.ndarray, voxel_size: float, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """A world box around all joints of all frames (floor included), snapped to the voxel size."""
+    J = np.asarray(joints, dtype=float).reshape(-1, 3)
+    J = J[np.all(np.isfinite(J), axis=1)]
+    lo = J.min(axis=0) - margin
+    hi = J.max(axis=0) + margin
+    lo[2] = min(J[:, 2].min() - 0.15, 0.0)        # feet reach below the ankles
+    hi[2] = J[:, 2].max() + 0.25                   # the head reaches above its centre
+    lo = np.floor(lo / voxel_size) * voxel_size
+    hi = np.ceil(hi / voxel_size) * voxel_size
+    return lo, hi
+
+
+def _write_json_atomic(path: Path, obj) -> None:
+    atomic_write_text(path, json.dumps(obj, indent=2) + "\n")
+
+
+def _prepare_folder(out: Path) -> Path:
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise VolumeFileError("exists and is not a folder", out)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def scene_from_joints(joints, fps: float, out, options: SceneOptions = SceneOptions(),
+                      description: dict | None = None,
+                      progress: Callable[[int, int], None] | None = None) -> dict:
+    """Synthesise a scene folder from truth joints ``(T, 15, 3)`` (metres, z up).
+
+    Frames are rendered, carved and written one at a time (memory stays flat
+    however long the sequence). Returns the scene description (also written
+    to ``scene.json``).
+    """
+    from core.mocap import save_truth_npz
+
+    joints = np.asarray(joints, dtype=float)
+    if joints.ndim != 3 or joints.shape[1:] != (15, 3) or len(joints) == 0:
+        raise ValueError(f"joints must be (T, 15, 3) with T >= 1, got {joints.shape}")
+    if not np.all(np.isfinite(joints)):
+        raise ValueError("truth joints contain NaN (gaps); fill or cut them before making a scene")
+    out = _prepare_folder(out)
+    o = options
+    rng = np.random.default_rng(o.seed)
+    lo, hi = scene_bounds(joints, o.voxel_size, o.margin)
+    spec = GridSpec.from_bounds(lo, hi, o.voxel_size)
+    rig = ring_rig(spec.bounds()[0], spec.bounds()[1], n_cameras=o.n_cameras, size=o.image_size)
+    used = [c for c in range(rig.n_cameras) if c != o.drop_camera]
+    carve_rig = rig.subset(used)
+    if o.calibration_error_deg > 0:
+        carve_rig = carve_rig.perturbed(rng, o.calibration_error_deg, o.calibration_error_deg * 0.01)
+    T = len(joints)
+    counts = np.empty(T, dtype=np.int64)
+    occ = np.empty(spec.shape, dtype=np.uint8)
+    t0 = time.perf_counter()
+    meta = {
+        "kind": "synthetic scene",
+        "options": {**asdict(o), "image_size": list(o.image_size)},
+        "cameras": {"n": rig.n_cameras, "used_for_carving": used, "file": SCENE_FILES["rig"]},
+        "software": {"wombat": software_version()},
+        **(description or {}),
+    }
+    with VolumeSequenceWriter(out / SCENE_FILES["volumes"], spec, fps, meta) as writer:
+        for k in range(T):
+            sil = render_silhouettes(rig, capsules_from_joints(joints[k]))[used]
+            if o.noise > 0:
+                sil = noisy_silhouettes(sil, rng, o.noise)
+            carve(sil, carve_rig, spec, min_views=o.min_views, out=occ)
+            counts[k] = int(occ.sum())
+            writer.append(occ)
+            if progress is not None:
+                progress(k + 1, T)
+    elapsed = time.perf_counter() - t0
+    save_truth_npz(out / SCENE_FILES["truth"], joints, list(EVAL_JOINTS), fps)
+    rig.save(out / SCENE_FILES["rig"])
+    body_voxels = _body_voxels(joints, spec, every=max(1, T // 10))
+    desc = {
+        **meta,
+        "frames": T,
+        "fps": float(fps),
+        "grid": {"shape": list(spec.shape), "origin": list(map(float, spec.origin)),
+                 "voxel_size": float(spec.voxel_size)},
+        "files": SCENE_FILES,
+        "stats": {
+            "occupied_voxels_mean": float(counts.mean()),
+            "occupied_voxels_min": int(counts.min()),
+            "occupied_voxels_max": int(counts.max()),
+            "body_voxels_mean": float(body_voxels),
+            "hull_inflation": float(counts.mean() / body_voxels) if body_voxels else None,
+            "seconds": round(elapsed, 2),
+            "frames_per_s": round(T / elapsed, 2) if elapsed > 0 else None,
+        },
+    }
+    _write_json_atomic(out / SCENE_FILES["description"], desc)
+    return desc
+
+
+def _body_voxels(joints: np.ndarray, spec: GridSpec, every: int) -> float:
+    """Mean number of voxel centres inside the capsule body (sampled every ``every`` frames)."""
+    n = []
+    v = spec.voxel_size
+    for k in range(0, len(joints), every):
+        caps = capsules_from_joints(joints[k])
+        lo = np.minimum(caps.a, caps.b).min(axis=0) - caps.radius.max()
+        hi = np.maximum(caps.a, caps.b).max(axis=0) + caps.radius.max()
+        i0 = np.maximum(np.floor((lo - spec.origin) / v).astype(int), 0)
+        i1 = np.minimum(np.ceil((hi - spec.origin) / v).astype(int) + 1, spec.shape)
+        axes = [spec.origin[d] + v * np.arange(i0[d], i1[d]) for d in range(3)]
+        pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        n.append(int(caps.contains(pts).sum()))
+    return float(np.mean(n)) if n else 0.0
+
+
+def scene_from_mocap(path, out, fps: float = 30.0, start: int = 0, frames: int | None = None,
+                     options: SceneOptions = SceneOptions(), progress=None) -> dict:
+    """Make a scene folder from a motion-capture file (BVH, ASF/AMC, C3D or truth .npz).
+
+    ``start`` and ``frames`` count frames at the scene's ``fps`` (after resampling).
+    """
+    from core.mocap import load_eval_joints
+
+    joints, _names, fps = load_eval_joints(path, fps=fps)
+    if not 0 <= start < len(joints):
+        raise ValueError(f"start frame {start} is outside the {len(joints)} frames at {fps:g} fps")
+    if frames is not None and frames < 1:
+        raise ValueError(f"frames must be >= 1, got {frames}")
+    joints = joints[start: None if frames is None else start + frames]
+    description = {"source": {"file": str(Path(path).resolve()), "start": int(start),
+                              "frames": int(len(joints)), "fps": float(fps)},
+                   "command": " ".join(sys.argv)}
+    return scene_from_joints(joints, fps, out, options, description, progress)
+
+
+def load_scene(folder) -> dict:
+    """Read a scene's description, checking that its files are there."""
+    folder = Path(folder)
+    desc_path = folder / SCENE_FILES["description"]
+    if not desc_path.is_file():
+        raise VolumeFileError(f"not a scene folder: {SCENE_FILES['description']} is missing", folder)
+    try:
+        desc = json.loads(desc_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise VolumeFileError(f"unreadable scene description ({exc})", desc_path) from None
+    if not isinstance(desc, dict):
+        raise VolumeFileError("the scene description is not a JSON object", desc_path)
+    missing = [SCENE_FILES[k] for k in ("volumes",) if not (folder / SCENE_FILES[k]).is_file()]
+    if missing:
+        raise VolumeFileError(f"scene files missing: {', '.join(missing)}", folder)
+    return desc
+
+
+def scene_from_footage(rig_path, camera_paths: Sequence, out, bounds, voxel_size: float = 0.02,
+                       fps: float = 30.0, background_paths: Sequence | None = None,
+                       method: str = "median", threshold: float = 30.0, min_views: int | None = None,
+                       background_samples: int = 50, progress=None) -> dict:
+    """Carve real footage into a scene folder (no truth).
+
+    Parameters
+    ----------
+    rig_path : path
+        The calibrated rig (``.yaml`` or ``.npz``); cameras in the same order as ``camera_paths``.
+    camera_paths : sequence of paths
+        Per camera, a folder of images or a video file; all with the same number of frames.
+    out : path
+        The scene folder to write.
+    bounds : (lo, hi)
+        The capture volume, world metres.
+    background_paths : sequence of paths, optional
+        Per camera, footage of the empty scene (clean plates). Without them the
+        background is the median over ``background_samples`` frames spread
+        through the recording, which fails where the person stands still.
+    method, threshold : see :class:`core.volume.footage.BackgroundModel`.
+    """
+    from core.volume.footage import BackgroundModel, CameraSource
+
+    rig: CameraRig = load_rig(rig_path)
+    sources = [CameraSource(p) for p in camera_paths]
+    if len(sources) != rig.n_cameras:
+        raise VolumeFileError(f"{len(sources)} cameras of footage for a rig of {rig.n_cameras}", rig_path)
+    T = min(len(s) for s in sources)
+    if T == 0:
+        raise VolumeFileError("the footage has no frames", camera_paths[0])
+    if background_paths:
+        plates = [np.array(list(CameraSource(p).frames())) for p in background_paths]
+    else:
+        pick = np.unique(np.linspace(0, T - 1, min(background_samples, T)).astype(int))
+        plates = [np.array(list(s.frames(pick))) for s in sources]
+    model = BackgroundModel(method, threshold).fit(plates)
+    for c, p in enumerate(plates):
+        if p.shape[1:3] != (rig.height, rig.width):
+            raise VolumeFileError(f"images are {p.shape[2]}x{p.shape[1]}, the rig says "
+                                  f"{rig.width}x{rig.height}", camera_paths[c])
+    out = _prepare_folder(out)
+    spec = GridSpec.from_bounds(np.asarray(bounds[0], float), np.asarray(bounds[1], float), voxel_size)
+    meta = {"kind": "footage", "cameras": {"n": rig.n_cameras, "file": SCENE_FILES["rig"]},
+            "source": {"cameras": [str(Path(p).resolve()) for p in camera_paths],
+                       "background": [str(Path(p).resolve()) for p in background_paths or []],
+                       "method": method, "threshold": threshold},
+            "software": {"wombat": software_version()}, "command": " ".join(sys.argv)}
+    counts = []
+    occ = np.empty(spec.shape, dtype=np.uint8)
+    streams = [s.frames() for s in sources]
+    with VolumeSequenceWriter(out / SCENE_FILES["volumes"], spec, fps, meta) as writer:
+        for k in range(T):
+            images = np.stack([next(s) for s in streams])
+            carve(model.silhouettes(images), rig, spec, min_views=min_views, out=occ)
+            counts.append(int(occ.sum()))
+            writer.append(occ)
+            if progress is not None:
+                progress(k + 1, T)
+    rig.save(out / SCENE_FILES["rig"])
+    desc = {**meta, "frames": T, "fps": float(fps), "files": {k: v for k, v in SCENE_FILES.items() if k != "truth"},
+            "grid": {"shape": list(spec.shape), "origin": list(map(float, spec.origin)),
+                     "voxel_size": float(spec.voxel_size)},
+            "stats": {"occupied_voxels_mean": float(np.mean(counts))}}
+    _write_json_atomic(out / SCENE_FILES["description"], desc)
+    return desc
+
+
+def scene_from_npz(npz_path, out, truth_path=None) -> dict:
+    """A scene folder from plain interchange files: volumes ``.npz`` and optional truth ``.npz``."""
+    from core.mocap import load_truth_npz, save_truth_npz
+
+    truth = load_truth_npz(truth_path) if truth_path is not None else None
+    out = _prepare_folder(out)
+    meta = {"kind": "imported", "source": {"volumes": str(Path(npz_path).resolve()),
+                                            "truth": None if truth_path is None else str(Path(truth_path).resolve())},
+            "software": {"wombat": software_version()}, "command": " ".join(sys.argv)}
+    n = import_npz_to_sequence(npz_path, out / SCENE_FILES["volumes"], meta)
+    with VolumeSequence(out / SCENE_FILES["volumes"]) as seq:
+        spec, fps = seq.spec, seq.fps
+    files = {"description": SCENE_FILES["description"], "volumes": SCENE_FILES["volumes"]}
+    if truth is not None:
+        if truth.n_frames != n:
+            raise VolumeFileError(f"the truth has {truth.n_frames} frames, the volumes {n}", truth_path)
+        save_truth_npz(out / SCENE_FILES["truth"], truth.positions, list(truth.names), truth.fps)
+        files["truth"] = SCENE_FILES["truth"]
+    desc = {**meta, "frames": n, "fps": float(fps), "files": files,
+            "grid": {"shape": list(spec.shape), "origin": list(spec.origin), "voxel_size": spec.voxel_size}}
+    _write_json_atomic(out / SCENE_FILES["description"], desc)
+    return desc
+
+
+def open_volumes(path) -> VolumeSequence:
+    """The volume sequence of a scene folder, or of a ``.h5`` sequence file."""
+    path = Path(path)
+    if path.is_dir():
+        load_scene(path)
+        path = path / SCENE_FILES["volumes"]
+    return VolumeSequence(path)
