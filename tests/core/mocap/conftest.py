@@ -1,30 +1,13 @@
-"""Fixtures of the mocap tests: the shared real data, found through ``WOMBAT_DATA``."""
+"""Fixtures of the mocap tests (the shared data fixture ``mocap`` is in tests/conftest.py)."""
 
 from __future__ import annotations
 
 import io
-import os
 import warnings
-from pathlib import Path
 
 import c3d
 import numpy as np
 import pytest
-
-#: ``$WOMBAT_DATA/mocap``, by default ``<repo>/../shared/data/mocap``.
-MOCAP = Path(os.environ.get("WOMBAT_DATA") or Path(__file__).resolve().parents[3] / ".." / "shared" / "data") / "mocap"
-
-
-@pytest.fixture(scope="session")
-def mocap() -> Path:
-    """The folder of the shared motion capture; skips when absent, fails under ``CI``."""
-    if not MOCAP.is_dir():
-        message = f"shared mocap data not found at {MOCAP} (set WOMBAT_DATA to the folder holding mocap/)"
-        if os.environ.get("CI"):
-            pytest.fail(message + "; CI must have it")
-        pytest.skip(message)
-    return MOCAP
-
 
 def _c3d_bytes(frames: list[np.ndarray], labels: list[str], units: str = "mm", rate: float = 100.0) -> bytes:
     """A C3D file of float points; ``frames`` are ``(N, 4)`` arrays of x, y, z, residual."""
