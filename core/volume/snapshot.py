@@ -51,6 +51,26 @@ def _panel(occ, axis_h, axis_depth, origin, v, scale, joints, colours, flip_dept
     return img
 
 
+def _crop(occ, origin, v, groups, margin: int = 8):
+    """Crop x and y to the occupied voxels and joints, plus ``margin`` voxels (z is kept whole)."""
+    keep = [np.flatnonzero(occ.any(axis=tuple(a for a in range(3) if a != k))) for k in range(2)]
+    lo, hi = [], []
+    for k in range(2):
+        cand = list(keep[k][[0, -1]]) if len(keep[k]) else []
+        for pts, _ in groups:
+            f = pts[np.all(np.isfinite(pts), axis=1)]
+            if len(f):
+                cand += list(np.round((f[:, k] - origin[k]) / v).astype(int)[[f[:, k].argmin(), f[:, k].argmax()]])
+        if not cand:
+            lo.append(0)
+            hi.append(occ.shape[k] - 1)
+            continue
+        lo.append(max(0, min(cand) - margin))
+        hi.append(min(occ.shape[k] - 1, max(cand) + margin))
+    occ = occ[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1]
+    return occ, origin + v * np.array([lo[0], lo[1], 0])
+
+
 def snapshot(occupancy, origin, voxel_size, joints=None, estimate=None, scale: int = 3,
              title: str = "") -> np.ndarray:
     """BGR image ``(H, W, 3)`` of one frame: front and side views, truth in red, estimate in blue."""
@@ -62,6 +82,7 @@ def snapshot(occupancy, origin, voxel_size, joints=None, estimate=None, scale: i
         groups.append((np.asarray(joints, dtype=float), (40, 40, 220)))
     if estimate is not None:
         groups.append((np.asarray(estimate, dtype=float), (200, 110, 20)))
+    occupancy, origin = _crop(np.asarray(occupancy), origin, voxel_size, groups)
     front = _panel(occupancy, 0, 1, origin, voxel_size, scale, groups, None, False)
     side = _panel(occupancy, 1, 0, origin, voxel_size, scale, groups, None, True)
     gap = np.full((front.shape[0], 8, 3), 255, np.uint8)
