@@ -27,7 +27,7 @@ def _best_rate(fn, items: int, repeats: int, min_time: float = 0.2) -> float:
     return best
 
 
-def run_bench(n_poses: int = 10_000, repeats: int = 5, seed: int = 0) -> dict:
+def run_bench(n_poses: int = 10_000, repeats: int = 5, seed: int = 0, scene=None) -> dict:
     """Benchmark batched forward kinematics of the default model (and its numpy twin)."""
     from core.model.default import default_body
     from core.model.kinematics import forward_kinematics_batch, forward_kinematics_numpy
@@ -44,6 +44,7 @@ def run_bench(n_poses: int = 10_000, repeats: int = 5, seed: int = 0) -> dict:
     from numba import get_num_threads
 
     carve = bench_carve(repeats=repeats)
+    tracking = bench_tracking(repeats=repeats, scene=scene)
     return {
         "fk_poses_per_s": round(fk),
         "fk_numpy_poses_per_s": round(fk_np),
@@ -52,6 +53,7 @@ def run_bench(n_poses: int = 10_000, repeats: int = 5, seed: int = 0) -> dict:
         "segments": body.n_segments,
         "dofs": body.n_dofs,
         **carve,
+        **tracking,
         "threads": get_num_threads(),
         "cpus": os.cpu_count(),
         "machine": platform.machine(),
@@ -84,3 +86,74 @@ def bench_carve(repeats: int = 5) -> dict:
     render = _best_rate(lambda: render_silhouettes(rig, caps), 1, repeats)
     return {"carve_frames_per_s": round(rate, 1), "carve_grid": list(spec.shape),
             "carve_occupied_voxels": int(out.sum()), "render_frames_per_s": round(render, 1)}
+
+
+def _walk_scene(frames: int):
+    """Frames of a scene made from the project's own walk (no shared data needed)."""
+    from core.model.default import default_body
+    from core.model.kinematics import forward_kinematics_batch
+    from core.model.motion import synthetic_walk
+    from core.volume.cameras import ring_rig
+    from core.volume.carve import carve
+    from core.volume.grid import GridSpec, VoxelGrid
+    from core.volume.render import render_silhouettes
+    from core.volume.scene import scene_bounds
+    from core.volume.surface import capsules_from_joints
+
+    body = default_body()
+    Q = synthetic_walk(body, frames)
+    _, J = forward_kinematics_batch(body, Q)
+    spec = GridSpec.from_bounds(*scene_bounds(J, 0.02, 0.3), 0.02)
+    rig = ring_rig(*spec.bounds())
+    grids = [VoxelGrid(carve(render_silhouettes(rig, capsules_from_joints(j)), rig, spec).astype(bool),
+                       spec.origin, spec.voxel_size) for j in J]
+    return body, Q, grids
+
+
+def bench_tracking(repeats: int = 3, frames: int = 20, scene=None) -> dict:
+    """Particle evaluations per second (FK + weighting, all cores) and frames per second of
+    whole tracking runs with the thesis's setting (100 particles x 20 layers, global search).
+
+    ``scene`` may name a scene folder (e.g. one made from real mocap); by default a scene
+    from the project's own walk is built on the fly.
+    """
+    from core.measure.weight import Observation, Scorer
+    from core.tracking.params import FilterParams
+    from core.tracking.tracker import Tracker
+
+    if scene is None:
+        body, Q, grids = _walk_scene(frames)
+        init = Q[0]
+        source = "synthetic walk"
+    else:
+        from core.mocap import load_truth_npz
+        from core.model.adapt import fit_to_joints
+        from core.model.default import default_body
+        from core.volume.scene import open_volumes
+
+        with open_volumes(scene) as seq:
+            grids = [seq.frame(k) for k in range(min(frames, len(seq)))]
+        fit = fit_to_joints(default_body(), load_truth_npz(f"{scene}/truth.npz").positions[0])
+        body, init, source = fit.body, fit.state, str(scene)
+
+    class Frames:
+        def frame(self, k):
+            return grids[k]
+
+        def __len__(self):
+            return len(grids)
+
+    scorer = Scorer(body, 0.02)
+    obs = Observation.from_grid(grids[0])
+    rng = np.random.default_rng(0)
+    states = body.clip(init + rng.normal(0.0, 0.05, (100, body.n_dofs)))
+    scorer.weigh(obs, states)
+    evals = _best_rate(lambda: scorer.weigh(obs, states), len(states), repeats)
+    best_fps = 0.0
+    for _ in range(max(1, repeats // 2)):
+        tracker = Tracker(body, 0.02, FilterParams(), fps=30.0)
+        t0 = time.perf_counter()
+        tracker.run(Frames(), init)
+        best_fps = max(best_fps, len(grids) / (time.perf_counter() - t0))
+    return {"evals_per_s": round(evals), "track_fps": round(best_fps, 2), "track_frames": len(grids),
+            "track_scene": source}

@@ -9,6 +9,11 @@
     wombat scene from-mocap FILE --out DIR [--fps 30] [--start S] [--frames N] [--voxel 0.02] ...
     wombat scene from-video --rig RIG --camera DIR ... --bounds ... --out DIR
     wombat scene export-npz DIR OUT.npz | import-npz IN.npz [--truth T.npz] --out DIR | info DIR
+    wombat track PROJECT [--frames a:b] [--particles N] [--layers M] [--survival A] [--seed S] ...
+    wombat track --volumes V [--truth T] --init truth --adapt truth --out R
+    wombat eval R [--truth T] [--json]
+    wombat export R --format mat|csv|json|npz --out FILE
+    wombat project new FILE --volumes V [--model M] [--truth T]
     wombat bench [--json]
 """
 
@@ -71,7 +76,7 @@ def _cmd_model_default(args) -> int:
 def _cmd_bench(args) -> int:
     from core.bench import run_bench
 
-    result = run_bench()
+    result = run_bench(scene=args.scene)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -142,12 +147,14 @@ def build_parser() -> argparse.ArgumentParser:
     default.add_argument("--out", help="file to write (default: standard output)")
     default.set_defaults(func=_cmd_model_default)
 
-    from core import cli_scene
+    from core import cli_scene, cli_track
 
     cli_scene.add_parser(sub)
+    cli_track.add_parsers(sub)
 
     bench = sub.add_parser("bench", help="measure the core kernels")
     bench.add_argument("--json", action="store_true", help="print a JSON object")
+    bench.add_argument("--scene", help="scene folder to time tracking on (default: the project's own walk)")
     bench.set_defaults(func=_cmd_bench)
     return parser
 

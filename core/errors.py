@@ -52,5 +52,13 @@ class RigFileError(_FileError):
     """A camera rig file (OpenCV YAML, .npz) that cannot be read."""
 
 
+class ProjectFileError(_FileError):
+    """A project file that cannot be read or whose references are broken."""
+
+
+class ResultFileError(_FileError):
+    """A tracking result file that cannot be read."""
+
+
 class StateError(WombatError, ValueError):
     """A state vector of the wrong size or with values the body cannot take."""

@@ -141,8 +141,27 @@ class AdaptResult:
     errors: np.ndarray
 
 
+#: evaluation points whose definition differs between mocap conventions (where exactly the
+#: "pelvis", "thorax" and "head" points sit): fit_to_joints may move them within their segment
+CONVENTION_POINTS = ("pelvis", "thorax", "head")
+
+
+def with_point_positions(body: Body, positions) -> Body:
+    """The body with its evaluation points moved to ``positions (J, 3)`` (segment frames)."""
+    P = np.asarray(positions, dtype=float)
+    segs, j = [], 0
+    for s in body.segments:
+        pts = []
+        for p in s.points:
+            pts.append(EvalPoint(p.name, tuple(P[j])))
+            j += 1
+        segs.append(replace(s, points=tuple(pts)))
+    return Body(segs, name=body.name)
+
+
 def fit_to_joints(body: Body, joints, symmetric: bool = True, prior: float = 0.01,
-                  max_factor: float = 1.6, seed: int = 0, height: float | None = None) -> AdaptResult:
+                  max_factor: float = 1.6, seed: int = 0, height: float | None = None,
+                  free_points=CONVENTION_POINTS, point_prior: float = 0.05) -> AdaptResult:
     """Fit segment lengths and the pose to the joint positions of one frame.
 
     Parameters
@@ -162,6 +181,11 @@ def fit_to_joints(body: Body, joints, symmetric: bool = True, prior: float = 0.0
     height : float, optional
         The subject's standing height: the body is first scaled to it
         uniformly (which also sizes what joints cannot: head, feet, radii).
+    free_points : tuple of str
+        Evaluation points that may also move within their segment (a 3-D
+        offset, weighed by ``point_prior`` per metre): points whose place is a
+        convention of the mocap rather than a joint centre — e.g. CMU's root
+        sits 10 cm above the hips, the model's pelvis point between them.
     """
     if height is not None:
         body = scale_to_height(body, height)
@@ -173,42 +197,55 @@ def fit_to_joints(body: Body, joints, symmetric: bool = True, prior: float = 0.0
     w = valid.astype(float)
     groups = _mirror_groups(body, symmetric)
     G, D = groups.max() + 1, body.n_dofs
+    free = [body.point(n) for n in free_points if n in body.point_names]
+    F = 3 * len(free)
     nonroot = body.parents >= 0
 
-    def arrays(logk):
+    def arrays(logk, offsets=None):
         k = np.exp(logk)[groups]
         at = body.anchor_t.copy()
         at[nonroot] *= k[body.parents[nonroot]][:, None]
-        return at, body.point_local * k[body.point_segment][:, None]
+        pl = body.point_local * k[body.point_segment][:, None]
+        if offsets is not None and free:
+            pl[free] += offsets.reshape(-1, 3)
+        return at, pl
 
     h = 1e-6
 
     def fun(x):
-        q, logk = x[:D], x[D:]
-        at, pl = arrays(logk)
+        q, logk, off = x[:D], x[D:D + G], x[D + G:]
+        at, pl = arrays(logk, off)
         Q = np.repeat(q[None], D + 1, axis=0)
         Q[np.arange(1, D + 1), np.arange(D)] += h
         _, P = forward_kinematics_batch(body, Q, anchor_t=at, point_local=pl)
         R = ((P - tgt[None]) * w[None, :, None]).reshape(D + 1, -1)
         cols = [(R[1:] - R[0]) / h]
-        for g in range(G):
-            lk = logk.copy()
-            lk[g] += h
-            at_g, pl_g = arrays(lk)
+        for g in range(G + F):
+            lk, of = logk.copy(), off.copy()
+            if g < G:
+                lk[g] += h
+            else:
+                of[g - G] += h
+            at_g, pl_g = arrays(lk, of)
             _, Pg = forward_kinematics_batch(body, q[None], anchor_t=at_g, point_local=pl_g)
             cols.append((((Pg[0] - tgt) * w[:, None]).ravel() - R[0])[None] / h)
-        Jp = np.concatenate(cols, axis=0).T                               # (3J, D + G)
-        Jprior = np.hstack([np.zeros((G, D)), prior * np.eye(G)])
-        return np.concatenate([R[0], prior * logk]), np.vstack([Jp, Jprior])
+        Jp = np.concatenate(cols, axis=0).T                               # (3J, D + G + F)
+        Jprior = np.hstack([np.zeros((G + F, D)),
+                            np.diag(np.r_[np.full(G, prior), np.full(F, point_prior)])])
+        r_prior = np.r_[prior * logk, point_prior * off]
+        return np.concatenate([R[0], r_prior]), np.vstack([Jp, Jprior])
 
     q0 = solve_ik(body, joints, seed=seed).state
     lo_q, hi_q = _bounds(body)
     lim = np.log(max_factor)
-    lo = np.concatenate([lo_q, np.full(G, -lim)])
-    hi = np.concatenate([hi_q, np.full(G, lim)])
-    x = least_squares_bounded(fun, np.concatenate([q0, np.zeros(G)]), lo, hi, max_iter=200)
-    factors = np.exp(x[D:])[groups]
+    lo = np.concatenate([lo_q, np.full(G, -lim), np.full(F, -0.3)])
+    hi = np.concatenate([hi_q, np.full(G, lim), np.full(F, 0.3)])
+    x = least_squares_bounded(fun, np.concatenate([q0, np.zeros(G + F)]), lo, hi, max_iter=200)
+    factors = np.exp(x[D:D + G])[groups]
     adapted = scale_segments(body, factors)
+    if free:
+        _, pl = arrays(x[D:D + G], x[D + G:])
+        adapted = with_point_positions(adapted, pl)
     # polish the pose on the adapted body (the factors are fixed now)
     state = solve_ik(adapted, joints, x0=body.clip(x[:D]), seed=seed).state
     _, P = forward_kinematics(adapted, state)

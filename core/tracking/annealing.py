@@ -33,29 +33,42 @@ def survival(logw, beta: float) -> float:
     return float(1.0 / np.sum(p * p) / len(p))
 
 
-def choose_beta(logw, alpha: float, beta_max: float = 1e6, tol: float = 1e-6) -> float:
-    """The exponent ``β >= 0`` whose survival rate is ``alpha`` (bisection on log β).
+def _survival_many(logw: np.ndarray, betas: np.ndarray) -> np.ndarray:
+    """Survival rates for many exponents at once: ``(K,)`` for ``betas (K,)``."""
+    a = betas[:, None] * (logw - logw.max())[None, :]
+    p = np.exp(a)
+    s1 = p.sum(axis=1)
+    s2 = (p * p).sum(axis=1)
+    return s1 * s1 / s2 / logw.shape[0]
 
-    The survival rate falls monotonically from 1 at ``β = 0``; when even
-    ``beta_max`` keeps more than ``alpha`` alive (all weights nearly equal),
-    ``beta_max`` is returned.
+
+def choose_beta(logw, alpha: float, beta_max: float = 1e6) -> float:
+    """The exponent ``β >= 0`` whose survival rate is ``alpha``.
+
+    The survival rate falls monotonically from 1 at ``β = 0``. It is searched
+    on log β: a coarse grid of 64 values over [1e-3, beta_max] brackets the
+    answer, a fine grid of 64 values inside the bracket pins it to 0.5 %
+    (two vectorised steps instead of a long bisection: the search runs once
+    per layer and must stay cheap). When even ``beta_max`` keeps more than
+    ``alpha`` alive (all weights nearly equal), ``beta_max`` is returned.
     """
     if not 0.0 < alpha < 1.0:
         raise ValueError(f"survival rate alpha must be in (0, 1), got {alpha}")
     logw = np.asarray(logw, dtype=float)
     if len(logw) < 2 or np.ptp(logw) == 0.0:
         return float(beta_max)
-    if survival(logw, beta_max) >= alpha:
-        return float(beta_max)
-    lo, hi = -12.0, np.log(beta_max)       # search in log β
-    if survival(logw, np.exp(lo)) <= alpha:
-        return float(np.exp(lo))
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if survival(logw, np.exp(mid)) > alpha:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo < tol:
-            break
-    return float(np.exp(0.5 * (lo + hi)))
+    lo, hi = np.log(1e-3), np.log(beta_max)
+    for _ in range(2):
+        grid = np.linspace(lo, hi, 64)
+        s = _survival_many(logw, np.exp(grid))
+        above = np.flatnonzero(s > alpha)   # survival still above alpha: beta too small
+        if len(above) == 0:
+            return float(np.exp(grid[0]))
+        i = above[-1]
+        if i == len(grid) - 1:
+            return float(np.exp(grid[-1]))
+        lo, hi = grid[i], grid[i + 1]
+    # linear interpolation of the survival rate inside the last bracket
+    s_lo, s_hi = _survival_many(logw, np.exp(np.array([lo, hi])))
+    f = 0.0 if s_lo == s_hi else (s_lo - alpha) / (s_lo - s_hi)
+    return float(np.exp(lo + f * (hi - lo)))

@@ -16,7 +16,12 @@ V = 0.02
 def _observe(body, state, voxel=V, margin=0.3):
     """The grid the body fills in ``state`` (its own rasterised points)."""
     T, _ = forward_kinematics_batch(body, state[None])
-    world = rasterise_body(body, voxel).posed(T[0])
+    raster = rasterise_body(body, voxel)
+    # the kernel works on float32 points; a self-made observation must round the same way, or
+    # points exactly on a voxel boundary (a lattice posed onto a lattice) land on the other side
+    pts = raster.points.astype(np.float32).astype(np.float64)
+    Ts = T[0][raster.segment]
+    world = np.einsum("pij,pj->pi", Ts[:, :3, :3], pts) + Ts[:, :3, 3]
     lo = np.floor(world.min(0) / voxel) * voxel - margin
     shape = tuple(np.ceil((world.max(0) + margin - lo) / voxel).astype(int) + 1)
     occ = np.zeros(shape, np.uint8)

@@ -1,0 +1,160 @@
+"""``wombat track``, ``wombat eval``, ``wombat export``, ``wombat project new``."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from core.progress import ProgressBar
+
+
+def _frame_range(text: str | None):
+    if not text:
+        return 0, None
+    try:
+        a, _, b = text.partition(":")
+        return int(a or 0), (int(b) if b else None)
+    except ValueError:
+        raise ValueError(f"--frames must look like a:b (e.g. 0:30), got {text!r}") from None
+
+
+def _params(base, args):
+    from dataclasses import replace
+
+    from core.tracking.params import PartitionParams
+
+    a = {k: v for k, v in {
+        "particles": args.particles, "layers": args.layers, "survival": args.survival, "seed": args.seed,
+        "diffusion": args.diffusion, "resampling": args.resampling, "elites": args.elites,
+        "estimate": args.estimate}.items() if v is not None}
+    p = base.with_annealing(**a) if a else base
+    if args.scheme is not None:
+        p = replace(p, partitioning=PartitionParams(scheme=args.scheme))
+    return p
+
+
+def cmd_track(args) -> int:
+    from core.tracking.params import FilterParams
+    from core.tracking.run import track
+
+    start, stop = _frame_range(args.frames)
+    bar = ProgressBar(0, "tracking")
+    if args.project:
+        from core.project import load_project
+
+        proj = load_project(args.project)
+        problems = proj.check()
+        if problems:
+            raise ValueError(f"{args.project}: " + "; ".join(problems))
+        params = _params(proj.parameters, args)
+        name, out = proj.new_run_path(args.name)
+        if args.resume and proj.runs:
+            name, out = proj.runs[-1]["name"], proj.resolve(proj.runs[-1]["file"])
+        result = track(proj.resolve(proj.volumes), out, params, body=proj.body(), truth=proj.resolve(proj.truth),
+                       init=args.init, adapt=args.adapt, gold=proj.gold_states(), start=start, stop=stop,
+                       resume=args.resume, progress=bar)
+        proj.add_run(name, out, params)
+    else:
+        if not args.volumes or not args.out:
+            raise ValueError("give a PROJECT, or --volumes and --out")
+        params = _params(FilterParams(), args)
+        out = Path(args.out)
+        result = track(args.volumes, out, params, truth=args.truth, init=args.init, adapt=args.adapt,
+                       start=start, stop=stop, resume=args.resume, progress=bar)
+    bar.close()
+    fps = len(result) / max(result.seconds.sum(), 1e-9)
+    print(f"tracked {len(result)} frames ({fps:.1f} frames/s, {int(result.evaluations.sum())} evaluations) -> {out}")
+    truth = result.meta.get("truth")
+    if truth:
+        from core.evaluate.joints import error_table
+        from core.mocap import load_truth_npz
+
+        t = load_truth_npz(truth)
+        tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames)
+        print(f"mean joint error {tab['mean_cm']:.2f} cm, p95 {tab['p95_cm']:.2f} cm, max {tab['max_cm']:.1f} cm, "
+              f"{len(tab['lost_frames'])} frames with a lost joint")
+    return 0
+
+
+def cmd_eval(args) -> int:
+    from core.evaluate.joints import error_table, format_table
+    from core.mocap import load_truth_npz
+    from core.tracking.result import TrackResult
+
+    result = TrackResult.load(args.result)
+    truth_path = args.truth or result.meta.get("truth")
+    if not truth_path:
+        raise ValueError("the result names no truth; give --truth T.npz")
+    t = load_truth_npz(truth_path)
+    if int(result.frames.max(initial=-1)) >= t.n_frames:
+        raise ValueError(f"{truth_path}: the truth has {t.n_frames} frames, the result reaches frame "
+                         f"{int(result.frames.max())}")
+    tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames)
+    if args.json:
+        print(json.dumps(tab, indent=2))
+    else:
+        print(format_table(tab, result.point_names))
+    return 0
+
+
+def cmd_export(args) -> int:
+    from core.tracking.result import TrackResult
+
+    TrackResult.load(args.result).export(args.out, args.format)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_project_new(args) -> int:
+    from core.project import new_project
+
+    proj = new_project(args.file, args.volumes, model=args.model, truth=args.truth)
+    print(f"wrote project {proj.path}: volumes {proj.volumes}" + (f", truth {proj.truth}" if proj.truth else ""))
+    return 0
+
+
+def add_parsers(sub) -> None:
+    t = sub.add_parser("track", help="track a project or a volume sequence with the annealed particle filter")
+    t.add_argument("project", nargs="?", help="project file (or use --volumes/--out)")
+    t.add_argument("--volumes", help="scene folder, .h5 sequence or plain .npz (project-less)")
+    t.add_argument("--truth", help="truth joints .npz (default: the scene's)")
+    t.add_argument("--out", help="result file .npz (project-less)")
+    t.add_argument("--frames", help="frame range a:b (default: all)")
+    t.add_argument("--init", choices=("truth", "gold", "rest"), default="truth")
+    t.add_argument("--adapt", choices=("truth", "none"), default="truth")
+    t.add_argument("--particles", type=int)
+    t.add_argument("--layers", type=int)
+    t.add_argument("--survival", type=float, help="survival rate alpha in (0, 1)")
+    t.add_argument("--seed", type=int)
+    t.add_argument("--diffusion", choices=("constant", "variance", "covariance"))
+    t.add_argument("--resampling", choices=("multinomial", "systematic", "residual"))
+    t.add_argument("--elites", type=int)
+    t.add_argument("--estimate", choices=("mean", "best"))
+    t.add_argument("--scheme", choices=("global", "thesis"), help="search-space partitioning")
+    t.add_argument("--name", help="run name (projects)")
+    t.add_argument("--resume", action="store_true", help="continue an interrupted run")
+    t.set_defaults(func=cmd_track)
+
+    e = sub.add_parser("eval", help="joint errors of a tracking result against truth")
+    e.add_argument("result")
+    e.add_argument("--truth", help="truth joints .npz (default: the one the run used)")
+    e.add_argument("--json", action="store_true")
+    e.set_defaults(func=cmd_eval)
+
+    x = sub.add_parser("export", help="export a tracking result")
+    x.add_argument("result")
+    x.add_argument("--format", choices=("mat", "csv", "json", "npz"), required=True)
+    x.add_argument("--out", required=True)
+    x.set_defaults(func=cmd_export)
+
+    pr = sub.add_parser("project", help="projects")
+    psub = pr.add_subparsers(dest="project_command", required=True)
+    n = psub.add_parser("new", help="create a project file")
+    n.add_argument("file")
+    n.add_argument("--volumes", required=True)
+    n.add_argument("--model")
+    n.add_argument("--truth")
+    n.set_defaults(func=cmd_project_new)
+
+

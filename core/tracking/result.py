@@ -1,0 +1,171 @@
+"""Tracking results: per frame the state, the evaluation points, the weight and the
+layer diagnostics; plus the parameters, seed, model and software version.
+
+Stored as ``.npz`` (arrays; loaded with ``allow_pickle=False``) whose
+``meta`` entry is a JSON string. A run saves after every few frames
+(atomically), so an interrupted run keeps the frames it finished and
+:func:`core.tracking.run.track` can resume it.
+
+Exports: ``.mat`` (thesis A.3.1, scipy.io), CSV (one row per frame: frame,
+weight, the DOFs in degrees/metres, the points in metres), JSON, and the
+evaluation points as the plain joints ``.npz`` of DESIGN.md.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from core.errors import ResultFileError
+from core.fileio import atomic_write_bytes, atomic_write_text
+
+FORMAT = "wombat-result"
+VERSION = 1
+ARRAYS = ("frames", "states", "points", "weights", "diagnostics", "partition_of_layer", "evaluations", "seconds")
+
+
+@dataclass
+class TrackResult:
+    """A tracking run (possibly unfinished).
+
+    Attributes
+    ----------
+    frames : (T,) int          frame numbers in the volume sequence
+    states : (T, D)            estimated states (radians, metres)
+    points : (T, J, 3)         evaluation points, metres
+    weights : (T,)             weight of each estimate
+    diagnostics : (T, L, 7)    per layer: best, mean, std, beta, alpha, evaluations, seconds
+    partition_of_layer : (L,)  which partition each layer searched
+    evaluations : (T,) int     weight evaluations per frame
+    seconds : (T,)             wall time per frame
+    meta : dict                dof_names, point_names, fps, params, seed, software, model_xml, init, adapt, ...
+    """
+
+    frames: np.ndarray
+    states: np.ndarray
+    points: np.ndarray
+    weights: np.ndarray
+    diagnostics: np.ndarray
+    partition_of_layer: np.ndarray
+    evaluations: np.ndarray
+    seconds: np.ndarray
+    meta: dict = field(default_factory=dict)
+
+    @classmethod
+    def empty(cls, n_dofs: int, n_points: int, n_layers: int, meta: dict) -> "TrackResult":
+        return cls(np.zeros(0, np.int64), np.zeros((0, n_dofs)), np.zeros((0, n_points, 3)), np.zeros(0),
+                   np.zeros((0, n_layers, 7)), np.zeros(n_layers, np.int64), np.zeros(0, np.int64), np.zeros(0),
+                   meta)
+
+    def __len__(self) -> int:
+        return int(len(self.frames))
+
+    def append(self, frame: int, r) -> None:
+        """Add one :class:`core.tracking.tracker.FrameResult`."""
+        self.frames = np.append(self.frames, int(frame))
+        self.states = np.vstack([self.states, r.state[None]])
+        self.points = np.concatenate([self.points, r.points[None]])
+        self.weights = np.append(self.weights, r.weight)
+        self.diagnostics = np.concatenate([self.diagnostics, r.diagnostics[None]])
+        self.partition_of_layer = np.asarray(r.partition_of_layer, np.int64)
+        self.evaluations = np.append(self.evaluations, int(r.evaluations))
+        self.seconds = np.append(self.seconds, float(r.seconds))
+
+    @property
+    def point_names(self) -> list[str]:
+        return list(self.meta.get("point_names", []))
+
+    @property
+    def dof_names(self) -> list[str]:
+        return list(self.meta.get("dof_names", []))
+
+    @property
+    def fps(self) -> float:
+        return float(self.meta.get("fps", 30.0))
+
+    # -- files ------------------------------------------------------------------------
+    def save(self, path) -> None:
+        """Write the result atomically (``.npz``)."""
+        buf = io.BytesIO()
+        arrays = {k: getattr(self, k) for k in ARRAYS}
+        meta = {"format": FORMAT, "version": VERSION, **self.meta}
+        np.savez_compressed(buf, meta=np.array(json.dumps(meta)), **arrays)
+        atomic_write_bytes(path, buf.getvalue())
+
+    @classmethod
+    def load(cls, path) -> "TrackResult":
+        """Read a result; :class:`ResultFileError` naming the file on any problem."""
+        path = Path(path)
+        if not path.is_file():
+            raise ResultFileError("no such file", path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                missing = [k for k in ARRAYS + ("meta",) if k not in data.files]
+                if missing:
+                    raise ResultFileError(f"not a wombat result: missing {', '.join(missing)}", path)
+                arrays = {k: np.asarray(data[k]) for k in ARRAYS}
+                meta = json.loads(str(data["meta"]))
+        except ResultFileError:
+            raise
+        except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError, json.JSONDecodeError) as exc:
+            text = "holds pickled objects, which are not allowed" if "pickle" in str(exc).lower() \
+                else f"not a readable result file ({exc})"
+            raise ResultFileError(text, path) from None
+        if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+            raise ResultFileError(f"not a wombat result (format should be {FORMAT!r})", path)
+        if meta.get("version") != VERSION:
+            raise ResultFileError(f"result version {meta.get('version')!r} is not supported (expected {VERSION})",
+                                  path)
+        T = len(arrays["frames"])
+        shapes = {"states": 2, "points": 3, "weights": 1, "diagnostics": 3, "evaluations": 1, "seconds": 1}
+        for k, nd in shapes.items():
+            a = arrays[k]
+            if a.ndim != nd or a.shape[0] != T or a.dtype.kind not in "fiu":
+                raise ResultFileError(f"{k} has shape {a.shape} / dtype {a.dtype}, inconsistent with {T} frames",
+                                      path)
+        return cls(**arrays, meta=meta)
+
+    # -- exports ----------------------------------------------------------------------
+    def export(self, path, fmt: str) -> None:
+        """Export as ``mat``, ``csv``, ``json`` or ``npz`` (the joints, DESIGN.md format)."""
+        path = Path(path)
+        if fmt == "mat":
+            from scipy.io import savemat
+
+            buf = io.BytesIO()
+            savemat(buf, {"frames": self.frames, "states": self.states, "points": self.points,
+                          "weights": self.weights, "diagnostics": self.diagnostics,
+                          "evaluations": self.evaluations, "seconds": self.seconds,
+                          "dof_names": np.array(self.dof_names, dtype=object),
+                          "point_names": np.array(self.point_names, dtype=object),
+                          "fps": self.fps, "meta_json": json.dumps(self.meta)}, do_compression=True)
+            atomic_write_bytes(path, buf.getvalue())
+        elif fmt == "csv":
+            rot = np.array([n.split(".")[-1].startswith("r") for n in self.dof_names], bool)
+            values = np.where(rot, np.degrees(self.states), self.states) if len(self.states) else self.states
+            head = ["frame", "weight"] + [f"{n}{' (deg)' if r else ' (m)'}" for n, r in zip(self.dof_names, rot)]
+            head += [f"{p}.{a}" for p in self.point_names for a in "xyz"]
+            lines = [",".join(head)]
+            for k in range(len(self)):
+                row = [str(int(self.frames[k])), f"{self.weights[k]:.6f}"]
+                row += [f"{v:.6f}" for v in values[k]] + [f"{v:.6f}" for v in self.points[k].ravel()]
+                lines.append(",".join(row))
+            atomic_write_text(path, "\n".join(lines) + "\n")
+        elif fmt == "json":
+            obj = {"meta": self.meta, "frames": self.frames.tolist(), "states": self.states.tolist(),
+                   "points": self.points.tolist(), "weights": self.weights.tolist(),
+                   "evaluations": self.evaluations.tolist(), "seconds": self.seconds.tolist(),
+                   "diagnostics_columns": ["best", "mean", "std", "beta", "alpha", "evaluations", "seconds"],
+                   "diagnostics": self.diagnostics.tolist()}
+            atomic_write_text(path, json.dumps(obj) + "\n")
+        elif fmt == "npz":
+            from core.mocap import save_truth_npz
+
+            save_truth_npz(path, self.points, self.point_names, self.fps)
+        else:
+            raise ValueError(f"unknown export format {fmt!r}; use mat, csv, json or npz")

@@ -1,0 +1,199 @@
+"""A whole tracking run: open the volumes, initialise, adapt, track, save as it goes, resume.
+
+Initialisation at the first frame (recorded in the result): from a gold pose,
+from truth joints by inverse kinematics, or the rest pose placed on the
+volume's centre. Adaptation of the segment lengths to the subject from the
+truth joints of the first frame (thesis 3.1.2) is optional and recorded too.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from core.errors import ResultFileError, VolumeFileError
+from core.model.body import Body
+from core.tracking.params import FilterParams
+from core.tracking.result import TrackResult
+from core.tracking.tracker import Tracker
+
+INITS = ("truth", "gold", "rest")
+ADAPTS = ("truth", "none")
+
+
+class _Frames:
+    """Frames of a scene folder, an ``.h5`` sequence or a plain ``.npz``, with ``frame(k)``, ``len``, ``fps``."""
+
+    def __init__(self, path):
+        path = Path(path)
+        self.path = path
+        if path.suffix.lower() == ".npz":
+            from core.volume.npz import load_npz_volumes
+
+            self._npz = load_npz_volumes(path)
+            self._seq = None
+            self.fps = float(self._npz.fps)
+            self.voxel_size = float(self._npz.spec.voxel_size)
+        else:
+            from core.volume.scene import open_volumes
+
+            self._npz = None
+            self._seq = open_volumes(path)
+            self.fps = float(self._seq.fps)
+            self.voxel_size = float(self._seq.spec.voxel_size)
+
+    def __len__(self):
+        return len(self._npz) if self._npz is not None else len(self._seq)
+
+    def frame(self, k):
+        return self._npz.frame(k) if self._npz is not None else self._seq.frame(k)
+
+    def close(self):
+        if self._seq is not None:
+            self._seq.close()
+
+
+def default_truth_path(volumes) -> Path | None:
+    """``truth.npz`` of a scene folder, if there is one."""
+    p = Path(volumes)
+    t = p / "truth.npz" if p.is_dir() else p.parent / "truth.npz"
+    return t if t.is_file() else None
+
+
+def _rest_on_volume(body: Body, grid) -> np.ndarray:
+    q = body.rest_state()
+    pts = grid.occupied_points()
+    if len(pts):
+        from core.model.kinematics import forward_kinematics
+
+        _, P = forward_kinematics(body, q)
+        shift = pts.mean(axis=0) - P.mean(axis=0)
+        for k, ax in enumerate(("tx", "ty")):
+            i = body.dof_index[0, k]
+            if i >= 0:
+                q[i] += shift[k]
+    return body.clip(q)
+
+
+def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None = None, truth=None,
+          init: str = "truth", adapt: str = "truth", gold: dict | None = None, start: int = 0,
+          stop: int | None = None, resume: bool = False, save_every: int = 10,
+          progress: Callable[[int, int], None] | None = None,
+          should_stop: Callable[[], bool] | None = None, on_frame=None) -> TrackResult:
+    """Track frames ``start:stop`` of ``volumes`` and save the result to ``out`` as it goes.
+
+    Parameters
+    ----------
+    volumes : path
+        A scene folder, an ``.h5`` sequence or a plain volumes ``.npz``.
+    out : path
+        The result file (``.npz``); with ``resume`` an unfinished one is continued.
+    truth : path, optional
+        Joint truth ``.npz`` (default: the scene's ``truth.npz``), for ``init``/``adapt``.
+    init : {"truth", "gold", "rest"}
+    adapt : {"truth", "none"}
+    gold : dict, optional
+        Gold poses ``{frame: state}`` (for ``init="gold"``).
+    """
+    from core.mocap import load_truth_npz
+    from core.model.adapt import fit_to_joints
+    from core.model.default import default_body
+    from core.model.ik import solve_ik
+    from core.model.xml import dumps_body, loads_body
+    from core.volume.scene import software_version
+
+    if init not in INITS:
+        raise ValueError(f"init must be one of {', '.join(INITS)}, got {init!r}")
+    if adapt not in ADAPTS:
+        raise ValueError(f"adapt must be one of {', '.join(ADAPTS)}, got {adapt!r}")
+    frames = _Frames(volumes)
+    try:
+        n = len(frames)
+        stop = n if stop is None else min(int(stop), n)
+        if not 0 <= start < stop:
+            raise ValueError(f"frame range {start}:{stop} is empty or outside the sequence's {n} frames")
+        out = Path(out)
+        previous = None
+        if resume and out.is_file():
+            previous = TrackResult.load(out)
+            if previous.meta.get("params") != params.to_dict():
+                raise ResultFileError("cannot resume: the run was made with other parameters", out)
+        if previous is not None and len(previous):
+            body = loads_body(previous.meta["model_xml"].encode("utf-8"), str(out))
+            state = previous.states[-1]
+            result = previous
+            todo = [k for k in range(start, stop) if k > int(previous.frames[-1])]
+        else:
+            body = default_body() if body is None else body
+            truth_path = default_truth_path(volumes) if truth is None else Path(truth)
+            joints = None
+            if init == "truth" or adapt == "truth":
+                if truth_path is None:
+                    raise VolumeFileError("init/adapt from truth needs truth joints (--truth), and the "
+                                          "volumes have none next to them", volumes)
+                t = load_truth_npz(truth_path)
+                if t.n_frames < stop:
+                    raise VolumeFileError(f"the truth has {t.n_frames} frames, the volumes {n}", truth_path)
+                if tuple(t.names) != tuple(body.point_names):
+                    raise VolumeFileError(f"the truth's joints {list(t.names)} are not the model's "
+                                          f"evaluation points {list(body.point_names)}", truth_path)
+                joints = t.positions
+            info_adapt = {"kind": adapt}
+            if adapt == "truth":
+                fit = fit_to_joints(body, joints[start])
+                body = fit.body
+                info_adapt.update(frame=start, max_error_m=float(np.nanmax(fit.errors)),
+                                  factors=[round(float(f), 4) for f in fit.factors])
+            if init == "truth":
+                r = solve_ik(body, joints[start])
+                state = r.state
+                info_init = {"kind": "truth", "frame": start, "ik_max_error_m": r.max_error}
+            elif init == "gold":
+                if not gold or start not in gold:
+                    raise ValueError(f"init from gold needs a gold pose at frame {start}")
+                state = body.check_state(gold[start])
+                info_init = {"kind": "gold", "frame": start}
+            else:
+                state = _rest_on_volume(body, frames.frame(start))
+                info_init = {"kind": "rest", "frame": start}
+            meta = {
+                "dof_names": list(body.dof_names), "point_names": list(body.point_names),
+                "fps": frames.fps, "voxel_size": frames.voxel_size, "params": params.to_dict(),
+                "seed": params.annealing.seed, "software": {"wombat": software_version()},
+                "model_xml": dumps_body(body).decode("utf-8"), "init": info_init, "adapt": info_adapt,
+                "volumes": str(Path(volumes).resolve()),
+                "truth": None if truth_path is None else str(Path(truth_path).resolve()),
+                "range": [start, stop], "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+            }
+            result = TrackResult.empty(body.n_dofs, body.n_points, 0, meta)
+            todo = list(range(start, stop))
+        tracker = Tracker(body, frames.voxel_size, params, fps=frames.fps)
+        if previous is not None and len(previous):
+            # continue the random stream where the interrupted run left it: bit for bit the same result
+            tracker.rng.bit_generator.state = previous.meta["rng_state"]
+        total = len(result) + len(todo)
+        done = 0
+
+        def keep(k, r):
+            nonlocal done
+            if len(result) == 0:
+                result.diagnostics = np.zeros((0,) + r.diagnostics.shape)
+            result.append(k, r)
+            result.meta["rng_state"] = tracker.rng.bit_generator.state
+            done += 1
+            if done % save_every == 0:
+                result.save(out)
+            if progress is not None:
+                progress(len(result), total)
+            if on_frame is not None:
+                on_frame(k, r)
+
+        tracker.run(frames, state, indices=todo, on_frame=keep, should_stop=should_stop)
+        result.meta["finished"] = len(result) == stop - start
+        result.save(out)
+        return result
+    finally:
+        frames.close()
