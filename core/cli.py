@@ -14,7 +14,8 @@
     wombat eval R [--truth T] [--json]
     wombat export R --format mat|csv|json|npz --out FILE
     wombat project new FILE --volumes V [--model M] [--truth T]
-    wombat bench [--json]
+    wombat benchmark accuracy MOCAPFILE --out DIR [--frames N] [filter options]
+    wombat bench [--json] [--scene DIR]
 """
 
 from __future__ import annotations
@@ -147,10 +148,11 @@ def build_parser() -> argparse.ArgumentParser:
     default.add_argument("--out", help="file to write (default: standard output)")
     default.set_defaults(func=_cmd_model_default)
 
-    from core import cli_scene, cli_track
+    from core import cli_benchmark, cli_scene, cli_track
 
     cli_scene.add_parser(sub)
     cli_track.add_parsers(sub)
+    cli_benchmark.add_parser(sub)
 
     bench = sub.add_parser("bench", help="measure the core kernels")
     bench.add_argument("--json", action="store_true", help="print a JSON object")

@@ -33,7 +33,7 @@ def _panel(occ, axis_h, axis_depth, origin, v, scale, joints, colours, flip_dept
     img = cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
     img[np.all(img == 255, axis=-1)] = (250, 250, 250)
     if joints is not None:
-        H, Z = o.shape[0], o.shape[2]
+        Z = o.shape[2]
 
         def px(p):
             u = (p[axis_h] - origin[axis_h]) / v
