@@ -2,9 +2,20 @@
 
 from __future__ import annotations
 
+import lzma
 import os
+import struct
 import tempfile
+import tokenize
+import zipfile
+import zlib
 from pathlib import Path
+
+#: What zipfile, zlib and numpy's .npy header parser (a literal parser) raise on a damaged .npz;
+#: readers catch these and raise their own typed error naming the file.
+NPZ_ERRORS = (OSError, EOFError, ValueError, TypeError, KeyError, SyntaxError, RuntimeError, NotImplementedError,
+              OverflowError, MemoryError, zipfile.BadZipFile, zlib.error, lzma.LZMAError, struct.error,
+              tokenize.TokenError)
 
 
 def default_file_mode() -> int:

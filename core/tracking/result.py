@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import io
 import json
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from core.errors import ResultFileError
-from core.fileio import atomic_write_bytes, atomic_write_text
+from core.fileio import NPZ_ERRORS, atomic_write_bytes, atomic_write_text
 
 FORMAT = "wombat-result"
 VERSION = 1
@@ -112,7 +111,7 @@ class TrackResult:
                 meta = json.loads(str(data["meta"]))
         except ResultFileError:
             raise
-        except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError, json.JSONDecodeError) as exc:
+        except NPZ_ERRORS as exc:  # (json.JSONDecodeError is a ValueError)
             text = "holds pickled objects, which are not allowed" if "pickle" in str(exc).lower() \
                 else f"not a readable result file ({exc})"
             raise ResultFileError(text, path) from None

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import RigFileError
-from core.fileio import default_file_mode
+from core.fileio import NPZ_ERRORS, default_file_mode
 from core.model.rotations import euler_zyx
 
 
@@ -161,14 +161,12 @@ def load_rig(path) -> CameraRig:
             return _load_opencv(path)
     except RigFileError:
         raise
-    except ValueError as exc:  # CameraRig's own checks
+    except (ValueError, TypeError, OverflowError) as exc:  # CameraRig's own checks
         raise RigFileError(str(exc), path) from None
     raise RigFileError("unknown rig file type; expected .npz, .yaml, .yml or .xml", path)
 
 
 def _load_npz(path: Path) -> CameraRig:
-    import zipfile
-
     try:
         with np.load(path, allow_pickle=False) as data:
             missing = [k for k in ("K", "R", "t", "size") if k not in data.files]
@@ -178,70 +176,159 @@ def _load_npz(path: Path) -> CameraRig:
             names = tuple(str(n) for n in data["names"]) if "names" in data.files else ()
     except RigFileError:
         raise
-    except ValueError as exc:
+    except NPZ_ERRORS as exc:
         if "pickle" in str(exc).lower():
             raise RigFileError("holds pickled objects, which are not allowed", path) from None
-        raise RigFileError(f"not a valid .npz file ({exc})", path) from None
-    except (OSError, zipfile.BadZipFile, EOFError, KeyError) as exc:
-        raise RigFileError(f"not a valid .npz file ({exc})", path) from None
+        raise RigFileError(f"not a valid .npz file ({exc.__class__.__name__}: {exc})", path) from None
     for k, a in arrays.items():
         if a.dtype.kind not in "fiu":
             raise RigFileError(f"{k} must be numeric, got dtype {a.dtype}", path)
     return CameraRig(arrays["K"], arrays["R"], arrays["t"], arrays["size"], names)
 
 
-def _reason(exc: Exception) -> str:
-    lines = str(exc).strip().splitlines()
-    return lines[-1] if lines else type(exc).__name__
+def _parse_opencv_yaml(text: str, path: Path) -> dict:
+    """The subset of OpenCV's YAML that rig files use: ``key: scalar`` and ``!!opencv-matrix`` blocks.
+
+    OpenCV's own parser (``cv2.FileStorage``) aborts the whole process on some
+    malformed files, so untrusted rig files are read here instead.
+    """
+    lines = text.splitlines()
+    if not lines or not lines[0].startswith("%YAML"):
+        raise RigFileError("not an OpenCV YAML file (the first line should be %YAML:1.0)", path)
+    out, i = {}, 1
+    while i < len(lines):
+        line = lines[i].split("#", 1)[0].rstrip() if not lines[i].lstrip().startswith(("\"", "'")) else lines[i]
+        i += 1
+        if not line.strip() or line.strip() == "---":
+            continue
+        if line[0].isspace() or ":" not in line:
+            raise RigFileError(f"line {i}: expected 'key: value'", path)
+        key, _, value = line.partition(":")
+        key, value = key.strip(), value.strip()
+        if value.startswith("!!opencv-matrix"):
+            fields, data = {}, None
+            while i < len(lines) and (lines[i].startswith((" ", "\t")) or not lines[i].strip()):
+                sub = lines[i].strip()
+                i += 1
+                if not sub:
+                    continue
+                k, _, v = sub.partition(":")
+                k, v = k.strip(), v.strip()
+                if k == "data":
+                    while "]" not in v and i < len(lines):
+                        v += " " + lines[i].strip()
+                        i += 1
+                    if not (v.startswith("[") and v.endswith("]")):
+                        raise RigFileError(f"matrix {key!r}: data must be a [ ... ] list", path)
+                    try:
+                        data = np.array([float(x) for x in v[1:-1].replace(",", " ").split()])
+                    except ValueError:
+                        raise RigFileError(f"matrix {key!r}: data holds a non-number", path) from None
+                else:
+                    fields[k] = v
+            try:
+                rows, cols = int(fields["rows"]), int(fields["cols"])
+            except (KeyError, ValueError):
+                raise RigFileError(f"matrix {key!r} needs whole-number rows and cols", path) from None
+            if data is None or rows < 0 or cols < 0 or data.size != rows * cols:
+                raise RigFileError(f"matrix {key!r}: {0 if data is None else data.size} values for "
+                                   f"{rows}x{cols}", path)
+            out[key] = data.reshape(rows, cols)
+        else:
+            if value.startswith(("\"", "'")) and len(value) >= 2 and value[-1] == value[0]:
+                out[key] = value[1:-1]
+                continue
+            try:
+                out[key] = float(value)
+            except ValueError:
+                out[key] = value
+    return out
+
+
+def _parse_opencv_xml(data: bytes, path: Path) -> dict:
+    """OpenCV's XML storage (``<opencv_storage>``), parsed safely (no entities, no network)."""
+    from lxml import etree
+
+    if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
+        raise RigFileError("DOCTYPE and entities are not allowed", path)
+    try:
+        root = etree.fromstring(data, etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False))
+    except etree.XMLSyntaxError as exc:
+        raise RigFileError(f"not well-formed XML ({exc})", path) from None
+    if root.tag != "opencv_storage":
+        raise RigFileError("not an OpenCV XML file (root element should be <opencv_storage>)", path)
+    out = {}
+    for el in root:
+        if not isinstance(el.tag, str):
+            continue
+        if el.get("type_id") == "opencv-matrix":
+            try:
+                rows, cols = int(el.findtext("rows")), int(el.findtext("cols"))
+                values = np.array([float(x) for x in (el.findtext("data") or "").split()])
+            except (TypeError, ValueError):
+                raise RigFileError(f"matrix {el.tag!r}: bad rows, cols or data", path) from None
+            if rows < 0 or cols < 0 or values.size != rows * cols:
+                raise RigFileError(f"matrix {el.tag!r}: {values.size} values for {rows}x{cols}", path)
+            out[el.tag] = values.reshape(rows, cols)
+        else:
+            text = (el.text or "").strip()
+            try:
+                out[el.tag] = float(text)
+            except ValueError:
+                out[el.tag] = text.strip('"')
+    return out
 
 
 def _load_opencv(path: Path) -> CameraRig:
-    import cv2
-
-    if path.stat().st_size == 0:
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise RigFileError(f"cannot read the file ({exc})", path) from None
+    if not data.strip():
         raise RigFileError("the file is empty", path)
-    try:
-        fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)
-    except (cv2.error, SystemError) as exc:  # OpenCV's parser raises both
-        raise RigFileError(f"not a readable OpenCV file ({_reason(exc)})", path) from None
-    if not fs.isOpened():
-        raise RigFileError("not a readable OpenCV YAML/XML file", path)
-    try:
-        def real(key):
-            node = fs.getNode(key)
-            if node.empty() or not node.isReal() and not node.isInt():
-                raise RigFileError(f"missing or non-numeric field {key!r}", path)
-            return node.real()
+    if path.suffix.lower() == ".xml":
+        fields = _parse_opencv_xml(data, path)
+    else:
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError:
+            raise RigFileError("not UTF-8 text", path) from None
+        fields = _parse_opencv_yaml(text, path)
 
-        def mat(key, shape):
-            node = fs.getNode(key)
-            m = None if node.empty() else node.mat()
-            if m is None:
-                raise RigFileError(f"missing matrix {key!r}", path)
-            m = np.asarray(m, dtype=float)
-            if m.size != int(np.prod(shape)):
-                raise RigFileError(f"{key!r} has shape {m.shape}, expected {shape}", path)
-            return m.reshape(shape)
+    def real(key):
+        v = fields.get(key)
+        if not isinstance(v, float) or not np.isfinite(v):
+            raise RigFileError(f"missing or non-numeric field {key!r}", path)
+        return v
 
-        n = real("num_cameras")
-        if n != int(n) or not 1 <= n <= 1000:
-            raise RigFileError(f"num_cameras must be a whole number from 1 to 1000, got {n}", path)
-        n = int(n)
-        size = (real("image_width"), real("image_height"))
-        K, R, t, names = [], [], [], []
-        for i in range(n):
-            K.append(mat(f"K_{i}", (3, 3)))
-            if not fs.getNode(f"R_{i}").empty():
-                R.append(mat(f"R_{i}", (3, 3)))
-            else:
-                R.append(cv2.Rodrigues(mat(f"rvec_{i}", (3, 1)))[0])
-            t.append(mat(f"t_{i}", (3,)))
-            node = fs.getNode(f"name_{i}")
-            names.append(node.string() if not node.empty() and node.isString() else f"cam{i}")
-    except (cv2.error, SystemError) as exc:
-        raise RigFileError(f"malformed OpenCV file ({_reason(exc)})", path) from None
-    finally:
-        fs.release()
+    def mat(key, shape):
+        m = fields.get(key)
+        if not isinstance(m, np.ndarray):
+            raise RigFileError(f"missing matrix {key!r}", path)
+        if m.size != int(np.prod(shape)):
+            raise RigFileError(f"{key!r} has shape {m.shape}, expected {shape}", path)
+        return m.reshape(shape)
+
+    n = real("num_cameras")
+    if n != int(n) or not 1 <= n <= 1000:
+        raise RigFileError(f"num_cameras must be a whole number from 1 to 1000, got {n}", path)
+    n = int(n)
+    size = (real("image_width"), real("image_height"))
+    K, R, t, names = [], [], [], []
+    for i in range(n):
+        K.append(mat(f"K_{i}", (3, 3)))
+        if f"R_{i}" in fields:
+            R.append(mat(f"R_{i}", (3, 3)))
+        else:
+            import cv2
+
+            rvec = mat(f"rvec_{i}", (3, 1))
+            if not np.all(np.isfinite(rvec)):
+                raise RigFileError(f"'rvec_{i}' holds NaN or infinite values", path)
+            R.append(cv2.Rodrigues(rvec)[0])
+        t.append(mat(f"t_{i}", (3,)))
+        name = fields.get(f"name_{i}")
+        names.append(name if isinstance(name, str) and name else f"cam{i}")
     return CameraRig(np.array(K), np.array(R), np.array(t), np.array(size), tuple(names))
 
 

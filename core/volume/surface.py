@@ -4,7 +4,9 @@ Scenes are made from real motion capture: the 15 evaluation joints of each
 frame drive a body of **capsules** (segments with a radius: limbs, a pelvis
 across the hips, a trunk, a shoulder girdle, neck, head and feet). It is
 deliberately not the tracker's model of elliptic cylinders, so that the
-tracker is never tested against its own shapes.
+tracker is never tested against its own shapes. The trunk is two capsules
+side by side (an adult's trunk is wider than deep; one round capsule would
+be a child's).
 
 Radii are those of an average adult, scaled by the subject's thigh length
 (relative to 0.42 m, clamped to 0.8–1.25).
@@ -22,7 +24,7 @@ _J = {n: i for i, n in enumerate(EVAL_JOINTS)}
 
 #: capsule name -> radius (metres) for an average adult
 RADII = {
-    "pelvis": 0.10, "trunk": 0.115, "chest": 0.085, "neck": 0.05, "head": 0.10,
+    "pelvis": 0.10, "trunk": 0.095, "chest": 0.085, "neck": 0.05, "head": 0.10,
     "upperarm": 0.048, "forearm": 0.038, "hand": 0.035,
     "thigh": 0.075, "shank": 0.05, "foot": 0.04,
 }
@@ -75,7 +77,9 @@ def capsules_from_joints(joints) -> Capsules:
         caps.append((name, np.asarray(a, float), np.asarray(b, float), RADII[kind or name] * k))
 
     add("pelvis", j["hip_l"] + 0.02 * up, j["hip_r"] + 0.02 * up)
-    add("trunk", j["pelvis"] + 0.06 * up, j["thorax"] - 0.10 * up)
+    # the trunk as two side-by-side capsules: about 33 cm wide and 19 cm deep, as an adult's
+    for side, w in (("l", 0.055), ("r", -0.055)):
+        add(f"trunk_{side}", j["pelvis"] + 0.06 * up + w * left, j["thorax"] - 0.10 * up + 1.3 * w * left, "trunk")
     mid_sh = 0.5 * (j["shoulder_l"] + j["shoulder_r"])
     add("chest", j["shoulder_l"] + 0.3 * (mid_sh - j["shoulder_l"]) - 0.05 * up,
         j["shoulder_r"] + 0.3 * (mid_sh - j["shoulder_r"]) - 0.05 * up)
@@ -86,7 +90,7 @@ def capsules_from_joints(joints) -> Capsules:
         sh, el, wr = j[f"shoulder_{s}"], j[f"elbow_{s}"], j[f"wrist_{s}"]
         add(f"upperarm_{s}", sh, el, "upperarm")
         add(f"forearm_{s}", el, wr, "forearm")
-        add(f"hand_{s}", wr + 0.02 * _unit(wr - el), wr + 0.09 * _unit(wr - el), "hand")
+        add(f"hand_{s}", wr + 0.02 * _unit(wr - el), wr + 0.14 * _unit(wr - el), "hand")  # ~18 cm long
         hip, kn, an = j[f"hip_{s}"], j[f"knee_{s}"], j[f"ankle_{s}"]
         add(f"thigh_{s}", hip, kn, "thigh")
         add(f"shank_{s}", kn, an, "shank")

@@ -30,7 +30,7 @@ def _spec(lo, hi, v):
 
 def test_capsules_are_not_the_tracker_model(joints):
     caps = capsules_from_joints(joints[0])
-    assert len(caps.names) == 17 and "head" in caps.names
+    assert len(caps.names) == 18 and "head" in caps.names
     # every joint lies inside the body surface
     assert caps.contains(joints[0]).all()
     # about the volume of an adult (60-90 litres), counted without overlaps by sampling

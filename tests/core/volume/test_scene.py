@@ -132,7 +132,7 @@ def test_scene_from_footage(tmp_path):
     rig.save(tmp_path / "rig.yaml")
     rng = np.random.default_rng(0)
     bg = textured_backgrounds(rng, 4, 320, 240)
-    colours = rng.uniform(40, 220, size=(17, 3))
+    colours = rng.uniform(40, 220, size=(18, 3))
     cams = [tmp_path / f"cam{c}" for c in range(4)]
     plates = [tmp_path / f"empty{c}" for c in range(4)]
     for d in cams + plates:
