@@ -26,10 +26,22 @@ def markdown_table(tab: dict, names, title: str) -> str:
     return "\n".join(rows) + "\n"
 
 
+def error_plot(result, truth, title: str):
+    """Error over frames: the mean of the 15 joints and the joints that get lost most often."""
+    from core.evaluate.joints import joint_errors
+    from core.evaluate.plot import line_plot
+
+    names = result.point_names
+    err = joint_errors(result.points, truth.positions[result.frames]) * 100
+    series = {"mean of 15 joints": (result.frames, err.mean(axis=1))}
+    for n in ("wrist_l", "wrist_r", "elbow_r", "ankle_l", "ankle_r", "knee_r"):
+        series[n] = (result.frames, err[:, names.index(n)])
+    return line_plot(series, title=title, hlines={"15 cm (lost)": 15.0})
+
+
 def cmd_accuracy(args) -> int:
     from core.cli_track import _params
-    from core.evaluate.joints import error_table, joint_errors
-    from core.evaluate.plot import line_plot
+    from core.evaluate.joints import error_table
     from core.mocap import load_truth_npz
     from core.tracking.params import FilterParams
     from core.tracking.run import track
@@ -58,12 +70,7 @@ def cmd_accuracy(args) -> int:
     title = (f"{Path(args.file).name}, {len(result)} frames, {params.annealing.particles} particles x "
              f"{params.annealing.layers} layers, {params.partitioning.scheme} search, {fps:.1f} frames/s")
     (out / "table.md").write_text(markdown_table(tab, names, title))
-    err = joint_errors(result.points, truth.positions[result.frames]) * 100
-    series = {"mean of 15 joints": err.mean(axis=1)}
-    for n in ("wrist_l", "wrist_r", "ankle_l", "ankle_r", "elbow_r", "knee_r"):
-        series[n] = err[:, names.index(n)]
-    save_png(out / "errors.png", line_plot(series, title=f"joint error (cm) over frames: {Path(args.file).name}",
-                                           hlines={"15 cm (lost)": 15.0}))
+    save_png(out / "errors.png", error_plot(result, truth, f"joint error (cm) over frames: {Path(args.file).name}"))
     print(open(out / "table.md").read())
     print(f"wrote {out}/errors.json, table.md, errors.png")
     return 0
@@ -82,5 +89,5 @@ def add_parser(sub) -> None:
     a.add_argument("--diffusion", choices=("constant", "variance", "covariance"))
     a.add_argument("--resampling", choices=("multinomial", "systematic", "residual"))
     a.add_argument("--estimate", choices=("mean", "best"))
-    a.add_argument("--scheme", choices=("global", "thesis"))
+    a.add_argument("--scheme", choices=("global", "thesis", "hierarchical"))
     a.set_defaults(func=cmd_accuracy)

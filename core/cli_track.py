@@ -130,7 +130,7 @@ def add_parsers(sub) -> None:
     t.add_argument("--resampling", choices=("multinomial", "systematic", "residual"))
     t.add_argument("--elites", type=int)
     t.add_argument("--estimate", choices=("mean", "best"))
-    t.add_argument("--scheme", choices=("global", "thesis"), help="search-space partitioning")
+    t.add_argument("--scheme", choices=("global", "thesis", "hierarchical"), help="search-space partitioning")
     t.add_argument("--name", help="run name (projects)")
     t.add_argument("--resume", action="store_true", help="continue an interrupted run")
     t.set_defaults(func=cmd_track)

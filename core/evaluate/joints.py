@@ -7,6 +7,8 @@ lists every frame in which some joint is lost.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 LOST_THRESHOLD = 0.15   # metres
@@ -64,7 +66,8 @@ def error_table(estimate, truth, names, frames=None) -> dict:
     frames = np.arange(len(err)) if frames is None else np.asarray(frames)
     overall = _stats_cm(err)
     lost = lost_mask(err)
-    with np.errstate(invalid="ignore"):
+    with warnings.catch_warnings():  # a frame without any known joint is NaN, not a "Mean of empty slice" warning
+        warnings.simplefilter("ignore", RuntimeWarning)
         per_frame = np.nanmean(err, axis=1) * 100.0
     return {
         "mean_cm": overall["mean"], "median_cm": overall["median"], "p95_cm": overall["p95"],

@@ -8,6 +8,17 @@ PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 1
            (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
 
 
+def _nice_step(raw: float) -> float:
+    """1, 2 or 5 times a power of ten, at least ``raw``."""
+    if raw <= 0:
+        return 1.0
+    mag = 10 ** np.floor(np.log10(raw))
+    for m in (1, 2, 5, 10):
+        if m * mag >= raw:
+            return float(m * mag)
+    return float(10 * mag)
+
+
 def line_plot(series: dict, title: str = "", xlabel: str = "frame", ylabel: str = "", size=(900, 360),
               hlines: dict | None = None, ymax: float | None = None) -> np.ndarray:
     """BGR image of ``series`` (label -> (x, y) arrays or y array), with optional horizontal lines."""
@@ -25,14 +36,16 @@ def line_plot(series: dict, title: str = "", xlabel: str = "frame", ylabel: str 
     for v in (hlines or {}).values():
         y1 = max(y1, v * 1.1) if ymax is None else y1
     y0 = 0.0
+    step = _nice_step(y1 / 5)
+    y1 = step * np.ceil(y1 / step)
 
     def px(x, y):
         return (int(left + (x - x0) / (x1 - x0) * (W - left - right)),
                 int(H - bottom - (min(y, y1) - y0) / (y1 - y0) * (H - top - bottom)))
 
     # grid and ticks
-    for k in range(6):
-        yv = y0 + k * (y1 - y0) / 5
+    for k in range(int(round(y1 / step)) + 1):
+        yv = y0 + k * step
         p = px(x0, yv)
         cv2.line(img, (left, p[1]), (W - right, p[1]), (230, 230, 230), 1)
         cv2.putText(img, f"{yv:.0f}" if y1 > 10 else f"{yv:.1f}", (8, p[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.4,

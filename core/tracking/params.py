@@ -8,6 +8,7 @@ value raises ``ValueError`` naming the field before anything runs.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import asdict, dataclass, field, fields, replace
 
 from core.measure.weight import WeightParams
@@ -15,7 +16,7 @@ from core.tracking.diffusion import STRATEGIES
 from core.tracking.resampling import RESAMPLERS
 
 ESTIMATES = ("mean", "best")
-SCHEMES = ("global", "thesis", "custom")
+SCHEMES = ("global", "thesis", "hierarchical", "custom")
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,7 @@ class AnnealingParams:
         _int(self, "layers", 1, 10_000)
         _int(self, "elites", 0, self.particles - 1)
         _int(self, "seed", 0, 2**63 - 1)
+        _real(self, "survival", "diffusion_scale", "decay")
         if not 0.0 < self.survival < 1.0:
             raise ValueError(f"survival rate alpha must be in (0, 1), got {self.survival}")
         _choice(self, "resampling", tuple(RESAMPLERS))
@@ -94,6 +96,7 @@ class TransitionParams:
     wide_factor: float = 3.0
 
     def __post_init__(self):
+        _real(self, "angular_speed", "linear_speed", "wide_fraction", "wide_factor")
         if not 0.0 < self.angular_speed <= 100.0:
             raise ValueError(f"angular_speed must be in (0, 100] rad/s, got {self.angular_speed}")
         if not 0.0 < self.linear_speed <= 50.0:
@@ -110,9 +113,12 @@ class PartitionParams:
 
     Attributes
     ----------
-    scheme : {"global", "thesis", "custom"}
+    scheme : {"global", "thesis", "hierarchical", "custom"}
         ``global``: all DOFs at once; ``thesis``: fig. 4.8, the torso with upper
-        arms and thighs first, then the rest; ``custom``: ``partitions``.
+        arms and thighs first, then the rest; ``hierarchical``: down the tree,
+        the trunk first, then each limb (and the head) on its own parts
+        (thesis outlook 6.2); ``custom``: ``partitions``. Particles and layers
+        apply to each partition.
     partitions : tuple of tuple of str
         DOF names (or joint names, meaning all their DOFs) per partition, searched in order.
     """
@@ -122,6 +128,8 @@ class PartitionParams:
 
     def __post_init__(self):
         _choice(self, "scheme", SCHEMES)
+        if isinstance(self.partitions, str) or any(isinstance(p, str) for p in self.partitions):
+            raise ValueError("partitions must be a list of lists of DOF or joint names, e.g. [['root'], ['hip_l']]")
         parts = tuple(tuple(str(n) for n in p) for p in self.partitions)
         object.__setattr__(self, "partitions", parts)
         if self.scheme == "custom" and (not parts or any(len(p) == 0 for p in parts)):
@@ -178,6 +186,15 @@ def _int(obj, name, lo, hi):
     v = getattr(obj, name)
     if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
         raise ValueError(f"{name} must be a whole number from {lo} to {hi}, got {v!r}")
+
+
+def _real(obj, *names):
+    """A number (not a string, None or a bool) in each of ``names``: else a ValueError naming the field,
+    not the bare TypeError a comparison would raise."""
+    for name in names:
+        v = getattr(obj, name)
+        if isinstance(v, bool) or not isinstance(v, numbers.Real):
+            raise ValueError(f"{name} must be a number, got {v!r}")
 
 
 def _choice(obj, name, options):

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import io
 import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -102,6 +103,10 @@ class TrackResult:
         path = Path(path)
         if not path.is_file():
             raise ResultFileError("no such file", path)
+        # np.load takes anything that is not a zip archive for a pickle (and reports garbage as
+        # "pickled data"), and returns a bare array for a .npy: neither is a result
+        if not zipfile.is_zipfile(path):
+            raise ResultFileError("not a wombat result (not an .npz archive)", path)
         try:
             with np.load(path, allow_pickle=False) as data:
                 missing = [k for k in ARRAYS + ("meta",) if k not in data.files]
@@ -120,7 +125,11 @@ class TrackResult:
         if meta.get("version") != VERSION:
             raise ResultFileError(f"result version {meta.get('version')!r} is not supported (expected {VERSION})",
                                   path)
-        T = len(arrays["frames"])
+        frames = arrays["frames"]
+        if frames.ndim != 1 or frames.dtype.kind not in "iu":
+            raise ResultFileError(f"frames has shape {frames.shape} / dtype {frames.dtype}, expected frame "
+                                  "numbers (T,)", path)
+        T = len(frames)
         shapes = {"states": 2, "points": 3, "weights": 1, "diagnostics": 3, "evaluations": 1, "seconds": 1}
         for k, nd in shapes.items():
             a = arrays[k]

@@ -64,6 +64,32 @@ def parts_of(body: Body, dofs: np.ndarray) -> np.ndarray:
     return own
 
 
+def tree_partitions(body: Body) -> list[tuple[str, np.ndarray]]:
+    """The hierarchical scheme: the trunk, then every limb hanging from it, in tree order.
+
+    The trunk is every segment that branches (two or more children) and
+    everything above one; each remaining subtree hanging from the trunk is a
+    limb (for the default model: the head, both arms with their clavicles,
+    both legs).
+    """
+    children = [body.children(i) for i in range(body.n_segments)]
+    branching = {i for i in range(body.n_segments) if len(children[i]) >= 2} or {0}
+    trunk = set()
+    for b in branching:
+        t = b
+        while t >= 0:
+            trunk.add(t)
+            t = int(body.parents[t])
+    out = [("trunk", np.isin(body.dof_segment, sorted(trunk)))]
+    for s in sorted(trunk):
+        for c in children[s]:
+            if c in trunk:
+                continue
+            limb = body.subtree(c)
+            out.append((body.segment_names[c], np.isin(body.dof_segment, limb)))
+    return [(n, m) for n, m in out if m.any()]
+
+
 def resolve_partitions(body: Body, params: FilterParams) -> list[Partition]:
     """The partitions of ``params.partitioning`` for ``body`` (every DOF in exactly one)."""
     p = params.partitioning
@@ -73,6 +99,8 @@ def resolve_partitions(body: Body, params: FilterParams) -> list[Partition]:
         first = _names_to_mask(body, THESIS_FIRST_PARTITION, "thesis partition")
         masks = [first, ~first]
         names = ["torso+upper limbs", "rest"]
+    elif p.scheme == "hierarchical":
+        names, masks = zip(*tree_partitions(body))
     else:
         masks = [_names_to_mask(body, g, f"partition {i + 1}") for i, g in enumerate(p.partitions)]
         names = [f"partition {i + 1}" for i in range(len(masks))]
