@@ -67,8 +67,9 @@ def cmd_accuracy(args) -> int:
     tab["params"] = params.to_dict()
     tab["source"] = str(Path(args.file).resolve())
     (out / "errors.json").write_text(json.dumps(tab, indent=2) + "\n")
+    rec = f", recovery {params.partitioning.recovery:g}" if params.partitioning.recovery else ""
     title = (f"{Path(args.file).name}, {len(result)} frames, {params.annealing.particles} particles x "
-             f"{params.annealing.layers} layers, {params.partitioning.scheme} search, {fps:.1f} frames/s")
+             f"{params.annealing.layers} layers, {params.partitioning.scheme} search{rec}, {fps:.1f} frames/s")
     (out / "table.md").write_text(markdown_table(tab, names, title))
     save_png(out / "errors.png", error_plot(result, truth, f"joint error (cm) over frames: {Path(args.file).name}"))
     print(open(out / "table.md").read())
@@ -90,4 +91,5 @@ def add_parser(sub) -> None:
     a.add_argument("--resampling", choices=("multinomial", "systematic", "residual"))
     a.add_argument("--estimate", choices=("mean", "best"))
     a.add_argument("--scheme", choices=("global", "thesis", "hierarchical"))
+    a.add_argument("--recovery", type=float, help="limb recovery threshold (hierarchical search)")
     a.set_defaults(func=cmd_accuracy)

@@ -28,8 +28,11 @@ def _params(base, args):
         "diffusion": args.diffusion, "resampling": args.resampling, "elites": args.elites,
         "estimate": args.estimate}.items() if v is not None}
     p = base.with_annealing(**a) if a else base
-    if args.scheme is not None:
-        p = replace(p, partitioning=PartitionParams(scheme=args.scheme))
+    if args.scheme is not None or getattr(args, "recovery", None) is not None:
+        part = p.partitioning
+        p = replace(p, partitioning=PartitionParams(
+            scheme=args.scheme or part.scheme, partitions=part.partitions,
+            recovery=part.recovery if getattr(args, "recovery", None) is None else args.recovery))
     return p
 
 
@@ -131,6 +134,8 @@ def add_parsers(sub) -> None:
     t.add_argument("--elites", type=int)
     t.add_argument("--estimate", choices=("mean", "best"))
     t.add_argument("--scheme", choices=("global", "thesis", "hierarchical"), help="search-space partitioning")
+    t.add_argument("--recovery", type=float,
+                   help="limb recovery threshold in [0, 1): re-search a limb whose share of explained points is below")
     t.add_argument("--name", help="run name (projects)")
     t.add_argument("--resume", action="store_true", help="continue an interrupted run")
     t.set_defaults(func=cmd_track)

@@ -160,7 +160,7 @@ def with_point_positions(body: Body, positions) -> Body:
 
 
 def fit_to_joints(body: Body, joints, symmetric: bool = True, prior: float = 0.01,
-                  max_factor: float = 1.6, seed: int = 0, height: float | None = None,
+                  max_factor: float = 2.5, seed: int = 0, height: float | None = None,
                   free_points=CONVENTION_POINTS, point_prior: float = 0.05) -> AdaptResult:
     """Fit segment lengths and the pose to the joint positions of one frame.
 

@@ -121,13 +121,23 @@ class PartitionParams:
         apply to each partition.
     partitions : tuple of tuple of str
         DOF names (or joint names, meaning all their DOFs) per partition, searched in order.
+    recovery : float
+        Limb recovery (0 = off): after a limb's search, when the share of the
+        limb's points on observed voxels is below this, the limb is searched
+        again from particles spread over its whole joint range while the rest
+        holds, and the better of the two is kept. Only partitions without the
+        root's DOFs (limbs) are recovered.
     """
 
     scheme: str = "global"
     partitions: tuple = ()
+    recovery: float = 0.0
 
     def __post_init__(self):
         _choice(self, "scheme", SCHEMES)
+        _real(self, "recovery")
+        if not 0.0 <= self.recovery < 1.0:
+            raise ValueError(f"recovery must be in [0, 1) (0 = off), got {self.recovery}")
         if isinstance(self.partitions, str) or any(isinstance(p, str) for p in self.partitions):
             raise ValueError("partitions must be a list of lists of DOF or joint names, e.g. [['root'], ['hip_l']]")
         parts = tuple(tuple(str(n) for n in p) for p in self.partitions)

@@ -26,7 +26,8 @@ from core.fileio import NPZ_ERRORS, atomic_write_bytes, atomic_write_text
 
 FORMAT = "wombat-result"
 VERSION = 1
-ARRAYS = ("frames", "states", "points", "weights", "diagnostics", "partition_of_layer", "evaluations", "seconds")
+ARRAYS = ("frames", "states", "points", "weights", "diagnostics", "partition_of_layer", "evaluations", "seconds",
+          "recovered")
 
 
 @dataclass
@@ -43,6 +44,7 @@ class TrackResult:
     partition_of_layer : (L,)  which partition each layer searched
     evaluations : (T,) int     weight evaluations per frame
     seconds : (T,)             wall time per frame
+    recovered : (T,) int       limbs recovered by a wide search in each frame
     meta : dict                dof_names, point_names, fps, params, seed, software, model_xml, init, adapt, ...
     """
 
@@ -54,13 +56,14 @@ class TrackResult:
     partition_of_layer: np.ndarray
     evaluations: np.ndarray
     seconds: np.ndarray
+    recovered: np.ndarray
     meta: dict = field(default_factory=dict)
 
     @classmethod
     def empty(cls, n_dofs: int, n_points: int, n_layers: int, meta: dict) -> "TrackResult":
         return cls(np.zeros(0, np.int64), np.zeros((0, n_dofs)), np.zeros((0, n_points, 3)), np.zeros(0),
                    np.zeros((0, n_layers, 7)), np.zeros(n_layers, np.int64), np.zeros(0, np.int64), np.zeros(0),
-                   meta)
+                   np.zeros(0, np.int64), meta)
 
     def __len__(self) -> int:
         return int(len(self.frames))
@@ -75,6 +78,7 @@ class TrackResult:
         self.partition_of_layer = np.asarray(r.partition_of_layer, np.int64)
         self.evaluations = np.append(self.evaluations, int(r.evaluations))
         self.seconds = np.append(self.seconds, float(r.seconds))
+        self.recovered = np.append(self.recovered, int(getattr(r, "recovered", 0)))
 
     @property
     def point_names(self) -> list[str]:
@@ -130,7 +134,8 @@ class TrackResult:
             raise ResultFileError(f"frames has shape {frames.shape} / dtype {frames.dtype}, expected frame "
                                   "numbers (T,)", path)
         T = len(frames)
-        shapes = {"states": 2, "points": 3, "weights": 1, "diagnostics": 3, "evaluations": 1, "seconds": 1}
+        shapes = {"states": 2, "points": 3, "weights": 1, "diagnostics": 3, "evaluations": 1, "seconds": 1,
+                  "recovered": 1}
         for k, nd in shapes.items():
             a = arrays[k]
             if a.ndim != nd or a.shape[0] != T or a.dtype.kind not in "fiu":
@@ -148,7 +153,7 @@ class TrackResult:
             buf = io.BytesIO()
             savemat(buf, {"frames": self.frames, "states": self.states, "points": self.points,
                           "weights": self.weights, "diagnostics": self.diagnostics,
-                          "evaluations": self.evaluations, "seconds": self.seconds,
+                          "evaluations": self.evaluations, "seconds": self.seconds, "recovered": self.recovered,
                           "dof_names": np.array(self.dof_names, dtype=object),
                           "point_names": np.array(self.point_names, dtype=object),
                           "fps": self.fps, "meta_json": json.dumps(self.meta)}, do_compression=True)
@@ -168,6 +173,7 @@ class TrackResult:
             obj = {"meta": self.meta, "frames": self.frames.tolist(), "states": self.states.tolist(),
                    "points": self.points.tolist(), "weights": self.weights.tolist(),
                    "evaluations": self.evaluations.tolist(), "seconds": self.seconds.tolist(),
+                   "recovered": self.recovered.tolist(),
                    "diagnostics_columns": ["best", "mean", "std", "beta", "alpha", "evaluations", "seconds"],
                    "diagnostics": self.diagnostics.tolist()}
             atomic_write_text(path, json.dumps(obj) + "\n")

@@ -131,6 +131,7 @@ class FrameResult:
     partition_of_layer: np.ndarray   # (L,) partition index of each layer
     evaluations: int
     seconds: float
+    recovered: int = 0                # limbs recovered by a wide search in this frame
 
 
 class Tracker:
@@ -152,6 +153,7 @@ class Tracker:
         self.fps = float(fps)
         self.scorer = Scorer(body, voxel_size, params.weighting)
         self.partitions = resolve_partitions(body, params)
+        self.root_dofs = body.dof_segment == 0
         self.sigma = transition_sigma(body, params, fps)
         self.rng = np.random.default_rng(params.annealing.seed)
 
@@ -176,6 +178,7 @@ class Tracker:
         estimate = b.clip(np.asarray(previous, dtype=float))
         evals0 = self.scorer.evaluations
         diags, owner = [], []
+        recovered = 0
         for k, part in enumerate(self.partitions):
             S = self.seed_particles(estimate, part.dofs)
             result = anneal(lambda X, parts=part.parts: self.scorer.weigh(obs, X, parts), S, part.dofs,
@@ -183,10 +186,33 @@ class Tracker:
             estimate = np.where(part.dofs, result.estimate, estimate)
             diags.append(result.diagnostics)
             owner += [k] * len(result.diagnostics)
+            if self.params.partitioning.recovery > 0 and part.parts is not None and not part.dofs[self.root_dofs].any():
+                estimate, did = self._recover(obs, estimate, part)
+                recovered += did
         weight = float(self.scorer.weigh(obs, estimate[None])[0])
         _, P = forward_kinematics(b, estimate)
         return FrameResult(estimate, P, weight, np.concatenate(diags), np.array(owner),
-                           self.scorer.evaluations - evals0, time.perf_counter() - t0)
+                           self.scorer.evaluations - evals0, time.perf_counter() - t0, recovered)
+
+    def part_score(self, obs: Observation, state: np.ndarray, parts: np.ndarray) -> float:
+        """Share of the ``parts``' points that land on observed voxels (claimed first), for one state."""
+        c = self.scorer.state_counts(obs, state[None])
+        n = c.n_points[parts].sum()
+        return float(c.hits_first[0, parts].sum() / n) if n else 1.0
+
+    def _recover(self, obs: Observation, estimate: np.ndarray, part: Partition):
+        """Search a limb again from its whole joint range when its own term has collapsed."""
+        if self.part_score(obs, estimate, part.parts) >= self.params.partitioning.recovery:
+            return estimate, 0
+        b = self.body
+        S = np.repeat(estimate[None], self.params.annealing.particles, axis=0)
+        wide = b.random_states(self.rng, len(S))
+        S[1:, part.dofs] = wide[1:, part.dofs]
+        alt = anneal(lambda X: self.scorer.weigh(obs, X, part.parts), S, part.dofs, b.lower, b.upper, b.circular,
+                     self.sigma * self.params.transition.wide_factor, self.params.annealing, self.rng)
+        candidate = np.where(part.dofs, alt.estimate, estimate)
+        w = self.scorer.weigh(obs, np.stack([estimate, candidate]), part.parts)
+        return (candidate, 1) if w[1] > w[0] else (estimate, 0)
 
     def run(self, frames, initial_state, indices: Sequence[int] | None = None,
             on_frame: Callable[[int, FrameResult], None] | None = None,

@@ -1,0 +1,70 @@
+"""The hierarchical (tree) partition scheme and limb recovery."""
+
+import numpy as np
+import pytest
+
+from core.measure.weight import Observation
+from core.model.default import default_body
+from core.tracking.params import FilterParams, PartitionParams
+from core.tracking.tracker import Tracker, resolve_partitions, tree_partitions
+
+
+def test_tree_partitions_of_the_default_model():
+    body = default_body()
+    parts = tree_partitions(body)
+    names = [n for n, _ in parts]
+    assert names == ["trunk", "thigh_l", "thigh_r", "head", "clavicle_l", "clavicle_r"]
+    masks = np.array([m for _, m in parts])
+    assert np.all(masks.sum(axis=0) == 1)            # every DOF in exactly one partition
+    trunk = [d for d, m in zip(body.dof_names, masks[0]) if m]
+    assert trunk == ["root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz", "lumbar.rx",
+                     "lumbar.ry", "thoracic.rz"]
+    arm = {d.split(".")[0] for d, m in zip(body.dof_names, masks[4]) if m}
+    assert arm == {"clavicle_l", "shoulder_l", "elbow_l", "wrist_l"}
+    resolved = resolve_partitions(body, FilterParams(partitioning=PartitionParams(scheme="hierarchical")))
+    assert len(resolved) == 6
+    # each limb is weighed on its own segments only
+    arm_parts = {body.segment_names[i] for i in np.flatnonzero(resolved[4].parts)}
+    assert arm_parts == {"clavicle_l", "upperarm_l", "forearm_l", "hand_l"}
+
+
+def test_recovery_parameter_validation():
+    with pytest.raises(ValueError, match="recovery"):
+        PartitionParams(recovery=1.0)
+    with pytest.raises(ValueError, match="recovery must be a number"):
+        PartitionParams(recovery="a lot")
+
+
+def test_hierarchical_tracking_and_recovery(walk6):
+    body, Q, frames, J = walk6
+    params = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.55},
+                                     "annealing": {"particles": 30, "layers": 5}})
+    tracker = Tracker(body, 0.02, params, fps=30.0)
+    res = tracker.run(frames, Q[0])
+    err = np.linalg.norm(np.array([r.points for r in res]) - J, axis=2)
+    assert err.mean() < 0.06
+    assert all(r.diagnostics.shape == (6 * 5, 7) for r in res)  # six partitions of five layers each
+
+
+def test_recovery_brings_back_a_lost_arm(walk6):
+    """An arm thrown far off its place is found again by the wide search."""
+    body, Q, frames, J = walk6
+    obs = Observation.from_grid(frames.frame(0))
+    params = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.55},
+                                     "annealing": {"particles": 40, "layers": 6, "seed": 3}})
+    tracker = Tracker(body, 0.02, params, fps=30.0)
+    arm = [p for p in tracker.partitions if p.name == "clavicle_r"][0]
+    lost = Q[0].copy()
+    lost[body.dof("shoulder_r.rx")] = np.radians(100)   # arm raised forward: nowhere near the voxels
+    lost[body.dof("shoulder_r.ry")] = np.radians(-90)
+    assert tracker.part_score(obs, lost, arm.parts) < 0.3
+    back, did = tracker._recover(obs, lost, arm)
+    assert did == 1
+    assert tracker.part_score(obs, back, arm.parts) > 0.55
+    wrist = body.point("wrist_r")
+    from core.model.kinematics import forward_kinematics
+
+    assert np.linalg.norm(forward_kinematics(body, back)[1][wrist] - J[0][wrist]) < 0.08
+    # a limb in place is left alone
+    same, did = tracker._recover(obs, Q[0], arm)
+    assert did == 0 and np.array_equal(same, Q[0])
