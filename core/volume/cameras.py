@@ -14,15 +14,14 @@ OpenCV YAML (``cv2.FileStorage``) with ``num_cameras``, ``image_width``,
 
 from __future__ import annotations
 
-import os
-import tempfile
+import io
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from core.errors import RigFileError
-from core.fileio import NPZ_ERRORS, default_file_mode
+from core.fileio import NPZ_ERRORS, atomic_write_bytes, atomic_write_text
 from core.model.rotations import euler_zyx
 
 
@@ -121,31 +120,23 @@ class CameraRig:
         ext = path.suffix.lower()
         if ext not in (".npz", ".yaml", ".yml", ".xml"):
             raise RigFileError("unknown rig file type; use .npz, .yaml, .yml or .xml", path)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=ext, dir=path.parent or ".")
-        os.close(fd)
-        try:
-            if ext == ".npz":
-                with open(tmp, "wb") as fh:
-                    np.savez(fh, K=self.K, R=self.R, t=self.t, size=self.size, names=np.array(self.names, dtype=str))
-            else:
-                import cv2
+        if ext == ".npz":
+            buf = io.BytesIO()
+            np.savez(buf, K=self.K, R=self.R, t=self.t, size=self.size, names=np.array(self.names, dtype=str))
+            atomic_write_bytes(path, buf.getvalue())
+            return
+        import cv2
 
-                fs = cv2.FileStorage(tmp, cv2.FILE_STORAGE_WRITE)
-                fs.write("num_cameras", self.n_cameras)
-                fs.write("image_width", self.width)
-                fs.write("image_height", self.height)
-                for i in range(self.n_cameras):
-                    fs.write(f"name_{i}", self.names[i])
-                    fs.write(f"K_{i}", self.K[i])
-                    fs.write(f"R_{i}", self.R[i])
-                    fs.write(f"t_{i}", self.t[i].reshape(3, 1))
-                fs.release()
-            os.chmod(tmp, default_file_mode())
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        fs = cv2.FileStorage(ext, cv2.FILE_STORAGE_WRITE | cv2.FILE_STORAGE_MEMORY)
+        fs.write("num_cameras", self.n_cameras)
+        fs.write("image_width", self.width)
+        fs.write("image_height", self.height)
+        for i in range(self.n_cameras):
+            fs.write(f"name_{i}", self.names[i])
+            fs.write(f"K_{i}", self.K[i])
+            fs.write(f"R_{i}", self.R[i])
+            fs.write(f"t_{i}", self.t[i].reshape(3, 1))
+        atomic_write_text(path, fs.releaseAndGetString())
 
 
 def load_rig(path) -> CameraRig:
