@@ -129,6 +129,37 @@ def _cmd_demo(args) -> int:
     return 0
 
 
+def make_demo_project(folder, frames: int = 60) -> "Path":
+    """The bundled demo project: a scene carved from the project's own synthetic walk.
+
+    ``projects/demo`` is made with ``wombat demo make-project projects/demo``:
+    the default model walks (core.model.motion), its evaluation points drive
+    the capsule body, 8 virtual cameras carve it at 2 cm, and a project file
+    names the scene and its truth. Nothing from the shared mocap data goes in.
+    """
+    from pathlib import Path
+
+    from core.model.default import default_body
+    from core.model.kinematics import forward_kinematics_batch
+    from core.model.motion import synthetic_walk
+    from core.project import new_project
+    from core.volume.scene import scene_from_joints
+
+    folder = Path(folder)
+    body = default_body()
+    _, joints = forward_kinematics_batch(body, synthetic_walk(body, frames, fps=30.0))
+    scene_from_joints(joints, 30.0, folder / "scene",
+                      description={"source": {"kind": "synthetic walk", "frames": frames,
+                                              "made_by": "wombat demo make-project"}})
+    return new_project(folder / "demo.wombat.json", folder / "scene").path
+
+
+def _cmd_make_demo(args) -> int:
+    path = make_demo_project(args.folder, args.frames)
+    print(f"wrote demo project {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="wombat", description="working environment for model-based tracking")
     sub = parser.add_subparsers(dest="command")
@@ -136,6 +167,11 @@ def build_parser() -> argparse.ArgumentParser:
     demo = sub.add_parser("demo", help="headless demo of the body model")
     demo.add_argument("--frames", type=int, default=60, help="frames of the walk (default 60)")
     demo.set_defaults(func=_cmd_demo)
+    dsub = demo.add_subparsers(dest="demo_command")
+    mk = dsub.add_parser("make-project", help="build the bundled demo project (projects/demo)")
+    mk.add_argument("folder")
+    mk.add_argument("--frames", type=int, default=60)
+    mk.set_defaults(func=_cmd_make_demo)
 
     model = sub.add_parser("model", help="body model files")
     msub = model.add_subparsers(dest="model_command", required=True)

@@ -67,3 +67,23 @@ def test_demo_runs(capsys):
     assert main(["demo", "--frames", "6"]) == 0
     out = capsys.readouterr().out
     assert "39 DOFs" in out and "inverse kinematics" in out
+
+
+def test_bundled_demo_project_loads_and_is_reproducible(tmp_path):
+    """projects/demo is what `wombat demo make-project` builds from the project's own walk."""
+    import numpy as np
+
+    from core.cli import make_demo_project
+    from core.mocap import load_truth_npz
+    from core.project import load_project
+    from core.volume.scene import open_volumes
+
+    bundled = load_project(DEFAULT_MODEL_PATH.parents[2] / "projects" / "demo" / "demo.wombat.json")
+    assert bundled.check() == []
+    made = load_project(make_demo_project(tmp_path / "demo", frames=60))
+    with open_volumes(bundled.resolve(bundled.volumes)) as a, open_volumes(made.resolve(made.volumes)) as b:
+        assert len(a) == len(b) == 60 and a.spec == b.spec
+        for k in (0, 31, 59):
+            np.testing.assert_array_equal(a.frame(k).occupancy, b.frame(k).occupancy)
+    np.testing.assert_allclose(load_truth_npz(bundled.resolve(bundled.truth)).positions,
+                               load_truth_npz(made.resolve(made.truth)).positions)
