@@ -24,6 +24,7 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -129,7 +130,36 @@ def _cmd_demo(args) -> int:
     return 0
 
 
-def make_demo_project(folder, frames: int = 60) -> "Path":
+DEMO_PROJECT = Path(__file__).resolve().parents[1] / "projects" / "demo" / "demo.wombat.json"
+
+
+def _has_display() -> bool:
+    import os
+
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+                or os.environ.get("QT_QPA_PLATFORM") in ("offscreen", "minimal", "vnc"))
+
+
+def _cmd_gui(args) -> int:
+    """The workbench window (wombat_gui is imported only here: core stays headless)."""
+    if args.screenshot is None and not _has_display():
+        print("wombat: no display (DISPLAY is not set). Run it under a display, or `xvfb-run -a scripts/run`, "
+              "or write a picture with `scripts/run gui --screenshot out.png`. Running the headless demo instead.",
+              file=sys.stderr)
+        return _cmd_demo(argparse.Namespace(frames=60))
+    if args.screenshot is not None and not _has_display():
+        import os
+
+        os.environ["QT_QPA_PLATFORM"] = "offscreen"
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
+    import importlib
+
+    app = importlib.import_module("wombat_gui.app")
+    project = args.project if args.project is not None else (str(DEMO_PROJECT) if DEMO_PROJECT.is_file() else None)
+    return int(app.run_gui(project=project, frame=args.frame, screenshot=args.screenshot) or 0)
+
+
+def make_demo_project(folder, frames: int = 60) -> Path:
     """The bundled demo project: a scene carved from the project's own synthetic walk.
 
     ``projects/demo`` is made with ``wombat demo make-project projects/demo``:
@@ -137,8 +167,6 @@ def make_demo_project(folder, frames: int = 60) -> "Path":
     the capsule body, 8 virtual cameras carve it at 2 cm, and a project file
     names the scene and its truth. Nothing from the shared mocap data goes in.
     """
-    from pathlib import Path
-
     from core.model.default import default_body
     from core.model.kinematics import forward_kinematics_batch
     from core.model.motion import synthetic_walk
@@ -183,6 +211,12 @@ def build_parser() -> argparse.ArgumentParser:
     default.add_argument("--height", type=float, help="standing height in metres")
     default.add_argument("--out", help="file to write (default: standard output)")
     default.set_defaults(func=_cmd_model_default)
+
+    gui = sub.add_parser("gui", help="the workbench window (default: the bundled demo project)")
+    gui.add_argument("project", nargs="?")
+    gui.add_argument("--frame", type=int)
+    gui.add_argument("--screenshot", help="render the window at --frame into this PNG and exit")
+    gui.set_defaults(func=_cmd_gui)
 
     from core import cli_benchmark, cli_scene, cli_track
 
