@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 from core.progress import ProgressBar
@@ -116,7 +117,40 @@ def cmd_project_new(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from core.sweep import format_rows, load_spec, run_sweep
+
+    overrides = {"scenes": args.scene or None, "out": args.out, "frames": args.frames}
+    if args.seeds:
+        overrides["seeds"] = [int(s) for s in args.seeds.split(",")]
+    sweep = load_spec(args.spec, preset=args.preset, overrides=overrides)
+    todo = len(sweep.tasks)
+    print(f"sweep {sweep.name!r}: {todo} runs ({len(sweep.scenes)} scenes x {len(sweep.sets)} parameter sets x "
+          f"{len(sweep.seeds)} seeds) -> {sweep.out}")
+    bar = ProgressBar(todo, "runs", unit="runs")
+    t0 = time.perf_counter()
+    rows = run_sweep(sweep, scheduler=args.scheduler, workers=args.workers, progress=bar)
+    bar.close()
+    swept = list(dict.fromkeys(k for label, _ in sweep.sets for k in label))
+    print(format_rows(rows, swept))
+    failed = [r for r in rows if r.get("error")]
+    print(f"{len(rows) - len(failed)} runs finished, {len(failed)} failed, {time.perf_counter() - t0:.1f} s; "
+          f"summary: {sweep.out / 'summary.csv'}")
+    return 1 if failed else 0
+
+
 def add_parsers(sub) -> None:
+    sw = sub.add_parser("sweep", help="batch runs and parameter sweeps on Dask")
+    sw.add_argument("spec", nargs="?", help="sweep spec (.toml or .yaml)")
+    sw.add_argument("--preset", help="thesis-layers (fig. 5.7) or thesis-survival (fig. 5.6)")
+    sw.add_argument("--scene", action="append", help="scene folder / volumes / project (repeatable)")
+    sw.add_argument("--seeds", help="comma-separated seeds, e.g. 0,1,2")
+    sw.add_argument("--frames", help="frame range a:b")
+    sw.add_argument("--out", help="sweep folder (default: sweep-<name> next to the spec)")
+    sw.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local cluster)")
+    sw.add_argument("--workers", type=int, default=1, help="workers of the local cluster (default 1)")
+    sw.set_defaults(func=cmd_sweep)
+
     t = sub.add_parser("track", help="track a project or a volume sequence with the annealed particle filter")
     t.add_argument("project", nargs="?", help="project file (or use --volumes/--out)")
     t.add_argument("--volumes", help="scene folder, .h5 sequence or plain .npz (project-less)")
