@@ -6,6 +6,8 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
+
 from core.progress import ProgressBar
 
 
@@ -86,19 +88,61 @@ def cmd_eval(args) -> int:
     from core.tracking.result import TrackResult
 
     result = TrackResult.load(args.result)
+    gold = _gold_table(result, args.project) if args.project else None
     truth_path = args.truth or result.meta.get("truth")
     if not truth_path:
+        if gold is not None:
+            print(json.dumps({"gold": gold}, indent=2) if args.json else _format_gold(gold))
+            return 0
         raise ValueError("the result names no truth; give --truth T.npz")
     t = load_truth_npz(truth_path)
     if int(result.frames.max(initial=-1)) >= t.n_frames:
         raise ValueError(f"{truth_path}: the truth has {t.n_frames} frames, the result reaches frame "
                          f"{int(result.frames.max())}")
     tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames)
+    if gold is not None:
+        tab["gold"] = gold
     if args.json:
         print(json.dumps(tab, indent=2))
     else:
         print(format_table(tab, result.point_names))
+        if gold is not None:
+            print(_format_gold(gold))
     return 0
+
+
+def _gold_table(result, project_path) -> list[dict]:
+    """Volumetric comparison with the project's gold poses (thesis fig. 5.8), frame by frame."""
+    from core.evaluate.joints import gold_comparison
+    from core.measure.weight import Observation, Scorer
+    from core.model.xml import loads_body
+    from core.project import load_project
+    from core.tracking.run import _Frames
+
+    proj = load_project(project_path)
+    gold = proj.gold_states()
+    body = loads_body(result.meta["model_xml"].encode("utf-8"), "result model")
+    frames = _Frames(proj.resolve(proj.volumes))
+    scorer = Scorer(body, frames.voxel_size)
+    rows = []
+    try:
+        for k, state in sorted(gold.items()):
+            hit = np.flatnonzero(result.frames == k)
+            if len(hit) == 0 or len(state) != body.n_dofs:
+                continue
+            obs = Observation.from_grid(frames.frame(k))
+            rows.append({"frame": k, **gold_comparison(scorer, obs, result.states[hit[0]], state)})
+    finally:
+        frames.close()
+    return rows
+
+
+def _format_gold(rows) -> str:
+    if not rows:
+        return "gold poses: none on the tracked frames"
+    lines = ["gold poses: frame, weight of the estimate, of the gold pose, relative"]
+    lines += [f"  {r['frame']:>5} {r['weight']:.4f} {r['gold_weight']:.4f} {r['relative']:.3f}" for r in rows]
+    return "\n".join(lines)
 
 
 def cmd_export(args) -> int:
@@ -178,6 +222,7 @@ def add_parsers(sub) -> None:
     e.add_argument("result")
     e.add_argument("--truth", help="truth joints .npz (default: the one the run used)")
     e.add_argument("--json", action="store_true")
+    e.add_argument("--project", help="project whose gold poses to compare with (weight relative to the gold pose's)")
     e.set_defaults(func=cmd_eval)
 
     x = sub.add_parser("export", help="export a tracking result")

@@ -172,3 +172,27 @@ def test_eval_and_export_of_broken_results(tmp_path, capsys):
     _fails(["export", str(bad), "--format", "csv", "--out", str(tmp_path / "x.csv")], capsys, str(bad))
     _fails(["eval", str(tmp_path / "missing.npz")], capsys, "missing.npz")
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_eval_compares_with_gold_poses(tmp_path, capsys):
+    """`wombat eval R --project P` weighs the estimate against the project's gold poses (thesis fig. 5.8)."""
+    import json as _json
+
+    from core.cli import main, make_demo_project
+    from core.mocap import load_truth_npz
+    from core.model.ik import solve_ik
+    from core.project import load_project
+
+    proj = load_project(make_demo_project(tmp_path / "demo", frames=4))
+    truth = load_truth_npz(proj.resolve(proj.truth)).positions
+    body = proj.body()
+    gold = solve_ik(body, truth[2]).state
+    proj.set_gold(2, gold)
+    assert main(["track", str(proj.path), "--particles", "20", "--layers", "3"]) == 0
+    run = load_project(proj.path).resolve(load_project(proj.path).runs[-1]["file"])
+    capsys.readouterr()
+    assert main(["eval", str(run), "--project", str(proj.path), "--json"]) == 0
+    out = _json.loads(capsys.readouterr().out)
+    (row,) = out["gold"]
+    assert row["frame"] == 2 and 0 < row["relative"] <= 1.5
+    assert row["gold_weight"] > 0.7
