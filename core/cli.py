@@ -2,7 +2,8 @@
 
 ::
 
-    wombat                         the demo (the workbench window once it exists)
+    wombat                         the workbench window (wombat_gui.launcher; headless: the demo)
+    wombat gui [PROJECT] [--frame K] [--screenshot FILE.png]   (handled by wombat_gui.launcher)
     wombat demo [--frames N]       headless demo of the body model
     wombat model check FILE [--json]
     wombat model default [--height M] [--out FILE]
@@ -130,35 +131,6 @@ def _cmd_demo(args) -> int:
     return 0
 
 
-DEMO_PROJECT = Path(__file__).resolve().parents[1] / "projects" / "demo" / "demo.wombat.json"
-
-
-def _has_display() -> bool:
-    import os
-
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-                or os.environ.get("QT_QPA_PLATFORM") in ("offscreen", "minimal", "vnc"))
-
-
-def _cmd_gui(args) -> int:
-    """The workbench window (wombat_gui is imported only here: core stays headless)."""
-    if args.screenshot is None and not _has_display():
-        print("wombat: no display (DISPLAY is not set). Run it under a display, or `xvfb-run -a scripts/run`, "
-              "or write a picture with `scripts/run gui --screenshot out.png`. Running the headless demo instead.",
-              file=sys.stderr)
-        return _cmd_demo(argparse.Namespace(frames=60))
-    if args.screenshot is not None and not _has_display():
-        import os
-
-        os.environ["QT_QPA_PLATFORM"] = "offscreen"
-        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
-    import importlib
-
-    app = importlib.import_module("wombat_gui.app")
-    project = args.project if args.project is not None else (str(DEMO_PROJECT) if DEMO_PROJECT.is_file() else None)
-    return int(app.run_gui(project=project, frame=args.frame, screenshot=args.screenshot) or 0)
-
-
 def make_demo_project(folder, frames: int = 60) -> Path:
     """The bundled demo project: a scene carved from the project's own synthetic walk.
 
@@ -189,7 +161,9 @@ def _cmd_make_demo(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="wombat", description="working environment for model-based tracking")
+    parser = argparse.ArgumentParser(
+        prog="wombat", description="working environment for model-based tracking",
+        epilog="wombat gui [PROJECT] [--frame K] [--screenshot FILE.png] opens the workbench window.")
     sub = parser.add_subparsers(dest="command")
 
     demo = sub.add_parser("demo", help="headless demo of the body model")
@@ -211,12 +185,6 @@ def build_parser() -> argparse.ArgumentParser:
     default.add_argument("--height", type=float, help="standing height in metres")
     default.add_argument("--out", help="file to write (default: standard output)")
     default.set_defaults(func=_cmd_model_default)
-
-    gui = sub.add_parser("gui", help="the workbench window (default: the bundled demo project)")
-    gui.add_argument("project", nargs="?")
-    gui.add_argument("--frame", type=int)
-    gui.add_argument("--screenshot", help="render the window at --frame into this PNG and exit")
-    gui.set_defaults(func=_cmd_gui)
 
     from core import cli_benchmark, cli_scene, cli_track
 

@@ -1,0 +1,462 @@
+"""The workbench document: what the workbench shows, headless (thesis A.3.1).
+
+One :class:`Document` holds the open :class:`~core.project.Project`, its volume
+sequence, truth joints, camera rig and runs, the current frame and the pose shown
+there, the display flags of the 3-D view's layers, and whether there are unsaved
+changes. Setters validate, change the field, and emit a psygnal event; the Qt
+views in ``wombat_gui`` write through these setters and redraw from the events,
+keeping no state of their own (the napari pattern, STYLE.md). No Qt here, so the
+document is tested and scripted without a display.
+
+Errors in the files a user hands us (:class:`core.errors.WombatError`) never
+propagate out of :meth:`Document.open_project`: it returns ``False``, keeps the
+project that was open, stores the message in :attr:`Document.last_error` and emits
+:attr:`Document.error`.
+
+The pose shown at a frame comes, in this order, from the shown run (by default the
+latest run of the project) if it has that frame, else from the truth joints through
+inverse kinematics (cached per frame, warm-started from a neighbouring frame so
+that stepping costs a few ms instead of a cold solve's ~0.3 s), else the body's rest
+pose. :attr:`Document.pose_source` says which.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+from psygnal import Signal
+
+from core.errors import ProjectFileError, WombatError
+
+#: The layers of the 3-D view, in drawing order.
+LAYERS = ("voxels", "model", "points", "truth", "cameras", "floor")
+VOXEL_STYLES = ("cubes", "surface")
+
+
+@dataclass(frozen=True)
+class LayerState:
+    """Display flags of one layer: shown or not, opacity in [0, 1]."""
+
+    visible: bool = True
+    opacity: float = 1.0
+
+
+DEFAULT_LAYERS = {
+    "voxels": LayerState(True, 0.5),
+    "model": LayerState(True, 1.0),
+    "points": LayerState(True, 1.0),
+    "truth": LayerState(True, 1.0),
+    "cameras": LayerState(True, 1.0),
+    "floor": LayerState(True, 1.0),
+}
+
+
+class Document:
+    """The headless workbench document.
+
+    Events (psygnal)
+    ----------------
+    project_changed()       a project was opened, created or closed (everything changed)
+    path_changed(str)       the project's file changed (save as)
+    frame_changed(int)      the current frame (grid, pose and weight changed with it)
+    pose_changed()          the shown pose (state, transforms, points, weight)
+    layer_changed(str)      a layer's visibility or opacity, or "voxel_style"
+    dirty_changed(bool)     unsaved changes appeared or were saved
+    error(str)              a user-facing error message
+    """
+
+    project_changed = Signal()
+    path_changed = Signal(str)
+    frame_changed = Signal(int)
+    pose_changed = Signal()
+    layer_changed = Signal(str)
+    dirty_changed = Signal(bool)
+    error = Signal(str)
+
+    def __init__(self):
+        self.project = None
+        self.body = None
+        self.volumes = None
+        self.truth = None
+        self.rig = None
+        self.runs: dict = {}            # name -> TrackResult
+        self.run_name: str | None = None
+        self.untitled = False
+        self.warnings: list[str] = []
+        self.last_error: str | None = None
+        self._layers = dict(DEFAULT_LAYERS)
+        self._voxel_style = "cubes"
+        self._dirty = False
+        self._frame = 0
+        self._grid = None
+        self._state = None
+        self._T = None
+        self._P = None
+        self._weight = float("nan")
+        self._pose_source = "none"
+        self._ik_cache: dict[int, np.ndarray] = {}
+        self._scorer = None
+
+    # -- project lifecycle ------------------------------------------------------
+    def open_project(self, path) -> bool:
+        """Open the project file ``path``; ``False`` (and :attr:`error`) on a broken project."""
+        from core.project import load_project
+
+        try:
+            project = load_project(path)
+            problems = [p for p in project.check() if not p.startswith("run ")]
+            if problems:
+                raise ProjectFileError("; ".join(problems), path)
+            self._install(project, untitled=False)
+        except WombatError as exc:
+            return self._fail(f"Cannot open the project: {exc}")
+        return True
+
+    def new_project(self, volumes, path=None, model=None, truth=None) -> bool:
+        """Start a project over the volume sequence ``volumes`` (scene folder or ``.h5``).
+
+        With ``path`` the project file is written at once; without, the project is
+        *untitled* and dirty until :meth:`save_as`.
+        """
+        from core.project import Project, _relative_to, new_project
+
+        try:
+            if path is not None:
+                project = new_project(path, volumes, model=model, truth=truth)
+                self._install(project, untitled=False)
+            else:
+                volumes = Path(volumes)
+                if not volumes.exists():
+                    raise ProjectFileError(f"volumes {volumes} do not exist", None)
+                folder = volumes if volumes.is_dir() else volumes.parent
+                project = Project(folder / "untitled.wombat.json", volumes=_relative_to(volumes, folder))
+                if model is not None:
+                    project.model = _relative_to(Path(model), folder)
+                if truth is not None:
+                    project.truth = _relative_to(Path(truth), folder)
+                elif volumes.is_dir() and (volumes / "truth.npz").is_file():
+                    project.truth = "truth.npz"
+                self._install(project, untitled=True)
+                self._set_dirty(True)
+        except WombatError as exc:
+            return self._fail(f"Cannot create the project: {exc}")
+        return True
+
+    def close_project(self) -> None:
+        """Close the project (unsaved changes are lost: the caller asks first)."""
+        self._close_files()
+        self.project = self.body = self.truth = self.rig = None
+        self.runs, self.run_name, self.untitled, self.warnings = {}, None, False, []
+        self._frame, self._grid, self._state, self._T, self._P = 0, None, None, None, None
+        self._weight, self._pose_source = float("nan"), "none"
+        self._set_dirty(False)
+        self.project_changed.emit()
+
+    def save(self) -> bool:
+        """Save the project to its file (an untitled project needs :meth:`save_as`)."""
+        if self.project is None:
+            return self._fail("There is no project to save.")
+        if self.untitled:
+            return self._fail("The project has no file yet: use Save As.")
+        try:
+            self.project.save()
+        except (WombatError, OSError) as exc:
+            return self._fail(f"Cannot save the project: {exc}")
+        self._set_dirty(False)
+        return True
+
+    def save_as(self, path) -> bool:
+        """Save the project to ``path``, which becomes its file (relative paths are rebased)."""
+        if self.project is None:
+            return self._fail("There is no project to save.")
+        path = Path(path)
+        try:
+            self.project.save(path)     # rebases the relative paths onto the new folder
+        except (WombatError, OSError) as exc:
+            return self._fail(f"Cannot save the project as {path}: {exc}")
+        self.untitled = False
+        self._set_dirty(False)
+        self.path_changed.emit(str(path))
+        return True
+
+    @property
+    def path(self) -> Path | None:
+        return None if self.project is None else self.project.path
+
+    @property
+    def title(self) -> str:
+        if self.project is None:
+            return "no project"
+        return "untitled" if self.untitled else self.project.path.name
+
+    # -- dirty flag ---------------------------------------------------------------
+    @property
+    def dirty(self) -> bool:
+        """Unsaved changes to the project."""
+        return self._dirty
+
+    def mark_dirty(self) -> None:
+        self._set_dirty(True)
+
+    def set_parameters(self, params) -> None:
+        """Replace the project's filter parameters (a :class:`FilterParams`); unsaved until :meth:`save`."""
+        if self.project is None:
+            raise WombatError("no project is open")
+        self.project.parameters = params
+        self._scorer = None
+        self._set_dirty(True)
+        self._update_pose()
+
+    # -- frames --------------------------------------------------------------------
+    @property
+    def n_frames(self) -> int:
+        return 0 if self.volumes is None else len(self.volumes)
+
+    @property
+    def fps(self) -> float:
+        return 30.0 if self.volumes is None else float(self.volumes.fps)
+
+    @property
+    def frame(self) -> int:
+        return self._frame
+
+    @property
+    def grid(self):
+        """The current frame's :class:`~core.volume.grid.VoxelGrid` (``None`` without a project)."""
+        return self._grid
+
+    def set_frame(self, k: int) -> None:
+        """Show frame ``k`` (clamped into the sequence)."""
+        if self.volumes is None:
+            return
+        k = int(min(max(int(k), 0), self.n_frames - 1))
+        if k == self._frame and self._grid is not None:
+            return
+        self._frame = k
+        self._load_frame()
+        self.frame_changed.emit(k)
+
+    def next_frame(self, wrap: bool = False) -> None:
+        if self.n_frames:
+            k = self._frame + 1
+            self.set_frame(0 if (wrap and k >= self.n_frames) else k)
+
+    def prev_frame(self) -> None:
+        self.set_frame(self._frame - 1)
+
+    # -- pose ----------------------------------------------------------------------
+    @property
+    def state(self) -> np.ndarray | None:
+        return None if self._state is None else self._state.copy()
+
+    @property
+    def transforms(self) -> np.ndarray | None:
+        """World transforms ``(S, 4, 4)`` of the shown pose's segments."""
+        return self._T
+
+    @property
+    def points(self) -> np.ndarray | None:
+        """Evaluation points ``(J, 3)`` of the shown pose."""
+        return self._P
+
+    @property
+    def weight(self) -> float:
+        """Weight of the shown pose against the current frame (NaN without a frame)."""
+        return self._weight
+
+    @property
+    def pose_source(self) -> str:
+        """Where the shown pose comes from: ``"run <name>"``, ``"truth (IK)"``, ``"edited"`` or ``"rest"``."""
+        return self._pose_source
+
+    def truth_joints(self) -> np.ndarray | None:
+        """Truth joints ``(J, 3)`` of the current frame (``None`` without truth or past its end)."""
+        if self.truth is None or self._frame >= self.truth.n_frames:
+            return None
+        return self.truth.positions[self._frame]
+
+    def set_state(self, state) -> None:
+        """Show the pose ``state`` at the current frame (e.g. edited by hand)."""
+        if self.body is None:
+            raise WombatError("no project is open")
+        q = self.body.clip(self.body.check_state(state))
+        self._set_pose(q, "edited")
+
+    def set_run(self, name: str | None) -> None:
+        """Take the shown poses from run ``name`` (``None``: truth or rest)."""
+        if name is not None and name not in self.runs:
+            raise WombatError(f"no run named {name!r} in the project")
+        self.run_name = name
+        self._update_pose()
+
+    # -- layers ----------------------------------------------------------------------
+    def layer(self, name: str) -> LayerState:
+        self._check_layer(name)
+        return self._layers[name]
+
+    def set_visible(self, name: str, visible: bool) -> None:
+        self._set_layer(name, visible=bool(visible))
+
+    def set_opacity(self, name: str, opacity: float) -> None:
+        opacity = float(opacity)
+        if not 0.0 <= opacity <= 1.0:
+            raise ValueError(f"opacity must be in [0, 1], got {opacity}")
+        self._set_layer(name, opacity=opacity)
+
+    @property
+    def voxel_style(self) -> str:
+        return self._voxel_style
+
+    def set_voxel_style(self, style: str) -> None:
+        if style not in VOXEL_STYLES:
+            raise ValueError(f"voxel style must be one of {', '.join(VOXEL_STYLES)}, got {style!r}")
+        if style != self._voxel_style:
+            self._voxel_style = style
+            self.layer_changed.emit("voxel_style")
+
+    # -- internals -----------------------------------------------------------------
+    def _check_layer(self, name: str) -> None:
+        if name not in self._layers:
+            raise ValueError(f"no layer {name!r}; layers are {', '.join(LAYERS)}")
+
+    def _set_layer(self, name: str, **change) -> None:
+        self._check_layer(name)
+        new = replace(self._layers[name], **change)
+        if new != self._layers[name]:
+            self._layers[name] = new
+            self.layer_changed.emit(name)
+
+    def _set_dirty(self, dirty: bool) -> None:
+        if dirty != self._dirty:
+            self._dirty = dirty
+            self.dirty_changed.emit(dirty)
+
+    def _fail(self, message: str) -> bool:
+        self.last_error = message
+        self.error.emit(message)
+        return False
+
+    def _close_files(self) -> None:
+        if self.volumes is not None:
+            try:
+                self.volumes.close()
+            except Exception:  # noqa: BLE001 - closing a broken file must not stop closing the project
+                pass
+        self.volumes = None
+
+    def _install(self, project, untitled: bool) -> None:
+        """Load everything ``project`` names; raises WombatError before anything is replaced."""
+        from core.mocap import load_truth_npz
+        from core.tracking.result import TrackResult
+        from core.volume.scene import open_volumes
+
+        body = project.body()
+        volumes = open_volumes(project.resolve(project.volumes))
+        try:
+            if len(volumes) == 0:
+                raise ProjectFileError("the volume sequence has no frames", project.path)
+            truth = None if project.truth is None else load_truth_npz(project.resolve(project.truth))
+        except WombatError:
+            volumes.close()
+            raise
+        warnings = []
+        if truth is not None and truth.n_frames != len(volumes):
+            warnings.append(f"the truth has {truth.n_frames} frames, the volumes {len(volumes)}")
+        rig = None
+        vol_path = project.resolve(project.volumes)
+        rig_path = vol_path / "rig.yaml" if vol_path.is_dir() else None
+        if rig_path is not None and rig_path.is_file():
+            from core.volume.cameras import load_rig
+
+            try:
+                rig = load_rig(rig_path)
+            except WombatError as exc:
+                warnings.append(str(exc))
+        runs = {}
+        for r in project.runs:
+            try:
+                res = TrackResult.load(project.resolve(r["file"]))
+                if res.states.shape[1:] != (body.n_dofs,):
+                    raise WombatError(f"run {r['name']!r} has states of another model")
+                runs[r["name"]] = res
+            except WombatError as exc:
+                warnings.append(f"run {r['name']!r}: {exc}")
+        # all loaded: replace the old project
+        self._close_files()
+        self.project, self.body, self.volumes, self.truth, self.rig = project, body, volumes, truth, rig
+        self.runs = runs
+        self.run_name = list(runs)[-1] if runs else None
+        self.untitled = untitled
+        self.warnings = warnings
+        self.last_error = None
+        self._ik_cache = {}
+        self._scorer = None
+        self._frame = 0
+        self._set_dirty(False)
+        self._load_frame()
+        self.project_changed.emit()
+
+    def _load_frame(self) -> None:
+        self._grid = self.volumes.frame(self._frame)
+        self._obs = None
+        self._update_pose()
+
+    def _update_pose(self) -> None:
+        if self.body is None:
+            return
+        k = self._frame
+        run = self.runs.get(self.run_name) if self.run_name else None
+        if run is not None and k in run.frames:
+            i = int(np.flatnonzero(run.frames == k)[-1])
+            self._set_pose(run.states[i], f"run {self.run_name}")
+            return
+        joints = self.truth_joints()
+        if joints is not None and np.isfinite(joints).any():
+            self._set_pose(self._ik(k, joints), "truth (IK)")
+            return
+        self._set_pose(self.body.rest_state(), "rest")
+
+    def _ik(self, k: int, joints) -> np.ndarray:
+        from core.model.ik import solve_ik
+
+        if k in self._ik_cache:
+            return self._ik_cache[k]
+        near = min(self._ik_cache, key=lambda j: abs(j - k), default=None)
+        result = None
+        if near is not None and abs(near - k) <= 5:
+            result = solve_ik(self.body, joints, x0=self._ik_cache[near], restarts=0)
+            if result.max_error > 0.02:
+                result = None
+        if result is None:
+            result = solve_ik(self.body, joints)
+        self._ik_cache[k] = result.state
+        return result.state
+
+    def _set_pose(self, state, source: str) -> None:
+        from core.model.kinematics import forward_kinematics_numpy
+
+        self._state = np.asarray(state, dtype=float).copy()
+        # one pose: the numpy twin is a few times faster than the parallel kernel's start-up
+        T, P = forward_kinematics_numpy(self.body, self._state[None])
+        self._T, self._P = T[0], P[0]
+        self._pose_source = source
+        self._weight = self._weigh()
+        self.pose_changed.emit()
+
+    def _weigh(self) -> float:
+        from core.measure.weight import Observation, Scorer, combine
+
+        if self._grid is None or self._state is None:
+            return float("nan")
+        try:
+            if self._scorer is None or abs(self._scorer.voxel_size - self._grid.voxel_size) > 1e-12:
+                self._scorer = Scorer(self.body, self._grid.voxel_size, self.project.parameters.weighting)
+            if getattr(self, "_obs", None) is None:
+                self._obs = Observation.from_grid(self._grid)
+            counts = self._scorer.counts(self._obs, self._T[None])
+            return float(combine(counts, self._scorer.params)[0])
+        except (WombatError, ValueError) as exc:
+            self.warnings.append(f"weight: {exc}")
+            return float("nan")

@@ -1,0 +1,154 @@
+"""The headless workbench document (no Qt imported)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from core.document import LAYERS, Document
+
+
+def test_document_imports_no_qt():
+    import subprocess
+
+    code = ("import sys, core.document; bad = [m for m in sys.modules if m.split('.')[0] in "
+            "('PySide6', 'vtk', 'vtkmodules', 'pyqtgraph', 'wombat_gui')]; assert not bad, bad")
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_open_project_shows_frame_0_with_truth_pose(project_file, walk_scene):
+    _, Q, J = walk_scene
+    doc = Document()
+    events = []
+    doc.project_changed.connect(lambda: events.append("project"))
+    assert doc.open_project(project_file)
+    assert events == ["project"]
+    assert doc.n_frames == 6 and doc.fps == 30.0 and doc.frame == 0
+    assert doc.grid.count > 1000
+    assert doc.pose_source == "truth (IK)"
+    assert np.allclose(doc.points, J[0], atol=0.01)
+    assert doc.transforms.shape == (doc.body.n_segments, 4, 4)
+    assert 0.3 < doc.weight <= 1.0
+    assert doc.rig is not None and doc.rig.n_cameras == 4
+    assert not doc.dirty and doc.title == "walk.wombat.json"
+
+
+def test_frames_step_and_clamp(project_file, walk_scene):
+    _, _, J = walk_scene
+    doc = Document()
+    doc.open_project(project_file)
+    frames, poses = [], []
+    doc.frame_changed.connect(frames.append)
+    doc.pose_changed.connect(lambda: poses.append(doc.frame))
+    doc.next_frame()
+    doc.next_frame()
+    doc.prev_frame()
+    doc.set_frame(99)
+    doc.next_frame()            # at the end: stays
+    doc.next_frame(wrap=True)   # wraps
+    doc.set_frame(-3)
+    assert frames == [1, 2, 1, 5, 0]
+    assert poses == frames
+    doc.set_frame(4)
+    assert np.allclose(doc.points, J[4], atol=0.01)
+    assert np.array_equal(doc.truth_joints(), J[4])
+
+
+def test_latest_run_gives_the_pose_where_it_has_frames(project_with_run, walk_scene):
+    path, name = project_with_run
+    _, Q, _ = walk_scene
+    doc = Document()
+    assert doc.open_project(path)
+    assert doc.run_name == name and doc.pose_source == f"run {name}"
+    assert doc.state[0] == pytest.approx(Q[0, 0] + 0.1)
+    doc.set_frame(4)            # past the run's frames: truth
+    assert doc.pose_source == "truth (IK)"
+    doc.set_frame(1)
+    doc.set_run(None)
+    assert doc.pose_source == "truth (IK)"
+
+
+def test_layers_emit_and_validate(project_file):
+    doc = Document()
+    seen = []
+    doc.layer_changed.connect(seen.append)
+    doc.set_visible("voxels", False)
+    doc.set_visible("voxels", False)      # no change, no event
+    doc.set_opacity("model", 0.5)
+    doc.set_voxel_style("surface")
+    assert seen == ["voxels", "model", "voxel_style"]
+    assert not doc.layer("voxels").visible and doc.layer("model").opacity == 0.5
+    assert set(LAYERS) == {"voxels", "model", "points", "truth", "cameras", "floor"}
+    with pytest.raises(ValueError, match="opacity"):
+        doc.set_opacity("model", 2.0)
+    with pytest.raises(ValueError, match="no layer"):
+        doc.set_visible("nope", True)
+    with pytest.raises(ValueError, match="voxel style"):
+        doc.set_voxel_style("glyphs")
+
+
+def test_save_as_and_reopen(project_file, tmp_path):
+    from core.tracking.params import FilterParams
+
+    doc = Document()
+    doc.open_project(project_file)
+    dirty = []
+    doc.dirty_changed.connect(dirty.append)
+    p = doc.project.parameters
+    doc.set_parameters(FilterParams(annealing=type(p.annealing)(particles=50)))
+    assert doc.dirty
+    other = tmp_path / "elsewhere" / "copy.wombat.json"
+    other.parent.mkdir()
+    assert doc.save_as(other)
+    assert not doc.dirty and dirty == [True, False]
+    again = Document()
+    assert again.open_project(other)
+    assert again.project.parameters.annealing.particles == 50
+    assert again.n_frames == 6
+
+
+def test_untitled_project_is_dirty_until_saved_as(walk_scene, tmp_path):
+    folder, _, _ = walk_scene
+    doc = Document()
+    assert doc.new_project(folder)
+    assert doc.untitled and doc.dirty and doc.n_frames == 6 and doc.truth is not None
+    assert not doc.save()
+    assert "Save As" in doc.last_error
+    assert doc.save_as(tmp_path / "new.wombat.json")
+    assert not doc.dirty and not doc.untitled
+    d = json.loads((tmp_path / "new.wombat.json").read_text())
+    assert not d["volumes"].startswith("/")
+    assert Document().open_project(tmp_path / "new.wombat.json")
+
+
+@pytest.mark.parametrize("content, match", [
+    ("{not json", "not valid JSON"),
+    ('{"format": "wombat-project", "version": 1, "volumes": "missing"}', "does not exist"),
+    ('{"format": "other"}', "not a wombat project"),
+])
+def test_broken_project_reports_and_keeps_the_open_one(project_file, tmp_path, content, match):
+    bad = tmp_path / "bad.wombat.json"
+    bad.write_text(content)
+    doc = Document()
+    assert doc.open_project(project_file)
+    errors = []
+    doc.error.connect(errors.append)
+    assert not doc.open_project(bad)
+    assert len(errors) == 1 and match in errors[0] and str(bad) in errors[0]
+    assert doc.project.path == project_file and doc.n_frames == 6
+    assert not Document().open_project(tmp_path / "absent.wombat.json")
+
+
+def test_close_and_edit_pose(project_file):
+    doc = Document()
+    doc.open_project(project_file)
+    q = doc.state
+    q[0] += 1.0
+    doc.set_state(q)
+    assert doc.pose_source == "edited" and doc.weight < 0.2
+    doc.close_project()
+    assert doc.project is None and doc.grid is None and doc.n_frames == 0
+    doc.set_frame(3)            # nothing open: a no-op

@@ -1,0 +1,278 @@
+"""The workbench window, headless (Qt offscreen, VTK through OSMesa)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pytestqt")
+
+from PySide6.QtCore import QSettings, Qt  # noqa: E402
+
+from wombat_gui import scene3d  # noqa: E402
+from wombat_gui.dialogs import Dialogs  # noqa: E402
+from wombat_gui.main_window import MainWindow  # noqa: E402
+
+
+class ScriptedDialogs(Dialogs):
+    """Answers the window's questions from lists; records the errors shown."""
+
+    def __init__(self, unsaved=(), open_paths=(), save_paths=(), volumes=()):
+        self.unsaved, self.open_paths = list(unsaved), list(open_paths)
+        self.save_paths, self.volume_paths = list(save_paths), list(volumes)
+        self.asked, self.errors = [], []
+
+    def ask_unsaved(self, parent, title):
+        self.asked.append(title)
+        return self.unsaved.pop(0)
+
+    def open_project(self, parent, folder=""):
+        return self.open_paths.pop(0) if self.open_paths else None
+
+    def save_project(self, parent, folder=""):
+        return self.save_paths.pop(0) if self.save_paths else None
+
+    def volumes(self, parent, folder=""):
+        return self.volume_paths.pop(0) if self.volume_paths else None
+
+    def screenshot(self, parent, folder=""):
+        return None
+
+    def error(self, parent, message):
+        self.errors.append(message)
+
+
+@pytest.fixture
+def settings(tmp_path):
+    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+
+
+@pytest.fixture
+def window(qtbot, settings):
+    dialogs = ScriptedDialogs()
+    w = MainWindow(settings=settings, dialogs=dialogs)
+    qtbot.addWidget(w)
+    w.resize(1000, 700)
+    w.show()
+    qtbot.waitExposed(w)
+    yield w
+    w.doc._set_dirty(False)       # never ask on teardown
+    w.close()
+
+
+def colour_fraction(image: np.ndarray, colour, tol: float = 0.03) -> float:
+    """Share of pixels whose chromaticity (r, g, b) / sum matches ``colour``'s (shading keeps it)."""
+    a = image.reshape(-1, 3).astype(float)
+    s = a.sum(axis=1)
+    lit = s > 60
+    chroma = a[lit] / s[lit, None]
+    c = np.asarray(colour, float) / np.sum(colour)
+    return float(np.mean(np.all(np.abs(chroma - c) < tol, axis=1))) * lit.mean()
+
+
+def test_open_step_and_status(window, project_file, qtbot):
+    assert window.open_project(project_file)
+    doc = window.doc
+    assert doc.n_frames == 6
+    assert "frame 0 / 5" in window.status_frame.text()
+    assert f"{doc.grid.count} voxels" == window.status_voxels.text()
+    assert "weight 0." in window.status_weight.text()
+    assert window.windowTitle().startswith("walk.wombat.json")
+    qtbot.keyClick(window, Qt.Key.Key_Right)
+    assert doc.frame == 1 and window.timeline.slider.value() == 1 and window.timeline.spin.value() == 1
+    window.act_next.trigger()
+    window.act_prev.trigger()
+    assert doc.frame == 1
+    window.timeline.slider.setValue(4)
+    assert doc.frame == 4 and "frame 4 / 5" in window.status_frame.text()
+    window.timeline.spin.setValue(2)
+    assert doc.frame == 2
+    tree = window.project_tree
+    labels = [tree.topLevelItem(i).text(0) for i in range(tree.topLevelItemCount())]
+    assert labels[:6] == ["Project", "Model", "Volumes", "Truth", "Gold poses", "Runs"]
+    assert str(project_file.resolve()) == window.recent_projects()[0]
+
+
+def test_play_advances_at_the_sequence_fps(window, project_file, qtbot):
+    window.open_project(project_file)
+    window.act_play.trigger()
+    assert window.timeline.playing and window.timeline.timer.interval() == 33
+    qtbot.waitUntil(lambda: window.doc.frame >= 2, timeout=3000)
+    window.act_play.trigger()
+    assert not window.timeline.playing
+
+
+def test_layers_dock_writes_through(window, project_file):
+    window.open_project(project_file)
+    doc, panel, scene = window.doc, window.layers, window.view.scene
+    panel.checks["model"].setChecked(False)
+    assert not doc.layer("model").visible
+    assert not any(a.GetVisibility() for a in scene.actors["model"])
+    panel.sliders["voxels"].setValue(20)
+    assert doc.layer("voxels").opacity == pytest.approx(0.2)
+    cubes, surface = scene.actors["voxels"]
+    assert cubes.GetProperty().GetOpacity() == pytest.approx(0.2)
+    panel.style.setCurrentText("surface")
+    assert doc.voxel_style == "surface" and surface.GetVisibility() and not cubes.GetVisibility()
+    doc.set_visible("floor", False)           # the document drives the dock, too
+    assert not panel.checks["floor"].isChecked()
+
+
+def test_the_view_draws_voxels_and_model(window, project_file):
+    window.open_project(project_file)
+    doc, view = window.doc, window.view
+    for name in ("points", "truth", "cameras", "floor", "model"):
+        doc.set_visible(name, False)
+    doc.set_opacity("voxels", 1.0)
+    img = view.capture()
+    assert img.shape[0] > 100 and img.shape[1] > 100
+    voxels = colour_fraction(img, scene3d.VOXEL_COLOUR)
+    doc.set_visible("voxels", False)
+    doc.set_visible("model", True)
+    img = view.capture()
+    colour = scene3d.part_colour("thorax", 0)
+    thorax = colour_fraction(img, colour)
+    print(f"voxel-coloured pixels {voxels:.3%}, thorax-coloured pixels {thorax:.3%}")
+    assert voxels > 0.005 and thorax > 0.001
+    assert colour_fraction(img, scene3d.VOXEL_COLOUR) < 0.0005      # voxels really hidden
+    doc.set_visible("voxels", True)
+    doc.set_voxel_style("surface")
+    assert colour_fraction(view.capture(), scene3d.VOXEL_COLOUR, tol=0.05) > 0.001
+
+
+def test_frame_change_redraws_within_100_ms(window, project_file):
+    window.open_project(project_file)
+    doc, view = window.doc, window.view
+    assert doc.grid.voxel_size == pytest.approx(0.02)
+    for k in range(doc.n_frames):        # first visits solve IK and warm up the pipelines
+        doc.set_frame(k)
+    doc.set_frame(0)
+    times = []
+    for k in list(range(1, doc.n_frames)) * 3:
+        t0 = time.perf_counter()
+        doc.set_frame(k)                 # the view redraws (Render) on frame_changed
+        view.render_window.Render()
+        times.append((time.perf_counter() - t0) * 1000)
+    cold = []
+    doc.set_frame(0)
+    doc._ik_cache.clear()
+    for k in range(1, doc.n_frames):     # pose not cached: warm-started IK each step
+        t0 = time.perf_counter()
+        doc.set_frame(k)
+        cold.append((time.perf_counter() - t0) * 1000)
+    med = float(np.median(times))
+    print(f"frame change (set_frame + render, {doc.grid.count} voxels at 2 cm, "
+          f"{view.render_window.GetSize()} px): median {med:.1f} ms, max {max(times):.1f} ms; "
+          f"uncached pose (warm IK): median {np.median(cold):.1f} ms")
+    assert med < 100
+
+
+def test_save_and_reopen(window, project_file, tmp_path):
+    from core.tracking.params import FilterParams
+
+    window.open_project(project_file)
+    window.doc.set_parameters(FilterParams(annealing=type(window.doc.project.parameters.annealing)(particles=42)))
+    assert window.windowTitle().startswith("walk.wombat.json *")
+    target = tmp_path / "saved" / "copy.wombat.json"
+    target.parent.mkdir()
+    window.dialogs.save_paths = [str(target)]
+    window.act_save_as.trigger()
+    assert target.is_file() and not window.doc.dirty
+    assert window.windowTitle().startswith("copy.wombat.json —")
+    window.doc.close_project()
+    assert window.open_project(target)
+    assert window.doc.project.parameters.annealing.particles == 42 and window.doc.n_frames == 6
+    assert window.recent_projects()[:2] == [str(target.resolve()), str(project_file.resolve())]
+    window.doc.mark_dirty()
+    window.act_save.trigger()
+    assert not window.doc.dirty
+
+
+def test_unsaved_changes_guard(window, project_file, walk_scene, tmp_path):
+    window.open_project(project_file)
+    dialogs = window.dialogs
+    window.doc.mark_dirty()
+    dialogs.unsaved = ["cancel"]
+    assert not window.open_project(project_file)          # cancelled: nothing opened, still dirty
+    assert dialogs.asked == ["walk.wombat.json"] and window.doc.dirty
+    dialogs.unsaved = ["cancel"]
+    window.close()
+    assert window.isVisible()                               # close refused
+    dialogs.unsaved = ["discard"]
+    dialogs.volume_paths = [str(walk_scene[0])]
+    window.act_new.trigger()                                # New: discard, then an untitled project
+    assert window.doc.untitled and window.doc.dirty
+    dialogs.unsaved = ["save"]
+    dialogs.save_paths = [str(tmp_path / "new.wombat.json")]
+    assert window.open_project(project_file)                # save (as) first, then open
+    assert (tmp_path / "new.wombat.json").is_file()
+    assert window.doc.path == project_file
+    assert len(dialogs.asked) == 4
+
+
+def test_broken_project_shows_a_clear_message(window, project_file, tmp_path):
+    bad = tmp_path / "broken.wombat.json"
+    bad.write_text('{"format": "wombat-project", "version": 1, "volumes": "nowhere"}')
+    assert not window.open_project(bad)
+    assert len(window.dialogs.errors) == 1
+    assert "Cannot open the project" in window.dialogs.errors[0] and "does not exist" in window.dialogs.errors[0]
+    assert "no project" in window.status_frame.text()
+    (tmp_path / "garbage.wombat.json").write_bytes(b"\x00\xff{")
+    window.dialogs.open_paths = [str(tmp_path / "garbage.wombat.json")]
+    window.act_open.trigger()
+    assert len(window.dialogs.errors) == 2
+    assert window.open_project(project_file)                # still usable
+
+
+def test_views_and_shortcuts(window, project_file, qtbot):
+    window.open_project(project_file)
+    cam = window.view.scene.renderer.GetActiveCamera()
+    window.view.reset_view("z")
+    assert np.allclose(np.array(cam.GetDirectionOfProjection()), [0, 0, 1], atol=1e-6)
+    window.view.reset_view("-x")
+    assert np.allclose(np.array(cam.GetDirectionOfProjection()), [-1, 0, 0], atol=1e-6)
+    qtbot.keyClick(window, Qt.Key.Key_R)
+    assert cam.GetDirectionOfProjection()[2] < 0            # the default oblique view again
+    qtbot.keyClick(window, Qt.Key.Key_Space)
+    assert window.timeline.playing
+    qtbot.keyClick(window, Qt.Key.Key_Space)
+    assert not window.timeline.playing
+    keys = {a.shortcut().toString() for a in window.actions()}
+    assert {"Ctrl+O", "Ctrl+S", "Space", "Left", "Right", "R"} <= keys
+
+
+def test_geometry_and_last_project_are_remembered(qtbot, settings, project_file):
+    w = MainWindow(settings=settings, dialogs=ScriptedDialogs())
+    qtbot.addWidget(w)
+    w.show()
+    w.open_project(project_file)
+    w.resize(720, 520)
+    w.close()
+    again = MainWindow(settings=settings, dialogs=ScriptedDialogs())
+    qtbot.addWidget(again)
+    assert again.last_project() == str(project_file.resolve())
+    assert again.size().width() == 720 and again.size().height() == 520
+    again.close()
+
+
+def test_run_gui_writes_a_screenshot(project_with_run, tmp_path, settings):
+    from PySide6.QtGui import QImage
+
+    from wombat_gui.app import main
+
+    path, _ = project_with_run
+    shot = tmp_path / "shot.png"
+    rc = main(["gui", str(path), "--frame", "2", "--screenshot", str(shot), "--settings",
+               str(tmp_path / "s.ini")])
+    assert rc == 0
+    img = QImage(str(shot))
+    assert img.width() >= 800 and img.height() >= 600
+    rgb = img.convertToFormat(QImage.Format.Format_RGB888)
+    a = np.frombuffer(rgb.constBits(), np.uint8).reshape(rgb.height(), rgb.bytesPerLine())
+    a = a[:, : 3 * rgb.width()].reshape(rgb.height(), rgb.width(), 3)
+    assert colour_fraction(a, scene3d.BACKGROUND, tol=0.01) > 0.2    # the 3-D view was composed in
+    bad = tmp_path / "bad.wombat.json"
+    bad.write_text("{")
+    assert main([str(bad), "--screenshot", str(tmp_path / "no.png"), "--settings", str(tmp_path / "s.ini")]) == 1

@@ -1,0 +1,180 @@
+"""The docks and the timeline: thin views that write through to the document."""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt, QTimer
+from PySide6.QtWidgets import (QCheckBox, QComboBox, QGridLayout, QHBoxLayout, QLabel, QPushButton, QSlider,
+                               QSpinBox, QTreeWidget, QTreeWidgetItem, QWidget)
+
+from core.document import LAYERS
+
+LAYER_LABELS = {"voxels": "Voxels", "model": "Model", "points": "Evaluation points", "truth": "Truth joints",
+                "cameras": "Cameras", "floor": "Floor"}
+
+
+class ProjectTree(QTreeWidget):
+    """Model, volumes, truth, gold poses and runs of the open project.
+
+    Double-clicking a gold pose jumps to its frame; a run item makes it the
+    source of the shown poses.
+    """
+
+    def __init__(self, document, parent=None):
+        super().__init__(parent)
+        self.doc = document
+        self.setHeaderLabels(["Item", "Details"])
+        self.setColumnWidth(0, 130)
+        self.itemDoubleClicked.connect(self._activate)
+        document.project_changed.connect(self.refresh)
+        document.path_changed.connect(lambda _p: self.refresh())
+        self.refresh()
+
+    def refresh(self) -> None:
+        self.clear()
+        doc, p = self.doc, self.doc.project
+        if p is None:
+            QTreeWidgetItem(self, ["(no project)", "File > Open or New"])
+            return
+        QTreeWidgetItem(self, ["Project", doc.title])
+        QTreeWidgetItem(self, ["Model", f"{p.model or 'default body'} ({doc.body.n_segments} parts, "
+                                        f"{doc.body.n_dofs} DOFs)"])
+        g = doc.grid
+        QTreeWidgetItem(self, ["Volumes", f"{p.volumes}: {doc.n_frames} frames at {doc.fps:g} fps, "
+                                          f"{'x'.join(map(str, g.shape))} voxels of {g.voxel_size * 100:g} cm"])
+        QTreeWidgetItem(self, ["Truth", "none" if doc.truth is None else f"{p.truth}: {doc.truth.n_frames} frames"])
+        gold = QTreeWidgetItem(self, ["Gold poses", str(len(p.gold))])
+        for k in sorted(p.gold_states()):
+            item = QTreeWidgetItem(gold, [f"frame {k}", ""])
+            item.setData(0, Qt.ItemDataRole.UserRole, ("frame", k))
+        runs = QTreeWidgetItem(self, ["Runs", str(len(p.runs))])
+        for r in p.runs:
+            res = doc.runs.get(r["name"])
+            detail = "unreadable" if res is None else f"{len(res)} frames"
+            if r["name"] == doc.run_name:
+                detail += " (shown)"
+            item = QTreeWidgetItem(runs, [r["name"], detail])
+            item.setData(0, Qt.ItemDataRole.UserRole, ("run", r["name"]))
+        for w in doc.warnings:
+            QTreeWidgetItem(self, ["Warning", w])
+        self.expandAll()
+        it = self.invisibleRootItem()
+        stack = [it.child(i) for i in range(it.childCount())]
+        while stack:
+            item = stack.pop()
+            item.setToolTip(1, item.text(1))
+            stack.extend(item.child(i) for i in range(item.childCount()))
+
+    def _activate(self, item, _column) -> None:
+        data = item.data(0, Qt.ItemDataRole.UserRole)
+        if not data:
+            return
+        kind, value = data
+        if kind == "frame":
+            self.doc.set_frame(value)
+        elif kind == "run" and value in self.doc.runs:
+            self.doc.set_run(None if self.doc.run_name == value else value)
+            self.refresh()
+
+
+class LayersPanel(QWidget):
+    """A checkbox and an opacity slider per layer, and the voxel style."""
+
+    def __init__(self, document, parent=None):
+        super().__init__(parent)
+        self.doc = document
+        grid = QGridLayout(self)
+        self.checks: dict[str, QCheckBox] = {}
+        self.sliders: dict[str, QSlider] = {}
+        for row, name in enumerate(LAYERS):
+            check = QCheckBox(LAYER_LABELS[name])
+            slider = QSlider(Qt.Orientation.Horizontal)
+            slider.setRange(0, 100)
+            slider.setToolTip("opacity")
+            check.toggled.connect(lambda on, n=name: self.doc.set_visible(n, on))
+            slider.valueChanged.connect(lambda v, n=name: self.doc.set_opacity(n, v / 100.0))
+            grid.addWidget(check, row, 0)
+            grid.addWidget(slider, row, 1)
+            self.checks[name], self.sliders[name] = check, slider
+        self.style = QComboBox()
+        self.style.addItems(["cubes", "surface"])
+        self.style.currentTextChanged.connect(self.doc.set_voxel_style)
+        grid.addWidget(QLabel("Voxel style"), len(LAYERS), 0)
+        grid.addWidget(self.style, len(LAYERS), 1)
+        grid.setRowStretch(len(LAYERS) + 1, 1)
+        document.layer_changed.connect(lambda _n: self.refresh())
+        self.refresh()
+
+    def refresh(self) -> None:
+        for name in LAYERS:
+            state = self.doc.layer(name)
+            for w, setter, value in ((self.checks[name], "setChecked", state.visible),
+                                     (self.sliders[name], "setValue", round(state.opacity * 100))):
+                w.blockSignals(True)
+                getattr(w, setter)(value)
+                w.blockSignals(False)
+        self.style.blockSignals(True)
+        self.style.setCurrentText(self.doc.voxel_style)
+        self.style.blockSignals(False)
+
+
+class Timeline(QWidget):
+    """Frame slider, jump-to spin box, step buttons and play/pause at the sequence's fps."""
+
+    def __init__(self, document, parent=None):
+        super().__init__(parent)
+        self.doc = document
+        row = QHBoxLayout(self)
+        row.setContentsMargins(6, 2, 6, 2)
+        self.prev_button = QPushButton("◀")
+        self.play_button = QPushButton("Play")
+        self.next_button = QPushButton("▶")
+        self.slider = QSlider(Qt.Orientation.Horizontal)
+        self.spin = QSpinBox()
+        self.label = QLabel()
+        for b in (self.prev_button, self.play_button, self.next_button):
+            b.setFocusPolicy(Qt.FocusPolicy.NoFocus)
+        self.prev_button.setToolTip("previous frame (Left)")
+        self.next_button.setToolTip("next frame (Right)")
+        self.play_button.setToolTip("play / pause (Space)")
+        self.slider.setFocusPolicy(Qt.FocusPolicy.NoFocus)
+        for w in (self.prev_button, self.play_button, self.next_button):
+            row.addWidget(w)
+        row.addWidget(self.slider, 1)
+        row.addWidget(QLabel("Frame"))
+        row.addWidget(self.spin)
+        row.addWidget(self.label)
+        self.timer = QTimer(self)
+        self.timer.timeout.connect(lambda: self.doc.next_frame(wrap=True))
+        self.prev_button.clicked.connect(self.doc.prev_frame)
+        self.next_button.clicked.connect(self.doc.next_frame)
+        self.play_button.clicked.connect(self.toggle_play)
+        self.slider.valueChanged.connect(self.doc.set_frame)
+        self.spin.valueChanged.connect(self.doc.set_frame)
+        document.project_changed.connect(self.refresh)
+        document.frame_changed.connect(lambda _k: self.refresh())
+        self.refresh()
+
+    @property
+    def playing(self) -> bool:
+        return self.timer.isActive()
+
+    def toggle_play(self) -> None:
+        if self.playing:
+            self.timer.stop()
+        elif self.doc.n_frames > 1:
+            self.timer.start(max(1, round(1000.0 / self.doc.fps)))
+        self.play_button.setText("Pause" if self.playing else "Play")
+
+    def refresh(self) -> None:
+        n = self.doc.n_frames
+        if n == 0 and self.playing:
+            self.toggle_play()
+        for w in (self.slider, self.spin):
+            w.blockSignals(True)
+            w.setRange(0, max(0, n - 1))
+            w.setValue(self.doc.frame)
+            w.setEnabled(n > 0)
+            w.blockSignals(False)
+        for b in (self.prev_button, self.play_button, self.next_button):
+            b.setEnabled(n > 0)
+        self.label.setText(f"/ {max(0, n - 1)}  ({self.doc.fps:g} fps)" if n else "")

@@ -1,0 +1,62 @@
+"""The ``wombat`` command's entry point.
+
+``wombat`` with no arguments, or ``wombat gui [PROJECT] [--frame K]
+[--screenshot FILE.png]``, opens the workbench window (the bundled demo
+project when none is named and none was open before); everything else is
+the headless command line of :mod:`core.cli`. The entry point lives here,
+not in ``core``, because ``core`` never imports the GUI; this module imports
+Qt only when a window is wanted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+DEMO_PROJECT = Path(__file__).resolve().parents[1] / "projects" / "demo" / "demo.wombat.json"
+
+
+def has_display() -> bool:
+    """Whether Qt can show a window here (an X or Wayland display, or a headless Qt platform)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+                or os.environ.get("QT_QPA_PLATFORM") in ("offscreen", "minimal", "vnc"))
+
+
+def gui(argv) -> int:
+    """``wombat gui [PROJECT] [--frame K] [--screenshot FILE.png]``."""
+    from core import cli
+
+    parser = argparse.ArgumentParser(prog="wombat gui", description="the workbench window")
+    parser.add_argument("project", nargs="?", help="project file (default: the last one, else the demo)")
+    parser.add_argument("--frame", type=int)
+    parser.add_argument("--screenshot", help="render the window at --frame into this PNG and exit")
+    args = parser.parse_args(argv)
+    if not has_display():
+        if args.screenshot is None:
+            print("wombat: no display (DISPLAY is not set). Run it under a display, or `xvfb-run -a scripts/run`, "
+                  "or write a picture with `scripts/run gui --screenshot out.png`. Running the headless demo "
+                  "instead.", file=sys.stderr)
+            return cli.main(["demo"])
+        os.environ["QT_QPA_PLATFORM"] = "offscreen"
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
+    from wombat_gui.app import make_settings, run_gui
+
+    project = args.project
+    if project is None and not make_settings().value("last_project") and DEMO_PROJECT.is_file():
+        project = str(DEMO_PROJECT)
+    return int(run_gui(project=project, frame=args.frame, screenshot=args.screenshot) or 0)
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] == "gui":
+        return gui(argv[1:])
+    from core import cli
+
+    return cli.main(argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

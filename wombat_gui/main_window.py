@@ -1,0 +1,261 @@
+"""The workbench window (thesis A.3.1): project dock, layers dock, 3-D view, timeline, status bar."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from PySide6.QtCore import QByteArray, QSettings, Qt
+from PySide6.QtGui import QAction, QKeySequence, QPainter
+from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QVBoxLayout, QWidget
+
+from core.document import Document
+from wombat_gui.dialogs import Dialogs
+from wombat_gui.docks import LayersPanel, ProjectTree, Timeline
+from wombat_gui.view3d import View3D
+
+MAX_RECENT = 8
+
+
+def default_settings() -> QSettings:
+    """The user's settings (organisation ``wombat``, application ``workbench``)."""
+    return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, "wombat", "workbench")
+
+
+class MainWindow(QMainWindow):
+    """The workbench window over a :class:`~core.document.Document`.
+
+    Parameters
+    ----------
+    document : Document, optional
+    settings : QSettings, optional
+        Where geometry, dock layout and recent projects are kept (tests pass an ini file).
+    dialogs : Dialogs, optional
+        The questions asked of the user (tests pass a scripted stand-in).
+    """
+
+    def __init__(self, document: Document | None = None, settings: QSettings | None = None,
+                 dialogs: Dialogs | None = None):
+        super().__init__()
+        self.doc = document or Document()
+        self.settings = settings if settings is not None else default_settings()
+        self.dialogs = dialogs or Dialogs()
+        self.setObjectName("wombat-main")
+        self.view = View3D(self.doc, self)
+        central = QWidget()
+        lay = QVBoxLayout(central)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.setSpacing(0)
+        lay.addWidget(self.view, 1)
+        self.timeline = Timeline(self.doc)
+        lay.addWidget(self.timeline)
+        self.setCentralWidget(central)
+        self.project_tree = ProjectTree(self.doc)
+        self.layers = LayersPanel(self.doc)
+        self.project_dock = self._dock("Project", self.project_tree, Qt.DockWidgetArea.LeftDockWidgetArea)
+        self.layers_dock = self._dock("Layers", self.layers, Qt.DockWidgetArea.LeftDockWidgetArea)
+        self.status_frame, self.status_voxels, self.status_weight = QLabel(), QLabel(), QLabel()
+        for w in (self.status_frame, self.status_voxels, self.status_weight):
+            self.statusBar().addPermanentWidget(w)
+        self._make_actions()
+        self.doc.project_changed.connect(self._on_project)
+        self.doc.path_changed.connect(self._on_path)
+        self.doc.dirty_changed.connect(lambda _d: self._update_title())
+        self.doc.frame_changed.connect(lambda _k: self._update_status())
+        self.doc.pose_changed.connect(self._update_status)
+        self.doc.error.connect(self._on_error)
+        self.resize(1400, 900)
+        self.resizeDocks([self.project_dock, self.layers_dock], [340, 340], Qt.Orientation.Horizontal)
+        self.resizeDocks([self.project_dock, self.layers_dock], [420, 260], Qt.Orientation.Vertical)
+        self._restore()
+        self._update_title()
+        self._update_status()
+
+    def _dock(self, title, widget, area) -> QDockWidget:
+        dock = QDockWidget(title, self)
+        dock.setObjectName(f"dock-{title.lower()}")
+        dock.setWidget(widget)
+        self.addDockWidget(area, dock)
+        return dock
+
+    # -- actions ----------------------------------------------------------------
+    def _action(self, menu, text, slot, shortcut=None) -> QAction:
+        a = QAction(text, self)
+        if shortcut is not None:
+            a.setShortcut(QKeySequence(shortcut))
+            a.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
+        a.triggered.connect(lambda _checked=False: slot())
+        menu.addAction(a)
+        self.addAction(a)
+        return a
+
+    def _make_actions(self) -> None:
+        bar = self.menuBar()
+        f = bar.addMenu("&File")
+        self.act_new = self._action(f, "&New project…", self.new_project, QKeySequence.StandardKey.New)
+        self.act_open = self._action(f, "&Open project…", self.open_project, QKeySequence.StandardKey.Open)
+        self.recent_menu = f.addMenu("Open &recent")
+        self.act_save = self._action(f, "&Save", self.save, QKeySequence.StandardKey.Save)
+        self.act_save_as = self._action(f, "Save &as…", self.save_as, "Ctrl+Shift+S")
+        f.addSeparator()
+        self.act_screenshot = self._action(f, "Save screens&hot…", self.save_screenshot_dialog)
+        f.addSeparator()
+        self._action(f, "&Quit", self.close, QKeySequence.StandardKey.Quit)
+        v = bar.addMenu("&View")
+        self.act_reset = self._action(v, "&Reset view", self.view.reset_view, "R")
+        for axis, key in (("x", "1"), ("y", "2"), ("z", "3"), ("-x", "Shift+1"), ("-y", "Shift+2"),
+                          ("-z", "Shift+3")):
+            self._action(v, f"Look along {axis if axis.startswith('-') else '+' + axis}",
+                         lambda a=axis: self.view.reset_view(a), key)
+        v.addSeparator()
+        v.addAction(self.project_dock.toggleViewAction())
+        v.addAction(self.layers_dock.toggleViewAction())
+        p = bar.addMenu("&Playback")
+        self.act_play = self._action(p, "&Play / pause", self.timeline.toggle_play, "Space")
+        self.act_next = self._action(p, "&Next frame", self.doc.next_frame, "Right")
+        self.act_prev = self._action(p, "P&revious frame", self.doc.prev_frame, "Left")
+        self._action(p, "&First frame", lambda: self.doc.set_frame(0), "Home")
+        self._action(p, "&Last frame", lambda: self.doc.set_frame(self.doc.n_frames - 1), "End")
+        self._fill_recent()
+
+    # -- projects -----------------------------------------------------------------
+    def maybe_save(self) -> bool:
+        """Ask about unsaved changes; ``True`` when it is fine to go on (saved or discarded)."""
+        if not self.doc.dirty:
+            return True
+        answer = self.dialogs.ask_unsaved(self, self.doc.title)
+        if answer == "save":
+            return self.save()
+        return answer == "discard"
+
+    def open_project(self, path=None) -> bool:
+        if not self.maybe_save():
+            return False
+        if path is None:
+            path = self.dialogs.open_project(self, self._last_folder())
+            if path is None:
+                return False
+        ok = self.doc.open_project(path)
+        if ok:
+            self._add_recent(path)
+        return ok
+
+    def new_project(self) -> bool:
+        if not self.maybe_save():
+            return False
+        volumes = self.dialogs.volumes(self, self._last_folder())
+        return volumes is not None and self.doc.new_project(volumes)
+
+    def save(self) -> bool:
+        if self.doc.project is None:
+            return False
+        if self.doc.untitled:
+            return self.save_as()
+        return self.doc.save()
+
+    def save_as(self) -> bool:
+        if self.doc.project is None:
+            return False
+        path = self.dialogs.save_project(self, self._last_folder())
+        return path is not None and self.doc.save_as(path)
+
+    # -- recent projects ------------------------------------------------------------
+    def recent_projects(self) -> list[str]:
+        value = self.settings.value("recent", [])
+        if isinstance(value, str):
+            value = [value]
+        return [str(v) for v in (value or [])]
+
+    def _add_recent(self, path) -> None:
+        path = str(Path(path).resolve())
+        recent = [path] + [p for p in self.recent_projects() if p != path]
+        self.settings.setValue("recent", recent[:MAX_RECENT])
+        self.settings.setValue("last_project", path)
+        self._fill_recent()
+
+    def _fill_recent(self) -> None:
+        self.recent_menu.clear()
+        for p in self.recent_projects():
+            a = self.recent_menu.addAction(p)
+            a.triggered.connect(lambda _c=False, p=p: self.open_project(p))
+        self.recent_menu.setEnabled(bool(self.recent_projects()))
+
+    def _last_folder(self) -> str:
+        last = self.settings.value("last_project", "")
+        return str(Path(last).parent) if last else ""
+
+    def last_project(self) -> str | None:
+        last = self.settings.value("last_project", "")
+        return str(last) if last else None
+
+    # -- window state ------------------------------------------------------------------
+    def _restore(self) -> None:
+        geometry = self.settings.value("window/geometry")
+        if isinstance(geometry, QByteArray):
+            self.restoreGeometry(geometry)
+        state = self.settings.value("window/state")
+        if isinstance(state, QByteArray):
+            self.restoreState(state)
+
+    def closeEvent(self, event) -> None:
+        if not self.maybe_save():
+            event.ignore()
+            return
+        if self.timeline.playing:
+            self.timeline.toggle_play()
+        self.settings.setValue("window/geometry", self.saveGeometry())
+        self.settings.setValue("window/state", self.saveState())
+        self.settings.sync()
+        self.view.close_vtk()
+        event.accept()
+
+    # -- status --------------------------------------------------------------------------
+    def _on_project(self) -> None:
+        self._update_title()
+        self._update_status()
+        for w in self.doc.warnings:
+            self.statusBar().showMessage(w, 10000)
+
+    def _on_path(self, path: str) -> None:
+        self._add_recent(path)
+        self._update_title()
+
+    def _on_error(self, message: str) -> None:
+        self.statusBar().showMessage(message, 15000)
+        self.dialogs.error(self, message)
+
+    def _update_title(self) -> None:
+        self.setWindowTitle(f"{self.doc.title}{' *' if self.doc.dirty else ''} — wombat")
+
+    def _update_status(self) -> None:
+        doc = self.doc
+        if doc.grid is None:
+            self.status_frame.setText("no project")
+            self.status_voxels.setText("")
+            self.status_weight.setText("")
+            return
+        self.status_frame.setText(f"frame {doc.frame} / {doc.n_frames - 1}  ({doc.frame / doc.fps:.2f} s)")
+        self.status_voxels.setText(f"{doc.grid.count} voxels")
+        w = doc.weight
+        self.status_weight.setText(f"weight {'–' if math.isnan(w) else f'{w:.3f}'}  ({doc.pose_source})")
+
+    # -- screenshots ---------------------------------------------------------------------
+    def grab_window(self):
+        """The whole window as a QPixmap, the 3-D view composed in from its render window
+        (``QWidget.grab`` cannot read a VTK widget)."""
+        pixmap = self.grab()
+        image = self.view.capture_image()
+        painter = QPainter(pixmap)
+        top_left = self.view.vtk_widget.mapTo(self, self.view.vtk_widget.rect().topLeft())
+        target = self.view.vtk_widget.rect().translated(top_left)
+        painter.drawImage(target, image)
+        painter.end()
+        return pixmap
+
+    def save_screenshot(self, path) -> bool:
+        return bool(self.grab_window().save(str(path), "PNG"))
+
+    def save_screenshot_dialog(self) -> None:
+        path = self.dialogs.screenshot(self, self._last_folder())
+        if path is not None and not self.save_screenshot(path):
+            self.dialogs.error(self, f"Cannot write the screenshot {path}")

@@ -1,0 +1,102 @@
+"""The 3-D view: a :class:`~wombat_gui.scene3d.Scene3D` in a Qt VTK widget.
+
+Orbit / pan / zoom with the standard trackball camera (left / middle or
+shift-left / wheel or right drag). VTK's own single-key commands (``q``/``e``
+quit, ``w``/``s`` wireframe, ...) are switched off: the workbench's shortcuts
+belong to the main window.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from PySide6.QtCore import QTimer
+from PySide6.QtGui import QImage
+from PySide6.QtWidgets import QVBoxLayout, QWidget
+from vtkmodules.qt.QVTKRenderWindowInteractor import QVTKRenderWindowInteractor
+from vtkmodules.util import numpy_support
+from vtkmodules.vtkInteractionStyle import vtkInteractorStyleTrackballCamera
+from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
+
+from wombat_gui.scene3d import Scene3D
+
+
+class View3D(QWidget):
+    """The document's 3-D scene; redraws on the document's events."""
+
+    def __init__(self, document, parent=None):
+        super().__init__(parent)
+        self.doc = document
+        self.scene = Scene3D(document)
+        self._render_pending = False
+        self.vtk_widget = QVTKRenderWindowInteractor(self)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(self.vtk_widget)
+        self.render_window = self.vtk_widget.GetRenderWindow()
+        self.render_window.AddRenderer(self.scene.renderer)
+        style = vtkInteractorStyleTrackballCamera()
+        style.AddObserver("CharEvent", lambda *_: None)      # no VTK single-key commands
+        self.interactor = self.render_window.GetInteractor()
+        self.interactor.SetInteractorStyle(style)
+        self.interactor.Initialize()
+        document.project_changed.connect(self._on_project)
+        document.frame_changed.connect(self._on_frame)
+        document.pose_changed.connect(self._on_pose)
+        document.layer_changed.connect(self._on_layer)
+        if document.project is not None:
+            self._on_project()
+
+    # -- document events ------------------------------------------------------
+    def _on_project(self) -> None:
+        self.scene.rebuild()
+        self.scene.reset_view()
+        self.render()
+
+    def _on_frame(self, _k: int) -> None:
+        self.scene.update_frame()
+        self.render()
+
+    def _on_pose(self) -> None:
+        self.scene.update_pose()
+        self.render()
+
+    def _on_layer(self, _name: str) -> None:
+        self.scene.update_layers()
+        self.render()
+
+    # -- actions --------------------------------------------------------------
+    def render(self) -> None:
+        """Ask for a redraw; the changes of one event-loop turn (frame, pose, layers) draw once."""
+        if not self._render_pending:
+            self._render_pending = True
+            QTimer.singleShot(0, self.render_now)
+
+    def render_now(self) -> None:
+        self._render_pending = False
+        if self.vtk_widget.isVisible():
+            self.render_window.Render()
+
+    def reset_view(self, axis: str | None = None) -> None:
+        self.scene.reset_view(axis)
+        self.render()
+
+    def capture(self) -> np.ndarray:
+        """The rendered view as an ``(H, W, 3)`` uint8 array, top row first."""
+        self.render_window.Render()
+        f = vtkWindowToImageFilter()
+        f.SetInput(self.render_window)
+        f.SetInputBufferTypeToRGB()
+        f.ReadFrontBufferOff()
+        f.Update()
+        img = f.GetOutput()
+        w, h, _ = img.GetDimensions()
+        a = numpy_support.vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)
+        return np.ascontiguousarray(a[::-1, :, :3])
+
+    def capture_image(self) -> QImage:
+        a = self.capture()
+        h, w, _ = a.shape
+        return QImage(a.data, w, h, 3 * w, QImage.Format.Format_RGB888).copy()
+
+    def close_vtk(self) -> None:
+        self.vtk_widget.close()
