@@ -33,6 +33,8 @@ def gui(argv) -> int:
     parser.add_argument("--frame", type=int)
     parser.add_argument("--screenshot", help="render the window at --frame into this PNG and exit")
     args = parser.parse_args(argv)
+    if os.environ.get("QT_QPA_PLATFORM") == "offscreen":  # VTK must render offscreen too (OSMesa)
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
     if not has_display():
         if args.screenshot is None:
             print("wombat: no display (DISPLAY is not set). Run it under a display, or `xvfb-run -a scripts/run`, "
@@ -44,8 +46,9 @@ def gui(argv) -> int:
     from wombat_gui.app import make_settings, run_gui
 
     project = args.project
-    if project is None and not make_settings().value("last_project") and DEMO_PROJECT.is_file():
-        project = str(DEMO_PROJECT)
+    if project is None:  # the last project if it is still there, else the bundled demo
+        last = make_settings().value("last_project")
+        project = str(last) if last and Path(str(last)).is_file() else str(DEMO_PROJECT)
     return int(run_gui(project=project, frame=args.frame, screenshot=args.screenshot) or 0)
 
 
