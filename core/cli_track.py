@@ -117,12 +117,12 @@ def _gold_table(result, project_path) -> list[dict]:
     from core.measure.weight import Observation, Scorer
     from core.model.xml import loads_body
     from core.project import load_project
-    from core.tracking.run import _Frames
+    from core.volume.scene import Frames
 
     proj = load_project(project_path)
     gold = proj.gold_states()
     body = loads_body(result.meta["model_xml"].encode("utf-8"), "result model")
-    frames = _Frames(proj.resolve(proj.volumes))
+    frames = Frames(proj.resolve(proj.volumes))
     scorer = Scorer(body, frames.voxel_size)
     rows = []
     try:

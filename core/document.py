@@ -350,10 +350,10 @@ class Document:
         """Load everything ``project`` names; raises WombatError before anything is replaced."""
         from core.mocap import load_truth_npz
         from core.tracking.result import TrackResult
-        from core.volume.scene import open_volumes
+        from core.volume.scene import Frames
 
         body = project.body()
-        volumes = open_volumes(project.resolve(project.volumes))
+        volumes = Frames(project.resolve(project.volumes))
         try:
             if len(volumes) == 0:
                 raise ProjectFileError("the volume sequence has no frames", project.path)

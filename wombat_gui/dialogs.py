@@ -7,7 +7,8 @@ modal dialog ever blocks a headless run.
 
 from __future__ import annotations
 
-from PySide6.QtWidgets import QFileDialog, QMessageBox
+from PySide6.QtWidgets import (QDialog, QDialogButtonBox, QFileDialog, QFormLayout, QHBoxLayout, QLineEdit,
+                               QMessageBox, QPushButton, QWidget)
 
 PROJECT_FILTER = "wombat projects (*.wombat.json *.json);;All files (*)"
 
@@ -36,10 +37,10 @@ class Dialogs:
             path += ".wombat.json"
         return path or None
 
-    def volumes(self, parent, folder: str = "") -> str | None:
-        """A scene folder (or cancel)."""
-        path = QFileDialog.getExistingDirectory(parent, "Scene folder of the new project", folder)
-        return path or None
+    def new_project(self, parent, folder: str = "") -> dict | None:
+        """``{"volumes", "model", "truth"}`` for a new project (model and truth may be None), or cancel."""
+        dlg = NewProjectDialog(parent, folder)
+        return dlg.values() if dlg.exec() == QDialog.DialogCode.Accepted else None
 
     def screenshot(self, parent, folder: str = "") -> str | None:
         path, _ = QFileDialog.getSaveFileName(parent, "Save screenshot", folder, "PNG images (*.png)")
@@ -49,3 +50,68 @@ class Dialogs:
 
     def error(self, parent, message: str) -> None:
         QMessageBox.critical(parent, "wombat", message)
+
+
+class NewProjectDialog(QDialog):
+    """Choose the volumes (scene folder, .h5 sequence or plain .npz), and optionally a model and truth."""
+
+    def __init__(self, parent=None, folder: str = ""):
+        super().__init__(parent)
+        self.setWindowTitle("New project")
+        self.folder = folder
+        form = QFormLayout(self)
+        self.volumes = self._row(form, "Volumes", "scene folder, .h5 or .npz (required)",
+                                 [("Folder…", self._pick_folder), ("File…", self._pick_volume_file)])
+        self.model = self._row(form, "Model", "default model", [("File…", self._pick_model)])
+        self.truth = self._row(form, "Truth joints", "the scene's truth.npz, if any", [("File…", self._pick_truth)])
+        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
+        buttons.accepted.connect(self._accept)
+        buttons.rejected.connect(self.reject)
+        form.addRow(buttons)
+        self.ok_button = buttons.button(QDialogButtonBox.StandardButton.Ok)
+
+    def _row(self, form, label, placeholder, pickers):
+        edit = QLineEdit()
+        edit.setPlaceholderText(placeholder)
+        row = QWidget()
+        lay = QHBoxLayout(row)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(edit, 1)
+        for text, slot in pickers:
+            b = QPushButton(text)
+            b.clicked.connect(slot)
+            lay.addWidget(b)
+        form.addRow(label, row)
+        return edit
+
+    def _pick_folder(self):
+        p = QFileDialog.getExistingDirectory(self, "Scene folder", self.folder)
+        if p:
+            self.volumes.setText(p)
+
+    def _pick_volume_file(self):
+        p, _ = QFileDialog.getOpenFileName(self, "Volume sequence", self.folder,
+                                           "Volumes (*.h5 *.npz);;All files (*)")
+        if p:
+            self.volumes.setText(p)
+
+    def _pick_model(self):
+        p, _ = QFileDialog.getOpenFileName(self, "Body model", self.folder, "Models (*.xml);;All files (*)")
+        if p:
+            self.model.setText(p)
+
+    def _pick_truth(self):
+        p, _ = QFileDialog.getOpenFileName(self, "Truth joints", self.folder, "Joints (*.npz);;All files (*)")
+        if p:
+            self.truth.setText(p)
+
+    def _accept(self):
+        if not self.volumes.text().strip():
+            self.volumes.setFocus()
+            self.volumes.setStyleSheet("border: 1px solid #c33;")
+            return
+        self.accept()
+
+    def values(self) -> dict:
+        return {"volumes": self.volumes.text().strip(), "model": self.model.text().strip() or None,
+                "truth": self.truth.text().strip() or None}

@@ -143,8 +143,9 @@ class MainWindow(QMainWindow):
     def new_project(self) -> bool:
         if not self.maybe_save():
             return False
-        volumes = self.dialogs.volumes(self, self._last_folder())
-        return volumes is not None and self.doc.new_project(volumes)
+        choice = self.dialogs.new_project(self, self._last_folder())
+        return choice is not None and self.doc.new_project(choice["volumes"], model=choice.get("model"),
+                                                           truth=choice.get("truth"))
 
     def save(self) -> bool:
         if self.doc.project is None:

@@ -24,38 +24,6 @@ INITS = ("truth", "gold", "rest")
 ADAPTS = ("truth", "none")
 
 
-class _Frames:
-    """Frames of a scene folder, an ``.h5`` sequence or a plain ``.npz``, with ``frame(k)``, ``len``, ``fps``."""
-
-    def __init__(self, path):
-        path = Path(path)
-        self.path = path
-        if path.suffix.lower() == ".npz":
-            from core.volume.npz import load_npz_volumes
-
-            self._npz = load_npz_volumes(path)
-            self._seq = None
-            self.fps = float(self._npz.fps)
-            self.voxel_size = float(self._npz.spec.voxel_size)
-        else:
-            from core.volume.scene import open_volumes
-
-            self._npz = None
-            self._seq = open_volumes(path)
-            self.fps = float(self._seq.fps)
-            self.voxel_size = float(self._seq.spec.voxel_size)
-
-    def __len__(self):
-        return len(self._npz) if self._npz is not None else len(self._seq)
-
-    def frame(self, k):
-        return self._npz.frame(k) if self._npz is not None else self._seq.frame(k)
-
-    def close(self):
-        if self._seq is not None:
-            self._seq.close()
-
-
 def default_truth_path(volumes) -> Path | None:
     """``truth.npz`` of a scene folder, if there is one."""
     p = Path(volumes)
@@ -109,7 +77,9 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
         raise ValueError(f"init must be one of {', '.join(INITS)}, got {init!r}")
     if adapt not in ADAPTS:
         raise ValueError(f"adapt must be one of {', '.join(ADAPTS)}, got {adapt!r}")
-    frames = _Frames(volumes)
+    from core.volume.scene import Frames
+
+    frames = Frames(volumes)
     try:
         n = len(frames)
         stop = n if stop is None else min(int(stop), n)

@@ -345,6 +345,41 @@ def scene_from_npz(npz_path, out, truth_path=None) -> dict:
     return desc
 
 
+class Frames:
+    """Frames of any volume source — a scene folder, an ``.h5`` sequence or a plain ``.npz`` —
+    with ``len``, ``frame(k) -> VoxelGrid``, ``fps``, ``spec``, ``voxel_size`` and ``close``."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        if self.path.suffix.lower() == ".npz":
+            from core.volume.npz import load_npz_volumes
+
+            self._npz, self._seq = load_npz_volumes(self.path), None
+            src = self._npz
+        else:
+            self._npz, self._seq = None, open_volumes(self.path)
+            src = self._seq
+        self.fps = float(src.fps)
+        self.spec = src.spec
+        self.voxel_size = float(src.spec.voxel_size)
+
+    def __len__(self) -> int:
+        return len(self._npz) if self._npz is not None else len(self._seq)
+
+    def frame(self, k: int):
+        return self._npz.frame(k) if self._npz is not None else self._seq.frame(k)
+
+    def close(self) -> None:
+        if self._seq is not None:
+            self._seq.close()
+
+    def __enter__(self) -> "Frames":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
 def open_volumes(path) -> VolumeSequence:
     """The volume sequence of a scene folder, or of a ``.h5`` sequence file."""
     path = Path(path)

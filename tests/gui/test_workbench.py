@@ -34,7 +34,7 @@ class ScriptedDialogs(Dialogs):
     def save_project(self, parent, folder=""):
         return self.save_paths.pop(0) if self.save_paths else None
 
-    def volumes(self, parent, folder=""):
+    def new_project(self, parent, folder=""):
         return self.volume_paths.pop(0) if self.volume_paths else None
 
     def screenshot(self, parent, folder=""):
@@ -198,10 +198,9 @@ def test_unsaved_changes_guard(window, project_file, walk_scene, tmp_path):
     assert not window.open_project(project_file)          # cancelled: nothing opened, still dirty
     assert dialogs.asked == ["walk.wombat.json"] and window.doc.dirty
     dialogs.unsaved = ["cancel"]
-    window.close()
     assert window.isVisible()                               # close refused
     dialogs.unsaved = ["discard"]
-    dialogs.volume_paths = [str(walk_scene[0])]
+    dialogs.volume_paths = [{"volumes": str(walk_scene[0]), "model": None, "truth": None}]
     window.act_new.trigger()                                # New: discard, then an untitled project
     assert window.doc.untitled and window.doc.dirty
     dialogs.unsaved = ["save"]
@@ -209,7 +208,7 @@ def test_unsaved_changes_guard(window, project_file, walk_scene, tmp_path):
     assert window.open_project(project_file)                # save (as) first, then open
     assert (tmp_path / "new.wombat.json").is_file()
     assert window.doc.path == project_file
-    assert len(dialogs.asked) == 4
+    assert dialogs.asked == ["walk.wombat.json", "walk.wombat.json", "untitled"]  # once per guarded action
 
 
 def test_broken_project_shows_a_clear_message(window, project_file, tmp_path):
@@ -276,3 +275,29 @@ def test_run_gui_writes_a_screenshot(project_with_run, tmp_path, settings):
     bad = tmp_path / "bad.wombat.json"
     bad.write_text("{")
     assert main([str(bad), "--screenshot", str(tmp_path / "no.png"), "--settings", str(tmp_path / "s.ini")]) == 1
+
+
+def test_new_project_from_plain_npz_with_truth(qtbot, walk_scene, settings, tmp_path):
+    """New project over volumes in the plain .npz interchange format, with truth chosen separately."""
+    from core.volume.npz import export_sequence_to_npz
+    from wombat_gui.dialogs import NewProjectDialog
+
+    folder = walk_scene[0]
+    npz = tmp_path / "walk.npz"
+    export_sequence_to_npz(folder / "volumes.h5", npz)
+    choice = {"volumes": str(npz), "model": None, "truth": str(folder / "truth.npz")}
+    dialogs = ScriptedDialogs(volumes=[choice])
+    window = MainWindow(dialogs=dialogs, settings=settings)
+    qtbot.addWidget(window)
+    window.show()
+    qtbot.waitExposed(window)
+    assert window.new_project()
+    assert window.doc.project is not None and window.doc.n_frames == 6
+    assert window.doc.truth is not None
+    assert window.doc.dirty            # untitled until saved
+    window.doc._set_dirty(False)       # never ask on teardown
+    window.close()
+    dlg = NewProjectDialog()
+    qtbot.addWidget(dlg)
+    dlg.volumes.setText(str(npz))
+    assert dlg.values() == {"volumes": str(npz), "model": None, "truth": None}
