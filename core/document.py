@@ -284,6 +284,33 @@ class Document:
         q = self.body.clip(self.body.check_state(state))
         self._set_pose(q, "edited")
 
+    def open_run(self, path) -> bool:
+        """Show a tracking result on its own volumes (e.g. one run of a sweep).
+
+        An untitled project over the run's volumes and truth is opened with the
+        run attached and selected; False (and ``error`` emitted) when the run or
+        its files cannot be read.
+        """
+        from core.tracking.result import TrackResult
+
+        try:
+            result = TrackResult.load(path)
+            volumes = result.meta.get("volumes")
+            if not volumes:
+                raise WombatError(f"{path}: the result does not name its volumes")
+        except WombatError as exc:
+            return self._fail(f"Cannot open the run: {exc}")
+        if not self.new_project(volumes, truth=result.meta.get("truth")):
+            return False
+        name = Path(path).stem
+        self.project.runs.append({"name": name, "file": str(Path(path).resolve()), "parameters": result.meta.get("params", {})})
+        if result.states.shape[1:] != (self.body.n_dofs,):
+            return self._fail(f"Cannot show the run {name!r}: its states belong to another model")
+        self.runs[name] = result
+        self.set_run(name)
+        self.project_changed.emit()
+        return True
+
     def set_run(self, name: str | None) -> None:
         """Take the shown poses from run ``name`` (``None``: truth or rest)."""
         if name is not None and name not in self.runs:

@@ -42,6 +42,10 @@ class Dialogs:
         dlg = NewProjectDialog(parent, folder)
         return dlg.values() if dlg.exec() == QDialog.DialogCode.Accepted else None
 
+    def sweep_summary(self, parent, folder: str = "") -> str | None:
+        path, _ = QFileDialog.getOpenFileName(parent, "Open sweep summary", folder, "Sweep summaries (summary.csv)")
+        return path or None
+
     def screenshot(self, parent, folder: str = "") -> str | None:
         path, _ = QFileDialog.getSaveFileName(parent, "Save screenshot", folder, "PNG images (*.png)")
         if path and not path.lower().endswith(".png"):

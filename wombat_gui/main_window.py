@@ -98,6 +98,8 @@ class MainWindow(QMainWindow):
         self.act_save = self._action(f, "&Save", self.save, QKeySequence.StandardKey.Save)
         self.act_save_as = self._action(f, "Save &as…", self.save_as, "Ctrl+Shift+S")
         f.addSeparator()
+        self.act_sweep = self._action(f, "Open s&weep summary…", self.open_sweep_dialog)
+        f.addSeparator()
         self.act_screenshot = self._action(f, "Save screens&hot…", self.save_screenshot_dialog)
         f.addSeparator()
         self._action(f, "&Quit", self.close, QKeySequence.StandardKey.Quit)
@@ -117,6 +119,31 @@ class MainWindow(QMainWindow):
         self._action(p, "&First frame", lambda: self.doc.set_frame(0), "Home")
         self._action(p, "&Last frame", lambda: self.doc.set_frame(self.doc.n_frames - 1), "End")
         self._fill_recent()
+
+    # -- sweeps -------------------------------------------------------------------
+    def open_sweep(self, summary_path):
+        """Show a sweep's summary table; double-clicking a run opens it on its volumes."""
+        from wombat_gui.sweep_view import SweepSummary
+
+        try:
+            view = SweepSummary(summary_path, self)
+        except (OSError, KeyError, ValueError) as exc:
+            self.dialogs.error(self, f"Cannot read the sweep summary {summary_path}: {exc}")
+            return None
+        view.run_chosen.connect(self.open_run)
+        view.show()
+        self._sweep_view = view
+        return view
+
+    def open_sweep_dialog(self) -> None:
+        path = self.dialogs.sweep_summary(self, self._last_folder())
+        if path:
+            self.open_sweep(path)
+
+    def open_run(self, path) -> bool:
+        if not self.maybe_save():
+            return False
+        return self.doc.open_run(path)
 
     # -- projects -----------------------------------------------------------------
     def maybe_save(self) -> bool:

@@ -301,3 +301,24 @@ def test_new_project_from_plain_npz_with_truth(qtbot, walk_scene, settings, tmp_
     qtbot.addWidget(dlg)
     dlg.volumes.setText(str(npz))
     assert dlg.values() == {"volumes": str(npz), "model": None, "truth": None}
+
+
+def test_sweep_summary_opens_and_loads_a_run(qtbot, window, walk_scene, tmp_path):
+    """The workbench opens a sweep's summary and shows any of its runs on the run's volumes."""
+    from core.sweep import load_spec, run_one, write_summary
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f'scenes = ["{walk_scene[0]}"]\nframes = "0:3"\nseeds = [0, 1]\n'
+                    "[base]\nannealing = {particles = 10, layers = 2}\n")
+    sweep = load_spec(spec)
+    sweep.out.mkdir(parents=True)
+    write_summary(sweep, [run_one(t) for t in sweep.tasks])   # the runs without a Dask cluster
+    view = window.open_sweep(sweep.out)
+    assert view is not None and view.table.rowCount() == 2
+    path = view.run_path(1)
+    assert path.is_file()
+    view._chosen(1, 0)                                    # as a double-click does
+    doc = window.doc
+    assert doc.run_name == path.stem and doc.pose_source.startswith("run")
+    np.testing.assert_allclose(doc.state, doc.runs[path.stem].states[0])
+    doc._set_dirty(False)
