@@ -82,6 +82,8 @@ class Document:
         self.truth = None
         self.rig = None
         self.runs: dict = {}            # name -> TrackResult
+        self._run_bodies: dict = {}     # name -> the (adapted) model a run was tracked with
+        self.project_body = None        # the project's own model
         self.run_name: str | None = None
         self.untitled = False
         self.warnings: list[str] = []
@@ -312,11 +314,41 @@ class Document:
         return True
 
     def set_run(self, name: str | None) -> None:
-        """Take the shown poses from run ``name`` (``None``: truth or rest)."""
+        """Take the shown poses from run ``name`` (``None``: truth or rest).
+
+        A run is shown with the model it was tracked with (adapted to the
+        subject, stored in the result), so its points sit where the run put them.
+        """
         if name is not None and name not in self.runs:
             raise WombatError(f"no run named {name!r} in the project")
         self.run_name = name
+        body = self._body_for(name)
+        if body is not self.body:
+            self.body = body
+            self._ik_cache = {}
+            self._scorer = None
+            self.project_changed.emit()
         self._update_pose()
+
+    def _body_for(self, name: str | None):
+        """The model to show run ``name`` with: its own (adapted) one, else the project's."""
+        base = getattr(self, "project_body", None) or self.body
+        run = self.runs.get(name) if name else None
+        xml = None if run is None else run.meta.get("model_xml")
+        if not xml:
+            return base
+        cached = self._run_bodies.get(name)
+        if cached is None:
+            from core.model.xml import loads_body
+
+            try:
+                cached = loads_body(xml.encode("utf-8"), f"run {name}")
+            except WombatError:
+                cached = base
+            if cached.n_dofs != base.n_dofs:
+                cached = base
+            self._run_bodies[name] = cached
+        return cached
 
     # -- layers ----------------------------------------------------------------------
     def layer(self, name: str) -> LayerState:
@@ -413,8 +445,11 @@ class Document:
         # all loaded: replace the old project
         self._close_files()
         self.project, self.body, self.volumes, self.truth, self.rig = project, body, volumes, truth, rig
+        self.project_body = body
         self.runs = runs
+        self._run_bodies = {}
         self.run_name = list(runs)[-1] if runs else None
+        self.body = self._body_for(self.run_name)
         self.untitled = untitled
         self.warnings = warnings
         self.last_error = None

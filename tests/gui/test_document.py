@@ -152,3 +152,26 @@ def test_close_and_edit_pose(project_file):
     doc.close_project()
     assert doc.project is None and doc.grid is None and doc.n_frames == 0
     doc.set_frame(3)            # nothing open: a no-op
+
+
+def test_a_tracked_run_is_shown_with_its_adapted_model(walk_scene, tmp_path):
+    """A real tracking run (adapted to the subject) shows its points where the run put them."""
+    from core.project import new_project
+    from core.tracking.params import FilterParams
+    from core.tracking.run import track
+
+    folder = walk_scene[0]
+    proj = new_project(tmp_path / "p.wombat.json", folder)
+    params = FilterParams.from_dict({"annealing": {"particles": 10, "layers": 2}})
+    out = tmp_path / "runs" / "r.npz"
+    out.parent.mkdir()
+    result = track(folder, out, params, stop=3)
+    proj.add_run("r", out, params)
+    doc = Document()
+    assert doc.open_project(proj.path)
+    assert doc.run_name == "r" and doc.body is not doc.project_body
+    for k in range(3):
+        doc.set_frame(k)
+        np.testing.assert_allclose(doc.points, result.points[k], atol=1e-9)
+    doc.set_run(None)
+    assert doc.body is doc.project_body
