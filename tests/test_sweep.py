@@ -91,3 +91,14 @@ def test_presets_and_bad_specs(tmp_path, demo):
     y.write_text(f"scenes: ['{demo}']\nseeds: [3]\nsets:\n  - annealing: {{particles: 10, layers: 2}}\n")
     s = load_spec(y)
     assert s.seeds == [3] and s.sets[0][1]["annealing"]["particles"] == 10
+
+
+def test_sweep_on_a_running_cluster_by_address(tmp_path, demo):
+    """--scheduler ADDRESS: the runs go to an existing cluster, which is left running."""
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        rows = run_sweep(load_spec(_spec(tmp_path, demo)), scheduler=cluster.scheduler_address)
+        assert [r["error"] for r in rows] == [""] * 4
+        assert cluster.status.name == "running"
