@@ -78,18 +78,13 @@ def cmd_accuracy(args) -> int:
 
 
 def add_parser(sub) -> None:
+    from core.cli_track import add_filter_options
+
     b = sub.add_parser("benchmark", help="reproducible accuracy benchmarks on real mocap")
     bsub = b.add_subparsers(dest="benchmark_command", required=True)
     a = bsub.add_parser("accuracy", help="scene from a mocap file, track from truth at frame 0, error table")
     a.add_argument("file", help="mocap file (e.g. ../shared/data/mocap/cmu_bvh_131/131_01.bvh)")
     a.add_argument("--frames", type=int, help="frames at 30 fps (default: all)")
     a.add_argument("--out", required=True, help="folder for the scene, run, table and plot")
-    for flag, kind in (("--particles", int), ("--layers", int), ("--survival", float), ("--seed", int),
-                       ("--elites", int)):
-        a.add_argument(flag, type=kind)
-    a.add_argument("--diffusion", choices=("constant", "variance", "covariance"))
-    a.add_argument("--resampling", choices=("multinomial", "systematic", "residual"))
-    a.add_argument("--estimate", choices=("mean", "best"))
-    a.add_argument("--scheme", choices=("global", "thesis", "hierarchical"))
-    a.add_argument("--recovery", type=float, help="limb recovery threshold (hierarchical search)")
+    add_filter_options(a)
     a.set_defaults(func=cmd_accuracy)

@@ -183,6 +183,22 @@ def cmd_sweep(args) -> int:
     return 1 if failed else 0
 
 
+def add_filter_options(parser) -> None:
+    """The filter parameters a command line may override (read back by :func:`_params`)."""
+    parser.add_argument("--particles", type=int)
+    parser.add_argument("--layers", type=int)
+    parser.add_argument("--survival", type=float, help="survival rate alpha in (0, 1)")
+    parser.add_argument("--seed", type=int)
+    parser.add_argument("--diffusion", choices=("constant", "variance", "covariance"))
+    parser.add_argument("--resampling", choices=("multinomial", "systematic", "residual"))
+    parser.add_argument("--elites", type=int)
+    parser.add_argument("--estimate", choices=("mean", "best"))
+    parser.add_argument("--scheme", choices=("global", "thesis", "hierarchical"), help="search-space partitioning")
+    parser.add_argument("--recovery", type=float,
+                        help="limb recovery threshold in [0, 1): re-search a limb whose share of explained points "
+                             "is below it")
+
+
 def add_parsers(sub) -> None:
     sw = sub.add_parser("sweep", help="batch runs and parameter sweeps on Dask")
     sw.add_argument("spec", nargs="?", help="sweep spec (.toml or .yaml)")
@@ -203,17 +219,7 @@ def add_parsers(sub) -> None:
     t.add_argument("--frames", help="frame range a:b (default: all)")
     t.add_argument("--init", choices=("truth", "gold", "rest"), default="truth")
     t.add_argument("--adapt", choices=("truth", "none"), default="truth")
-    t.add_argument("--particles", type=int)
-    t.add_argument("--layers", type=int)
-    t.add_argument("--survival", type=float, help="survival rate alpha in (0, 1)")
-    t.add_argument("--seed", type=int)
-    t.add_argument("--diffusion", choices=("constant", "variance", "covariance"))
-    t.add_argument("--resampling", choices=("multinomial", "systematic", "residual"))
-    t.add_argument("--elites", type=int)
-    t.add_argument("--estimate", choices=("mean", "best"))
-    t.add_argument("--scheme", choices=("global", "thesis", "hierarchical"), help="search-space partitioning")
-    t.add_argument("--recovery", type=float,
-                   help="limb recovery threshold in [0, 1): re-search a limb whose share of explained points is below")
+    add_filter_options(t)
     t.add_argument("--name", help="run name (projects)")
     t.add_argument("--resume", action="store_true", help="continue an interrupted run")
     t.set_defaults(func=cmd_track)
