@@ -23,7 +23,9 @@ The spec (TOML or YAML)::
 
 Paths are relative to the spec file. Presets reproduce the thesis's studies:
 ``thesis-layers`` (particles × layers at a fixed budget of 2000 evaluations,
-fig. 5.7) and ``thesis-survival`` (survival rates, fig. 5.6).
+fig. 5.7), ``thesis-survival`` (survival rates, fig. 5.6), and the component
+studies ``thesis-diffusion`` (fig. 5.2), ``thesis-overlap`` (5.3),
+``thesis-elites`` (5.4) and ``thesis-partitions`` (5.5).
 """
 
 from __future__ import annotations
@@ -47,6 +49,10 @@ from core.fileio import atomic_write_text
 PRESETS = {
     "thesis-layers": {"grid": {"annealing.particles,annealing.layers": [[50, 40], [100, 20], [200, 10], [400, 5]]}},
     "thesis-survival": {"grid": {"annealing.survival": [0.1, 0.2, 0.3, 0.5, 0.7, 0.9]}},
+    "thesis-diffusion": {"grid": {"annealing.diffusion": ["constant", "variance", "covariance"]}},
+    "thesis-overlap": {"grid": {"weighting.overlap_detection": [False, True]}},
+    "thesis-elites": {"grid": {"annealing.elites": [0, 5]}},
+    "thesis-partitions": {"grid": {"partitioning.scheme": ["global", "thesis"]}},
 }
 
 
@@ -331,15 +337,19 @@ def _plots(sweep: Sweep, rows, swept) -> None:
 
     ok = [r for r in rows if not r.get("error") and r.get("mean_cm") is not None]
     for p in swept:
-        values = sorted({r[p] for r in ok if p in r}, key=lambda v: (isinstance(v, str), v))
-        if len(values) < 2 or not all(isinstance(v, (int, float)) for v in values):
+        values = list(dict.fromkeys(r[p] for r in ok if p in r))
+        if len(values) < 2:
             continue
+        numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+        values = sorted(values) if numeric else values
+        x = np.array(values, float) if numeric else np.arange(len(values), dtype=float)
         series = {}
         for stat in ("mean_cm", "p95_cm"):
             ys = [np.mean([r[stat] for r in ok if r.get(p) == v]) for v in values]
-            series[stat.replace("_cm", " (cm)")] = (np.array(values, float), np.array(ys))
+            series[stat.replace("_cm", " (cm)")] = (x, np.array(ys))
+        xlabel = p if numeric else f"{p}: " + ", ".join(f"{i} = {v}" for i, v in enumerate(values))
         img = line_plot(series, title=f"{sweep.name}: joint error against {p} (mean over scenes and seeds)",
-                        xlabel=p)
+                        xlabel=xlabel)
         save_png(sweep.out / f"errors_{p.replace('.', '_')}.png", img)
 
 

@@ -102,3 +102,12 @@ def test_sweep_on_a_running_cluster_by_address(tmp_path, demo):
         rows = run_sweep(load_spec(_spec(tmp_path, demo)), scheduler=cluster.scheduler_address)
         assert [r["error"] for r in rows] == [""] * 4
         assert cluster.status.name == "running"
+
+
+def test_component_study_presets(demo):
+    for name, param, values in (("thesis-diffusion", "annealing.diffusion", ["constant", "variance", "covariance"]),
+                                ("thesis-overlap", "weighting.overlap_detection", [False, True]),
+                                ("thesis-elites", "annealing.elites", [0, 5]),
+                                ("thesis-partitions", "partitioning.scheme", ["global", "thesis"])):
+        s = load_spec(preset=name, overrides={"scenes": [str(demo)]})
+        assert [label[param] for label, _ in s.sets] == values
