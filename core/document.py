@@ -64,6 +64,7 @@ class Document:
     pose_changed()          the shown pose (state, transforms, points, weight)
     layer_changed(str)      a layer's visibility or opacity, or "voxel_style"
     dirty_changed(bool)     unsaved changes appeared or were saved
+    gold_changed()          a gold pose was stored or deleted (saved to the project at once)
     error(str)              a user-facing error message
     """
 
@@ -73,6 +74,7 @@ class Document:
     pose_changed = Signal()
     layer_changed = Signal(str)
     dirty_changed = Signal(bool)
+    gold_changed = Signal()
     error = Signal(str)
 
     def __init__(self):
@@ -285,6 +287,50 @@ class Document:
             raise WombatError("no project is open")
         q = self.body.clip(self.body.check_state(state))
         self._set_pose(q, "edited")
+
+    # -- gold poses (thesis 5.3.1) ----------------------------------------------------
+    @property
+    def gold_frames(self) -> list[int]:
+        """The frames with a gold pose, sorted."""
+        return [] if self.project is None else sorted(self.project.gold_states())
+
+    def gold_state(self, frame: int) -> np.ndarray | None:
+        """The gold pose of ``frame`` (``None`` if it has none)."""
+        return None if self.project is None else self.project.gold_states().get(int(frame))
+
+    def save_gold(self) -> bool:
+        """Store the shown pose as the current frame's gold pose; the project file is written at once."""
+        if self.project is None or self._state is None:
+            return self._fail("There is no pose to store.")
+        if self.untitled:
+            return self._fail("The project has no file yet: use Save As before storing gold poses.")
+        try:
+            self.project.set_gold(self._frame, self._state)
+        except (WombatError, OSError) as exc:
+            return self._fail(f"Cannot store the gold pose: {exc}")
+        self.gold_changed.emit()
+        return True
+
+    def delete_gold(self, frame: int) -> bool:
+        """Remove the gold pose of ``frame`` (saved at once); ``False`` if there was none."""
+        if self.project is None or str(int(frame)) not in self.project.gold:
+            return False
+        del self.project.gold[str(int(frame))]
+        if not self.untitled:
+            try:
+                self.project.save()
+            except (WombatError, OSError) as exc:
+                return self._fail(f"Cannot save the project: {exc}")
+        self.gold_changed.emit()
+        return True
+
+    def pose_from_truth(self) -> bool:
+        """Show the pose inverse kinematics finds for the current frame's truth joints."""
+        joints = self.truth_joints()
+        if self.body is None or joints is None or not np.isfinite(joints).any():
+            return False
+        self._set_pose(self._ik(self._frame, joints), "truth (IK)")
+        return True
 
     def open_run(self, path) -> bool:
         """Show a tracking result on its own volumes (e.g. one run of a sweep).

@@ -22,7 +22,7 @@ The spec (TOML or YAML)::
     # or instead of grid:  [[sets]]  annealing = {particles = 200, layers = 10}  ...
 
 Paths are relative to the spec file. Presets reproduce the thesis's studies:
-``thesis-layers`` (particles × layers at a fixed budget of 2000 evaluations,
+``thesis-layers`` (particles × layers at a fixed budget of 10,000 evaluations,
 fig. 5.7), ``thesis-survival`` (survival rates, fig. 5.6), and the component
 studies ``thesis-diffusion`` (fig. 5.2), ``thesis-overlap`` (5.3),
 ``thesis-elites`` (5.4) and ``thesis-partitions`` (5.5).
@@ -47,12 +47,12 @@ from core.errors import WombatError
 from core.fileio import atomic_write_text
 
 PRESETS = {
-    "thesis-layers": {"grid": {"annealing.particles,annealing.layers": [[50, 40], [100, 20], [200, 10], [400, 5]]}},
+    "thesis-layers": {"grid": {"annealing.particles,annealing.layers": [[100, 100], [200, 50], [500, 20], [1000, 10]]}},
     "thesis-survival": {"grid": {"annealing.survival": [0.1, 0.2, 0.3, 0.5, 0.7, 0.9]}},
     "thesis-diffusion": {"grid": {"annealing.diffusion": ["constant", "variance", "covariance"]}},
     "thesis-overlap": {"grid": {"weighting.overlap_detection": [False, True]}},
     "thesis-elites": {"grid": {"annealing.elites": [0, 5]}},
-    "thesis-partitions": {"grid": {"partitioning.scheme": ["global", "thesis"]}},
+    "thesis-partitions": {"grid": {"partitioning.scheme": ["global", "thesis", "hierarchical"]}},
 }
 
 

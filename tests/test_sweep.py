@@ -72,7 +72,7 @@ def test_same_seed_same_result(tmp_path, demo):
 def test_presets_and_bad_specs(tmp_path, demo):
     s = load_spec(preset="thesis-layers", overrides={"scenes": [str(demo)], "out": str(tmp_path / "p")})
     budgets = {p["annealing"]["particles"] * p["annealing"]["layers"] for _, p in s.sets}
-    assert budgets == {2000}
+    assert budgets == {10000}
     s = load_spec(preset="thesis-survival", overrides={"scenes": [str(demo)]})
     assert [label["annealing.survival"] for label, _ in s.sets] == [0.1, 0.2, 0.3, 0.5, 0.7, 0.9]
     bad = tmp_path / "bad.toml"
@@ -108,6 +108,6 @@ def test_component_study_presets(demo):
     for name, param, values in (("thesis-diffusion", "annealing.diffusion", ["constant", "variance", "covariance"]),
                                 ("thesis-overlap", "weighting.overlap_detection", [False, True]),
                                 ("thesis-elites", "annealing.elites", [0, 5]),
-                                ("thesis-partitions", "partitioning.scheme", ["global", "thesis"])):
+                                ("thesis-partitions", "partitioning.scheme", ["global", "thesis", "hierarchical"])):
         s = load_spec(preset=name, overrides={"scenes": [str(demo)]})
         assert [label[param] for label, _ in s.sets] == values

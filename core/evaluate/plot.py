@@ -50,11 +50,14 @@ def line_plot(series: dict, title: str = "", xlabel: str = "frame", ylabel: str 
         cv2.line(img, (left, p[1]), (W - right, p[1]), (230, 230, 230), 1)
         cv2.putText(img, f"{yv:.0f}" if y1 > 10 else f"{yv:.1f}", (8, p[1] + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.4,
                     (60, 60, 60), 1, cv2.LINE_AA)
-    for k in range(6):
-        xv = x0 + k * (x1 - x0) / 5
+    xstep = _nice_step((x1 - x0) / 5)
+    xv = np.ceil(x0 / xstep) * xstep
+    while xv <= x1 + 1e-9:
         p = px(xv, y0)
-        cv2.putText(img, f"{xv:.0f}", (p[0] - 10, H - bottom + 16), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (60, 60, 60), 1,
+        text = f"{xv:.0f}" if xstep >= 1 else f"{xv:.2g}"
+        cv2.putText(img, text, (p[0] - 10, H - bottom + 16), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (60, 60, 60), 1,
                     cv2.LINE_AA)
+        xv += xstep
     cv2.rectangle(img, (left, top), (W - right, H - bottom), (120, 120, 120), 1)
     for i, (name, value) in enumerate((hlines or {}).items()):
         p = px(x0, value)
