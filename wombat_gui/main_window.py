@@ -12,6 +12,7 @@ from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QVBoxLayout, QWi
 from core.document import Document
 from wombat_gui.dialogs import Dialogs
 from wombat_gui.docks import LayersPanel, ProjectTree, Timeline
+from wombat_gui.posing import PosePanel
 from wombat_gui.view3d import View3D
 
 MAX_RECENT = 8
@@ -54,6 +55,11 @@ class MainWindow(QMainWindow):
         self.layers = LayersPanel(self.doc)
         self.project_dock = self._dock("Project", self.project_tree, Qt.DockWidgetArea.LeftDockWidgetArea)
         self.layers_dock = self._dock("Layers", self.layers, Qt.DockWidgetArea.LeftDockWidgetArea)
+        self.pose_panel = PosePanel(self.doc)
+        self.pose_dock = self._dock("Pose", self.pose_panel, Qt.DockWidgetArea.LeftDockWidgetArea)
+        self.tabifyDockWidget(self.project_dock, self.pose_dock)    # no extra width: a tab beside Project
+        self.project_dock.raise_()
+        self.doc.gold_changed.connect(self.project_tree.refresh)
         self.status_frame, self.status_voxels, self.status_weight = QLabel(), QLabel(), QLabel()
         for w in (self.status_frame, self.status_voxels, self.status_weight):
             self.statusBar().addPermanentWidget(w)
@@ -112,6 +118,7 @@ class MainWindow(QMainWindow):
         v.addSeparator()
         v.addAction(self.project_dock.toggleViewAction())
         v.addAction(self.layers_dock.toggleViewAction())
+        v.addAction(self.pose_dock.toggleViewAction())
         p = bar.addMenu("&Playback")
         self.act_play = self._action(p, "&Play / pause", self.timeline.toggle_play, "Space")
         self.act_next = self._action(p, "&Next frame", self.doc.next_frame, "Right")
