@@ -18,6 +18,10 @@ from wombat_gui.view3d import View3D
 MAX_RECENT = 8
 
 
+#: bump when docks are added or removed, so that an older saved layout is not restored
+LAYOUT_VERSION = 2
+
+
 def default_settings() -> QSettings:
     """The user's settings (organisation ``wombat``, application ``workbench``)."""
     return QSettings(QSettings.Format.IniFormat, QSettings.Scope.UserScope, "wombat", "workbench")
@@ -230,7 +234,7 @@ class MainWindow(QMainWindow):
             self.restoreGeometry(geometry)
         state = self.settings.value("window/state")
         if isinstance(state, QByteArray):
-            self.restoreState(state)
+            self.restoreState(state, LAYOUT_VERSION)  # a layout saved before a dock was added is ignored
 
     def closeEvent(self, event) -> None:
         if not self.maybe_save():
@@ -239,7 +243,7 @@ class MainWindow(QMainWindow):
         if self.timeline.playing:
             self.timeline.toggle_play()
         self.settings.setValue("window/geometry", self.saveGeometry())
-        self.settings.setValue("window/state", self.saveState())
+        self.settings.setValue("window/state", self.saveState(LAYOUT_VERSION))
         self.settings.sync()
         self.view.close_vtk()
         event.accept()
