@@ -153,6 +153,45 @@ def cmd_export(args) -> int:
     return 0
 
 
+def gold_result(project):
+    """The project's gold poses as a result (states, evaluation points, weights), for exporting."""
+    from core.measure.weight import Observation, Scorer
+    from core.model.kinematics import forward_kinematics_batch
+    from core.model.xml import dumps_body
+    from core.tracking.result import TrackResult
+    from core.volume.scene import Frames
+
+    body = project.body()
+    gold = project.gold_states()
+    if not gold:
+        raise ValueError(f"{project.path}: the project has no gold poses")
+    frames = sorted(gold)
+    states = np.array([body.check_state(gold[k]) for k in frames])
+    _, points = forward_kinematics_batch(body, states)
+    with Frames(project.resolve(project.volumes)) as volumes:
+        scorer = Scorer(body, volumes.voxel_size, project.parameters.weighting)
+        weights = np.array([scorer.weigh(Observation.from_grid(volumes.frame(k)), s[None])[0]
+                            for k, s in zip(frames, states)])
+        fps = volumes.fps
+    result = TrackResult.empty(body.n_dofs, body.n_points, 0, {
+        "kind": "gold poses", "dof_names": list(body.dof_names), "point_names": list(body.point_names),
+        "fps": fps, "project": str(project.path), "model_xml": dumps_body(body).decode("utf-8")})
+    result.frames = np.array(frames, np.int64)
+    result.states, result.points, result.weights = states, points, weights
+    n = len(frames)
+    result.diagnostics = np.zeros((n, 0, 7))
+    result.evaluations, result.seconds, result.recovered = np.zeros(n, np.int64), np.zeros(n), np.zeros(n, np.int64)
+    return result
+
+
+def cmd_export_gold(args) -> int:
+    from core.project import load_project
+
+    gold_result(load_project(args.project)).export(args.out, args.format)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def cmd_project_new(args) -> int:
     from core.project import new_project
 
@@ -236,6 +275,12 @@ def add_parsers(sub) -> None:
     x.add_argument("--format", choices=("mat", "csv", "json", "npz"), required=True)
     x.add_argument("--out", required=True)
     x.set_defaults(func=cmd_export)
+
+    g = sub.add_parser("export-gold", help="export a project's gold poses (states and evaluation points)")
+    g.add_argument("project")
+    g.add_argument("--format", choices=("mat", "csv", "json", "npz"), required=True)
+    g.add_argument("--out", required=True)
+    g.set_defaults(func=cmd_export_gold)
 
     pr = sub.add_parser("project", help="projects")
     psub = pr.add_subparsers(dest="project_command", required=True)

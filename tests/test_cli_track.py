@@ -196,3 +196,30 @@ def test_eval_compares_with_gold_poses(tmp_path, capsys):
     (row,) = out["gold"]
     assert row["frame"] == 2 and 0 < row["relative"] <= 1.5
     assert row["gold_weight"] > 0.7
+
+
+def test_export_gold_poses(tmp_path):
+    """Gold poses export like a run: states, evaluation points and weights per gold frame."""
+    import csv as _csv
+
+    from core.cli import main, make_demo_project
+    from core.mocap import load_truth_npz
+    from core.model.ik import solve_ik
+    from core.project import load_project
+
+    proj = load_project(make_demo_project(tmp_path / "demo", frames=5))
+    truth = load_truth_npz(proj.resolve(proj.truth)).positions
+    body = proj.body()
+    for k in (1, 3):
+        proj.set_gold(k, solve_ik(body, truth[k]).state)
+    out = tmp_path / "gold.npz"
+    assert main(["export-gold", str(proj.path), "--format", "npz", "--out", str(out)]) == 0
+    joints = load_truth_npz(out).positions
+    assert joints.shape == (2, 15, 3)
+    assert abs(joints - truth[[1, 3]]).max() < 0.005          # the IK poses reproduce the truth
+    csv_out = tmp_path / "gold.csv"
+    assert main(["export-gold", str(proj.path), "--format", "csv", "--out", str(csv_out)]) == 0
+    rows = list(_csv.DictReader(open(csv_out)))
+    assert [r["frame"] for r in rows] == ["1", "3"] and float(rows[0]["weight"]) > 0.7
+    bare = load_project(make_demo_project(tmp_path / "bare", frames=2))
+    assert main(["export-gold", str(bare.path), "--format", "csv", "--out", str(csv_out)]) == 1
