@@ -33,6 +33,7 @@ from core.errors import ProjectFileError, WombatError
 #: The layers of the 3-D view, in drawing order.
 LAYERS = ("voxels", "model", "points", "truth", "cameras", "floor")
 VOXEL_STYLES = ("cubes", "surface")
+MODEL_COLOURINGS = ("parts", "fit")
 
 
 @dataclass(frozen=True)
@@ -414,6 +415,23 @@ class Document:
     def voxel_style(self) -> str:
         return self._voxel_style
 
+    @property
+    def part_scores(self):
+        """Per segment, the share of its points on observed voxels for the shown pose (NaN: no points)."""
+        return getattr(self, "_part_scores", None)
+
+    @property
+    def model_colouring(self) -> str:
+        return getattr(self, "_model_colouring", "parts")
+
+    def set_model_colouring(self, mode: str) -> None:
+        """``"parts"`` (a colour per part) or ``"fit"`` (red to green by each part's overlap)."""
+        if mode not in MODEL_COLOURINGS:
+            raise WombatError(f"model colouring must be one of {', '.join(MODEL_COLOURINGS)}, got {mode!r}")
+        if mode != self.model_colouring:
+            self._model_colouring = mode
+            self.layer_changed.emit("model")
+
     def set_voxel_style(self, style: str) -> None:
         if style not in VOXEL_STYLES:
             raise ValueError(f"voxel style must be one of {', '.join(VOXEL_STYLES)}, got {style!r}")
@@ -564,6 +582,7 @@ class Document:
             if getattr(self, "_obs", None) is None:
                 self._obs = Observation.from_grid(self._grid)
             counts = self._scorer.counts(self._obs, self._T[None])
+            self._part_scores = counts.part_scores(self._scorer.params.overlap_detection)[0]
             return float(combine(counts, self._scorer.params)[0])
         except (WombatError, ValueError) as exc:
             self.warnings.append(f"weight: {exc}")

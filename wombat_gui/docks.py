@@ -100,7 +100,13 @@ class LayersPanel(QWidget):
         self.style.currentTextChanged.connect(self.doc.set_voxel_style)
         grid.addWidget(QLabel("Voxel style"), len(LAYERS), 0)
         grid.addWidget(self.style, len(LAYERS), 1)
-        grid.setRowStretch(len(LAYERS) + 1, 1)
+        self.colouring = QComboBox()
+        self.colouring.addItems(["parts", "fit"])
+        self.colouring.setToolTip("fit: each part from red (no overlap with the voxels) to green (all inside)")
+        self.colouring.currentTextChanged.connect(self.doc.set_model_colouring)
+        grid.addWidget(QLabel("Model colours"), len(LAYERS) + 1, 0)
+        grid.addWidget(self.colouring, len(LAYERS) + 1, 1)
+        grid.setRowStretch(len(LAYERS) + 2, 1)
         document.layer_changed.connect(lambda _n: self.refresh())
         self.refresh()
 
@@ -112,9 +118,10 @@ class LayersPanel(QWidget):
                 w.blockSignals(True)
                 getattr(w, setter)(value)
                 w.blockSignals(False)
-        self.style.blockSignals(True)
-        self.style.setCurrentText(self.doc.voxel_style)
-        self.style.blockSignals(False)
+        for combo, value in ((self.style, self.doc.voxel_style), (self.colouring, self.doc.model_colouring)):
+            combo.blockSignals(True)
+            combo.setCurrentText(value)
+            combo.blockSignals(False)
 
 
 class Timeline(QWidget):

@@ -284,8 +284,21 @@ class Scene3D:
             return
         for s, M, actor in self._part_actors:
             actor.SetUserMatrix(_vtk_matrix(doc.transforms[s] @ M))
+        self._apply_model_colours()
         self._set_points(self._points_poly, doc.points)
         self._set_points(self._truth_poly, doc.truth_joints())
+
+    def _apply_model_colours(self) -> None:
+        """Per-part colours, or red (no overlap) to green (all points on voxels) by each part's fit."""
+        doc = self.doc
+        scores = doc.part_scores if doc.model_colouring == "fit" else None
+        for s, _M, actor in self._part_actors:
+            if scores is None or not np.isfinite(scores[s]):
+                colour = part_colour(doc.body.segments[s].name, s)
+            else:
+                f = float(np.clip(scores[s], 0.0, 1.0))
+                colour = (0.85 * (1 - f) + 0.2 * f, 0.2 * (1 - f) + 0.8 * f, 0.2 * (1 - f) + 0.3 * f)
+            actor.GetProperty().SetColor(*colour)
 
     @staticmethod
     def _set_points(poly, P) -> None:
@@ -298,8 +311,9 @@ class Scene3D:
         poly.Modified()
 
     def update_layers(self) -> None:
-        """Visibility and opacity of every layer, and the voxel style."""
+        """Visibility and opacity of every layer, the voxel style and the model's colouring."""
         doc = self.doc
+        self._apply_model_colours()
         for name, actors in self.actors.items():
             state = doc.layer(name)
             for a in actors:

@@ -322,3 +322,29 @@ def test_sweep_summary_opens_and_loads_a_run(qtbot, window, walk_scene, tmp_path
     assert doc.run_name == path.stem and doc.pose_source.startswith("run")
     np.testing.assert_allclose(doc.state, doc.runs[path.stem].states[0])
     doc._set_dirty(False)
+
+
+def test_model_coloured_by_fit(window, project_file):
+    """'fit' colours each part from red (no overlap) to green (all its points on voxels)."""
+    window.open_project(project_file)
+    doc, scene = window.doc, window.view.scene
+    scores = doc.part_scores
+    assert scores is not None and scores.shape == (doc.body.n_segments,)
+    assert np.nanmin(scores) >= 0 and np.nanmax(scores) <= 1
+    doc.set_model_colouring("fit")
+    assert window.layers.colouring.currentText() == "fit"
+    colours = {s: actor.GetProperty().GetColor() for s, _M, actor in scene._part_actors}
+    thorax = doc.body.segment_index("thorax")
+    assert colours[thorax][1] > colours[thorax][0]           # the thorax fits: greener than red
+    state = doc.state.copy()
+    state[doc.body.dof("shoulder_r.ry")] = np.radians(-100)   # arm up and out of the voxels
+    doc.set_state(state)
+    arm = doc.body.segment_index("forearm_r")
+    r, g, _ = [a for s, _M, a in scene._part_actors if s == arm][0].GetProperty().GetColor()
+    assert doc.part_scores[arm] < 0.3 and r > g                # the lost forearm turns red
+    doc.set_model_colouring("parts")
+    assert scene._part_actors[0][2].GetProperty().GetColor() == pytest.approx(
+        scene3d.part_colour(doc.body.segments[scene._part_actors[0][0]].name, scene._part_actors[0][0]))
+    with pytest.raises(Exception, match="model colouring"):
+        doc.set_model_colouring("rainbow")
+    doc._set_dirty(False)
