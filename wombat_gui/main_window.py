@@ -62,6 +62,7 @@ class MainWindow(QMainWindow):
         self.pose_panel = PosePanel(self.doc)
         self.pose_dock = self._dock("Pose", self.pose_panel, Qt.DockWidgetArea.LeftDockWidgetArea)
         self.tabifyDockWidget(self.project_dock, self.pose_dock)    # no extra width: a tab beside Project
+        self.view.part_clicked.connect(self.select_part)
         self.project_dock.raise_()
         self.doc.gold_changed.connect(self.project_tree.refresh)
         self.status_frame, self.status_voxels, self.status_weight = QLabel(), QLabel(), QLabel()
@@ -130,6 +131,12 @@ class MainWindow(QMainWindow):
         self._action(p, "&First frame", lambda: self.doc.set_frame(0), "Home")
         self._action(p, "&Last frame", lambda: self.doc.set_frame(self.doc.n_frames - 1), "End")
         self._fill_recent()
+
+    def select_part(self, s: int):
+        """A part was clicked in the 3-D view: show its DOFs in the Pose tab, the first one focused."""
+        self.pose_dock.show()
+        self.pose_dock.raise_()
+        return self.pose_panel.select_segment(s)
 
     # -- sweeps -------------------------------------------------------------------
     def open_sweep(self, summary_path):

@@ -155,6 +155,21 @@ class PosePanel(QWidget):
         self.refresh()
         self._refresh_gold()
 
+    # -- selection -------------------------------------------------------------------
+    def select_segment(self, s: int) -> int | None:
+        """Bring the DOFs of segment ``s`` into view and focus the first (arrow keys then nudge it)."""
+        if self._body is None:
+            return None
+        dofs = np.flatnonzero(self._body.dof_segment == s)
+        if len(dofs) == 0:
+            return None
+        spin = self.spins[int(dofs[0])]
+        self.scroll.ensureWidgetVisible(spin)
+        spin.setFocus()
+        spin.selectAll()
+        self.selected = int(dofs[0])
+        return self.selected
+
     # -- editing -----------------------------------------------------------------------
     def dof_index(self, name: str) -> int:
         return self._body.dof_names.index(name)

@@ -288,6 +288,19 @@ class Scene3D:
         self._set_points(self._points_poly, doc.points)
         self._set_points(self._truth_poly, doc.truth_joints())
 
+    def pick_segment(self, x: int, y: int):
+        """The segment whose part is drawn at display position ``(x, y)`` (VTK pixels), or None."""
+        from vtkmodules.vtkRenderingCore import vtkPropPicker
+
+        picker = vtkPropPicker()
+        if not picker.Pick(x, y, 0, self.renderer):
+            return None
+        actor = picker.GetActor()
+        for s, _M, a in self._part_actors:
+            if a is actor:
+                return s
+        return None
+
     def _apply_model_colours(self) -> None:
         """Per-part colours, or red (no overlap) to green (all points on voxels) by each part's fit."""
         doc = self.doc

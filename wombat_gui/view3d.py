@@ -9,7 +9,7 @@ belong to the main window.
 from __future__ import annotations
 
 import numpy as np
-from PySide6.QtCore import QTimer
+from PySide6.QtCore import QTimer, Signal
 from PySide6.QtGui import QImage
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 from vtkmodules.qt.QVTKRenderWindowInteractor import QVTKRenderWindowInteractor
@@ -21,7 +21,13 @@ from wombat_gui.scene3d import Scene3D
 
 
 class View3D(QWidget):
-    """The document's 3-D scene; redraws on the document's events."""
+    """The document's 3-D scene; redraws on the document's events.
+
+    A click (press and release without dragging) on a part of the model emits
+    ``part_clicked(segment index)``.
+    """
+
+    part_clicked = Signal(int)
 
     def __init__(self, document, parent=None):
         super().__init__(parent)
@@ -36,6 +42,9 @@ class View3D(QWidget):
         self.render_window.AddRenderer(self.scene.renderer)
         style = vtkInteractorStyleTrackballCamera()
         style.AddObserver("CharEvent", lambda *_: None)      # no VTK single-key commands
+        style.AddObserver("LeftButtonPressEvent", self._on_press, 1.0)
+        style.AddObserver("LeftButtonReleaseEvent", self._on_release, 1.0)
+        self._press = None
         self.interactor = self.render_window.GetInteractor()
         self.interactor.SetInteractorStyle(style)
         self.interactor.Initialize()
@@ -45,6 +54,20 @@ class View3D(QWidget):
         document.layer_changed.connect(self._on_layer)
         if document.project is not None:
             self._on_project()
+
+    # -- picking ----------------------------------------------------------------
+    def _on_press(self, style, _event) -> None:
+        self._press = self.interactor.GetEventPosition()
+        style.OnLeftButtonDown()
+
+    def _on_release(self, style, _event) -> None:
+        style.OnLeftButtonUp()
+        pos = self.interactor.GetEventPosition()
+        if self._press is not None and abs(pos[0] - self._press[0]) + abs(pos[1] - self._press[1]) <= 3:
+            s = self.scene.pick_segment(*pos)
+            if s is not None:
+                self.part_clicked.emit(s)
+        self._press = None
 
     # -- document events ------------------------------------------------------
     def _on_project(self) -> None:

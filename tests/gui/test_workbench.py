@@ -348,3 +348,28 @@ def test_model_coloured_by_fit(window, project_file):
     with pytest.raises(Exception, match="model colouring"):
         doc.set_model_colouring("rainbow")
     doc._set_dirty(False)
+
+
+def test_clicking_a_part_selects_its_dofs(window, project_file):
+    """Picking the thorax at its drawn position selects the thoracic joint's DOFs in the Pose tab."""
+    window.open_project(project_file)
+    doc, view = window.doc, window.view
+    for name in ("voxels", "points", "truth", "cameras", "floor"):
+        doc.set_visible(name, False)
+    view.render_now()
+    s = doc.body.segment_index("thorax")
+    centre = doc.transforms[s][:3, 3] + doc.transforms[s][:3, 2] * 0.12   # half way up the thorax
+    ren = view.scene.renderer
+    ren.SetWorldPoint(*centre, 1.0)
+    ren.WorldToDisplay()
+    x, y, _ = ren.GetDisplayPoint()
+    assert view.scene.pick_segment(int(x), int(y)) == s
+    assert view.scene.pick_segment(2, 2) is None                     # a corner: background
+    picked = []
+    view.part_clicked.connect(picked.append)
+    view.part_clicked.emit(s)                                        # as a click does
+    assert picked == [s]
+    i = window.pose_panel.selected
+    assert doc.body.dof_names[i] == "thoracic.rz"
+    assert window.pose_panel.spins[i].hasFocus() or not window.isActiveWindow()
+    doc._set_dirty(False)
