@@ -309,6 +309,7 @@ class Document:
             self.project.set_gold(self._frame, self._state)
         except (WombatError, OSError) as exc:
             return self._fail(f"Cannot store the gold pose: {exc}")
+        self._set_dirty(False)        # the whole project was just written: file and memory agree
         self.gold_changed.emit()
         return True
 
@@ -322,6 +323,7 @@ class Document:
                 self.project.save()
             except (WombatError, OSError) as exc:
                 return self._fail(f"Cannot save the project: {exc}")
+            self._set_dirty(False)
         self.gold_changed.emit()
         return True
 

@@ -20,7 +20,7 @@ import numpy as np
 from core.errors import StateError
 from core.model.body import Body
 from core.model.kinematics import forward_kinematics_batch
-from core.model.rotations import matrix_to_euler_zyx
+from core.model.rotations import euler_zyx, matrix_to_euler_zyx
 
 
 @dataclass(frozen=True)
@@ -91,8 +91,6 @@ def root_from_points(body: Body, state, targets, valid) -> np.ndarray:
     values = body.dof_fixed[0].copy()
     values[body.dof_axis[root]] = q[root]
     A_R, A_t = body.anchor_R[0], body.anchor_t[0]
-    from core.model.rotations import euler_zyx
-
     R_cur = A_R @ euler_zyx(*values[3:])
     t_cur = A_t + A_R @ values[:3]
     R_new = Rk @ R_cur

@@ -22,6 +22,7 @@ from core.measure.weight import Observation, Scorer
 from core.model.body import Body
 from core.model.kinematics import forward_kinematics
 from core.tracking.apf import DIAGNOSTICS, anneal
+from core.tracking.diffusion import respect_limits
 from core.tracking.params import FilterParams
 
 #: thesis fig. 4.8: the torso with upper arms and thighs first, then the rest
@@ -167,8 +168,6 @@ class Tracker:
         scale[N - n_wide:] = t.wide_factor
         S = centre + self.rng.normal(size=(N, self.body.n_dofs)) * sigma * scale
         S[0] = centre  # the last estimate itself competes too
-        from core.tracking.diffusion import respect_limits
-
         return respect_limits(S, self.body.lower, self.body.upper, self.body.circular)
 
     def track_frame(self, obs: Observation, previous: np.ndarray) -> FrameResult:

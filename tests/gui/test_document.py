@@ -175,3 +175,20 @@ def test_a_tracked_run_is_shown_with_its_adapted_model(walk_scene, tmp_path):
         np.testing.assert_allclose(doc.points, result.points[k], atol=1e-9)
     doc.set_run(None)
     assert doc.body is doc.project_body
+
+
+def test_storing_a_gold_pose_writes_the_project_and_clears_dirty(project_file):
+    from core.project import load_project
+    from core.tracking.params import FilterParams
+
+    doc = Document()
+    assert doc.open_project(project_file)
+    doc.set_parameters(FilterParams().with_annealing(particles=42))
+    assert doc.dirty
+    assert doc.save_gold()
+    assert not doc.dirty                                   # the whole project went to disk ...
+    again = load_project(project_file)
+    assert again.parameters.annealing.particles == 42      # ... the parameters with the gold pose
+    assert str(doc.frame) in again.gold
+    assert doc.delete_gold(doc.frame) and not doc.dirty
+    assert str(doc.frame) not in load_project(project_file).gold
