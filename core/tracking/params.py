@@ -88,15 +88,23 @@ class TransitionParams:
         Share of particles seeded with a wider spread, in [0, 1).
     wide_factor : float
         How much wider, >= 1.
+    velocity : float
+        Motion prior, in [0, 1]: the particles are seeded around the last
+        estimate moved on by this share of its change since the frame before
+        (0: around the last estimate, as in the thesis); the last estimate
+        itself still competes.
     """
 
     angular_speed: float = 3.0
     linear_speed: float = 1.5
     wide_fraction: float = 0.2
     wide_factor: float = 3.0
+    velocity: float = 0.0
 
     def __post_init__(self):
-        _real(self, "angular_speed", "linear_speed", "wide_fraction", "wide_factor")
+        _real(self, "angular_speed", "linear_speed", "wide_fraction", "wide_factor", "velocity")
+        if not 0.0 <= self.velocity <= 1.0:
+            raise ValueError(f"velocity (motion prior) must be in [0, 1], got {self.velocity}")
         if not 0.0 < self.angular_speed <= 100.0:
             raise ValueError(f"angular_speed must be in (0, 100] rad/s, got {self.angular_speed}")
         if not 0.0 < self.linear_speed <= 50.0:

@@ -94,6 +94,7 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
         if previous is not None and len(previous):
             body = loads_body(previous.meta["model_xml"].encode("utf-8"), str(out))
             state = previous.states[-1]
+            before = previous.states[-2] if len(previous) >= 2 else None
             result = previous
             todo = [k for k in range(start, stop) if k > int(previous.frames[-1])]
         else:
@@ -139,6 +140,7 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
                 "range": [start, stop], "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
             }
             result = TrackResult.empty(body.n_dofs, body.n_points, 0, meta)
+            before = None
             todo = list(range(start, stop))
         tracker = Tracker(body, frames.voxel_size, params, fps=frames.fps)
         if previous is not None and len(previous):
@@ -161,7 +163,7 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
             if on_frame is not None:
                 on_frame(k, r)
 
-        tracker.run(frames, state, indices=todo, on_frame=keep, should_stop=should_stop)
+        tracker.run(frames, state, indices=todo, on_frame=keep, should_stop=should_stop, before=before)
         result.meta["finished"] = len(result) == stop - start
         result.save(out)
         return result

@@ -158,8 +158,12 @@ class Tracker:
         self.sigma = transition_sigma(body, params, fps)
         self.rng = np.random.default_rng(params.annealing.seed)
 
-    def seed_particles(self, centre: np.ndarray, active: np.ndarray) -> np.ndarray:
-        """``N`` particles around ``centre``; a share of them with the wider spread."""
+    def seed_particles(self, centre: np.ndarray, active: np.ndarray, last: np.ndarray | None = None) -> np.ndarray:
+        """``N`` particles around ``centre``; a share of them with the wider spread.
+
+        ``last`` (the unpredicted last estimate, when a motion prior moved
+        ``centre``) competes unchanged as the second particle.
+        """
         a, t = self.params.annealing, self.params.transition
         N = a.particles
         sigma = np.where(active, self.sigma, 0.0)
@@ -168,18 +172,33 @@ class Tracker:
         scale[N - n_wide:] = t.wide_factor
         S = centre + self.rng.normal(size=(N, self.body.n_dofs)) * sigma * scale
         S[0] = centre  # the last estimate itself competes too
+        if last is not None and N > 1:
+            S[1] = np.where(active, last, centre)
         return respect_limits(S, self.body.lower, self.body.upper, self.body.circular)
 
-    def track_frame(self, obs: Observation, previous: np.ndarray) -> FrameResult:
-        """Search one frame starting from the previous frame's estimate."""
+    def predict(self, state: np.ndarray, before: np.ndarray | None) -> np.ndarray:
+        """The motion prior: ``state`` moved on by ``velocity`` times its change since ``before``."""
+        v = self.params.transition.velocity
+        if v <= 0 or before is None:
+            return state
+        return self.body.clip(self.body.wrap(state + v * self.body.difference(state, before)))
+
+    def track_frame(self, obs: Observation, previous: np.ndarray, before: np.ndarray | None = None) -> FrameResult:
+        """Search one frame starting from the previous frame's estimate.
+
+        ``before``: the estimate of the frame before that, for the motion prior
+        (:attr:`TransitionParams.velocity`).
+        """
         t0 = time.perf_counter()
         b = self.body
-        estimate = b.clip(np.asarray(previous, dtype=float))
+        last = b.clip(np.asarray(previous, dtype=float))
+        estimate = self.predict(last, None if before is None else np.asarray(before, dtype=float))
+        last = None if estimate is last else last
         evals0 = self.scorer.evaluations
         diags, owner = [], []
         recovered = 0
         for k, part in enumerate(self.partitions):
-            S = self.seed_particles(estimate, part.dofs)
+            S = self.seed_particles(estimate, part.dofs, last)
             result = anneal(lambda X, parts=part.parts: self.scorer.weigh(obs, X, parts), S, part.dofs,
                             b.lower, b.upper, b.circular, self.sigma, self.params.annealing, self.rng)
             estimate = np.where(part.dofs, result.estimate, estimate)
@@ -215,11 +234,13 @@ class Tracker:
 
     def run(self, frames, initial_state, indices: Sequence[int] | None = None,
             on_frame: Callable[[int, FrameResult], None] | None = None,
-            should_stop: Callable[[], bool] | None = None) -> list[FrameResult]:
+            should_stop: Callable[[], bool] | None = None, before=None) -> list[FrameResult]:
         """Track ``frames`` (anything with ``frame(k) -> VoxelGrid`` and ``len``) from ``initial_state``.
 
         ``on_frame(k, result)`` is called after each frame (for progress and
         saving); ``should_stop()`` is polled between frames (cancel).
+        ``before``: the state of the frame before ``initial_state`` (motion
+        prior; none at the first frame of a run).
         """
         idx = list(range(len(frames))) if indices is None else list(indices)
         state = np.asarray(initial_state, dtype=float)
@@ -229,8 +250,8 @@ class Tracker:
             if should_stop is not None and should_stop():
                 break
             obs = Observation.from_grid(frames.frame(k), margin)
-            r = self.track_frame(obs, state)
-            state = r.state
+            r = self.track_frame(obs, state, before)
+            before, state = state, r.state
             out.append(r)
             if on_frame is not None:
                 on_frame(k, r)

@@ -348,3 +348,23 @@ def test_save_load_round_trip(full, tmp_path):
     np.testing.assert_array_equal(back.seconds, r.seconds)
     assert back.meta["format"] == "wombat-result"
     assert [p.name for p in tmp_path.iterdir()] == ["copy.npz"], "no temporary files left behind"
+
+
+# -- motion prior ---------------------------------------------------------------------------
+
+
+def test_motion_prior_resumed_bit_for_bit(scene8, tmp_path):
+    """With the motion prior on, a resumed run still equals an uninterrupted one (it needs the
+    two last states, which the result keeps)."""
+    from dataclasses import replace
+
+    folder, Q, J = scene8
+    p = replace(PARAMS, transition=replace(PARAMS.transition, velocity=0.7))
+    whole = track(folder, tmp_path / "whole.npz", p, adapt="none")
+    polls = []
+    part = track(folder, tmp_path / "part.npz", p, adapt="none", should_stop=lambda: polls.append(1) or len(polls) > 4)
+    assert len(part) == 4
+    resumed = track(folder, tmp_path / "part.npz", p, adapt="none", resume=True)
+    _same(resumed, whole)
+    plain = track(folder, tmp_path / "plain.npz", PARAMS, adapt="none")
+    assert not np.array_equal(plain.states, whole.states)     # the prior changes the search

@@ -204,3 +204,23 @@ def test_run_indices_and_stop(walk6):
 
     res = tr.run(frames, Q[3], indices=[3, 4, 5], should_stop=stop)
     assert len(res) == 2 and len(calls) == 3
+
+
+def test_motion_prior_predicts_within_limits(body):
+    p = FilterParams()
+    off = Tracker(body, 0.04, p)
+    q0 = body.rest_state()
+    q1 = q0.copy()
+    i = body.dof("knee_l.rx")
+    q1[i] = q0[i] + 0.2
+    assert off.predict(q1, q0) is q1                     # velocity 0: no prediction
+    on = Tracker(body, 0.04, replace(p, transition=replace(p.transition, velocity=0.5)))
+    pred = on.predict(q1, q0)
+    assert pred[i] == pytest.approx(np.clip(q1[i] + 0.1, body.lower[i], body.upper[i]))
+    assert np.all(body.within_limits(on.predict(body.upper, body.lower)))
+    assert np.array_equal(on.predict(q1, None), q1)
+
+
+def test_velocity_out_of_range_refused():
+    with pytest.raises(ValueError, match="velocity"):
+        TransitionParams(velocity=1.5)
