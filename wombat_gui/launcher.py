@@ -2,7 +2,8 @@
 
 ``wombat`` with no arguments, or ``wombat gui [PROJECT] [--frame K]
 [--screenshot FILE.png]``, opens the workbench window (the bundled demo
-project when none is named and none was open before); everything else is
+project when none is named and none was open before); ``wombat model-editor
+[FILE] [--screenshot FILE.png]`` opens the body model editor; everything else is
 the headless command line of :mod:`core.cli`. The entry point lives here,
 not in ``core``, because ``core`` never imports the GUI; this module imports
 Qt only when a window is wanted.
@@ -52,10 +53,34 @@ def gui(argv) -> int:
     return int(run_gui(project=project, frame=args.frame, screenshot=args.screenshot) or 0)
 
 
+def model_editor(argv) -> int:
+    """``wombat model-editor [FILE] [--screenshot FILE.png]``."""
+    parser = argparse.ArgumentParser(prog="wombat model-editor",
+                                     description="the body model editor: build a model's scene graph, save it as XML")
+    parser.add_argument("model", nargs="?", help="body model file (.xml) to open (default: a new, empty model)")
+    parser.add_argument("--screenshot", help="draw the window into this PNG and exit")
+    args = parser.parse_args(argv)
+    if os.environ.get("QT_QPA_PLATFORM") == "offscreen":  # VTK must render offscreen too (OSMesa)
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
+    if not has_display():
+        if args.screenshot is None:
+            print("wombat model-editor: no display (DISPLAY is not set). Run it under a display, or "
+                  "`xvfb-run -a scripts/run model-editor`, or write a picture with --screenshot out.png.",
+                  file=sys.stderr)
+            return 2
+        os.environ["QT_QPA_PLATFORM"] = "offscreen"
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
+    from wombat_gui.model_editor import run_model_editor
+
+    return int(run_model_editor(path=args.model, screenshot=args.screenshot) or 0)
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] == "gui":
         return gui(argv[1:])
+    if argv[0] == "model-editor":
+        return model_editor(argv[1:])
     from core import cli
 
     return cli.main(argv)

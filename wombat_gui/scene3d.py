@@ -95,6 +95,11 @@ def _actor(source_or_port, colour, mapper=None) -> vtkActor:
     return actor
 
 
+#: public names of the two helpers above, for other scenes (the model editor's preview)
+vtk_matrix = _vtk_matrix
+make_actor = _actor
+
+
 class Scene3D:
     """The renderer and the actors of all layers, kept in step with a document."""
 

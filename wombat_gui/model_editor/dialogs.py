@@ -1,0 +1,39 @@
+"""The questions the model editor asks, behind one injectable object (as :mod:`wombat_gui.dialogs`).
+
+Tests pass a scripted stand-in with the same methods, so no modal dialog ever
+blocks a headless run.
+"""
+
+from __future__ import annotations
+
+from PySide6.QtWidgets import QFileDialog, QMessageBox
+
+MODEL_FILTER = "Body models (*.xml);;All files (*)"
+
+
+class EditorDialogs:
+    """Real Qt dialogs."""
+
+    def ask_unsaved(self, parent, title: str) -> str:
+        """``"save"``, ``"discard"`` or ``"cancel"``."""
+        box = QMessageBox(QMessageBox.Icon.Warning, "Unsaved changes",
+                          f"The model {title} has unsaved changes. Save them?",
+                          QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
+                          | QMessageBox.StandardButton.Cancel, parent)
+        box.setDefaultButton(QMessageBox.StandardButton.Save)
+        answer = box.exec()
+        return {QMessageBox.StandardButton.Save: "save",
+                QMessageBox.StandardButton.Discard: "discard"}.get(QMessageBox.StandardButton(answer), "cancel")
+
+    def open_model(self, parent, folder: str = "") -> str | None:
+        path, _ = QFileDialog.getOpenFileName(parent, "Open body model", folder, MODEL_FILTER)
+        return path or None
+
+    def save_model(self, parent, folder: str = "") -> str | None:
+        path, _ = QFileDialog.getSaveFileName(parent, "Save body model as", folder, MODEL_FILTER)
+        if path and not path.lower().endswith(".xml"):
+            path += ".xml"
+        return path or None
+
+    def error(self, parent, message: str) -> None:
+        QMessageBox.critical(parent, "wombat model editor", message)
