@@ -263,6 +263,17 @@ def test_reparent_by_drop(editor):
     w.act_undo.trigger()
     w.act_undo.trigger()
     assert s.draft.segment("shank_l").parent == "thigh_l"
+    # a drop event as Qt delivers it: shank_l dropped onto pelvis; the tree does not move items itself
+    from PySide6.QtCore import QMimeData, QPointF
+    from PySide6.QtGui import QDropEvent
+
+    s.select("shank_l")
+    rect = w.tree.visualItemRect(w.tree.item("pelvis"))
+    event = QDropEvent(QPointF(rect.center()), Qt.DropAction.MoveAction, QMimeData(),
+                       Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier)
+    w.tree.dropEvent(event)
+    assert s.draft.segment("shank_l").parent == "pelvis" and event.dropAction() == Qt.DropAction.IgnoreAction
+    assert w.tree.item("shank_l").parent() is w.tree.item("pelvis")
 
 
 def test_joint_modes_and_shape_buttons(editor):

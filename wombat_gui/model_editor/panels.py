@@ -69,8 +69,10 @@ class Panel(QWidget):
         key = self.structure(seg)
         if key != self._structure:
             self._structure = key
-            if self._content is not None:
+            if self._content is not None:       # gone at once, deleted when the event loop gets to it
                 self._layout.removeWidget(self._content)
+                self._content.hide()
+                self._content.setParent(None)
                 self._content.deleteLater()
             self._content = QWidget()
             lay = QVBoxLayout(self._content)

@@ -92,6 +92,7 @@ class PreviewPanel(QWidget):
         self.sliders: dict[str, QSlider] = {}
         session.draft_changed.connect(self.update_view)
         session.selection_changed.connect(self._on_selection)
+        self.scene.reset_view()
         self.update_view()
         self._build_sliders()
 
@@ -125,7 +126,7 @@ class PreviewPanel(QWidget):
             self.scene.reset_view()
         self.last_update_ms = (time.perf_counter() - t0) * 1000.0
         if body is None:
-            self.info.setText("empty model: add a root segment (Edit ▸ Add segment)")
+            self.info.setText("empty model: add a root segment (Add root, or the Insert key)")
         else:
             vox = f" · {n_vox} voxels at {self.voxel_size.value() * 100:g} cm" if voxels else ""
             self.info.setText(f"{body.n_segments} segments · {body.n_dofs} DOFs · {body.n_points} points{vox}"
@@ -157,6 +158,7 @@ class PreviewPanel(QWidget):
         while self.pose_layout.count():
             w = self.pose_layout.takeAt(0).widget()
             if w is not None and w is not self.rest_button:
+                w.hide()
                 w.deleteLater()
         self.sliders = {}
         body, s = self.body, self._selected_index()

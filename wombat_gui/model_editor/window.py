@@ -158,6 +158,7 @@ class ModelEditorWindow(QMainWindow):
             b.setToolTip(f"{a.toolTip()} ({a.shortcut().toString(QKeySequence.SequenceFormat.NativeText)})")
             b.clicked.connect(a.trigger)
             buttons.addWidget(b, i // 2, i % 2)
+            a.changed.connect(lambda a=a, b=b: b.setEnabled(a.isEnabled()))
             setattr(self, f"button_{text.split()[0].lower()}", b)
 
     def _rename_model(self, text: str) -> None:
