@@ -386,3 +386,61 @@ def test_launcher_opens_the_editor(tmp_path, capsys):
     assert launcher.main(["model-editor", str(bad), "--screenshot", str(tmp_path / "bad.png")]) == 1
     err = capsys.readouterr().err
     assert str(bad) in err and "line 2" in err
+
+
+def test_keys_typed_into_fields_stay_in_the_fields(editor, qtbot):
+    """Del, R and Ctrl+Z in a text field edit the text; they do not delete the segment or reset the view."""
+    w, s = editor, editor.session
+    build_three(w)
+    s.select("shank_l")
+    w.activateWindow()
+    spin = w.segment_panel.anchor_t[2]
+    spin.setFocus()
+    qtbot.waitUntil(spin.hasFocus, timeout=2000)
+    spin.selectAll()
+    qtbot.keyClick(spin, Qt.Key.Key_Delete)
+    assert "shank_l" in s.draft and spin.cleanText() == ""
+    spin.show_value(-0.42)
+    name = w.segment_panel.name_field
+    name.setFocus()
+    qtbot.waitUntil(name.hasFocus, timeout=2000)
+    name.setCursorPosition(0)
+    qtbot.keyClick(name, Qt.Key.Key_Delete)
+    qtbot.keyClick(name, Qt.Key.Key_R)
+    assert name.text() == "rhank_l" and "shank_l" in s.draft
+    qtbot.keyClick(name, Qt.Key.Key_Return)                 # Enter commits the rename
+    assert s.draft.names == ("pelvis", "thigh_l", "rhank_l")
+
+
+def test_open_model_editor_for_the_workbench(qtbot, tmp_path):
+    """The workbench's entry: a window of its own above its parent; model_saved on every save."""
+    from PySide6.QtWidgets import QWidget
+
+    parent = QWidget()
+    qtbot.addWidget(parent)
+    dialogs = ScriptedDialogs()
+    bad = tmp_path / "bad.xml"
+    bad.write_text("not xml")
+    w = open_model_editor(parent, bad, dialogs=dialogs)    # the parent owns it: closed here, not by qtbot
+    assert w.isWindow() and w.parent() is parent and w.isVisible()
+    assert w.session.draft.is_empty and str(bad) in dialogs.errors[0]
+    assert w.new_from_default()
+    path = tmp_path / "human.xml"
+    dialogs.save_paths.append(str(path))
+    with qtbot.waitSignal(w.model_saved, timeout=2000) as first:
+        assert w.save_as()
+    w.session.select("head")
+    w.segment_panel.anchor_t[2].enter(0.3)
+    with qtbot.waitSignal(w.model_saved, timeout=2000) as second:
+        assert w.save()                                   # to the same file, no question
+    assert first.args == second.args == [str(path)]
+    assert load_body(path).segment("head").anchor.translation[2] == 0.3
+    assert not w.session.dirty
+    w.close()
+
+
+def test_launcher_without_a_display_says_so(monkeypatch, capsys):
+    for var in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM"):
+        monkeypatch.delenv(var, raising=False)
+    assert launcher.main(["model-editor"]) == 2
+    assert "no display" in capsys.readouterr().err

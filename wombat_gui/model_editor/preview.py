@@ -233,7 +233,7 @@ class PreviewPanel(QWidget):
         """Ask for a redraw; the changes of one event-loop turn draw once."""
         if not self._render_pending:
             self._render_pending = True
-            QTimer.singleShot(0, self.render_now)
+            QTimer.singleShot(0, self, self.render_now)   # with a context: no call once the panel is gone
 
     def render_now(self) -> None:
         self._render_pending = False
