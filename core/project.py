@@ -13,6 +13,7 @@ Example ``walk.wombat.json``::
      "truth": "scenes/walk/truth.npz",         (optional)
      "gold": {"0": [0.0, ...]},                 (optional: frame -> state)
      "parameters": {"annealing": {"particles": 100, ...}, ...},
+     "parameter_sets": {"fast": {"annealing": {...}, ...}},   (optional: named parameter sets)
      "runs": [{"name": "run-001", "file": "runs/run-001.npz", "parameters": {...}}]}
 """
 
@@ -44,6 +45,7 @@ class Project:
     gold: dict = field(default_factory=dict)
     parameters: FilterParams = field(default_factory=FilterParams)
     runs: list = field(default_factory=list)
+    parameter_sets: dict = field(default_factory=dict)   # name -> FilterParams
 
     def resolve(self, rel: str | None) -> Path | None:
         if rel is None:
@@ -73,6 +75,24 @@ class Project:
         self.gold[str(int(frame))] = [float(x) for x in np.asarray(state, dtype=float)]
         self.save()
 
+    def set_parameter_set(self, name: str, params: FilterParams) -> None:
+        """Store ``params`` as the named parameter set ``name`` (replacing one of that name); saved at once."""
+        name = str(name).strip()
+        if not name:
+            raise ValueError("a parameter set needs a name")
+        if not isinstance(params, FilterParams):
+            raise TypeError(f"a parameter set holds FilterParams, got {type(params).__name__}")
+        self.parameter_sets[name] = params
+        self.save()
+
+    def delete_parameter_set(self, name: str) -> bool:
+        """Remove the named parameter set (saved at once); ``False`` if there is none of that name."""
+        if name not in self.parameter_sets:
+            return False
+        del self.parameter_sets[name]
+        self.save()
+        return True
+
     def new_run_path(self, name: str | None = None) -> tuple[str, Path]:
         runs = self.path.parent / "runs"
         runs.mkdir(exist_ok=True)
@@ -98,6 +118,8 @@ class Project:
             d["truth"] = self.truth
         if self.gold:
             d["gold"] = self.gold
+        if self.parameter_sets:     # only when there are some: files without sets stay as they were
+            d["parameter_sets"] = {name: p.to_dict() for name, p in self.parameter_sets.items()}
         return d
 
     def save(self, path=None) -> None:
@@ -184,4 +206,13 @@ def load_project(path) -> Project:
     runs = d.get("runs", [])
     if not isinstance(runs, list) or not all(isinstance(r, dict) and "name" in r and "file" in r for r in runs):
         raise ProjectFileError("\"runs\" must be a list of {\"name\", \"file\", ...}", path)
-    return Project(path, d["volumes"], d.get("model"), d.get("truth"), gold, params, runs)
+    sets = d.get("parameter_sets", {})
+    if not isinstance(sets, dict):
+        raise ProjectFileError("\"parameter_sets\" must map names to parameter groups", path)
+    parameter_sets = {}
+    for name, values in sets.items():
+        try:
+            parameter_sets[str(name)] = FilterParams.from_dict(values)
+        except (ValueError, TypeError) as exc:
+            raise ProjectFileError(f"parameter set {name!r}: {exc}", path) from None
+    return Project(path, d["volumes"], d.get("model"), d.get("truth"), gold, params, runs, parameter_sets)
