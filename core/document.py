@@ -18,6 +18,13 @@ latest run of the project) if it has that frame, else from the truth joints thro
 inverse kinematics (cached per frame, warm-started from a neighbouring frame so
 that stepping costs a few ms instead of a cold solve's ~0.3 s), else the body's rest
 pose. :attr:`Document.pose_source` says which.
+
+Runs made in the workbench (:meth:`Document.start_run`) are a
+:class:`core.runs.FilterRun` whose :meth:`~core.runs.FilterRun.execute` the GUI
+calls in a worker thread. The document itself is only ever touched from its own
+(the GUI's) thread: :meth:`Document.follow_run`, called there after each finished
+frame, shows the running run's latest frame; :meth:`Document.finish_run` records
+it in the project. While a run is going the project cannot be replaced.
 """
 
 from __future__ import annotations
@@ -66,6 +73,10 @@ class Document:
     layer_changed(str)      a layer's visibility or opacity, or "voxel_style"
     dirty_changed(bool)     unsaved changes appeared or were saved
     gold_changed()          a gold pose was stored or deleted (saved to the project at once)
+    body_changed()          the shown model changed as a running run became the shown one (its model
+                            is adapted to the subject); the project is the same otherwise
+    parameters_changed()    the filter parameters or the named parameter sets changed
+    runs_changed()          a run started, grew by a frame, finished, or the shown run changed
     error(str)              a user-facing error message
     """
 
@@ -76,6 +87,9 @@ class Document:
     layer_changed = Signal(str)
     dirty_changed = Signal(bool)
     gold_changed = Signal()
+    body_changed = Signal()
+    parameters_changed = Signal()
+    runs_changed = Signal()
     error = Signal(str)
 
     def __init__(self):
@@ -103,12 +117,16 @@ class Document:
         self._pose_source = "none"
         self._ik_cache: dict[int, np.ndarray] = {}
         self._scorer = None
+        self.active_run = None          # the FilterRun going (or finished, not yet recorded)
+        self._followed = 0              # frames of the active run shown so far
 
     # -- project lifecycle ------------------------------------------------------
     def open_project(self, path) -> bool:
         """Open the project file ``path``; ``False`` (and :attr:`error`) on a broken project."""
         from core.project import load_project
 
+        if self.run_going:
+            return self._fail("A filter run is going: cancel it before opening another project.")
         try:
             project = load_project(path)
             problems = [p for p in project.check() if not p.startswith("run ")]
@@ -127,6 +145,8 @@ class Document:
         """
         from core.project import Project, _relative_to, new_project
 
+        if self.run_going:
+            return self._fail("A filter run is going: cancel it before creating a project.")
         try:
             if path is not None:
                 project = new_project(path, volumes, model=model, truth=truth)
@@ -150,7 +170,9 @@ class Document:
         return True
 
     def close_project(self) -> None:
-        """Close the project (unsaved changes are lost: the caller asks first)."""
+        """Close the project (unsaved changes are lost: the caller asks first; a run going must be ended first)."""
+        if self.run_going:
+            raise WombatError("a filter run is going: cancel it and wait for it to end first")
         self._close_files()
         self.project = self.body = self.truth = self.rig = None
         self.runs, self.run_name, self.untitled, self.warnings = {}, None, False, []
@@ -212,7 +234,173 @@ class Document:
         self.project.parameters = params
         self._scorer = None
         self._set_dirty(True)
+        self.parameters_changed.emit()
         self._update_pose()
+
+    # -- named parameter sets --------------------------------------------------------
+    @property
+    def parameter_sets(self) -> list[str]:
+        """Names of the project's parameter sets, sorted."""
+        return [] if self.project is None else sorted(self.project.parameter_sets)
+
+    def save_parameter_set(self, name: str) -> bool:
+        """Store the current filter parameters as the set ``name``; the project file is written at once."""
+        if self.project is None:
+            return self._fail("There is no project to store parameters in.")
+        if self.untitled:
+            return self._fail("The project has no file yet: use Save As before storing parameter sets.")
+        try:
+            self.project.set_parameter_set(name, self.project.parameters)
+        except (WombatError, OSError, ValueError) as exc:
+            return self._fail(f"Cannot store the parameter set: {exc}")
+        self._set_dirty(False)        # the whole project was just written
+        self.parameters_changed.emit()
+        return True
+
+    def load_parameter_set(self, name: str) -> bool:
+        """Make the set ``name`` the current filter parameters (unsaved until :meth:`save`)."""
+        if self.project is None or name not in self.project.parameter_sets:
+            return self._fail(f"There is no parameter set {name!r}.")
+        self.set_parameters(self.project.parameter_sets[name])
+        return True
+
+    def delete_parameter_set(self, name: str) -> bool:
+        """Remove the set ``name`` (saved at once); ``False`` if there is none."""
+        if self.project is None or name not in self.project.parameter_sets:
+            return False
+        try:
+            if self.untitled:
+                del self.project.parameter_sets[name]
+            else:
+                self.project.delete_parameter_set(name)
+                self._set_dirty(False)
+        except (WombatError, OSError) as exc:
+            return self._fail(f"Cannot save the project: {exc}")
+        self.parameters_changed.emit()
+        return True
+
+    # -- filter runs -------------------------------------------------------------------
+    @property
+    def run_going(self) -> bool:
+        """A run was started and has not been recorded yet (:meth:`finish_run`)."""
+        return self.active_run is not None
+
+    def start_run(self, start: int = 0, stop: int | None = None, params=None, init: str | None = None,
+                  adapt: bool | None = None, name: str | None = None, threads: int | None = None):
+        """Prepare a run of the filter over frames ``start:stop`` (``stop`` exclusive, ``None``: to the end).
+
+        Returns the :class:`core.runs.FilterRun` (``None`` and :attr:`error` when it
+        cannot start); the caller runs its ``execute()`` (in a worker thread), calls
+        :meth:`follow_run` after each frame and :meth:`finish_run` at the end.
+        The parameters default to the project's; ``threads`` is passed on to the run.
+        """
+        from core.runs import FilterRun
+
+        if self.project is None:
+            return self._fail("There is no project to run the filter on.") or None
+        if self.untitled:
+            return self._fail("The project has no file yet: use Save As before running the filter "
+                              "(runs are stored beside it).") or None
+        if self.run_going:
+            return self._fail("A filter run is going already.") or None
+        try:
+            job = FilterRun(self.project, params or self.project.parameters, start, stop, init=init,
+                            adapt=adapt, truth=self.truth, name=name, threads=threads)
+        except (WombatError, ValueError, TypeError, OSError) as exc:
+            return self._fail(f"Cannot start the run: {exc}") or None
+        self.active_run, self._followed = job, 0
+        self.runs_changed.emit()
+        return job
+
+    def follow_run(self, show: bool = True) -> bool:
+        """Take in the frames the active run finished since the last call; ``True`` if there were new ones.
+
+        The run becomes the shown run at its first frame; with ``show`` (and while
+        it is the shown run) the current frame follows its latest frame.
+        """
+        job = self.active_run
+        snap = None if job is None else job.snapshot()
+        if snap is None or len(snap) == self._followed:
+            return False
+        first = self._followed == 0
+        self._followed = len(snap)
+        self.runs[job.name] = snap
+        if first:
+            self._run_bodies[job.name] = job.body
+        if show and (first or self.run_name == job.name):
+            self._show_run_frame(job.name, int(snap.frames[-1]))
+        elif self.run_name == job.name:
+            self._update_pose()
+        self.runs_changed.emit()
+        return True
+
+    def _show_run_frame(self, name: str, k: int) -> None:
+        """Show run ``name`` at frame ``k`` (which it has) in one step: the pose comes from the run,
+        never from a cold inverse-kinematics solve of the frame the document was at.
+
+        A change of model is announced with ``body_changed``, not ``project_changed``: the
+        views redraw the model without rebuilding everything (and the camera stays), so
+        the window keeps responding while the run goes.
+        """
+        body = self._body_for(name)
+        body_changed = body is not self.body
+        self.run_name = name
+        if body_changed:
+            self.body, self._ik_cache, self._scorer = body, {}, None
+        frame_changed = k != self._frame
+        if frame_changed:
+            self._frame = k
+            self._grid = self.volumes.frame(k)
+            self._obs = None
+        self._update_pose()
+        if body_changed:
+            self.body_changed.emit()
+        if frame_changed:
+            self.frame_changed.emit(k)
+
+    def finish_run(self, show: bool = True):
+        """Record the ended active run in the project (saved) and show it; returns the run (or ``None``).
+
+        Frames not yet followed are taken in first (with ``show``, the current
+        frame moves to the last of them). A cancelled run keeps the frames it
+        finished; a failed one reports its error (and keeps nothing if it
+        finished no frame).
+        """
+        from core.tracking.result import TrackResult
+
+        job = self.active_run
+        if job is None:
+            return None
+        if job.running:
+            raise WombatError("the run is still going")
+        self.follow_run(show=show)
+        self.active_run = None
+        try:
+            result = job.finish()
+        except (WombatError, OSError) as exc:
+            result = None
+            self._fail(f"Cannot record the run {job.name}: {exc}")
+        if result is None:
+            self.runs.pop(job.name, None)
+            self._run_bodies.pop(job.name, None)
+            if self.run_name == job.name:
+                self.set_run(list(self.runs)[-1] if self.runs else None)
+        else:
+            try:        # the stored file (as a later session opens it)
+                result = TrackResult.load(job.path)
+            except WombatError as exc:
+                self.warnings.append(str(exc))
+            shown = self.runs.get(job.name)
+            self.runs[job.name] = result
+            self._set_dirty(False)        # add_run wrote the whole project
+            same = shown is not None and np.array_equal(shown.frames, result.frames) \
+                and np.array_equal(shown.states, result.states)
+            if self.run_name == job.name and not same:      # (the same poses: nothing to redraw)
+                self._update_pose()
+        if job.status == "failed":
+            self._fail(f"The run {job.name} failed: {job.error}")
+        self.runs_changed.emit()
+        return job
 
     # -- frames --------------------------------------------------------------------
     @property
@@ -378,6 +566,7 @@ class Document:
             self._scorer = None
             self.project_changed.emit()
         self._update_pose()
+        self.runs_changed.emit()
 
     def _body_for(self, name: str | None):
         """The model to show run ``name`` with: its own (adapted) one, else the project's."""

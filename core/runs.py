@@ -1,0 +1,477 @@
+"""Filter runs made from the workbench, headless (issue 7, thesis A.3.1).
+
+Three pieces the workbench's Filter panel is a thin view over, each usable and
+tested without Qt:
+
+* **The parameter schema.** :func:`parameter_groups` lists the filter's
+  parameters in the thesis's groups (rasterisation, weighting, partitioning,
+  annealing, plus the transition between frames), generated from the fields of
+  the frozen dataclasses of :mod:`core.tracking.params`: a field added there
+  appears in the panel with no change here. :func:`with_value` changes one
+  field and validates the whole set (``ValueError`` with the dataclass's own
+  message), so a view can refuse a value and keep the last valid parameters.
+* **A run's bookkeeping.** :class:`FilterRun` names a new run of a project,
+  runs :func:`core.tracking.run.track` over a frame range in the calling
+  thread (the workbench calls :meth:`FilterRun.execute` from a worker thread),
+  keeps a thread-safe copy of the frames finished so far for the live views
+  (:meth:`FilterRun.snapshot`), can be cancelled between frames, and on
+  :meth:`FilterRun.finish` records the run, with its parameters, in the project
+  (which is saved). A cancelled run keeps the frames it finished.
+* **Comparison.** :func:`run_errors` and :func:`comparison_rows` evaluate runs
+  against the truth with :func:`core.evaluate.joints.error_table`;
+  :func:`layer_series` and :func:`sequence_series` are the arrays the live plots
+  draw (thesis figs. 5.2, 5.6, 5.7).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+from core.measure.weight import FORMS
+from core.tracking.apf import DIAGNOSTICS
+from core.tracking.diffusion import STRATEGIES
+from core.tracking.params import ESTIMATES, SCHEMES, FilterParams
+from core.tracking.resampling import RESAMPLERS
+from core.tracking.result import TrackResult
+
+# -- the parameter schema ------------------------------------------------------------------
+
+#: The groups of the panel, in order: (key, title). ``rasterisation`` is not a field of
+#: :class:`FilterParams` (the model is rasterised at the observation's voxel size); the
+#: others are its fields, in the order the thesis's workbench shows them.
+GROUPS = (("rasterisation", "Rasterisation"), ("weighting", "Weighting"), ("partitioning", "Partitioning"),
+          ("annealing", "Annealing"), ("transition", "Transition between frames"))
+
+#: Fields whose value is one of a fixed set (the options the dataclasses validate against).
+CHOICES = {("weighting", "form"): FORMS, ("partitioning", "scheme"): SCHEMES,
+           ("annealing", "resampling"): tuple(RESAMPLERS), ("annealing", "diffusion"): STRATEGIES,
+           ("annealing", "estimate"): ESTIMATES}
+
+#: Labels that say more than the field name with spaces for underscores.
+LABELS = {"survival": "survival rate α", "diffusion": "diffusion strategy", "elites": "elites (carried over)",
+          "self_overlap_penalty": "self-overlap penalty λ", "roi_margin": "ROI margin (m)",
+          "angular_speed": "angular speed (rad/s)", "linear_speed": "linear speed (m/s)",
+          "recovery": "limb recovery", "part_weights": "part weights"}
+
+
+@dataclass(frozen=True)
+class Field:
+    """One parameter as a view shows it.
+
+    ``kind`` is ``"int"``, ``"float"``, ``"bool"``, ``"choice"`` (one of
+    ``choices``), ``"text"`` (a tuple field edited as text, see
+    :func:`text_value`) or ``"info"`` (read only).
+    """
+
+    group: str
+    name: str
+    label: str
+    kind: str
+    value: object
+    choices: tuple = ()
+    tip: str = ""
+
+
+def _attribute_docs(cls) -> dict[str, str]:
+    """The numpydoc ``Attributes`` section of ``cls``'s docstring: field name -> its description."""
+    doc = (cls.__doc__ or "").expandtabs()
+    lines = doc.splitlines()
+    out: dict[str, str] = {}
+    try:
+        i = next(k for k, line in enumerate(lines) if line.strip() == "Attributes") + 2
+    except StopIteration:
+        return out
+    name, text, indent = None, [], None
+    for line in lines[i:]:
+        if not line.strip():
+            continue
+        ind = len(line) - len(line.lstrip())
+        if indent is None:
+            indent = ind
+        if ind < indent:                      # the section ended
+            break
+        if ind == indent:
+            if name:
+                out[name] = " ".join(text)
+            name = line.strip().split(":")[0].strip()
+            text = []
+        else:
+            text.append(line.strip().replace("``", ""))
+    if name:
+        out[name] = " ".join(text)
+    return out
+
+
+def _kind(group: str, f, value) -> str:
+    if (group, f.name) in CHOICES:
+        return "choice"
+    if isinstance(value, bool):
+        return "bool"
+    if isinstance(value, int):
+        return "int"
+    if isinstance(value, float):
+        return "float"
+    if isinstance(value, tuple) or value is None:
+        return "text"
+    return "info"
+
+
+def field_text(value) -> str:
+    """A tuple field as editable text: partitions ``"root; hip_l knee_l"``, numbers ``"1, 2, 3"``, ``""`` for none."""
+    if value is None or value == ():
+        return ""
+    if all(isinstance(v, (tuple, list)) for v in value):
+        return "; ".join(" ".join(str(n) for n in p) for p in value)
+    return ", ".join(f"{float(v):g}" for v in value)
+
+
+def text_value(group: str, name: str, text: str):
+    """The value of a tuple field from its text (:func:`field_text`'s inverse)."""
+    text = str(text).strip()
+    if name == "partitions":
+        return tuple(tuple(p.replace(",", " ").split()) for p in text.split(";") if p.strip())
+    if not text or text.lower() == "none":
+        return None
+    try:
+        return tuple(float(v) for v in text.replace(";", ",").split(",") if v.strip())
+    except ValueError:
+        raise ValueError(f"{name} must be numbers separated by commas, got {text!r}") from None
+
+
+def parameter_groups(params: FilterParams, voxel_size: float | None = None) -> list[tuple[str, str, list[Field]]]:
+    """``[(key, title, [Field, ...]), ...]`` for :data:`GROUPS`, generated from ``params``'s dataclasses.
+
+    ``voxel_size`` (metres, the observation's) fills the rasterisation group,
+    which is read only: the model is rasterised at the volumes' voxel size.
+    """
+    vs = "–" if voxel_size is None else f"{voxel_size * 100:g} cm"
+    groups = [("rasterisation", "Rasterisation",
+               [Field("rasterisation", "voxel_size", "voxel size", "info", vs,
+                      tip="The model's parts are rasterised at the volumes' voxel size (set when the scene "
+                          "was made).")])]
+    titles = dict(GROUPS)
+    for f in fields(params):
+        sub = getattr(params, f.name)
+        docs = _attribute_docs(type(sub))
+        items = []
+        for g in fields(sub):
+            value = getattr(sub, g.name)
+            kind = _kind(f.name, g, value)
+            items.append(Field(f.name, g.name, LABELS.get(g.name, g.name.replace("_", " ")), kind,
+                               field_text(value) if kind == "text" else value,
+                               CHOICES.get((f.name, g.name), ()), docs.get(g.name, "")))
+        groups.append((f.name, titles.get(f.name, f.name.capitalize()), items))
+    order = [k for k, _ in GROUPS]
+    groups.sort(key=lambda g: order.index(g[0]) if g[0] in order else len(order))
+    return groups
+
+
+def with_value(params: FilterParams, group: str, name: str, value) -> FilterParams:
+    """``params`` with one field changed, validated; ``ValueError`` (the field's message) when invalid.
+
+    Text of a tuple field is parsed with :func:`text_value`; a whole number given
+    to a float field is taken as a float.
+    """
+    sub = getattr(params, group, None)
+    if sub is None or name not in {f.name for f in fields(sub)}:
+        raise ValueError(f"no parameter {group}.{name}")
+    current = getattr(sub, name)
+    if isinstance(value, str) and (isinstance(current, tuple) or current is None):
+        value = text_value(group, name, value)
+    elif isinstance(current, float) and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    try:
+        return replace(params, **{group: replace(sub, **{name: value})})
+    except TypeError as exc:       # e.g. a comparison of a str with a number inside a check
+        raise ValueError(f"{name}: {exc}") from None
+
+
+# -- a run ------------------------------------------------------------------------------------
+
+INITS = ("gold", "truth", "rest")
+
+
+def default_init(project, truth, start: int) -> str:
+    """How a run from ``start`` starts by default: a gold pose there, else the truth (IK), else the rest pose."""
+    if project is not None and int(start) in project.gold_states():
+        return "gold"
+    if truth is not None and int(start) < truth.n_frames and np.isfinite(truth.positions[int(start)]).any():
+        return "truth"
+    return "rest"
+
+
+class FilterRun:
+    """One tracking run of a project over frames ``start:stop`` (bookkeeping; no Qt).
+
+    Create it in the thread that owns the project, call :meth:`execute` in any
+    thread (it blocks until the run ends), read :meth:`snapshot` and
+    :attr:`done` from any thread while it runs, :meth:`cancel` from any thread,
+    and call :meth:`finish` back in the project's thread once :meth:`execute`
+    returned.
+
+    Parameters
+    ----------
+    project : Project
+        A project with a file (the run is stored in its ``runs/`` folder).
+    params : FilterParams
+    start, stop : int
+        The frame range, ``stop`` exclusive (``None``: to the end).
+    init : {"gold", "truth", "rest"}, optional
+        The first frame's pose (default: :func:`default_init`).
+    adapt : bool, optional
+        Adapt the segment lengths to the truth's first frame (default: when there is truth).
+    truth : MotionData, optional
+        The project's truth joints (for ``init`` and ``adapt`` and the display model).
+    name : str, optional
+        Run name (default: the next free ``run-NNN``).
+    threads : int, optional
+        Threads of the parallel kernels in the thread that calls :meth:`execute`
+        (default: numba's, all cores). The workbench leaves one core to the window.
+    """
+
+    def __init__(self, project, params: FilterParams, start: int = 0, stop: int | None = None,
+                 init: str | None = None, adapt: bool | None = None, truth=None, name: str | None = None,
+                 threads: int | None = None):
+        if project is None:
+            raise ValueError("no project is open")
+        if not isinstance(params, FilterParams):
+            raise TypeError(f"params must be FilterParams, got {type(params).__name__}")
+        self.project, self.params, self.truth = project, params, truth
+        self.start = int(start)
+        self.stop = None if stop is None else int(stop)
+        if self.stop is not None and self.stop <= self.start:
+            raise ValueError(f"the frame range {self.start} to {self.stop - 1} is empty")
+        self.init = default_init(project, truth, self.start) if init is None else init
+        if self.init not in INITS:
+            raise ValueError(f"init must be one of {', '.join(INITS)}, got {self.init!r}")
+        if self.init == "truth" and truth is None:
+            raise ValueError("the project has no truth to start from: start from a gold pose or the rest pose")
+        if self.init == "gold" and self.start not in project.gold_states():
+            raise ValueError(f"there is no gold pose at frame {self.start} to start from")
+        self.threads = None if threads is None else max(1, int(threads))
+        self.adapt = (truth is not None) if adapt is None else bool(adapt)
+        if self.adapt and truth is None:
+            raise ValueError("the project has no truth to adapt the model to")
+        self.name, self.path = project.new_run_path(name)
+        self.volumes = project.resolve(project.volumes)
+        self.truth_path = project.resolve(project.truth)
+        self.gold = project.gold_states()
+        self.base_body = project.body()
+        self.body = None                    # the model tracked with (adapted), set by execute()
+        self.status = "ready"               # ready, running, finished, cancelled, failed
+        self.error: str | None = None
+        self.result: TrackResult | None = None
+        self.started: float | None = None   # time.perf_counter() when execute() began
+        self.ended: float | None = None
+        self.total = 0                      # frames to track
+        self._cancel = threading.Event()
+        self._lock = threading.Lock()
+        self._live: TrackResult | None = None
+
+    # -- from any thread -------------------------------------------------------------
+    def cancel(self) -> None:
+        """Ask the run to stop after the frame it is tracking (it keeps the frames finished)."""
+        self._cancel.set()
+
+    @property
+    def cancel_requested(self) -> bool:
+        return self._cancel.is_set()
+
+    @property
+    def running(self) -> bool:
+        return self.status == "running"
+
+    @property
+    def done(self) -> int:
+        """Frames finished so far."""
+        with self._lock:
+            return 0 if self._live is None else len(self._live)
+
+    def snapshot(self) -> TrackResult | None:
+        """The frames finished so far, as a result of their own (``None`` before the first frame)."""
+        with self._lock:
+            # append() replaces the arrays, never writes into them: sharing them is safe
+            return None if self._live is None or len(self._live) == 0 else replace(self._live,
+                                                                                  meta=dict(self._live.meta))
+
+    def frames_per_second(self) -> float:
+        """Frames finished per second of wall time since :meth:`execute` began (set-up included)."""
+        if self.started is None:
+            return 0.0
+        end = self.ended if self.ended is not None else time.perf_counter()
+        return self.done / max(end - self.started, 1e-9)
+
+    # -- in the worker ---------------------------------------------------------------------
+    def execute(self, on_frame=None) -> TrackResult | None:
+        """Track the frames (blocks); ``on_frame(k)`` after each finished frame, in this thread.
+
+        Never raises for a failed run: :attr:`status` becomes ``"failed"`` and
+        :attr:`error` holds the message.
+        """
+        from core.errors import WombatError
+        from core.model.adapt import fit_to_joints
+        from core.model.xml import dumps_body
+        from core.tracking.run import track
+        from core.volume.scene import Frames
+
+        self.status, self.started = "running", time.perf_counter()
+        try:
+            if self.threads is not None:
+                import numba
+
+                numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))   # this thread's
+            with Frames(self.volumes) as frames:
+                n, fps, voxel_size = len(frames), float(frames.fps), float(frames.voxel_size)
+            stop = n if self.stop is None else min(self.stop, n)
+            self.total = max(0, stop - self.start)
+            # the model track() will use, for showing the frames as they come (its own copy is
+            # stored in the result): the same deterministic adaptation to the first frame's truth
+            body = self.base_body
+            if self.adapt:
+                body = fit_to_joints(body, self.truth.positions[self.start]).body
+            self.body = body
+            meta = {"dof_names": list(body.dof_names), "point_names": list(body.point_names), "fps": fps,
+                    "voxel_size": voxel_size, "params": self.params.to_dict(), "seed": self.params.annealing.seed,
+                    "model_xml": dumps_body(body).decode("utf-8"), "live": True}
+            with self._lock:
+                self._live = TrackResult.empty(body.n_dofs, body.n_points, 0, meta)
+
+            def frame_done(k, r):
+                with self._lock:
+                    if len(self._live) == 0:
+                        self._live.diagnostics = np.zeros((0,) + r.diagnostics.shape)
+                    self._live.append(k, r)
+                if on_frame is not None:
+                    on_frame(int(k))
+
+            self.result = track(self.volumes, self.path, self.params, body=self.base_body,
+                                truth=self.truth_path, init=self.init, adapt="truth" if self.adapt else "none",
+                                gold=self.gold, start=self.start, stop=stop, on_frame=frame_done,
+                                should_stop=self._cancel.is_set)
+            self.status = "cancelled" if self._cancel.is_set() and len(self.result) < self.total else "finished"
+        except (WombatError, ValueError, OSError) as exc:
+            self.status, self.error = "failed", str(exc)
+        except Exception as exc:  # noqa: BLE001 - a worker must report, not die silently
+            self.status, self.error = "failed", f"{exc.__class__.__name__}: {exc}"
+        finally:
+            self.ended = time.perf_counter()
+        return self.result
+
+    # -- back in the project's thread ---------------------------------------------------------
+    def finish(self, note: str = "") -> TrackResult | None:
+        """Record the run in the project (which is saved) and return its result.
+
+        A cancelled run is recorded with the frames it finished; a run that
+        finished no frame (or failed before the first) is not recorded, and its
+        file is removed. ``None`` then.
+        """
+        if self.status == "running":
+            raise RuntimeError("the run is still going")
+        result = self.result
+        if result is None or len(result) == 0:
+            if self.path.is_file() and not any(r["name"] == self.name for r in self.project.runs):
+                self.path.unlink()
+            return None
+        elapsed = (self.ended or time.perf_counter()) - (self.started or 0.0)
+        text = note or (f"{self.status}: frames {int(result.frames[0])}-{int(result.frames[-1])}, "
+                        f"{len(result)} of {self.total}, {elapsed:.1f} s")
+        self.project.add_run(self.name, self.path, self.params, note=text)
+        return result
+
+
+# -- comparison and plot data ---------------------------------------------------------------------
+
+#: Columns of :func:`comparison_rows`: (key, header).
+COMPARISON_COLUMNS = (("name", "run"), ("frames", "frames"), ("mean_cm", "mean (cm)"), ("p95_cm", "p95 (cm)"),
+                      ("max_cm", "max (cm)"), ("seconds", "time (s)"), ("fps", "frames/s"),
+                      ("particles", "particles"), ("layers", "layers"), ("survival", "α"),
+                      ("diffusion", "diffusion"), ("scheme", "partitions"), ("seed", "seed"))
+
+
+def run_errors(result: TrackResult, truth) -> dict | None:
+    """:func:`error_table` of ``result``'s points against ``truth`` at its frames (``None``: no comparable truth).
+
+    Frames past the truth's end count as unknown (NaN).
+    """
+    from core.evaluate.joints import error_table
+
+    if truth is None or result is None or len(result) == 0:
+        return None
+    if result.point_names and tuple(result.point_names) != tuple(truth.names):
+        return None
+    if result.points.shape[1] != len(truth.names):
+        return None
+    frames = np.asarray(result.frames)
+    t = np.full(result.points.shape, np.nan)
+    ok = frames < truth.n_frames
+    t[ok] = truth.positions[frames[ok]]
+    return error_table(result.points, t, list(truth.names), frames=frames)
+
+
+def _params_of(result: TrackResult) -> FilterParams | None:
+    try:
+        return FilterParams.from_dict(result.meta.get("params", {}))
+    except (ValueError, TypeError):
+        return None
+
+
+def comparison_rows(runs: dict, truth) -> list[dict]:
+    """One row per run (``{name: TrackResult}``, in order), keyed by :data:`COMPARISON_COLUMNS`.
+
+    Errors (cm, over all frames and joints, from :func:`run_errors`) are
+    ``None`` without truth; ``seconds`` is the tracking time summed over the
+    frames and ``fps`` the frames per second of it.
+    """
+    rows = []
+    for name, res in runs.items():
+        table = run_errors(res, truth)
+        seconds = float(np.sum(res.seconds)) if len(res) else 0.0
+        p = _params_of(res)
+        a = None if p is None else p.annealing
+        rows.append({"name": name, "frames": len(res),
+                     "mean_cm": None if table is None else table["mean_cm"],
+                     "p95_cm": None if table is None else table["p95_cm"],
+                     "max_cm": None if table is None else table["max_cm"],
+                     "seconds": round(seconds, 3), "fps": round(len(res) / seconds, 3) if seconds > 0 else None,
+                     "particles": None if a is None else a.particles, "layers": None if a is None else a.layers,
+                     "survival": None if a is None else a.survival, "diffusion": None if a is None else a.diffusion,
+                     "scheme": None if p is None else p.partitioning.scheme, "seed": None if a is None else a.seed})
+    return rows
+
+
+def layer_series(result: TrackResult | None, frame: int) -> dict | None:
+    """The per-layer diagnostics of ``frame`` (``None`` if the run lacks it): arrays over the layers.
+
+    Keys: ``layer`` (1, 2, ... in the order searched), the columns of
+    :data:`core.tracking.apf.DIAGNOSTICS` (``best``, ``mean``, ``std``,
+    ``beta``, ``alpha``, ...), and ``partition`` (the partition each layer searched).
+    """
+    if result is None or len(result) == 0:
+        return None
+    hit = np.flatnonzero(np.asarray(result.frames) == int(frame))
+    if len(hit) == 0:
+        return None
+    d = np.asarray(result.diagnostics[int(hit[-1])], dtype=float)
+    out = {"layer": np.arange(1, d.shape[0] + 1)}
+    for j, key in enumerate(DIAGNOSTICS):
+        out[key] = d[:, j]
+    part = np.asarray(result.partition_of_layer)
+    out["partition"] = part if len(part) == d.shape[0] else np.zeros(d.shape[0], np.int64)
+    return out
+
+
+def sequence_series(result: TrackResult | None, truth=None) -> dict | None:
+    """Per frame of a run: ``frames``, ``weights`` and ``error_cm`` (mean over joints; NaN without truth)."""
+    if result is None or len(result) == 0:
+        return None
+    frames = np.asarray(result.frames)
+    table = run_errors(result, truth)
+    err = np.full(len(frames), np.nan)
+    if table is not None:
+        err = np.array([np.nan if v is None else v for v in table["per_frame_cm"]], dtype=float)
+    return {"frames": frames, "weights": np.asarray(result.weights, dtype=float), "error_cm": err}
+
