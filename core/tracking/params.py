@@ -82,6 +82,9 @@ class TransitionParams:
     ----------
     angular_speed : float
         Typical joint angular speed, rad/s.
+    root_angular_speed : float
+        Typical angular speed of the whole body's orientation (the root's
+        rotations), rad/s: a spin turns the body faster than a joint bends.
     linear_speed : float
         Typical root speed, m/s.
     wide_fraction : float
@@ -96,6 +99,7 @@ class TransitionParams:
     """
 
     angular_speed: float = 3.0
+    root_angular_speed: float = 3.0
     linear_speed: float = 1.5
     wide_fraction: float = 0.2
     wide_factor: float = 3.0

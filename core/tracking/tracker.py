@@ -118,7 +118,8 @@ def resolve_partitions(body: Body, params: FilterParams) -> list[Partition]:
 def transition_sigma(body: Body, params: FilterParams, fps: float) -> np.ndarray:
     """Per-DOF spread between frames: typical speed divided by the frame rate."""
     t = params.transition
-    return np.where(body.dof_axis < 3, t.linear_speed, t.angular_speed) / float(fps)
+    angular = np.where(body.dof_segment == 0, t.root_angular_speed, t.angular_speed)
+    return np.where(body.dof_axis < 3, t.linear_speed, angular) / float(fps)
 
 
 @dataclass
@@ -157,6 +158,7 @@ class Tracker:
         self.root_dofs = body.dof_segment == 0
         self.sigma = transition_sigma(body, params, fps)
         self.rng = np.random.default_rng(params.annealing.seed)
+        self._steps: dict[str, list[Partition]] = {}
 
     def seed_particles(self, centre: np.ndarray, active: np.ndarray, last: np.ndarray | None = None) -> np.ndarray:
         """``N`` particles around ``centre``; a share of them with the wider spread.
@@ -218,17 +220,58 @@ class Tracker:
         n = c.n_points[parts].sum()
         return float(c.hits_first[0, parts].sum() / n) if n else 1.0
 
+    def limb_steps(self, part: Partition) -> list[Partition]:
+        """The steps of a limb's wide search, down its chain: the DOFs of one segment each,
+        weighed on that segment (and the DOF-less ones hanging from it).
+
+        A segment with fewer than half the points of its only child that has
+        DOFs (a clavicle before its upper arm) is searched together with it.
+        """
+        cached = self._steps.get(part.name)
+        if cached is not None:
+            return cached
+        b = self.body
+        n_points = np.diff(self.scorer.offsets)
+        segs = [s for s in range(b.n_segments) if (part.dofs & (b.dof_segment == s)).any()]
+        carry, groups = {}, []
+        for s in segs:
+            group = carry.pop(s, []) + [s]
+            kids = [c for c in b.children(s) if c in segs]
+            if len(kids) == 1 and n_points[s] < 0.5 * n_points[kids[0]]:
+                carry[kids[0]] = group
+            else:
+                groups.append(group)
+        steps = []
+        for group in groups:
+            dofs = part.dofs & np.isin(b.dof_segment, group)
+            steps.append(Partition("+".join(b.segment_names[g] for g in group), dofs, parts_of(b, dofs)))
+        self._steps[part.name] = steps
+        return steps
+
     def _recover(self, obs: Observation, estimate: np.ndarray, part: Partition):
-        """Search a limb again from its whole joint range when its own term has collapsed."""
+        """Search a limb again over its whole joint range when its own term has collapsed.
+
+        Down the limb's chain (:meth:`limb_steps`), each joint's DOFs are drawn
+        from their whole range (the current values compete too) and annealed on
+        that segment alone; then the whole limb is annealed from what was found,
+        on the limb's parts. The candidate replaces the estimate only if it
+        weighs more on the limb's parts.
+        """
         if self.part_score(obs, estimate, part.parts) >= self.params.partitioning.recovery:
             return estimate, 0
-        b = self.body
-        S = np.repeat(estimate[None], self.params.annealing.particles, axis=0)
-        wide = b.random_states(self.rng, len(S))
-        S[1:, part.dofs] = wide[1:, part.dofs]
+        b, a = self.body, self.params.annealing
+        wide_sigma = self.sigma * self.params.transition.wide_factor
+        candidate = estimate.copy()
+        for step in self.limb_steps(part):
+            S = np.repeat(candidate[None], a.particles, axis=0)
+            S[1:, step.dofs] = b.random_states(self.rng, a.particles - 1)[:, step.dofs]
+            alt = anneal(lambda X, parts=step.parts: self.scorer.weigh(obs, X, parts), S, step.dofs,
+                         b.lower, b.upper, b.circular, wide_sigma, a, self.rng)
+            candidate = np.where(step.dofs, alt.estimate, candidate)
+        S = self.seed_particles(candidate, part.dofs)
         alt = anneal(lambda X: self.scorer.weigh(obs, X, part.parts), S, part.dofs, b.lower, b.upper, b.circular,
-                     self.sigma * self.params.transition.wide_factor, self.params.annealing, self.rng)
-        candidate = np.where(part.dofs, alt.estimate, estimate)
+                     self.sigma, a, self.rng)
+        candidate = np.where(part.dofs, alt.estimate, candidate)
         w = self.scorer.weigh(obs, np.stack([estimate, candidate]), part.parts)
         return (candidate, 1) if w[1] > w[0] else (estimate, 0)
 

@@ -94,12 +94,14 @@ def test_parts_of_includes_dofless_children(body):
 
 
 def test_transition_sigma(body):
-    p = replace(FilterParams(), transition=TransitionParams(angular_speed=2.4, linear_speed=0.9))
+    p = replace(FilterParams(), transition=TransitionParams(angular_speed=2.4, root_angular_speed=7.0,
+                                                            linear_speed=0.9))
     s = transition_sigma(body, p, 30.0)
     assert s.shape == (body.n_dofs,)
     for n, v in zip(body.dof_names, s):
-        want = 0.9 / 30.0 if n.split(".")[1].startswith("t") else 2.4 / 30.0
-        assert v == pytest.approx(want), n
+        joint, axis = n.split(".")
+        want = 0.9 if axis.startswith("t") else 7.0 if joint == "root" else 2.4
+        assert v == pytest.approx(want / 30.0), n
     np.testing.assert_allclose(transition_sigma(body, p, 60.0), s / 2)
 
 
