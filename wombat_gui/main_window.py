@@ -1,4 +1,5 @@
-"""The workbench window (thesis A.3.1): project dock, layers dock, 3-D view, timeline, status bar."""
+"""The workbench window (thesis A.3.1): project, pose and filter docks, layers dock, 3-D view, timeline,
+run plots dock, status bar."""
 
 from __future__ import annotations
 
@@ -12,14 +13,16 @@ from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QVBoxLayout, QWi
 from core.document import Document
 from wombat_gui.dialogs import Dialogs
 from wombat_gui.docks import LayersPanel, ProjectTree, Timeline
+from wombat_gui.filter_panel import FilterPanel
 from wombat_gui.posing import PosePanel
+from wombat_gui.run_plots import RunPlots
 from wombat_gui.view3d import View3D
 
 MAX_RECENT = 8
 
 
 #: bump when docks are added or removed, so that an older saved layout is not restored
-LAYOUT_VERSION = 2
+LAYOUT_VERSION = 3
 
 
 def default_settings() -> QSettings:
@@ -62,6 +65,18 @@ class MainWindow(QMainWindow):
         self.pose_panel = PosePanel(self.doc)
         self.pose_dock = self._dock("Pose", self.pose_panel, Qt.DockWidgetArea.LeftDockWidgetArea)
         self.tabifyDockWidget(self.project_dock, self.pose_dock)    # no extra width: a tab beside Project
+        self.filter_panel = FilterPanel(self.doc)
+        self.filter_dock = self._dock("Filter", self.filter_panel, Qt.DockWidgetArea.LeftDockWidgetArea)
+        self.tabifyDockWidget(self.pose_dock, self.filter_dock)
+        self.run_plots = RunPlots(self.doc)
+        # the plots span the width under the 3-D view; the left docks keep their full height
+        self.setCorner(Qt.Corner.BottomLeftCorner, Qt.DockWidgetArea.LeftDockWidgetArea)
+        self.plots_dock = self._dock("Run plots", self.run_plots, Qt.DockWidgetArea.BottomDockWidgetArea)
+        self.plots_dock.setObjectName("dock-run-plots")
+        self.filter_panel.run_started.connect(self._on_run_started)
+        self.filter_panel.run_ended.connect(self._on_run_ended)
+        self.doc.runs_changed.connect(self._on_runs_changed)
+        self.doc.body_changed.connect(self._on_body_changed)
         self.view.part_clicked.connect(self.select_part)
         self.project_dock.raise_()
         self.doc.gold_changed.connect(self.project_tree.refresh)
@@ -78,6 +93,7 @@ class MainWindow(QMainWindow):
         self.resize(1400, 900)
         self.resizeDocks([self.project_dock, self.layers_dock], [340, 340], Qt.Orientation.Horizontal)
         self.resizeDocks([self.project_dock, self.layers_dock], [420, 260], Qt.Orientation.Vertical)
+        self.resizeDocks([self.plots_dock], [290], Qt.Orientation.Vertical)    # the 3-D view keeps the most
         self._restore()
         self._update_title()
         self._update_status()
@@ -124,13 +140,49 @@ class MainWindow(QMainWindow):
         v.addAction(self.project_dock.toggleViewAction())
         v.addAction(self.layers_dock.toggleViewAction())
         v.addAction(self.pose_dock.toggleViewAction())
+        v.addAction(self.filter_dock.toggleViewAction())
+        v.addAction(self.plots_dock.toggleViewAction())
         p = bar.addMenu("&Playback")
         self.act_play = self._action(p, "&Play / pause", self.timeline.toggle_play, "Space")
         self.act_next = self._action(p, "&Next frame", self.doc.next_frame, "Right")
         self.act_prev = self._action(p, "P&revious frame", self.doc.prev_frame, "Left")
         self._action(p, "&First frame", lambda: self.doc.set_frame(0), "Home")
         self._action(p, "&Last frame", lambda: self.doc.set_frame(self.doc.n_frames - 1), "End")
+        r = bar.addMenu("&Run")
+        self.act_run = self._action(r, "&Run the filter", self.start_run, "Ctrl+R")
+        self.act_cancel = self._action(r, "&Cancel the run", self.cancel_run, "Esc")
+        self.act_cancel.setEnabled(False)
         self._fill_recent()
+
+    # -- filter runs ----------------------------------------------------------------
+    def start_run(self) -> bool:
+        """Run the filter over the Filter tab's frame range (Ctrl+R)."""
+        self.filter_dock.show()
+        self.filter_dock.raise_()
+        return self.filter_panel.start()
+
+    def cancel_run(self) -> bool:
+        """Stop the run going after its current frame (Esc); the frames finished are kept."""
+        return self.filter_panel.cancel()
+
+    def _on_run_started(self) -> None:
+        self.act_run.setEnabled(False)
+        self.act_cancel.setEnabled(True)
+        self.plots_dock.show()
+
+    def _on_run_ended(self, status: str) -> None:
+        self.act_run.setEnabled(True)
+        self.act_cancel.setEnabled(False)
+        self.statusBar().showMessage(self.filter_panel.status.text(), 10000)
+
+    def _on_body_changed(self) -> None:
+        """A running run became the shown one, with its own (adapted) model: redraw the scene, keep the camera."""
+        self.view.scene.rebuild()
+        self.view.render()
+
+    def _on_runs_changed(self) -> None:
+        if not self.doc.run_going:          # while a run grows, the tree's run list has not changed
+            self.project_tree.refresh()
 
     def select_part(self, s: int):
         """A part was clicked in the 3-D view: show its DOFs in the Pose tab, the first one focused."""
@@ -247,6 +299,7 @@ class MainWindow(QMainWindow):
         if not self.maybe_save():
             event.ignore()
             return
+        self.filter_panel.shutdown()        # a run going is cancelled, and what it finished stored
         if self.timeline.playing:
             self.timeline.toggle_play()
         self.settings.setValue("window/geometry", self.saveGeometry())
