@@ -43,7 +43,7 @@ def cmd_accuracy(args) -> int:
     from core.cli_track import _params
     from core.evaluate.joints import error_table
     from core.mocap import load_truth_npz
-    from core.tracking.params import FilterParams
+    from core.tracking.params import preset
     from core.tracking.run import track
     from core.volume.scene import scene_from_mocap
     from core.volume.snapshot import save_png
@@ -55,7 +55,7 @@ def cmd_accuracy(args) -> int:
         bar = ProgressBar(0, "scene")
         scene_from_mocap(args.file, scene, frames=args.frames, progress=bar)
         bar.close()
-    params = _params(FilterParams(), args)
+    params = _params(preset(args.preset or "wombat"), args)
     bar = ProgressBar(0, "tracking")
     result = track(scene, out / "run.npz", params, progress=bar)
     bar.close()

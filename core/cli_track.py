@@ -10,6 +10,9 @@ import numpy as np
 
 from core.progress import ProgressBar
 
+#: the parameter presets of :func:`core.tracking.params.preset` (not imported here: it loads the kernels)
+PRESET_NAMES = ("wombat", "thesis")
+
 
 def _frame_range(text: str | None):
     if not text:
@@ -40,7 +43,7 @@ def _params(base, args):
 
 
 def cmd_track(args) -> int:
-    from core.tracking.params import FilterParams
+    from core.tracking.params import preset
     from core.tracking.run import track
 
     start, stop = _frame_range(args.frames)
@@ -52,7 +55,7 @@ def cmd_track(args) -> int:
         problems = proj.check()
         if problems:
             raise ValueError(f"{args.project}: " + "; ".join(problems))
-        params = _params(proj.parameters, args)
+        params = _params(proj.parameters if args.preset is None else preset(args.preset), args)
         name, out = proj.new_run_path(args.name)
         if args.resume and proj.runs:
             name, out = proj.runs[-1]["name"], proj.resolve(proj.runs[-1]["file"])
@@ -63,7 +66,7 @@ def cmd_track(args) -> int:
     else:
         if not args.volumes or not args.out:
             raise ValueError("give a PROJECT, or --volumes and --out")
-        params = _params(FilterParams(), args)
+        params = _params(preset(args.preset or "wombat"), args)
         out = Path(args.out)
         result = track(args.volumes, out, params, truth=args.truth, init=args.init, adapt=args.adapt,
                        start=start, stop=stop, resume=args.resume, progress=bar)
@@ -194,8 +197,9 @@ def cmd_export_gold(args) -> int:
 
 def cmd_project_new(args) -> int:
     from core.project import new_project
+    from core.tracking.params import preset
 
-    proj = new_project(args.file, args.volumes, model=args.model, truth=args.truth)
+    proj = new_project(args.file, args.volumes, model=args.model, truth=args.truth, parameters=preset(args.preset))
     print(f"wrote project {proj.path}: volumes {proj.volumes}" + (f", truth {proj.truth}" if proj.truth else ""))
     return 0
 
@@ -224,6 +228,10 @@ def cmd_sweep(args) -> int:
 
 def add_filter_options(parser) -> None:
     """The filter parameters a command line may override (read back by :func:`_params`)."""
+    parser.add_argument("--preset", choices=PRESET_NAMES,
+                        help="parameter set to start from: wombat (hierarchical search; the default without a "
+                             "project) or thesis (the thesis's global search, 100 x 20); a project's own parameters "
+                             "otherwise; the options below change it")
     parser.add_argument("--particles", type=int)
     parser.add_argument("--layers", type=int)
     parser.add_argument("--survival", type=float, help="survival rate alpha in (0, 1)")
@@ -289,6 +297,7 @@ def add_parsers(sub) -> None:
     n.add_argument("--volumes", required=True)
     n.add_argument("--model")
     n.add_argument("--truth")
+    n.add_argument("--preset", choices=PRESET_NAMES, default="wombat", help="filter parameters (default: wombat)")
     n.set_defaults(func=cmd_project_new)
 
 

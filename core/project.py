@@ -28,7 +28,7 @@ import numpy as np
 
 from core.errors import ProjectFileError
 from core.fileio import atomic_write_text
-from core.tracking.params import FilterParams
+from core.tracking.params import FilterParams, preset
 
 FORMAT = "wombat-project"
 VERSION = 1
@@ -167,7 +167,7 @@ def new_project(path, volumes, model=None, truth=None, parameters: FilterParams 
             setattr(proj, attr, _relative_to(Path(value), path.parent))
     if truth is None and Path(volumes).is_dir() and (Path(volumes) / "truth.npz").is_file():
         proj.truth = _relative_to(Path(volumes) / "truth.npz", path.parent)
-    proj.parameters = parameters or FilterParams()
+    proj.parameters = parameters or preset("wombat")
     proj.save()
     return proj
 

@@ -56,7 +56,8 @@ def test_project_new_and_track(scene, tmp_path, capsys):
     r = TrackResult.load(proj.resolve(proj.runs[0]["file"]))
     np.testing.assert_array_equal(r.frames, [0, 1, 2])
     assert r.meta["init"]["kind"] == "truth" and r.meta["adapt"]["kind"] == "truth"
-    assert r.diagnostics.shape == (3, 3, 7)
+    assert proj.parameters.partitioning.scheme == "hierarchical"      # the wombat preset
+    assert r.diagnostics.shape == (3, 6 * 3, 7)                        # six partitions of three layers
 
     # a second run gets its own file; --resume continues the last one
     assert main(["track", str(pfile), "--frames", "0:2", "--scheme", "thesis", *TINY]) == 0
@@ -73,12 +74,28 @@ def test_project_new_and_track(scene, tmp_path, capsys):
     np.testing.assert_array_equal(r2b.states[:2], r2.states)
 
 
+def test_presets(scene, tmp_path):
+    from core.tracking.params import FilterParams, preset
+
+    pfile = tmp_path / "thesis.wombat.json"
+    assert main(["project", "new", str(pfile), "--volumes", str(scene), "--preset", "thesis"]) == 0
+    assert load_project(pfile).parameters == FilterParams()
+    assert main(["track", str(pfile), "--frames", "0:2", *TINY]) == 0
+    r = TrackResult.load(load_project(pfile).resolve(load_project(pfile).runs[0]["file"]))
+    assert r.diagnostics.shape == (2, 3, 7) and r.meta["params"]["partitioning"]["scheme"] == "global"
+    # --preset on a project's run replaces the project's parameters
+    assert main(["track", str(pfile), "--frames", "0:1", "--preset", "wombat", *TINY]) == 0
+    proj = load_project(pfile)
+    assert proj.runs[1]["parameters"]["partitioning"] == preset("wombat").to_dict()["partitioning"]
+
+
 def test_track_without_project(scene, result):
     r = TrackResult.load(result)
     np.testing.assert_array_equal(r.frames, [0, 1, 2, 3])
     assert r.meta["seed"] == 2 and r.meta["params"]["annealing"]["particles"] == 20
     assert r.meta["adapt"] == {"kind": "none"}
     assert r.meta["finished"] is True
+    assert r.meta["params"]["partitioning"]["scheme"] == "hierarchical"     # the wombat preset
 
 
 def test_eval_json(result, capsys):

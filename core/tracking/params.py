@@ -223,3 +223,32 @@ def _choice(obj, name, options):
     v = getattr(obj, name)
     if v not in options:
         raise ValueError(f"{name} must be one of {', '.join(options)}, got {v!r}")
+
+
+#: the named parameter sets (:func:`preset`)
+PRESETS = ("wombat", "thesis")
+
+
+def preset(name: str = "wombat") -> FilterParams:
+    """A named parameter set.
+
+    ``thesis``
+        The thesis's own setting (chapter 5): global search, 100 particles ×
+        20 layers, α = 0.5, covariance diffusion, 5 elites — the field defaults
+        of these dataclasses and the base of the component studies.
+    ``wombat``
+        What new projects and the command line use: the hierarchical search
+        down the tree (50 particles × 7 layers per partition) with limb
+        recovery below 55 % explained points, a motion prior carrying 70 % of
+        the last change forward, and the body's orientation allowed to turn at
+        10 rad/s. It won on the walk, the kick and the dance (README,
+        "Tracking"); the thesis's setting stays one word away.
+    """
+    if name == "thesis":
+        return FilterParams()
+    if name == "wombat":
+        return FilterParams(
+            partitioning=PartitionParams(scheme="hierarchical", recovery=0.55),
+            annealing=AnnealingParams(particles=50, layers=7),
+            transition=TransitionParams(velocity=0.7, root_angular_speed=10.0))
+    raise ValueError(f"unknown parameter preset {name!r}; presets: {', '.join(PRESETS)}")

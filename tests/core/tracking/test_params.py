@@ -131,3 +131,18 @@ def test_with_annealing():
     assert p.annealing.layers == FilterParams().annealing.layers
     with pytest.raises(ValueError, match="elites"):
         FilterParams().with_annealing(particles=3)   # the default 5 elites no longer fit
+
+
+def test_presets():
+    from core.cli_track import PRESET_NAMES
+    from core.tracking.params import PRESETS, preset
+
+    assert PRESET_NAMES == PRESETS
+    assert preset("thesis") == FilterParams()
+    w = preset()
+    assert w == preset("wombat")
+    assert w.partitioning.scheme == "hierarchical" and w.partitioning.recovery > 0
+    assert w.transition.velocity > 0 and w.transition.root_angular_speed > w.transition.angular_speed
+    assert FilterParams.from_dict(w.to_dict()) == w
+    with pytest.raises(ValueError, match="unknown parameter preset 'fast'"):
+        preset("fast")
