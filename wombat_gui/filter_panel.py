@@ -22,8 +22,8 @@ import os
 import sys
 
 from PySide6.QtCore import QThread, QTimer, Signal
-from PySide6.QtWidgets import (QCheckBox, QComboBox, QGridLayout, QGroupBox, QHBoxLayout, QLabel, QProgressBar,
-                               QPushButton, QSpinBox, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (QCheckBox, QComboBox, QFrame, QGridLayout, QGroupBox, QHBoxLayout, QLabel,
+                               QProgressBar, QPushButton, QScrollArea, QSpinBox, QVBoxLayout, QWidget)
 from pyqtgraph.parametertree import Parameter, ParameterTree
 
 from core.runs import parameter_groups, with_value
@@ -84,11 +84,20 @@ class FilterPanel(QWidget):
         self._syncing = False
         self._project = None
         self.last_job = None            # the last run that ended (for its figures)
-        outer = QVBoxLayout(self)
+        top = QVBoxLayout(self)
+        top.setContentsMargins(0, 0, 0, 0)
+        # everything scrolls, so the dock's minimum size (and the window's) stays small
+        self.scroll = QScrollArea()
+        self.scroll.setWidgetResizable(True)
+        self.scroll.setFrameShape(QFrame.Shape.NoFrame)
+        top.addWidget(self.scroll)
+        content = QWidget()
+        outer = QVBoxLayout(content)
         outer.setContentsMargins(4, 4, 4, 4)
 
         self.params = Parameter.create(name="filter", type="group", children=[])
         self.tree = ParameterTree(showHeader=False)
+        self.tree.setMinimumHeight(160)
         self.tree.setParameters(self.params, showTop=False)
         outer.addWidget(self.tree, 1)
         self.message = QLabel()
@@ -168,6 +177,7 @@ class FilterPanel(QWidget):
         self.status.setWordWrap(True)
         grid.addWidget(self.status, 4, 0, 1, 2)
         outer.addWidget(run)
+        self.scroll.setWidget(content)
 
         # a finished frame is taken in from a timer, not straight from the worker's queued signal:
         # frames that finish while the window is busy are taken in together, and the redraws they

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer
-from PySide6.QtWidgets import (QComboBox, QHBoxLayout, QLabel, QTableWidget, QTableWidgetItem, QTabWidget,
-                               QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (QComboBox, QHBoxLayout, QLabel, QSizePolicy, QTableWidget, QTableWidgetItem,
+                               QTabWidget, QVBoxLayout, QWidget)
 
 from core.runs import COMPARISON_COLUMNS, comparison_rows, layer_series, sequence_series
 
@@ -58,9 +58,10 @@ class RunPlots(QWidget):
         self.compare_combo = QComboBox()
         for combo in (self.run_combo, self.compare_combo):
             combo.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToContents)
-            combo.setMinimumContentsLength(8)
+            combo.setMinimumContentsLength(6)
         self.compare_combo.setToolTip("a second run, drawn dashed")
         self.info = QLabel()
+        self.info.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)   # may be cut, never widens
         row.addWidget(QLabel("Run"))
         row.addWidget(self.run_combo)
         row.addWidget(QLabel("Compare with"))
