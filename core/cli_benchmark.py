@@ -8,6 +8,7 @@ and ``errors.png`` (error over frames) into ``--out``.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 
@@ -77,6 +78,61 @@ def cmd_accuracy(args) -> int:
     return 0
 
 
+def cmd_studies(args) -> int:
+    """Run the component studies (sweep presets) on one scene over seeds; write the table and plots."""
+    from core.studies import STUDIES, grid_image, study, study_table
+    from core.volume.snapshot import save_png
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    chosen = [study(k) for k in args.only.split(",")] if args.only else list(STUDIES)
+    seeds = [int(s) for s in args.seeds.split(",")]
+    frames = {"study": args.frames, "budget": args.budget_frames}
+    results, images = [], []
+    cluster, threads = None, None
+    scheduler = args.scheduler
+    if scheduler is None:  # one local cluster for all the studies
+        from dask.distributed import LocalCluster
+
+        cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None)
+        scheduler = cluster.scheduler_address
+        threads = max(1, (os.cpu_count() or 1) // args.workers)
+    try:
+        _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, images)
+    finally:
+        if cluster is not None:
+            cluster.close()
+    table = study_table(results, str(args.scene), frames)
+    (out / "studies.md").write_text(table)
+    save_png(out / "studies.png", grid_image(images))
+    print(table)
+    print(f"wrote {out}/studies.md, studies.png and study_<name>.png")
+    return 0
+
+
+def _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, images) -> None:
+    from core.studies import study_plot, summarise
+    from core.sweep import load_spec, run_sweep
+    from core.volume.snapshot import save_png
+
+    for s in chosen:
+        sweep = load_spec(preset=s.preset, overrides={"scenes": [args.scene], "seeds": seeds,
+                                                       "frames": frames[s.frames], "out": str(out / s.key)})
+        print(f"study {s.key} (thesis fig. {s.figure}): {len(sweep.tasks)} runs -> {sweep.out}")
+        bar = ProgressBar(len(sweep.tasks), s.key, unit="runs")
+        rows = run_sweep(sweep, scheduler=scheduler, progress=bar, threads=threads)
+        bar.close()
+        for r in rows:
+            if r.get("error"):
+                print(f"  run {r['id']} failed: {r['error']}")
+        choices = summarise(s, rows)
+        results.append((s, choices))
+        img = study_plot(s, choices)
+        save_png(out / f"study_{s.key}.png", img)
+        images.append(img)
+
+
 def add_parser(sub) -> None:
     from core.cli_track import add_filter_options
 
@@ -88,3 +144,14 @@ def add_parser(sub) -> None:
     a.add_argument("--out", required=True, help="folder for the scene, run, table and plot")
     add_filter_options(a)
     a.set_defaults(func=cmd_accuracy)
+    st = bsub.add_parser("studies", help="the thesis's component studies (fig. 5.2-5.7) over seeds, table and plots")
+    st.add_argument("--scene", required=True, help="scene folder (e.g. made by benchmark accuracy or scene from-mocap)")
+    st.add_argument("--out", required=True, help="folder for the studies' runs, table and plots")
+    st.add_argument("--seeds", default="0,1,2", help="comma-separated seeds (default 0,1,2)")
+    st.add_argument("--frames", default="0:90", help="frame range of the studies (default 0:90)")
+    st.add_argument("--budget-frames", default="0:30",
+                    help="frame range of the particles x layers study at 10,000 evaluations (default 0:30)")
+    st.add_argument("--only", help="comma-separated studies: diffusion,overlap,elites,partitions,survival,layers")
+    st.add_argument("--workers", type=int, default=1, help="Dask workers of the local cluster (default 1)")
+    st.add_argument("--scheduler", help="address of a running Dask scheduler")
+    st.set_defaults(func=cmd_studies)

@@ -52,7 +52,11 @@ PRESETS = {
     "thesis-diffusion": {"grid": {"annealing.diffusion": ["constant", "variance", "covariance"]}},
     "thesis-overlap": {"grid": {"weighting.overlap_detection": [False, True]}},
     "thesis-elites": {"grid": {"annealing.elites": [0, 5]}},
-    "thesis-partitions": {"grid": {"partitioning.scheme": ["global", "thesis", "hierarchical"]}},
+    # hierarchical at about the global search's evaluations: 6 partitions x 50 x 7 (+ recoveries) vs 100 x 20
+    "thesis-partitions": {"grid": {
+        "partitioning.scheme,annealing.particles,annealing.layers,partitioning.recovery": [
+            ["global", 100, 20, 0.0], ["thesis", 100, 20, 0.0], ["hierarchical", 50, 7, 0.0],
+            ["hierarchical", 50, 7, 0.55]]}},
 }
 
 
@@ -274,22 +278,25 @@ def done(task: dict) -> bool:
 
 
 def run_sweep(sweep: Sweep, scheduler: str | None = None, workers: int = 1, progress=None,
-              retries: int = 2) -> list[dict]:
-    """Run every task of the sweep on Dask; returns one row per run (finished earlier or now)."""
+              retries: int = 2, threads: int | None = None) -> list[dict]:
+    """Run every task of the sweep on Dask; returns one row per run (finished earlier or now).
+
+    ``threads``: numba threads per run (default: all of a remote worker's; the
+    cores shared out among a local cluster's workers).
+    """
     from dask.distributed import Client, LocalCluster, as_completed
 
     sweep.out.mkdir(parents=True, exist_ok=True)
     (sweep.out / "spec.json").write_text(json.dumps({"name": sweep.name, "tasks": sweep.tasks}, indent=1))
     if scheduler:
         client, cluster = Client(scheduler), None
-        threads = None
     else:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address=None)
         client = Client(cluster)
         import os
 
-        threads = max(1, (os.cpu_count() or 1) // workers)
+        threads = threads or max(1, (os.cpu_count() or 1) // workers)
     rows = []
     try:
         futures = {client.submit(run_one, t, threads, key=f"run-{t['id']}", retries=retries, pure=False): t

@@ -108,6 +108,7 @@ def test_component_study_presets(demo):
     for name, param, values in (("thesis-diffusion", "annealing.diffusion", ["constant", "variance", "covariance"]),
                                 ("thesis-overlap", "weighting.overlap_detection", [False, True]),
                                 ("thesis-elites", "annealing.elites", [0, 5]),
-                                ("thesis-partitions", "partitioning.scheme", ["global", "thesis", "hierarchical"])):
+                                ("thesis-partitions", "partitioning.scheme",
+                                 ["global", "thesis", "hierarchical", "hierarchical"])):
         s = load_spec(preset=name, overrides={"scenes": [str(demo)]})
         assert [label[param] for label, _ in s.sets] == values

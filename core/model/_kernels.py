@@ -38,46 +38,60 @@ def _pose_segment(qn, s, dof_index, dof_fixed, anchor_R, anchor_t, Rl, tl):
         tl[r] = anchor_t[s, r] + a0 * v[0] + a1 * v[1] + a2 * v[2]
 
 
+@njit(cache=True, inline="always")
+def _fk_row(n, q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local, out_T, out_P):
+    """Forward kinematics of row ``n`` of ``q`` into ``out_T[n]``, ``out_P[n]``."""
+    S = parents.shape[0]
+    J = point_segment.shape[0]
+    Rl = np.empty((3, 3))
+    tl = np.empty(3)
+    for s in range(S):
+        _pose_segment(q[n], s, dof_index, dof_fixed, anchor_R, anchor_t, Rl, tl)
+        p = parents[s]
+        T = out_T[n, s]
+        if p < 0:
+            for r in range(3):
+                for c in range(3):
+                    T[r, c] = Rl[r, c]
+                T[r, 3] = tl[r]
+        else:
+            P = out_T[n, p]
+            for r in range(3):
+                p0 = P[r, 0]
+                p1 = P[r, 1]
+                p2 = P[r, 2]
+                for c in range(3):
+                    T[r, c] = p0 * Rl[0, c] + p1 * Rl[1, c] + p2 * Rl[2, c]
+                T[r, 3] = p0 * tl[0] + p1 * tl[1] + p2 * tl[2] + P[r, 3]
+        T[3, 0] = 0.0
+        T[3, 1] = 0.0
+        T[3, 2] = 0.0
+        T[3, 3] = 1.0
+    for j in range(J):
+        T = out_T[n, point_segment[j]]
+        x = point_local[j, 0]
+        y = point_local[j, 1]
+        z = point_local[j, 2]
+        for r in range(3):
+            out_P[n, j, r] = T[r, 0] * x + T[r, 1] * y + T[r, 2] * z + T[r, 3]
+
+
 @njit(parallel=True, cache=True)
 def fk_batch(q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local,
              out_T, out_P):
-    """Batched forward kinematics.
+    """Batched forward kinematics, parallel over the rows.
 
     q (N, D); writes segment world transforms out_T (N, S, 4, 4) and
     evaluation points out_P (N, J, 3).
     """
-    N = q.shape[0]
-    S = parents.shape[0]
-    J = point_segment.shape[0]
-    for n in prange(N):
-        Rl = np.empty((3, 3))
-        tl = np.empty(3)
-        for s in range(S):
-            _pose_segment(q[n], s, dof_index, dof_fixed, anchor_R, anchor_t, Rl, tl)
-            p = parents[s]
-            T = out_T[n, s]
-            if p < 0:
-                for r in range(3):
-                    for c in range(3):
-                        T[r, c] = Rl[r, c]
-                    T[r, 3] = tl[r]
-            else:
-                P = out_T[n, p]
-                for r in range(3):
-                    p0 = P[r, 0]
-                    p1 = P[r, 1]
-                    p2 = P[r, 2]
-                    for c in range(3):
-                        T[r, c] = p0 * Rl[0, c] + p1 * Rl[1, c] + p2 * Rl[2, c]
-                    T[r, 3] = p0 * tl[0] + p1 * tl[1] + p2 * tl[2] + P[r, 3]
-            T[3, 0] = 0.0
-            T[3, 1] = 0.0
-            T[3, 2] = 0.0
-            T[3, 3] = 1.0
-        for j in range(J):
-            T = out_T[n, point_segment[j]]
-            x = point_local[j, 0]
-            y = point_local[j, 1]
-            z = point_local[j, 2]
-            for r in range(3):
-                out_P[n, j, r] = T[r, 0] * x + T[r, 1] * y + T[r, 2] * z + T[r, 3]
+    for n in prange(q.shape[0]):
+        _fk_row(n, q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local, out_T, out_P)
+
+
+@njit(cache=True)
+def fk_serial(q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local,
+              out_T, out_P):
+    """:func:`fk_batch` on the calling thread: for small batches (inverse kinematics' Jacobians),
+    where waking the worker threads costs more than the work, above all on a busy machine."""
+    for n in range(q.shape[0]):
+        _fk_row(n, q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local, out_T, out_P)

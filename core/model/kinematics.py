@@ -30,6 +30,10 @@ def _out(arr, shape, what):
     return arr
 
 
+#: batches smaller than this are posed on the calling thread (no thread wake-ups)
+SERIAL_BELOW = 64
+
+
 def forward_kinematics_batch(body: Body, states, out_T=None, out_P=None, *, anchor_t=None,
                              point_local=None):
     """Pose a batch of states.
@@ -60,8 +64,8 @@ def forward_kinematics_batch(body: Body, states, out_T=None, out_P=None, *, anch
     pl = body.point_local if point_local is None else np.ascontiguousarray(point_local, dtype=np.float64)
     if at.shape != body.anchor_t.shape or pl.shape != body.point_local.shape:
         raise StateError("anchor_t / point_local do not match the body's shapes")
-    _kernels.fk_batch(q, body.parents, body.anchor_R, at, body.dof_index, body.dof_fixed,
-                      body.point_segment, pl, T, P)
+    kernel = _kernels.fk_serial if N < SERIAL_BELOW else _kernels.fk_batch
+    kernel(q, body.parents, body.anchor_R, at, body.dof_index, body.dof_fixed, body.point_segment, pl, T, P)
     return T, P
 
 

@@ -106,6 +106,28 @@ def test_kernel_matches_numpy_on_default_body(default, seed):
     np.testing.assert_allclose(P1, P2, rtol=0, atol=1e-9)
 
 
+@pytest.mark.parametrize("n", [1, 5, 63, 64, 200])
+def test_serial_and_parallel_kernels_agree(default, n):
+    """Small batches go through the serial kernel, large ones through the parallel one: same result."""
+    from core.model import _kernels
+    from core.model.kinematics import SERIAL_BELOW
+
+    Q = default.random_states(np.random.default_rng(n), n, translation_spread=1.0)
+    T1, P1 = forward_kinematics_batch(default, Q)
+    T2, P2 = forward_kinematics_numpy(default, Q)
+    np.testing.assert_allclose(T1, T2, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(P1, P2, rtol=0, atol=1e-9)
+    args = (default.parents, default.anchor_R, default.anchor_t, default.dof_index, default.dof_fixed,
+            default.point_segment, default.point_local)
+    Ts, Ps = np.empty_like(T1), np.empty_like(P1)
+    Tp, Pp = np.empty_like(T1), np.empty_like(P1)
+    _kernels.fk_serial(Q, *args, Ts, Ps)
+    _kernels.fk_batch(Q, *args, Tp, Pp)
+    np.testing.assert_array_equal(Ts, Tp)
+    np.testing.assert_array_equal(Ps, Pp)
+    assert SERIAL_BELOW > 1
+
+
 def test_kernel_matches_numpy_outside_limits(default):
     # FK does not clip: wild states give the same answer in both implementations
     Q = np.random.default_rng(11).uniform(-10, 10, size=(32, default.n_dofs))
