@@ -146,6 +146,7 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
         if previous is not None and len(previous):
             # continue the random stream where the interrupted run left it: bit for bit the same result
             tracker.rng.bit_generator.state = previous.meta["rng_state"]
+            tracker.reference_shares = dict(previous.meta.get("recovery_reference", {}))
         total = len(result) + len(todo)
         done = 0
 
@@ -155,6 +156,8 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
                 result.diagnostics = np.zeros((0,) + r.diagnostics.shape)
             result.append(k, r)
             result.meta["rng_state"] = tracker.rng.bit_generator.state
+            if tracker.reference_shares:
+                result.meta["recovery_reference"] = dict(tracker.reference_shares)
             done += 1
             if done % save_every == 0:
                 result.save(out)

@@ -159,6 +159,8 @@ class Tracker:
         self.sigma = transition_sigma(body, params, fps)
         self.rng = np.random.default_rng(params.annealing.seed)
         self._steps: dict[str, list[Partition]] = {}
+        #: each limb's share of explained points in the initial pose (recovery thresholds are relative to it)
+        self.reference_shares: dict[str, float] = {}
 
     def seed_particles(self, centre: np.ndarray, active: np.ndarray, last: np.ndarray | None = None) -> np.ndarray:
         """``N`` particles around ``centre``; a share of them with the wider spread.
@@ -206,7 +208,7 @@ class Tracker:
             estimate = np.where(part.dofs, result.estimate, estimate)
             diags.append(result.diagnostics)
             owner += [k] * len(result.diagnostics)
-            if self.params.partitioning.recovery > 0 and part.parts is not None and not part.dofs[self.root_dofs].any():
+            if any(part is p for p in self.recoverable()):
                 estimate, did = self._recover(obs, estimate, part)
                 recovered += did
         weight = float(self.scorer.weigh(obs, estimate[None])[0])
@@ -219,6 +221,18 @@ class Tracker:
         c = self.scorer.state_counts(obs, state[None])
         n = c.n_points[parts].sum()
         return float(c.hits_first[0, parts].sum() / n) if n else 1.0
+
+    def recoverable(self) -> list[Partition]:
+        """The partitions limb recovery watches: those without the root's DOFs (limbs and the head)."""
+        if self.params.partitioning.recovery <= 0:
+            return []
+        return [p for p in self.partitions if p.parts is not None and not p.dofs[self.root_dofs].any()]
+
+    def set_reference(self, obs: Observation, state: np.ndarray) -> None:
+        """Each recoverable limb's share of explained points in ``state`` (the initial pose), the
+        reference its recovery threshold is a fraction of."""
+        state = self.body.clip(np.asarray(state, dtype=float))
+        self.reference_shares = {p.name: self.part_score(obs, state, p.parts) for p in self.recoverable()}
 
     def limb_steps(self, part: Partition) -> list[Partition]:
         """The steps of a limb's wide search, down its chain: the DOFs of one segment each,
@@ -257,7 +271,8 @@ class Tracker:
         on the limb's parts. The candidate replaces the estimate only if it
         weighs more on the limb's parts.
         """
-        if self.part_score(obs, estimate, part.parts) >= self.params.partitioning.recovery:
+        threshold = self.params.partitioning.recovery * self.reference_shares.get(part.name, 1.0)
+        if self.part_score(obs, estimate, part.parts) >= threshold:
             return estimate, 0
         b, a = self.body, self.params.annealing
         wide_sigma = self.sigma * self.params.transition.wide_factor
@@ -293,6 +308,8 @@ class Tracker:
             if should_stop is not None and should_stop():
                 break
             obs = Observation.from_grid(frames.frame(k), margin)
+            if self.params.partitioning.recovery > 0 and not self.reference_shares:
+                self.set_reference(obs, state)
             r = self.track_frame(obs, state, before)
             before, state = state, r.state
             out.append(r)

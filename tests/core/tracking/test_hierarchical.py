@@ -68,3 +68,47 @@ def test_recovery_brings_back_a_lost_arm(walk6):
     # a limb in place is left alone
     same, did = tracker._recover(obs, Q[0], arm)
     assert did == 0 and np.array_equal(same, Q[0])
+
+
+def test_recovery_threshold_is_relative_to_the_initial_pose(walk6):
+    """A limb that explains few points even in the initial pose (thin forearms at coarse voxels) is not
+    'lost': the threshold is a fraction of each limb's own share at the first frame."""
+    body, Q, frames, J = walk6
+    params = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.55},
+                                     "annealing": {"particles": 20, "layers": 3}})
+    tracker = Tracker(body, 0.02, params, fps=30.0)
+    tracker.run(frames, Q[0], indices=[0])
+    obs = Observation.from_grid(frames.frame(0))
+    limbs = {p.name: p for p in tracker.recoverable()}
+    assert set(tracker.reference_shares) == set(limbs) == {"thigh_l", "thigh_r", "head", "clavicle_l", "clavicle_r"}
+    for name, share in tracker.reference_shares.items():
+        assert share == pytest.approx(tracker.part_score(obs, Q[0], limbs[name].parts))
+    arm = limbs["clavicle_r"]
+    # just under 55 % of its own reference: recovered; above: left alone
+    share = tracker.part_score(obs, Q[0], arm.parts)
+    tracker.reference_shares["clavicle_r"] = share / 0.5            # now well under 55 % of its reference
+    before = tracker.scorer.evaluations
+    tracker._recover(obs, Q[0], arm)
+    assert tracker.scorer.evaluations - before > 4 * 20             # the chain search ran (3 steps + the limb)
+    tracker.reference_shares["clavicle_r"] = share                  # at its reference: left alone
+    before = tracker.scorer.evaluations
+    same, did = tracker._recover(obs, Q[0], arm)
+    assert did == 0 and np.array_equal(same, Q[0]) and tracker.scorer.evaluations - before == 1
+
+
+def test_recovery_reference_survives_resume(scene8, tmp_path):
+    from core.tracking.result import TrackResult
+    from core.tracking.run import track
+
+    folder, Q, J = scene8
+    p = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.9},
+                                "annealing": {"particles": 12, "layers": 2, "seed": 4},
+                                "transition": {"velocity": 0.5}})
+    whole = track(folder, tmp_path / "w.npz", p, adapt="none")
+    assert set(whole.meta["recovery_reference"]) >= {"clavicle_l", "clavicle_r"}
+    polls = []
+    track(folder, tmp_path / "p.npz", p, adapt="none", should_stop=lambda: polls.append(1) or len(polls) > 3)
+    resumed = track(folder, tmp_path / "p.npz", p, adapt="none", resume=True)
+    np.testing.assert_array_equal(resumed.states, whole.states)
+    np.testing.assert_array_equal(resumed.recovered, whole.recovered)
+    assert TrackResult.load(tmp_path / "p.npz").meta["recovery_reference"] == whole.meta["recovery_reference"]
