@@ -169,6 +169,41 @@ class Document:
             return self._fail(f"Cannot create the project: {exc}")
         return True
 
+    def set_model(self, path) -> bool:
+        """Use the body model file ``path`` for the project (e.g. just saved in the model editor).
+
+        The model is loaded and checked first; gold poses made for a model with
+        other DOFs would no longer fit, so such a change is refused. The shown
+        frame is kept and the project marked unsaved.
+        """
+        import copy
+
+        from core.model.xml import load_body
+        from core.project import _relative_to
+
+        if self.project is None:
+            return self._fail("Open or create a project first: there is no project to give the model to.")
+        if self.run_going:
+            return self._fail("A filter run is going: cancel it before changing the model.")
+        try:
+            body = load_body(path)
+        except (WombatError, OSError) as exc:
+            return self._fail(f"Cannot use the model: {exc}")
+        if self.project.gold and body.n_dofs != self.project_body.n_dofs:
+            return self._fail(f"Cannot use the model {path}: it has {body.n_dofs} DOFs, the project's gold poses "
+                              f"were made for {self.project_body.n_dofs}")
+        project = copy.copy(self.project)
+        project.model = _relative_to(Path(path), project.path.parent)
+        frame = self._frame
+        try:
+            self._install(project, untitled=self.untitled)
+        except WombatError as exc:
+            return self._fail(f"Cannot use the model: {exc}")
+        self._set_dirty(True)
+        if frame < self.n_frames:
+            self.set_frame(frame)
+        return True
+
     def close_project(self) -> None:
         """Close the project (unsaved changes are lost: the caller asks first; a run going must be ended first)."""
         if self.run_going:

@@ -152,7 +152,36 @@ class MainWindow(QMainWindow):
         self.act_run = self._action(r, "&Run the filter", self.start_run, "Ctrl+R")
         self.act_cancel = self._action(r, "&Cancel the run", self.cancel_run, "Esc")
         self.act_cancel.setEnabled(False)
+        t = bar.addMenu("&Tools")
+        self.act_model_editor = self._action(t, "&Model editor…", self.open_model_editor, "Ctrl+E")
         self._fill_recent()
+
+    # -- model editor -----------------------------------------------------------------
+    def open_model_editor(self):
+        """Open the model editor on the project's model (the default model when it names none);
+        a model saved there becomes the project's model at once."""
+        from wombat_gui.model_editor import open_model_editor
+
+        proj = self.doc.project
+        path = proj.resolve(proj.model) if proj is not None and proj.model else None
+        editor = getattr(self, "model_editor", None)
+        if editor is None:
+            # a window of its own (no Qt parent: it is closed, not destroyed with the workbench, see closeEvent)
+            editor = self.model_editor = open_model_editor(None, path, dialogs=getattr(self, "editor_dialogs", None))
+            editor.model_saved.connect(self._on_model_saved)
+            if path is None:
+                editor.new_from_default()
+        else:
+            editor.show()
+        editor.raise_()
+        editor.activateWindow()
+        return editor
+
+    def _on_model_saved(self, path: str) -> None:
+        """The editor saved a model: the open project uses it from now on (refused, with the reason, when its
+        gold poses were made for a model with other DOFs)."""
+        if self.doc.project is not None and self.doc.set_model(path):
+            self.statusBar().showMessage(f"The project now uses the model {path}", 10000)
 
     # -- filter runs ----------------------------------------------------------------
     def start_run(self) -> bool:
@@ -297,6 +326,10 @@ class MainWindow(QMainWindow):
 
     def closeEvent(self, event) -> None:
         if not self.maybe_save():
+            event.ignore()
+            return
+        editor = getattr(self, "model_editor", None)
+        if editor is not None and editor.isVisible() and not editor.close():   # its own unsaved-changes guard
             event.ignore()
             return
         self.filter_panel.shutdown()        # a run going is cancelled, and what it finished stored

@@ -373,3 +373,40 @@ def test_clicking_a_part_selects_its_dofs(window, project_file):
     assert doc.body.dof_names[i] == "thoracic.rz"
     assert window.pose_panel.spins[i].hasFocus() or not window.isActiveWindow()
     doc._set_dirty(False)
+
+
+def test_model_editor_from_the_workbench(window, project_file, tmp_path, qtbot):
+    """Tools → Model editor opens the project's model (the default here); a model saved there is the
+    project's model at once, with the shown frame kept."""
+    from core.model.xml import load_body
+    from wombat_gui.model_editor import EditorDialogs
+
+    class Answers(EditorDialogs):
+        def save_model(self, parent, folder=""):
+            return str(tmp_path / "longer.xml")
+
+        def ask_unsaved(self, parent, title):
+            return "discard"
+
+        def error(self, parent, message):
+            raise AssertionError(message)
+
+    assert window.doc.open_project(project_file)
+    window.doc.set_frame(2)
+    window.editor_dialogs = Answers()
+    window.act_model_editor.trigger()
+    editor = window.model_editor
+    assert editor.session.draft.names[0] == "pelvis" and len(editor.session.draft.names) == 18
+    editor.session.select("shank_l")
+    editor.segment_panel.anchor_t[2].enter(-0.47)             # a longer thigh
+    assert editor.save_as()
+    proj = window.doc.project
+    assert proj.resolve(proj.model).resolve() == (tmp_path / "longer.xml").resolve()
+    i = window.doc.body.segment_index("shank_l")
+    assert window.doc.body.anchor_t[i][2] == pytest.approx(-0.47)
+    assert window.doc.body == load_body(tmp_path / "longer.xml")
+    assert window.doc.frame == 2 and window.doc.dirty
+    window.act_model_editor.trigger()
+    assert window.model_editor is editor                      # one editor window
+    qtbot.addWidget(editor)                                   # qtbot closes it (once) at teardown
+    window.doc._set_dirty(False)                              # no question when qtbot closes the window
