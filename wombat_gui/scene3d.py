@@ -294,10 +294,20 @@ class Scene3D:
         self._set_points(self._truth_poly, doc.truth_joints())
 
     def pick_segment(self, x: int, y: int):
-        """The segment whose part is drawn at display position ``(x, y)`` (VTK pixels), or None."""
-        from vtkmodules.vtkRenderingCore import vtkPropPicker
+        """The segment whose part is drawn at display position ``(x, y)`` (VTK pixels), or None.
 
-        picker = vtkPropPicker()
+        A ray cast against the parts only (``vtkCellPicker`` with a pick list), so
+        a click goes through the voxels drawn around the model; not the hardware
+        selection of ``vtkPropPicker``, which crashes under OSMesa once the window
+        was read back (a screenshot).
+        """
+        from vtkmodules.vtkRenderingCore import vtkCellPicker
+
+        picker = vtkCellPicker()
+        picker.SetTolerance(0.0005)
+        picker.PickFromListOn()
+        for _s, _M, a in self._part_actors:
+            picker.AddPickList(a)
         if not picker.Pick(x, y, 0, self.renderer):
             return None
         actor = picker.GetActor()

@@ -240,7 +240,8 @@ def preset(name: str = "wombat") -> FilterParams:
     ``wombat``
         What new projects and the command line use: the hierarchical search
         down the tree (50 particles × 7 layers per partition) with limb
-        recovery below 55 % explained points, a motion prior carrying 70 % of
+        recovery when a limb explains less than 65 % of the share of points it
+        explained in the initial pose, a motion prior carrying 70 % of
         the last change forward, and the body's orientation allowed to turn at
         10 rad/s. It won on the walk, the kick and the dance (README,
         "Tracking"); the thesis's setting stays one word away.
@@ -249,7 +250,7 @@ def preset(name: str = "wombat") -> FilterParams:
         return FilterParams()
     if name == "wombat":
         return FilterParams(
-            partitioning=PartitionParams(scheme="hierarchical", recovery=0.55),
+            partitioning=PartitionParams(scheme="hierarchical", recovery=0.65),
             annealing=AnnealingParams(particles=50, layers=7),
             transition=TransitionParams(velocity=0.7, root_angular_speed=10.0))
     raise ValueError(f"unknown parameter preset {name!r}; presets: {', '.join(PRESETS)}")

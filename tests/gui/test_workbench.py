@@ -372,6 +372,10 @@ def test_clicking_a_part_selects_its_dofs(window, project_file):
     i = window.pose_panel.selected
     assert doc.body.dof_names[i] == "thoracic.rz"
     assert window.pose_panel.spins[i].hasFocus() or not window.isActiveWindow()
+    # through the voxels around the model, and after a screenshot (a read-back once crashed the picker)
+    doc.set_visible("voxels", True)
+    view.capture()
+    assert view.scene.pick_segment(int(x), int(y)) == s
     doc._set_dirty(False)
 
 
