@@ -43,6 +43,10 @@ VOXEL_STYLES = ("cubes", "surface")
 MODEL_COLOURINGS = ("parts", "fit")
 
 
+#: the built-in parameter sets every project offers (names -> :func:`core.tracking.params.preset`)
+PRESET_SETS = {"wombat (preset)": "wombat", "thesis (preset)": "thesis"}
+
+
 @dataclass(frozen=True)
 class LayerState:
     """Display flags of one layer: shown or not, opacity in [0, 1]."""
@@ -275,8 +279,8 @@ class Document:
     # -- named parameter sets --------------------------------------------------------
     @property
     def parameter_sets(self) -> list[str]:
-        """Names of the project's parameter sets, sorted."""
-        return [] if self.project is None else sorted(self.project.parameter_sets)
+        """Names of the project's parameter sets, sorted, then the built-in presets (:data:`PRESET_SETS`)."""
+        return [] if self.project is None else sorted(self.project.parameter_sets) + list(PRESET_SETS)
 
     def save_parameter_set(self, name: str) -> bool:
         """Store the current filter parameters as the set ``name``; the project file is written at once."""
@@ -284,6 +288,8 @@ class Document:
             return self._fail("There is no project to store parameters in.")
         if self.untitled:
             return self._fail("The project has no file yet: use Save As before storing parameter sets.")
+        if name.strip() in PRESET_SETS:
+            return self._fail(f"{name.strip()!r} is a built-in preset: store the parameters under another name.")
         try:
             self.project.set_parameter_set(name, self.project.parameters)
         except (WombatError, OSError, ValueError) as exc:
@@ -294,6 +300,11 @@ class Document:
 
     def load_parameter_set(self, name: str) -> bool:
         """Make the set ``name`` the current filter parameters (unsaved until :meth:`save`)."""
+        if self.project is not None and name in PRESET_SETS:
+            from core.tracking.params import preset
+
+            self.set_parameters(preset(PRESET_SETS[name]))
+            return True
         if self.project is None or name not in self.project.parameter_sets:
             return self._fail(f"There is no parameter set {name!r}.")
         self.set_parameters(self.project.parameter_sets[name])

@@ -426,4 +426,4 @@ class FilterPanel(QWidget):
         name = self.set_combo.currentText().strip() if has else ""
         self.save_set_button.setEnabled(has and not going)
         self.load_set_button.setEnabled(has and not going and name in self.doc.parameter_sets)
-        self.delete_set_button.setEnabled(has and name in self.doc.parameter_sets)
+        self.delete_set_button.setEnabled(has and name in self.doc.project.parameter_sets)

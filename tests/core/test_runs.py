@@ -258,5 +258,18 @@ def test_document_runs_and_parameter_sets(project, scene):
     assert "runs" in events and "params" in events
     doc2 = Document()
     assert doc2.open_project(project.path)
-    assert job.name in doc2.runs and doc2.parameter_sets == ["two layers"]
+    assert job.name in doc2.runs and doc2.parameter_sets == ["two layers", "wombat (preset)", "thesis (preset)"]
     assert doc2.project.runs[-1]["parameters"]["annealing"]["layers"] == 2
+
+
+def test_built_in_presets_load_but_are_not_overwritten(project):
+    from core.tracking.params import FilterParams, preset
+
+    doc = Document()
+    assert doc.open_project(project.path)
+    assert doc.load_parameter_set("thesis (preset)") and doc.project.parameters == FilterParams()
+    assert doc.load_parameter_set("wombat (preset)") and doc.project.parameters == preset("wombat")
+    assert not doc.save_parameter_set("thesis (preset)") and "built-in preset" in doc.last_error
+    assert not doc.delete_parameter_set("wombat (preset)")
+    assert "thesis (preset)" not in doc.project.parameter_sets
+    doc._set_dirty(False)
