@@ -114,13 +114,18 @@ def test_a_parameter_set_is_saved_and_reloaded_with_the_project(window, small_pr
     assert "two layers, thesis" in load_project(small_project).parameter_sets
     panel.set_parameter("annealing", "layers", 7)
     assert window.open_project(small_project)                         # reopen: the set is back
-    assert [panel.set_combo.itemText(i) for i in range(panel.set_combo.count())] == ["two layers, thesis"]
+    assert [panel.set_combo.itemText(i) for i in range(panel.set_combo.count())] == [
+        "two layers, thesis", "wombat (preset)", "thesis (preset)"]                # the presets always offered
     panel.set_combo.setCurrentText("two layers, thesis")
     assert panel.load_set_button.isEnabled()
     panel.load_set_button.click()
     assert doc.project.parameters.annealing.layers == 2
     assert panel.parameter("annealing", "layers").value() == 2        # the tree follows the document
     assert panel.parameter("partitioning", "scheme").value() == "thesis"
+    panel.set_combo.setCurrentText("wombat (preset)")
+    assert panel.load_set_button.isEnabled() and not panel.delete_set_button.isEnabled()
+    panel.load_set_button.click()
+    assert panel.parameter("partitioning", "scheme").value() == "hierarchical"
 
 
 def _timed(obj, name, into):
