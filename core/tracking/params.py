@@ -239,7 +239,7 @@ def preset(name: str = "wombat") -> FilterParams:
         of these dataclasses and the base of the component studies.
     ``wombat``
         What new projects and the command line use: the hierarchical search
-        down the tree (50 particles × 7 layers per partition) with limb
+        down the tree (100 particles × 7 layers per partition) with limb
         recovery when a limb explains less than 65 % of the share of points it
         explained in the initial pose, a motion prior carrying 70 % of
         the last change forward, and the body's orientation allowed to turn at
@@ -251,6 +251,6 @@ def preset(name: str = "wombat") -> FilterParams:
     if name == "wombat":
         return FilterParams(
             partitioning=PartitionParams(scheme="hierarchical", recovery=0.65),
-            annealing=AnnealingParams(particles=50, layers=7),
+            annealing=AnnealingParams(particles=100, layers=7),
             transition=TransitionParams(velocity=0.7, root_angular_speed=10.0))
     raise ValueError(f"unknown parameter preset {name!r}; presets: {', '.join(PRESETS)}")
