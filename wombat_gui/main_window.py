@@ -195,11 +195,13 @@ class MainWindow(QMainWindow):
         return self.filter_panel.cancel()
 
     def _on_run_started(self) -> None:
+        self.view.render_delay_ms = 15      # let the event loop breathe between a followed frame and its draw
         self.act_run.setEnabled(False)
         self.act_cancel.setEnabled(True)
         self.plots_dock.show()
 
     def _on_run_ended(self, status: str) -> None:
+        self.view.render_delay_ms = 0
         self.act_run.setEnabled(True)
         self.act_cancel.setEnabled(False)
         self.statusBar().showMessage(self.filter_panel.status.text(), 10000)

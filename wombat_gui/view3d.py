@@ -88,11 +88,15 @@ class View3D(QWidget):
         self.render()
 
     # -- actions --------------------------------------------------------------
+    #: ms between a change and its redraw: 0 draws in the next event-loop turn; while a run is followed
+    #: the window sets a few ms, so that input is handled between taking in a frame and drawing it
+    render_delay_ms = 0
+
     def render(self) -> None:
         """Ask for a redraw; the changes of one event-loop turn (frame, pose, layers) draw once."""
         if not self._render_pending:
             self._render_pending = True
-            QTimer.singleShot(0, self.render_now)
+            QTimer.singleShot(self.render_delay_ms, self.render_now)
 
     def render_now(self) -> None:
         self._render_pending = False

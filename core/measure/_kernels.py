@@ -13,7 +13,7 @@ MAX_PARTS = 31
 MAX_MARK = 1023
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, nogil=True)
 def count_batch(T, points, offsets, occ, shape, scratch, marks, origin, inv_voxel,
                 hits_first, hits_any, model, overlap):
     """Per particle and part: counts of the posed model's points against the grid.

@@ -76,7 +76,7 @@ def _fk_row(n, q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segme
             out_P[n, j, r] = T[r, 0] * x + T[r, 1] * y + T[r, 2] * z + T[r, 3]
 
 
-@njit(parallel=True, cache=True)
+@njit(parallel=True, cache=True, nogil=True)
 def fk_batch(q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local,
              out_T, out_P):
     """Batched forward kinematics, parallel over the rows.
@@ -88,7 +88,7 @@ def fk_batch(q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment
         _fk_row(n, q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local, out_T, out_P)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def fk_serial(q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local,
               out_T, out_P):
     """:func:`fk_batch` on the calling thread: for small batches (inverse kinematics' Jacobians),
