@@ -135,11 +135,10 @@ class PartitionParams:
         DOF names (or joint names, meaning all their DOFs) per partition, searched in order.
     recovery : float
         Limb recovery (0 = off): after a limb's search, when the share of the
-        limb's points on observed voxels — or of one segment of its chain —
-        is below this fraction of the share it had in the run's initial pose,
-        the limb is searched again down its chain over the whole joint range
-        (half the particles) while the rest holds, and the better of the two
-        is kept. Only partitions without the root's DOFs (limbs)
+        limb's points on observed voxels is below this fraction of the share it
+        had in the run's initial pose, the limb is searched again down its
+        chain over the whole joint range while the rest holds, and the better
+        of the two is kept. Only partitions without the root's DOFs (limbs)
         are recovered.
     """
 

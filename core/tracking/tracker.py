@@ -13,7 +13,7 @@ bodies; :class:`Tracker` connects it to a body, a scorer and observations.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Callable, Sequence
 
 import numpy as np
@@ -232,33 +232,7 @@ class Tracker:
         """Each recoverable limb's share of explained points in ``state`` (the initial pose), the
         reference its recovery threshold is a fraction of."""
         state = self.body.clip(np.asarray(state, dtype=float))
-        ref = {}
-        for p in self.recoverable():
-            ref[p.name] = self.part_score(obs, state, p.parts)
-            steps = self.limb_steps(p)
-            if len(steps) > 1:   # each segment of a chain too: a forearm can turn away inside a limb that still fits
-                for step, share in zip(steps, self._shares(obs, state, [q.parts for q in steps])):
-                    ref[f"{p.name}/{step.name}"] = share
-        self.reference_shares = ref
-
-    def _shares(self, obs: Observation, state: np.ndarray, masks) -> list[float]:
-        """:meth:`part_score` of one state for several part masks, from one weighting."""
-        c = self.scorer.state_counts(obs, state[None])
-        out = []
-        for m in masks:
-            n = c.n_points[m].sum()
-            out.append(float(c.hits_first[0, m].sum() / n) if n else 1.0)
-        return out
-
-    def collapsed(self, obs: Observation, state: np.ndarray, part: Partition) -> bool:
-        """Whether limb ``part`` explains less than ``recovery`` times its reference share — as a whole, or
-        in one segment of its chain."""
-        r = self.params.partitioning.recovery
-        steps = [q for q in self.limb_steps(part) if f"{part.name}/{q.name}" in self.reference_shares]
-        shares = self._shares(obs, state, [part.parts] + [q.parts for q in steps])
-        if shares[0] < r * self.reference_shares.get(part.name, 1.0):
-            return True
-        return any(sh < r * self.reference_shares[f"{part.name}/{q.name}"] for q, sh in zip(steps, shares[1:]))
+        self.reference_shares = {p.name: self.part_score(obs, state, p.parts) for p in self.recoverable()}
 
     def limb_steps(self, part: Partition) -> list[Partition]:
         """The steps of a limb's wide search, down its chain: the DOFs of one segment each,
@@ -297,11 +271,10 @@ class Tracker:
         on the limb's parts. The candidate replaces the estimate only if it
         weighs more on the limb's parts.
         """
-        if not self.collapsed(obs, estimate, part):
+        threshold = self.params.partitioning.recovery * self.reference_shares.get(part.name, 1.0)
+        if self.part_score(obs, estimate, part.parts) >= threshold:
             return estimate, 0
         b, a = self.body, self.params.annealing
-        # half the particles: the chain's steps search few DOFs each, and a recovery must stay affordable
-        a = replace(a, particles=max(2, a.particles // 2), elites=min(a.elites, max(2, a.particles // 2) - 1))
         wide_sigma = self.sigma * self.params.transition.wide_factor
         candidate = estimate.copy()
         for step in self.limb_steps(part):

@@ -72,8 +72,7 @@ def test_recovery_brings_back_a_lost_arm(walk6):
 
 def test_recovery_threshold_is_relative_to_the_initial_pose(walk6):
     """A limb that explains few points even in the initial pose (thin forearms at coarse voxels) is not
-    'lost': the threshold is a fraction of each limb's own share at the first frame — of the whole limb,
-    and of each segment of its chain (a forearm can turn away inside an arm that still fits)."""
+    'lost': the threshold is a fraction of each limb's own share at the first frame."""
     body, Q, frames, J = walk6
     params = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.55},
                                      "annealing": {"particles": 20, "layers": 3}})
@@ -81,26 +80,20 @@ def test_recovery_threshold_is_relative_to_the_initial_pose(walk6):
     tracker.run(frames, Q[0], indices=[0])
     obs = Observation.from_grid(frames.frame(0))
     limbs = {p.name: p for p in tracker.recoverable()}
-    assert set(limbs) == {"thigh_l", "thigh_r", "head", "clavicle_l", "clavicle_r"}
-    want = set(limbs) | {f"{n}/{s}" for n in ("thigh_l", "thigh_r") for s in (n, n.replace("thigh", "shank"),
-                                                                          n.replace("thigh", "foot"))}
-    want |= {f"clavicle_{x}/{s}" for x in "lr" for s in (f"clavicle_{x}+upperarm_{x}", f"forearm_{x}", f"hand_{x}")}
-    assert set(tracker.reference_shares) == want
+    assert set(tracker.reference_shares) == set(limbs) == {"thigh_l", "thigh_r", "head", "clavicle_l", "clavicle_r"}
     for name, share in tracker.reference_shares.items():
-        limb, _, step = name.partition("/")
-        parts = limbs[limb].parts if not step else [q for q in tracker.limb_steps(limbs[limb]) if q.name == step][0].parts
-        assert share == pytest.approx(tracker.part_score(obs, Q[0], parts))
+        assert share == pytest.approx(tracker.part_score(obs, Q[0], limbs[name].parts))
     arm = limbs["clavicle_r"]
-    assert not tracker.collapsed(obs, Q[0], arm)                       # the initial pose is its own reference
+    # just under 55 % of its own reference: recovered; above: left alone
+    share = tracker.part_score(obs, Q[0], arm.parts)
+    tracker.reference_shares["clavicle_r"] = share / 0.5            # now well under 55 % of its reference
+    before = tracker.scorer.evaluations
+    tracker._recover(obs, Q[0], arm)
+    assert tracker.scorer.evaluations - before > 4 * 20             # the chain search ran (3 steps + the limb)
+    tracker.reference_shares["clavicle_r"] = share                  # at its reference: left alone
     before = tracker.scorer.evaluations
     same, did = tracker._recover(obs, Q[0], arm)
     assert did == 0 and np.array_equal(same, Q[0]) and tracker.scorer.evaluations - before == 1
-    # the whole arm fits, but its forearm explains half of what it did: recovered
-    tracker.reference_shares["clavicle_r/forearm_r"] /= 0.5
-    assert tracker.collapsed(obs, Q[0], arm)
-    before = tracker.scorer.evaluations
-    tracker._recover(obs, Q[0], arm)
-    assert tracker.scorer.evaluations - before > 4 * 10             # the chain search ran (3 steps + the limb)
 
 
 def test_recovery_reference_survives_resume(scene8, tmp_path):
