@@ -50,16 +50,9 @@ def run_gui(project=None, frame=None, screenshot=None, settings=None, dialogs=No
     window = MainWindow(settings=settings if settings is not None else make_settings(), dialogs=dialogs)
     errors: list[str] = []
     if screenshot is not None:
-        from wombat_gui.dialogs import Dialogs
+        from wombat_gui.dialogs import Dialogs, quiet
 
-        class _Quiet(Dialogs):          # no modal boxes in a batch run: errors go to stderr
-            def error(self, parent, message):
-                errors.append(message)
-
-            def ask_unsaved(self, parent, title):
-                return "discard"
-
-        window.dialogs = _Quiet()
+        window.dialogs = quiet(Dialogs, errors)     # no modal boxes in a batch run: errors go to stderr
     target = project if project is not None else (window.last_project() if screenshot is None else None)
     ok = True
     if target is not None:
@@ -72,17 +65,9 @@ def run_gui(project=None, frame=None, screenshot=None, settings=None, dialogs=No
         if target is not None and not ok and project is None:
             window.statusBar().showMessage("could not reopen the last project", 10000)
         return int(app.exec())
-    window.view.reset_view()
-    app.processEvents()
-    written = window.save_screenshot(screenshot)
-    if not written:
-        errors.append(f"cannot write the screenshot {screenshot}")
-    for e in errors:
-        print(f"wombat gui: {e}", file=sys.stderr)
-    window.close()
-    window.deleteLater()
-    app.processEvents()
-    return 0 if (ok and written) else 1
+    from wombat_gui.dialogs import screenshot_and_close
+
+    return screenshot_and_close(app, window, window.view.reset_view, screenshot, errors, "wombat gui", ok)
 
 
 def parse_args(argv):

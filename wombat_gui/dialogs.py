@@ -13,19 +13,56 @@ from PySide6.QtWidgets import (QDialog, QDialogButtonBox, QFileDialog, QFormLayo
 PROJECT_FILTER = "wombat projects (*.wombat.json *.json);;All files (*)"
 
 
+def ask_unsaved(parent, what: str) -> str:
+    """Ask whether to save ``what`` ("The project x"): ``"save"``, ``"discard"`` or ``"cancel"``."""
+    box = QMessageBox(QMessageBox.Icon.Warning, "Unsaved changes", f"{what} has unsaved changes. Save them?",
+                      QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
+                      | QMessageBox.StandardButton.Cancel, parent)
+    box.setDefaultButton(QMessageBox.StandardButton.Save)
+    answer = box.exec()
+    return {QMessageBox.StandardButton.Save: "save",
+            QMessageBox.StandardButton.Discard: "discard"}.get(QMessageBox.StandardButton(answer), "cancel")
+
+
+def quiet(dialogs_class, errors: list):
+    """An instance of ``dialogs_class`` for batch runs (``--screenshot``): no modal boxes; errors are
+    collected in ``errors`` and unsaved changes discarded."""
+
+    class Quiet(dialogs_class):
+        def error(self, parent, message):
+            errors.append(message)
+
+        def ask_unsaved(self, parent, title):
+            return "discard"
+
+    return Quiet()
+
+
+def screenshot_and_close(app, window, reset_view, path, errors: list, prog: str, ok: bool) -> int:
+    """The end of a batch ``--screenshot`` run: reset the view, write the PNG, report ``errors`` on stderr
+    as ``prog: ...``, close the window with no event loop left running; 0, or 1 when ``ok`` is false or
+    the PNG failed."""
+    import sys
+
+    reset_view()
+    app.processEvents()
+    written = window.save_screenshot(path)
+    if not written:
+        errors.append(f"cannot write the screenshot {path}")
+    for e in errors:
+        print(f"{prog}: {e}", file=sys.stderr)
+    window.close()
+    window.deleteLater()
+    app.processEvents()
+    return 0 if (ok and written) else 1
+
+
 class Dialogs:
     """Real Qt dialogs."""
 
     def ask_unsaved(self, parent, title: str) -> str:
         """``"save"``, ``"discard"`` or ``"cancel"``."""
-        box = QMessageBox(QMessageBox.Icon.Warning, "Unsaved changes",
-                          f"The project {title} has unsaved changes. Save them?",
-                          QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
-                          | QMessageBox.StandardButton.Cancel, parent)
-        box.setDefaultButton(QMessageBox.StandardButton.Save)
-        answer = box.exec()
-        return {QMessageBox.StandardButton.Save: "save",
-                QMessageBox.StandardButton.Discard: "discard"}.get(QMessageBox.StandardButton(answer), "cancel")
+        return ask_unsaved(parent, f"The project {title}")
 
     def open_project(self, parent, folder: str = "") -> str | None:
         path, _ = QFileDialog.getOpenFileName(parent, "Open project", folder, PROJECT_FILTER)

@@ -25,6 +25,20 @@ def has_display() -> bool:
                 or os.environ.get("QT_QPA_PLATFORM") in ("offscreen", "minimal", "vnc"))
 
 
+def _window_possible(screenshot) -> bool:
+    """Whether a window can be shown: a display, or a ``screenshot`` to render offscreen (then Qt and
+    VTK are switched to offscreen rendering through OSMesa). False: no display and nothing to render."""
+    if os.environ.get("QT_QPA_PLATFORM") == "offscreen":  # VTK must render offscreen too (OSMesa)
+        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
+    if has_display():
+        return True
+    if screenshot is None:
+        return False
+    os.environ["QT_QPA_PLATFORM"] = "offscreen"
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
+    return True
+
+
 def gui(argv) -> int:
     """``wombat gui [PROJECT] [--frame K] [--screenshot FILE.png]``."""
     from core import cli
@@ -34,16 +48,11 @@ def gui(argv) -> int:
     parser.add_argument("--frame", type=int)
     parser.add_argument("--screenshot", help="render the window at --frame into this PNG and exit")
     args = parser.parse_args(argv)
-    if os.environ.get("QT_QPA_PLATFORM") == "offscreen":  # VTK must render offscreen too (OSMesa)
-        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
-    if not has_display():
-        if args.screenshot is None:
-            print("wombat: no display (DISPLAY is not set). Run it under a display, or `xvfb-run -a scripts/run`, "
-                  "or write a picture with `scripts/run gui --screenshot out.png`. Running the headless demo "
-                  "instead.", file=sys.stderr)
-            return cli.main(["demo"])
-        os.environ["QT_QPA_PLATFORM"] = "offscreen"
-        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
+    if not _window_possible(args.screenshot):
+        print("wombat: no display (DISPLAY is not set). Run it under a display, or `xvfb-run -a scripts/run`, "
+              "or write a picture with `scripts/run gui --screenshot out.png`. Running the headless demo "
+              "instead.", file=sys.stderr)
+        return cli.main(["demo"])
     from wombat_gui.app import make_settings, run_gui
 
     project = args.project
@@ -60,16 +69,11 @@ def model_editor(argv) -> int:
     parser.add_argument("model", nargs="?", help="body model file (.xml) to open (default: a new, empty model)")
     parser.add_argument("--screenshot", help="draw the window into this PNG and exit")
     args = parser.parse_args(argv)
-    if os.environ.get("QT_QPA_PLATFORM") == "offscreen":  # VTK must render offscreen too (OSMesa)
-        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
-    if not has_display():
-        if args.screenshot is None:
-            print("wombat model-editor: no display (DISPLAY is not set). Run it under a display, or "
-                  "`xvfb-run -a scripts/run model-editor`, or write a picture with --screenshot out.png.",
-                  file=sys.stderr)
-            return 2
-        os.environ["QT_QPA_PLATFORM"] = "offscreen"
-        os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
+    if not _window_possible(args.screenshot):
+        print("wombat model-editor: no display (DISPLAY is not set). Run it under a display, or "
+              "`xvfb-run -a scripts/run model-editor`, or write a picture with --screenshot out.png.",
+              file=sys.stderr)
+        return 2
     from wombat_gui.model_editor import run_model_editor
 
     return int(run_model_editor(path=args.model, screenshot=args.screenshot) or 0)

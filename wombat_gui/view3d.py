@@ -20,6 +20,27 @@ from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
 from wombat_gui.scene3d import Scene3D
 
 
+def capture_window(render_window) -> np.ndarray:
+    """Render ``render_window`` and read it back as an ``(H, W, 3)`` uint8 array, top row first
+    (``vtkWindowToImageFilter``: ``QWidget.grab()`` of a VTK widget returns garbage)."""
+    render_window.Render()
+    f = vtkWindowToImageFilter()
+    f.SetInput(render_window)
+    f.SetInputBufferTypeToRGB()
+    f.ReadFrontBufferOff()
+    f.Update()
+    img = f.GetOutput()
+    w, h, _ = img.GetDimensions()
+    a = numpy_support.vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)
+    return np.ascontiguousarray(a[::-1, :, :3])
+
+
+def rgb_image(a: np.ndarray) -> QImage:
+    """A ``QImage`` copy of an ``(H, W, 3)`` uint8 array."""
+    h, w, _ = a.shape
+    return QImage(a.data, w, h, 3 * w, QImage.Format.Format_RGB888).copy()
+
+
 class View3D(QWidget):
     """The document's 3-D scene; redraws on the document's events.
 
@@ -109,21 +130,10 @@ class View3D(QWidget):
 
     def capture(self) -> np.ndarray:
         """The rendered view as an ``(H, W, 3)`` uint8 array, top row first."""
-        self.render_window.Render()
-        f = vtkWindowToImageFilter()
-        f.SetInput(self.render_window)
-        f.SetInputBufferTypeToRGB()
-        f.ReadFrontBufferOff()
-        f.Update()
-        img = f.GetOutput()
-        w, h, _ = img.GetDimensions()
-        a = numpy_support.vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)
-        return np.ascontiguousarray(a[::-1, :, :3])
+        return capture_window(self.render_window)
 
     def capture_image(self) -> QImage:
-        a = self.capture()
-        h, w, _ = a.shape
-        return QImage(a.data, w, h, 3 * w, QImage.Format.Format_RGB888).copy()
+        return rgb_image(self.capture())
 
     def close_vtk(self) -> None:
         self.vtk_widget.close()

@@ -159,6 +159,8 @@ class Tracker:
         self.sigma = transition_sigma(body, params, fps)
         self.rng = np.random.default_rng(params.annealing.seed)
         self._steps: dict[str, list[Partition]] = {}
+        self._recoverable = [] if params.partitioning.recovery <= 0 else [
+            p for p in self.partitions if p.parts is not None and not p.dofs[self.root_dofs].any()]
         #: each limb's share of explained points in the initial pose (recovery thresholds are relative to it)
         self.reference_shares: dict[str, float] = {}
 
@@ -208,7 +210,7 @@ class Tracker:
             estimate = np.where(part.dofs, result.estimate, estimate)
             diags.append(result.diagnostics)
             owner += [k] * len(result.diagnostics)
-            if any(part is p for p in self.recoverable()):
+            if any(part is p for p in self._recoverable):
                 estimate, did = self._recover(obs, estimate, part)
                 recovered += did
         weight = float(self.scorer.weigh(obs, estimate[None])[0])
@@ -224,9 +226,7 @@ class Tracker:
 
     def recoverable(self) -> list[Partition]:
         """The partitions limb recovery watches: those without the root's DOFs (limbs and the head)."""
-        if self.params.partitioning.recovery <= 0:
-            return []
-        return [p for p in self.partitions if p.parts is not None and not p.dofs[self.root_dofs].any()]
+        return self._recoverable
 
     def set_reference(self, obs: Observation, state: np.ndarray) -> None:
         """Each recoverable limb's share of explained points in ``state`` (the initial pose), the

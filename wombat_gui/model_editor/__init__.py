@@ -14,7 +14,6 @@ The editing itself is headless: :mod:`core.model.edit`.
 
 from __future__ import annotations
 
-import sys
 
 from wombat_gui.model_editor.dialogs import EditorDialogs
 from wombat_gui.model_editor.window import ModelEditorWindow
@@ -64,14 +63,9 @@ def run_model_editor(path=None, screenshot=None, dialogs: EditorDialogs | None =
         app.setApplicationName("model-editor")
     errors: list[str] = []
     if screenshot is not None and dialogs is None:
-        class _Quiet(EditorDialogs):  # no modal boxes in a batch run: errors go to stderr
-            def error(self, parent, message):
-                errors.append(message)
+        from wombat_gui.dialogs import quiet
 
-            def ask_unsaved(self, parent, title):
-                return "discard"
-
-        dialogs = _Quiet()
+        dialogs = quiet(EditorDialogs, errors)      # no modal boxes in a batch run: errors go to stderr
     window = ModelEditorWindow(dialogs=dialogs)
     ok = True
     if path is not None:
@@ -82,14 +76,6 @@ def run_model_editor(path=None, screenshot=None, dialogs: EditorDialogs | None =
     app.processEvents()
     if screenshot is None:
         return int(app.exec())
-    window.preview.reset_view()
-    app.processEvents()
-    written = window.save_screenshot(screenshot)
-    if not written:
-        errors.append(f"cannot write the screenshot {screenshot}")
-    for e in errors:
-        print(f"wombat model-editor: {e}", file=sys.stderr)
-    window.close()
-    window.deleteLater()
-    app.processEvents()
-    return 0 if (ok and written) else 1
+    from wombat_gui.dialogs import screenshot_and_close
+
+    return screenshot_and_close(app, window, window.preview.reset_view, screenshot, errors, "wombat model-editor", ok)

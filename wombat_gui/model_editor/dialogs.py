@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from PySide6.QtWidgets import QFileDialog, QMessageBox
 
+from wombat_gui.dialogs import ask_unsaved
+
 MODEL_FILTER = "Body models (*.xml);;All files (*)"
 
 
@@ -16,14 +18,7 @@ class EditorDialogs:
 
     def ask_unsaved(self, parent, title: str) -> str:
         """``"save"``, ``"discard"`` or ``"cancel"``."""
-        box = QMessageBox(QMessageBox.Icon.Warning, "Unsaved changes",
-                          f"The model {title} has unsaved changes. Save them?",
-                          QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
-                          | QMessageBox.StandardButton.Cancel, parent)
-        box.setDefaultButton(QMessageBox.StandardButton.Save)
-        answer = box.exec()
-        return {QMessageBox.StandardButton.Save: "save",
-                QMessageBox.StandardButton.Discard: "discard"}.get(QMessageBox.StandardButton(answer), "cancel")
+        return ask_unsaved(parent, f"The model {title}")
 
     def open_model(self, parent, folder: str = "") -> str | None:
         path, _ = QFileDialog.getOpenFileName(parent, "Open body model", folder, MODEL_FILTER)

@@ -19,13 +19,12 @@ from PySide6.QtGui import QImage
 from PySide6.QtWidgets import (QComboBox, QDoubleSpinBox, QGridLayout, QGroupBox, QHBoxLayout, QLabel, QPushButton,
                                QSlider, QVBoxLayout, QWidget)
 from vtkmodules.qt.QVTKRenderWindowInteractor import QVTKRenderWindowInteractor
-from vtkmodules.util import numpy_support
 from vtkmodules.vtkInteractionStyle import vtkInteractorStyleTrackballCamera
-from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
 
 from core.model.kinematics import forward_kinematics
 from core.model.shapes import rasterise_body
 from wombat_gui.model_editor.preview_scene import PreviewScene
+from wombat_gui.view3d import capture_window, rgb_image
 
 SHOW_CHOICES = ("model", "voxels", "model + voxels")
 SLIDER_STEPS = 10  # per degree, or per centimetre for translations
@@ -246,21 +245,10 @@ class PreviewPanel(QWidget):
 
     def capture(self) -> np.ndarray:
         """The rendered view as an ``(H, W, 3)`` uint8 array, top row first."""
-        self.render_window.Render()
-        f = vtkWindowToImageFilter()
-        f.SetInput(self.render_window)
-        f.SetInputBufferTypeToRGB()
-        f.ReadFrontBufferOff()
-        f.Update()
-        img = f.GetOutput()
-        w, h, _ = img.GetDimensions()
-        a = numpy_support.vtk_to_numpy(img.GetPointData().GetScalars()).reshape(h, w, -1)
-        return np.ascontiguousarray(a[::-1, :, :3])
+        return capture_window(self.render_window)
 
     def capture_image(self) -> QImage:
-        a = self.capture()
-        h, w, _ = a.shape
-        return QImage(a.data, w, h, 3 * w, QImage.Format.Format_RGB888).copy()
+        return rgb_image(self.capture())
 
     def close_vtk(self) -> None:
         self.vtk_widget.close()
