@@ -83,9 +83,11 @@ def cmd_studies(args) -> int:
     from core.studies import STUDIES, grid_image, study, study_table
     from core.volume.snapshot import save_png
 
+    if not Path(args.scene).exists():
+        raise ValueError(f"{args.scene}: no such scene (make one with `wombat scene from-mocap FILE --out DIR`)")
+    chosen = [study(k) for k in args.only.split(",")] if args.only else list(STUDIES)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    chosen = [study(k) for k in args.only.split(",")] if args.only else list(STUDIES)
     seeds = [int(s) for s in args.seeds.split(",")]
     frames = {"study": args.frames, "budget": args.budget_frames}
     results, images = [], []
@@ -99,7 +101,7 @@ def cmd_studies(args) -> int:
         scheduler = cluster.scheduler_address
         threads = max(1, (os.cpu_count() or 1) // args.workers)
     try:
-        _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, images)
+        failed = _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, images)
     finally:
         if cluster is not None:
             cluster.close()
@@ -108,14 +110,18 @@ def cmd_studies(args) -> int:
     save_png(out / "studies.png", grid_image(images))
     print(table)
     print(f"wrote {out}/studies.md, studies.png and study_<name>.png")
-    return 0
+    if failed:
+        print(f"{failed} runs failed (see above); the table leaves them out")
+    return 1 if failed else 0
 
 
-def _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, images) -> None:
+def _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, images) -> int:
+    """Run the chosen studies, filling ``results`` and ``images``; returns the number of failed runs."""
     from core.studies import study_plot, summarise
     from core.sweep import load_spec, run_sweep
     from core.volume.snapshot import save_png
 
+    failed = 0
     for s in chosen:
         sweep = load_spec(preset=s.preset, overrides={"scenes": [args.scene], "seeds": seeds,
                                                        "frames": frames[s.frames], "out": str(out / s.key)})
@@ -125,12 +131,14 @@ def _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, 
         bar.close()
         for r in rows:
             if r.get("error"):
+                failed += 1
                 print(f"  run {r['id']} failed: {r['error']}")
         choices = summarise(s, rows)
         results.append((s, choices))
         img = study_plot(s, choices)
         save_png(out / f"study_{s.key}.png", img)
         images.append(img)
+    return failed
 
 
 def add_parser(sub) -> None:

@@ -74,3 +74,15 @@ def test_studies_command_end_to_end(tmp_path, capsys):
     assert "elite transfer (5.4)" in md and "overlap detection (5.3)" in md
     assert (out / "studies.png").is_file() and (out / "study_elites.png").is_file()
     assert len(list((out / "elites" / "runs").glob("*.npz"))) == 4      # 2 choices x 2 seeds
+
+
+def test_studies_command_refuses_bad_input(tmp_path, capsys):
+    from core.cli import main
+
+    assert main(["benchmark", "studies", "--scene", str(tmp_path / "gone"), "--out", str(tmp_path / "o")]) != 0
+    assert "no such scene" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()                      # nothing written
+    (tmp_path / "scene").mkdir()
+    assert main(["benchmark", "studies", "--scene", str(tmp_path / "scene"), "--out", str(tmp_path / "o"),
+                 "--only", "nope"]) != 0
+    assert "unknown study 'nope'" in capsys.readouterr().err
