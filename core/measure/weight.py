@@ -25,8 +25,13 @@ Two forms combine them into a weight in [0, 1], 1 for a perfect match:
   part's share of the model's points). It does not see observed voxels the
   model leaves unexplained.
 
-An optional penalty ``λ · overlap / n`` subtracts the share of points on which
-parts overlap each other. Without overlap detection the Dice form uses
+With overlap detection, ``|M|`` is the volume the parts cover together, so a
+part hidden inside another (a hand inside the belly) costs nothing but the
+voxels it leaves unexplained, and a thin part that explains less than half
+its points weighs better hidden; ``part_volumes`` counts each part's own
+volume instead, so hiding costs the part's volume. An optional penalty
+``λ · overlap / n`` subtracts the share of points on which parts overlap
+each other. Without overlap detection the Dice form uses
 ``hits_any`` and the point count for ``|M|`` (and is clipped to 1).
 
 The observed grid is cropped to the occupied voxels' bounding box plus a
@@ -66,6 +71,10 @@ class WeightParams:
         sum 1); default: proportional to each part's number of points.
     roi_margin : float
         Metres of empty space kept around the observed voxels (see module doc).
+    part_volumes : bool
+        Dice form: the model's volume ``|M|`` is the sum of the parts' own
+        volumes (their points) instead of the volume they cover together, so
+        a part hidden inside another costs its volume instead of nothing.
     """
 
     form: str = "dice"
@@ -73,6 +82,7 @@ class WeightParams:
     self_overlap_penalty: float = 0.0
     part_weights: tuple | None = None
     roi_margin: float = 0.05
+    part_volumes: bool = False
 
     def __post_init__(self):
         if self.form not in FORMS:
@@ -163,7 +173,7 @@ def combine(counts: PartCounts, params: WeightParams, parts=None) -> np.ndarray:
     n = counts.n_points[sel].sum()
     if params.overlap_detection:
         hits = counts.hits_first
-        model = counts.model
+        model = np.broadcast_to(counts.n_points, hits.shape) if params.part_volumes else counts.model
     else:
         hits = counts.hits_any
         model = np.broadcast_to(counts.n_points, counts.hits_any.shape)

@@ -131,6 +131,24 @@ def test_overlap_detection_counts_each_observed_voxel_once():
     assert penalised == pytest.approx(1.0 - 0.5 * 125 / 250)
 
 
+def test_part_volumes_make_a_hidden_part_cost_its_volume():
+    """Two cubes observed side by side. With |M| the volume the parts cover together, the second cube
+    hidden inside the first costs nothing but the voxels it leaves unexplained; counted with the
+    parts' own volumes it also costs its own volume, and the true pose wins by more."""
+    occ = np.zeros((10, 5, 5), np.uint8)
+    occ[:] = 1                                       # both cubes observed
+    obs = Observation(occ, origin=(-0.04, -0.04, -0.04), voxel_size=V, margin=0.0)
+    hidden = Scorer(_two_boxes(0.0), V).state_counts(obs, np.zeros((1, 1)))
+    true = Scorer(_two_boxes(0.1), V).state_counts(obs, np.zeros((1, 1)))
+    union, own = WeightParams(), WeightParams(part_volumes=True)
+    assert combine(true, union)[0] == pytest.approx(1.0) == combine(true, own)[0]
+    assert combine(hidden, union)[0] == pytest.approx(2 * 125 / (125 + 250))
+    assert combine(hidden, own)[0] == pytest.approx(2 * 125 / (250 + 250))
+    # on the hidden part alone: it explains nothing either way, and is charged its volume
+    b = np.array([False, True])
+    assert combine(hidden, union, parts=b)[0] == 0.0 == combine(hidden, own, parts=b)[0]
+
+
 def test_thesis_form_ignores_unexplained_voxels():
     body = _two_boxes(0.1)
     occ = np.zeros((15, 5, 5), np.uint8)
