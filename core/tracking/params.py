@@ -140,14 +140,21 @@ class PartitionParams:
         chain over the whole joint range while the rest holds, and the better
         of the two is kept. Only partitions without the root's DOFs (limbs)
         are recovered.
+    trunk_layers : int
+        Annealing layers of the partition holding the root's DOFs (the trunk)
+        when the search is partitioned; 0: ``annealing.layers`` like the
+        others. The trunk carries every limb: budget spent there is spent
+        where a mistake costs most (the body's orientation in a fast spin).
     """
 
     scheme: str = "global"
     partitions: tuple = ()
     recovery: float = 0.0
+    trunk_layers: int = 0
 
     def __post_init__(self):
         _choice(self, "scheme", SCHEMES)
+        _int(self, "trunk_layers", 0, 10_000)
         _real(self, "recovery")
         if not 0.0 <= self.recovery < 1.0:
             raise ValueError(f"recovery must be in [0, 1) (0 = off), got {self.recovery}")
@@ -239,18 +246,18 @@ def preset(name: str = "wombat") -> FilterParams:
         of these dataclasses and the base of the component studies.
     ``wombat``
         What new projects and the command line use: the hierarchical search
-        down the tree (100 particles × 7 layers per partition) with limb
-        recovery when a limb explains less than 65 % of the share of points it
-        explained in the initial pose, a motion prior carrying 70 % of
-        the last change forward, and the body's orientation allowed to turn at
-        10 rad/s. It won on the walk, the kick and the dance (README,
+        down the tree (100 particles × 7 layers per partition, 14 for the
+        trunk) with limb recovery when a limb, or a step of its chain,
+        explains less than 65 % of the share of points it explained in the
+        initial pose, a motion prior carrying 70 % of the last change
+        forward, and the body's orientation allowed to turn at 10 rad/s. It won on the walk, the kick and the dance (README,
         "Tracking"); the thesis's setting stays one word away.
     """
     if name == "thesis":
         return FilterParams()
     if name == "wombat":
         return FilterParams(
-            partitioning=PartitionParams(scheme="hierarchical", recovery=0.65),
+            partitioning=PartitionParams(scheme="hierarchical", recovery=0.65, trunk_layers=14),
             annealing=AnnealingParams(particles=100, layers=7),
             transition=TransitionParams(velocity=0.7, root_angular_speed=10.0))
     raise ValueError(f"unknown parameter preset {name!r}; presets: {', '.join(PRESETS)}")

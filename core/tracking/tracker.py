@@ -13,7 +13,7 @@ bodies; :class:`Tracker` connects it to a body, a scorer and observations.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Sequence
 
 import numpy as np
@@ -158,6 +158,12 @@ class Tracker:
         self.root_dofs = body.dof_segment == 0
         self.sigma = transition_sigma(body, params, fps)
         self.rng = np.random.default_rng(params.annealing.seed)
+        trunk_layers = params.partitioning.trunk_layers
+        #: each partition's annealing: the trunk's (the partition with the root's DOFs) may have more layers
+        self._annealing = [
+            replace(params.annealing, layers=trunk_layers)
+            if trunk_layers and len(self.partitions) > 1 and p.dofs[self.root_dofs].any() else params.annealing
+            for p in self.partitions]
         self._steps: dict[str, list[Partition]] = {}
         self._recoverable = [] if params.partitioning.recovery <= 0 else [
             p for p in self.partitions if p.parts is not None and not p.dofs[self.root_dofs].any()]
@@ -206,7 +212,7 @@ class Tracker:
         for k, part in enumerate(self.partitions):
             S = self.seed_particles(estimate, part.dofs, last)
             result = anneal(lambda X, parts=part.parts: self.scorer.weigh(obs, X, parts), S, part.dofs,
-                            b.lower, b.upper, b.circular, self.sigma, self.params.annealing, self.rng)
+                            b.lower, b.upper, b.circular, self.sigma, self._annealing[k], self.rng)
             estimate = np.where(part.dofs, result.estimate, estimate)
             diags.append(result.diagnostics)
             owner += [k] * len(result.diagnostics)
@@ -229,17 +235,52 @@ class Tracker:
         return self._recoverable
 
     def set_reference(self, obs: Observation, state: np.ndarray) -> None:
-        """Each recoverable limb's share of explained points in ``state`` (the initial pose), the
-        reference its recovery threshold is a fraction of."""
+        """Each recoverable limb's share of explained points in ``state`` (the initial pose), and that
+        of every step of its chain (``"limb/step"``): the references recovery thresholds are fractions of."""
         state = self.body.clip(np.asarray(state, dtype=float))
-        self.reference_shares = {p.name: self.part_score(obs, state, p.parts) for p in self.recoverable()}
+        ref = {}
+        for p in self.recoverable():
+            steps = self.limb_steps(p)
+            shares = self._shares(obs, state, [p.parts] + [q.parts for q in steps])
+            ref[p.name] = shares[0]
+            if len(steps) > 1:
+                ref.update({f"{p.name}/{q.name}": sh for q, sh in zip(steps, shares[1:])})
+        self.reference_shares = ref
+
+    def _shares(self, obs: Observation, state: np.ndarray, masks) -> list[float]:
+        """:meth:`part_score` of one state for several part masks, from one weighting."""
+        c = self.scorer.state_counts(obs, state[None])
+        out = []
+        for m in masks:
+            n = c.n_points[m].sum()
+            out.append(float(c.hits_first[0, m].sum() / n) if n else 1.0)
+        return out
+
+    def collapsed(self, obs: Observation, state: np.ndarray, part: Partition) -> int | None:
+        """Where limb ``part`` has collapsed: ``0`` when the limb as a whole explains less than
+        ``recovery`` times its reference share, else the index of the first step of its chain
+        (:meth:`limb_steps`) that does (a forearm turned away inside an arm that still fits);
+        ``None`` when nothing has."""
+        r = self.params.partitioning.recovery
+        steps = self.limb_steps(part)
+        shares = self._shares(obs, state, [part.parts] + [q.parts for q in steps])
+        if shares[0] < r * self.reference_shares.get(part.name, 1.0):
+            return 0
+        for i, (q, sh) in enumerate(zip(steps, shares[1:])):
+            ref = self.reference_shares.get(f"{part.name}/{q.name}")
+            if ref is not None and sh < r * ref:
+                return i
+        return None
 
     def limb_steps(self, part: Partition) -> list[Partition]:
         """The steps of a limb's wide search, down its chain: the DOFs of one segment each,
         weighed on that segment (and the DOF-less ones hanging from it).
 
         A segment with fewer than half the points of its only child that has
-        DOFs (a clavicle before its upper arm) is searched together with it.
+        DOFs (a clavicle before its upper arm) is searched together with it,
+        and so is the last segment of a chain with fewer than half the points
+        of its parent (a hand with its forearm, a foot with its shank): too
+        small to be searched, or judged, on its own.
         """
         cached = self._steps.get(part.name)
         if cached is not None:
@@ -253,6 +294,8 @@ class Tracker:
             kids = [c for c in b.children(s) if c in segs]
             if len(kids) == 1 and n_points[s] < 0.5 * n_points[kids[0]]:
                 carry[kids[0]] = group
+            elif not kids and groups and b.parents[s] in groups[-1] and n_points[s] < 0.5 * n_points[b.parents[s]]:
+                groups[-1] = groups[-1] + group
             else:
                 groups.append(group)
         steps = []
@@ -263,21 +306,24 @@ class Tracker:
         return steps
 
     def _recover(self, obs: Observation, estimate: np.ndarray, part: Partition):
-        """Search a limb again over its whole joint range when its own term has collapsed.
+        """Search a limb again over its whole joint range where its own term has collapsed.
 
-        Down the limb's chain (:meth:`limb_steps`), each joint's DOFs are drawn
-        from their whole range (the current values compete too) and annealed on
-        that segment alone; then the whole limb is annealed from what was found,
-        on the limb's parts. The candidate replaces the estimate only if it
-        weighs more on the limb's parts.
+        From the first collapsed step of the limb's chain (:meth:`collapsed`;
+        the whole chain when the limb as a whole has) down to its end, each
+        step's DOFs are drawn from their whole range (the current values
+        compete too) and annealed on that step's segments alone, the steps
+        above it holding; then the whole limb is annealed from what was found,
+        on the limb's parts. The candidate replaces the estimate only if the
+        whole body weighs more with it, so a limb cannot win by taking voxels
+        another part explains.
         """
-        threshold = self.params.partitioning.recovery * self.reference_shares.get(part.name, 1.0)
-        if self.part_score(obs, estimate, part.parts) >= threshold:
+        first = self.collapsed(obs, estimate, part)
+        if first is None:
             return estimate, 0
         b, a = self.body, self.params.annealing
         wide_sigma = self.sigma * self.params.transition.wide_factor
         candidate = estimate.copy()
-        for step in self.limb_steps(part):
+        for step in self.limb_steps(part)[first:]:
             S = np.repeat(candidate[None], a.particles, axis=0)
             S[1:, step.dofs] = b.random_states(self.rng, a.particles - 1)[:, step.dofs]
             alt = anneal(lambda X, parts=step.parts: self.scorer.weigh(obs, X, parts), S, step.dofs,
@@ -287,7 +333,7 @@ class Tracker:
         alt = anneal(lambda X: self.scorer.weigh(obs, X, part.parts), S, part.dofs, b.lower, b.upper, b.circular,
                      self.sigma, a, self.rng)
         candidate = np.where(part.dofs, alt.estimate, candidate)
-        w = self.scorer.weigh(obs, np.stack([estimate, candidate]), part.parts)
+        w = self.scorer.weigh(obs, np.stack([estimate, candidate]))
         return (candidate, 1) if w[1] > w[0] else (estimate, 0)
 
     def run(self, frames, initial_state, indices: Sequence[int] | None = None,

@@ -80,16 +80,24 @@ def test_recovery_threshold_is_relative_to_the_initial_pose(walk6):
     tracker.run(frames, Q[0], indices=[0])
     obs = Observation.from_grid(frames.frame(0))
     limbs = {p.name: p for p in tracker.recoverable()}
-    assert set(tracker.reference_shares) == set(limbs) == {"thigh_l", "thigh_r", "head", "clavicle_l", "clavicle_r"}
+    whole = {k for k in tracker.reference_shares if "/" not in k}
+    assert whole == set(limbs) == {"thigh_l", "thigh_r", "head", "clavicle_l", "clavicle_r"}
     for name, share in tracker.reference_shares.items():
-        assert share == pytest.approx(tracker.part_score(obs, Q[0], limbs[name].parts))
+        limb, _, step = name.partition("/")
+        parts = limbs[limb].parts if not step else {q.name: q for q in tracker.limb_steps(limbs[limb])}[step].parts
+        assert share == pytest.approx(tracker.part_score(obs, Q[0], parts))
+    # every step of a chain has its own reference (the head is a chain of one step)
+    assert {k for k in tracker.reference_shares if "/" in k} == {
+        "thigh_l/thigh_l", "thigh_l/shank_l+foot_l", "thigh_r/thigh_r", "thigh_r/shank_r+foot_r",
+        "clavicle_l/clavicle_l+upperarm_l", "clavicle_l/forearm_l+hand_l",
+        "clavicle_r/clavicle_r+upperarm_r", "clavicle_r/forearm_r+hand_r"}
     arm = limbs["clavicle_r"]
     # just under 55 % of its own reference: recovered; above: left alone
     share = tracker.part_score(obs, Q[0], arm.parts)
     tracker.reference_shares["clavicle_r"] = share / 0.5            # now well under 55 % of its reference
     before = tracker.scorer.evaluations
     tracker._recover(obs, Q[0], arm)
-    assert tracker.scorer.evaluations - before > 4 * 20             # the chain search ran (3 steps + the limb)
+    assert tracker.scorer.evaluations - before > 3 * 20             # the chain search ran (2 steps + the limb)
     tracker.reference_shares["clavicle_r"] = share                  # at its reference: left alone
     before = tracker.scorer.evaluations
     same, did = tracker._recover(obs, Q[0], arm)
@@ -112,3 +120,61 @@ def test_recovery_reference_survives_resume(scene8, tmp_path):
     np.testing.assert_array_equal(resumed.states, whole.states)
     np.testing.assert_array_equal(resumed.recovered, whole.recovered)
     assert TrackResult.load(tmp_path / "p.npz").meta["recovery_reference"] == whole.meta["recovery_reference"]
+
+
+def test_limb_steps_merge_small_ends_of_a_chain(walk6):
+    """A clavicle is searched with its upper arm, a hand with its forearm, a foot with its shank."""
+    body = walk6[0]
+    tracker = Tracker(body, 0.02, FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.5}}))
+    steps = {p.name: [q.name for q in tracker.limb_steps(p)] for p in tracker.recoverable()}
+    assert steps == {"thigh_l": ["thigh_l", "shank_l+foot_l"], "thigh_r": ["thigh_r", "shank_r+foot_r"],
+                     "head": ["head"], "clavicle_l": ["clavicle_l+upperarm_l", "forearm_l+hand_l"],
+                     "clavicle_r": ["clavicle_r+upperarm_r", "forearm_r+hand_r"]}
+    for p in tracker.recoverable():      # the steps split the limb's DOFs
+        masks = np.array([q.dofs for q in tracker.limb_steps(p)])
+        np.testing.assert_array_equal(masks.sum(axis=0), p.dofs.astype(int))
+
+
+def test_recovery_of_a_forearm_turned_away_inside_an_arm_that_fits(walk6):
+    """The arm as a whole still explains most of its points, but its forearm has folded away: recovery
+    starts at the forearm, the upper arm holds, and the wrist comes back."""
+    from core.model.kinematics import forward_kinematics
+
+    body, Q, frames, J = walk6
+    obs = Observation.from_grid(frames.frame(0))
+    params = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.6},
+                                     "annealing": {"particles": 40, "layers": 6, "seed": 5}})
+    tracker = Tracker(body, 0.02, params, fps=30.0)
+    tracker.set_reference(obs, Q[0])
+    arm = [p for p in tracker.partitions if p.name == "clavicle_r"][0]
+    folded = Q[0].copy()
+    folded[body.dof("elbow_r.rx")] = np.radians(150)     # forearm folded onto the upper arm
+    ref = tracker.reference_shares
+    assert tracker.part_score(obs, folded, arm.parts) > 0.6 * ref["clavicle_r"]      # the arm "fits"
+    assert tracker.collapsed(obs, folded, arm) == 1                                    # its forearm does not
+    assert tracker.collapsed(obs, Q[0], arm) is None
+    back, did = tracker._recover(obs, folded, arm)
+    assert did == 1
+    wrist = body.point("wrist_r")
+    assert np.linalg.norm(forward_kinematics(body, folded)[1][wrist] - J[0][wrist]) > 0.15
+    assert np.linalg.norm(forward_kinematics(body, back)[1][wrist] - J[0][wrist]) < 0.06
+    # accepted only because the whole body weighs more with it
+    w = tracker.scorer.weigh(obs, np.stack([folded, back]))
+    assert w[1] > w[0]
+
+
+def test_trunk_layers(walk6):
+    """The trunk (the partition with the root's DOFs) may anneal longer than the limbs; a global search
+    has one partition and keeps ``annealing.layers``."""
+    body, Q, frames, J = walk6
+    obs = Observation.from_grid(frames.frame(1))
+    p = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "trunk_layers": 8},
+                                "annealing": {"particles": 10, "layers": 3}})
+    r = Tracker(body, 0.02, p).track_frame(obs, Q[0])
+    assert r.diagnostics.shape == (8 + 5 * 3, 7)
+    assert np.count_nonzero(r.partition_of_layer == 0) == 8
+    assert r.evaluations == (10 + 7 * 5) + 5 * (10 + 2 * 5) + 1      # 5 elites reused after the first layer
+    g = FilterParams.from_dict({"partitioning": {"trunk_layers": 8}, "annealing": {"particles": 10, "layers": 3}})
+    assert Tracker(body, 0.02, g).track_frame(obs, Q[0]).diagnostics.shape == (3, 7)
+    with pytest.raises(ValueError, match="trunk_layers"):
+        PartitionParams(trunk_layers=-1)
