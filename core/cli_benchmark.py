@@ -69,8 +69,10 @@ def cmd_accuracy(args) -> int:
     tab["source"] = str(Path(args.file).resolve())
     (out / "errors.json").write_text(json.dumps(tab, indent=2) + "\n")
     rec = f", recovery {params.partitioning.recovery:g}" if params.partitioning.recovery else ""
+    trunk = max(1, round(params.partitioning.trunk_factor * params.annealing.layers))
+    trunk = f" ({trunk} for the trunk)" if trunk != params.annealing.layers and params.partitioning.scheme != "global" else ""
     title = (f"{Path(args.file).name}, {len(result)} frames, {params.annealing.particles} particles x "
-             f"{params.annealing.layers} layers, {params.partitioning.scheme} search{rec}, {fps:.1f} frames/s")
+             f"{params.annealing.layers} layers{trunk}, {params.partitioning.scheme} search{rec}, {fps:.1f} frames/s")
     (out / "table.md").write_text(markdown_table(tab, names, title))
     save_png(out / "errors.png", error_plot(result, truth, f"joint error (cm) over frames: {Path(args.file).name}"))
     print(open(out / "table.md").read())

@@ -55,7 +55,7 @@ CHOICES = {("weighting", "form"): FORMS, ("partitioning", "scheme"): SCHEMES,
 LABELS = {"survival": "survival rate α", "diffusion": "diffusion strategy", "elites": "elites (carried over)",
           "self_overlap_penalty": "self-overlap penalty λ", "roi_margin": "ROI margin (m)",
           "angular_speed": "angular speed (rad/s)", "linear_speed": "linear speed (m/s)",
-          "recovery": "limb recovery", "part_weights": "part weights", "trunk_layers": "trunk layers",
+          "recovery": "limb recovery", "part_weights": "part weights", "trunk_factor": "trunk layers (× layers)",
           "part_volumes": "count the parts' own volumes"}
 
 

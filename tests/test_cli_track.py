@@ -57,7 +57,7 @@ def test_project_new_and_track(scene, tmp_path, capsys):
     np.testing.assert_array_equal(r.frames, [0, 1, 2])
     assert r.meta["init"]["kind"] == "truth" and r.meta["adapt"]["kind"] == "truth"
     assert proj.parameters.partitioning.scheme == "hierarchical"      # the wombat preset
-    assert r.diagnostics.shape == (3, 6 * 3, 7)                        # six partitions of three layers
+    assert r.diagnostics.shape == (3, 6 + 5 * 3, 7)                    # the trunk's six layers, five limbs' three
 
     # a second run gets its own file; --resume continues the last one
     assert main(["track", str(pfile), "--frames", "0:2", "--scheme", "thesis", *TINY]) == 0

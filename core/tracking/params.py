@@ -140,22 +140,24 @@ class PartitionParams:
         chain over the whole joint range while the rest holds, and the better
         of the two is kept. Only partitions without the root's DOFs (limbs)
         are recovered.
-    trunk_layers : int
-        Annealing layers of the partition holding the root's DOFs (the trunk)
-        when the search is partitioned; 0: ``annealing.layers`` like the
-        others. The trunk carries every limb: budget spent there is spent
-        where a mistake costs most (the body's orientation in a fast spin).
+    trunk_factor : float
+        The partition holding the root's DOFs (the trunk) anneals this many
+        times ``annealing.layers`` (rounded; at least one layer) when the
+        search is partitioned, in (0, 10]. The trunk carries every limb:
+        budget spent there is spent where a mistake costs most (the body's
+        orientation in a fast spin).
     """
 
     scheme: str = "global"
     partitions: tuple = ()
     recovery: float = 0.0
-    trunk_layers: int = 0
+    trunk_factor: float = 1.0
 
     def __post_init__(self):
         _choice(self, "scheme", SCHEMES)
-        _int(self, "trunk_layers", 0, 10_000)
-        _real(self, "recovery")
+        _real(self, "recovery", "trunk_factor")
+        if not 0.0 < self.trunk_factor <= 10.0:
+            raise ValueError(f"trunk_factor must be in (0, 10], got {self.trunk_factor}")
         if not 0.0 <= self.recovery < 1.0:
             raise ValueError(f"recovery must be in [0, 1) (0 = off), got {self.recovery}")
         if isinstance(self.partitions, str) or any(isinstance(p, str) for p in self.partitions):
@@ -257,7 +259,7 @@ def preset(name: str = "wombat") -> FilterParams:
         return FilterParams()
     if name == "wombat":
         return FilterParams(
-            partitioning=PartitionParams(scheme="hierarchical", recovery=0.65, trunk_layers=14),
+            partitioning=PartitionParams(scheme="hierarchical", recovery=0.65, trunk_factor=2.0),
             annealing=AnnealingParams(particles=100, layers=7),
             transition=TransitionParams(velocity=0.7, root_angular_speed=10.0))
     raise ValueError(f"unknown parameter preset {name!r}; presets: {', '.join(PRESETS)}")

@@ -158,11 +158,10 @@ class Tracker:
         self.root_dofs = body.dof_segment == 0
         self.sigma = transition_sigma(body, params, fps)
         self.rng = np.random.default_rng(params.annealing.seed)
-        trunk_layers = params.partitioning.trunk_layers
+        trunk = replace(params.annealing, layers=max(1, round(params.partitioning.trunk_factor * params.annealing.layers)))
         #: each partition's annealing: the trunk's (the partition with the root's DOFs) may have more layers
         self._annealing = [
-            replace(params.annealing, layers=trunk_layers)
-            if trunk_layers and len(self.partitions) > 1 and p.dofs[self.root_dofs].any() else params.annealing
+            trunk if len(self.partitions) > 1 and p.dofs[self.root_dofs].any() else params.annealing
             for p in self.partitions]
         self._steps: dict[str, list[Partition]] = {}
         self._recoverable = [] if params.partitioning.recovery <= 0 else [

@@ -163,18 +163,19 @@ def test_recovery_of_a_forearm_turned_away_inside_an_arm_that_fits(walk6):
     assert w[1] > w[0]
 
 
-def test_trunk_layers(walk6):
+def test_trunk_factor(walk6):
     """The trunk (the partition with the root's DOFs) may anneal longer than the limbs; a global search
     has one partition and keeps ``annealing.layers``."""
     body, Q, frames, J = walk6
     obs = Observation.from_grid(frames.frame(1))
-    p = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "trunk_layers": 8},
+    p = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "trunk_factor": 8 / 3},
                                 "annealing": {"particles": 10, "layers": 3}})
     r = Tracker(body, 0.02, p).track_frame(obs, Q[0])
     assert r.diagnostics.shape == (8 + 5 * 3, 7)
     assert np.count_nonzero(r.partition_of_layer == 0) == 8
     assert r.evaluations == (10 + 7 * 5) + 5 * (10 + 2 * 5) + 1      # 5 elites reused after the first layer
-    g = FilterParams.from_dict({"partitioning": {"trunk_layers": 8}, "annealing": {"particles": 10, "layers": 3}})
+    g = FilterParams.from_dict({"partitioning": {"trunk_factor": 8 / 3}, "annealing": {"particles": 10, "layers": 3}})
     assert Tracker(body, 0.02, g).track_frame(obs, Q[0]).diagnostics.shape == (3, 7)
-    with pytest.raises(ValueError, match="trunk_layers"):
-        PartitionParams(trunk_layers=-1)
+    for bad in (0.0, -1.0, 11.0):
+        with pytest.raises(ValueError, match="trunk_factor"):
+            PartitionParams(trunk_factor=bad)
