@@ -54,7 +54,8 @@ CHOICES = {("weighting", "form"): FORMS, ("partitioning", "scheme"): SCHEMES,
 #: Labels that say more than the field name with spaces for underscores.
 LABELS = {"survival": "survival rate α", "diffusion": "diffusion strategy", "elites": "elites (carried over)",
           "self_overlap_penalty": "self-overlap penalty λ", "roi_margin": "ROI margin (m)",
-          "angular_speed": "angular speed (rad/s)", "linear_speed": "linear speed (m/s)",
+          "angular_speed": "angular speed (rad/s)", "root_angular_speed": "body turning speed (rad/s)",
+          "linear_speed": "linear speed (m/s)",
           "recovery": "limb recovery", "part_weights": "part weights", "trunk_factor": "trunk layers (× layers)",
           "part_volumes": "count the parts' own volumes"}
 
