@@ -69,8 +69,11 @@ def cmd_accuracy(args) -> int:
     tab["source"] = str(Path(args.file).resolve())
     (out / "errors.json").write_text(json.dumps(tab, indent=2) + "\n")
     rec = f", recovery {params.partitioning.recovery:g}" if params.partitioning.recovery else ""
-    trunk = max(1, round(params.partitioning.trunk_factor * params.annealing.layers))
-    trunk = f" ({trunk} for the trunk)" if trunk != params.annealing.layers and params.partitioning.scheme != "global" else ""
+    import numpy as np
+
+    layers = np.bincount(np.asarray(result.partition_of_layer, np.int64))    # as the run searched
+    first = "the trunk" if params.partitioning.scheme == "hierarchical" else "the first partition"
+    trunk = f" ({layers[0]} for {first})" if len(layers) > 1 and layers[0] != layers[-1] else ""
     title = (f"{Path(args.file).name}, {len(result)} frames, {params.annealing.particles} particles x "
              f"{params.annealing.layers} layers{trunk}, {params.partitioning.scheme} search{rec}, {fps:.1f} frames/s")
     (out / "table.md").write_text(markdown_table(tab, names, title))

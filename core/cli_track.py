@@ -27,8 +27,6 @@ def _frame_range(text: str | None):
 def _params(base, args):
     from dataclasses import replace
 
-    from core.tracking.params import PartitionParams
-
     a = {k: v for k, v in {
         "particles": args.particles, "layers": args.layers, "survival": args.survival, "seed": args.seed,
         "diffusion": args.diffusion, "resampling": args.resampling, "elites": args.elites,
@@ -36,8 +34,8 @@ def _params(base, args):
     p = base.with_annealing(**a) if a else base
     if args.scheme is not None or getattr(args, "recovery", None) is not None:
         part = p.partitioning
-        p = replace(p, partitioning=PartitionParams(
-            scheme=args.scheme or part.scheme, partitions=part.partitions,
+        p = replace(p, partitioning=replace(
+            part, scheme=args.scheme or part.scheme,
             recovery=part.recovery if getattr(args, "recovery", None) is None else args.recovery))
     return p
 
@@ -243,7 +241,8 @@ def add_filter_options(parser) -> None:
     parser.add_argument("--scheme", choices=("global", "thesis", "hierarchical"), help="search-space partitioning")
     parser.add_argument("--recovery", type=float,
                         help="limb recovery threshold in [0, 1): re-search a limb whose share of explained points "
-                             "is below it")
+                             "(or that of one step of its chain) is below this fraction of its share in the "
+                             "initial pose")
 
 
 def add_parsers(sub) -> None:

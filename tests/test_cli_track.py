@@ -64,7 +64,7 @@ def test_project_new_and_track(scene, tmp_path, capsys):
     proj = load_project(pfile)
     assert [r["name"] for r in proj.runs] == ["run-001", "run-002"]
     r2 = TrackResult.load(proj.resolve(proj.runs[1]["file"]))
-    assert len(r2) == 2 and r2.diagnostics.shape == (2, 6, 7)
+    assert len(r2) == 2 and r2.diagnostics.shape == (2, 6 + 3, 7)       # the trunk factor stays: 2 x 3 + 3
     assert main(["track", str(pfile), "--frames", "0:4", "--scheme", "thesis", "--resume", *TINY]) == 0
     assert "tracked 4 frames" in capsys.readouterr().out
     proj = load_project(pfile)

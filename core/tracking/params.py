@@ -130,20 +130,23 @@ class PartitionParams:
         arms and thighs first, then the rest; ``hierarchical``: down the tree,
         the trunk first, then each limb (and the head) on its own parts
         (thesis outlook 6.2); ``custom``: ``partitions``. Particles and layers
-        apply to each partition.
+        apply to each partition (the trunk's layers: ``trunk_factor``).
     partitions : tuple of tuple of str
         DOF names (or joint names, meaning all their DOFs) per partition, searched in order.
     recovery : float
         Limb recovery (0 = off): after a limb's search, when the share of the
-        limb's points on observed voxels is below this fraction of the share it
-        had in the run's initial pose, the limb is searched again down its
-        chain over the whole joint range while the rest holds, and the better
-        of the two is kept. Only partitions without the root's DOFs (limbs)
-        are recovered.
+        limb's points on observed voxels — or that of one step of its chain
+        (a forearm with its hand) — is below this fraction of the share it had
+        in the run's initial pose, the limb is searched again over the whole
+        joint range from the first collapsed step down its chain while the
+        rest holds, and the candidate is kept if the whole body weighs more
+        with it. Only partitions without the root's DOFs (limbs) are
+        recovered.
     trunk_factor : float
-        The partition holding the root's DOFs (the trunk) anneals this many
-        times ``annealing.layers`` (rounded; at least one layer) when the
-        search is partitioned, in (0, 10]. The trunk carries every limb:
+        The first partition holding root DOFs (the trunk; with the
+        ``thesis`` scheme the torso with upper arms and thighs) anneals this
+        many times ``annealing.layers`` (rounded half up; at least one layer)
+        when the search is partitioned, in (0, 10]. The trunk carries every limb:
         budget spent there is spent where a mistake costs most (the body's
         orientation in a fast spin).
     """

@@ -89,7 +89,11 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
         previous = None
         if resume and out.is_file():
             previous = TrackResult.load(out)
-            if previous.meta.get("params") != params.to_dict():
+            try:   # runs saved before a field existed carry its default
+                saved = FilterParams.from_dict(previous.meta.get("params") or {}).to_dict()
+            except ValueError:
+                saved = None
+            if saved != params.to_dict():
                 raise ResultFileError("cannot resume: the run was made with other parameters", out)
         if previous is not None and len(previous):
             body = loads_body(previous.meta["model_xml"].encode("utf-8"), str(out))

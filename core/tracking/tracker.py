@@ -158,15 +158,17 @@ class Tracker:
         self.root_dofs = body.dof_segment == 0
         self.sigma = transition_sigma(body, params, fps)
         self.rng = np.random.default_rng(params.annealing.seed)
-        trunk = replace(params.annealing, layers=max(1, round(params.partitioning.trunk_factor * params.annealing.layers)))
-        #: each partition's annealing: the trunk's (the partition with the root's DOFs) may have more layers
-        self._annealing = [
-            trunk if len(self.partitions) > 1 and p.dofs[self.root_dofs].any() else params.annealing
-            for p in self.partitions]
+        a = params.annealing
+        trunk_layers = max(1, int(params.partitioning.trunk_factor * a.layers + 0.5))
+        with_root = [k for k, p in enumerate(self.partitions) if p.dofs[self.root_dofs].any()]
+        trunk = with_root[0] if len(self.partitions) > 1 and with_root else -1
+        #: each partition's annealing: the trunk's (the first partition with root DOFs) may have more layers
+        self._annealing = [replace(a, layers=trunk_layers) if k == trunk else a for k in range(len(self.partitions))]
         self._steps: dict[str, list[Partition]] = {}
         self._recoverable = [] if params.partitioning.recovery <= 0 else [
             p for p in self.partitions if p.parts is not None and not p.dofs[self.root_dofs].any()]
-        #: each limb's share of explained points in the initial pose (recovery thresholds are relative to it)
+        #: each limb's share of explained points in the initial pose, and each step's of its chain
+        #: (``"limb/step"``): recovery thresholds are fractions of them
         self.reference_shares: dict[str, float] = {}
 
     def seed_particles(self, centre: np.ndarray, active: np.ndarray, last: np.ndarray | None = None) -> np.ndarray:

@@ -146,6 +146,24 @@ def test_resume_with_other_params_refused(scene8, tmp_path):
     assert out.read_bytes() == before
 
 
+def test_resume_of_a_run_saved_before_a_parameter_existed(scene8, tmp_path):
+    """A run whose stored parameters lack a field added later (saved by an older wombat) carries that
+    field's default: it resumes when the defaults are what is asked for, and is refused otherwise."""
+    from dataclasses import replace
+
+    folder, Q, J = scene8
+    out = tmp_path / "old.npz"
+    r = track(folder, out, PARAMS, adapt="none", stop=2)
+    del r.meta["params"]["partitioning"]["trunk_factor"]
+    del r.meta["params"]["weighting"]["part_volumes"]
+    r.meta["finished"] = False
+    r.save(out)
+    assert len(track(folder, out, PARAMS, adapt="none", stop=3, resume=True)) == 3
+    other = replace(PARAMS, partitioning=replace(PARAMS.partitioning, trunk_factor=2.0))
+    with pytest.raises(ResultFileError, match="other parameters"):
+        track(folder, out, other, adapt="none", stop=4, resume=True)
+
+
 def test_resume_without_file_starts_afresh(scene8, tmp_path):
     folder, Q, J = scene8
     r = track(folder, tmp_path / "new.npz", PARAMS, adapt="none", stop=2, resume=True)
