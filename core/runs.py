@@ -421,6 +421,17 @@ def _params_of(result: TrackResult) -> FilterParams | None:
         return None
 
 
+def _layers(result: TrackResult, a):
+    """The run's layers per partition: ``a.layers``, or e.g. ``"7 (trunk 14)"`` when the first partition
+    (the trunk, :attr:`PartitionParams.trunk_factor`) annealed a different number, as the run recorded."""
+    if a is None:
+        return None
+    counts = np.bincount(np.asarray(result.partition_of_layer, np.int64)) if len(result.partition_of_layer) else []
+    if len(counts) > 1 and counts[0] != counts[-1]:
+        return f"{a.layers} (trunk {int(counts[0])})"
+    return a.layers
+
+
 def comparison_rows(runs: dict, truth) -> list[dict]:
     """One row per run (``{name: TrackResult}``, in order), keyed by :data:`COMPARISON_COLUMNS`.
 
@@ -439,7 +450,7 @@ def comparison_rows(runs: dict, truth) -> list[dict]:
                      "p95_cm": None if table is None else table["p95_cm"],
                      "max_cm": None if table is None else table["max_cm"],
                      "seconds": round(seconds, 3), "fps": round(len(res) / seconds, 3) if seconds > 0 else None,
-                     "particles": None if a is None else a.particles, "layers": None if a is None else a.layers,
+                     "particles": None if a is None else a.particles, "layers": _layers(res, a),
                      "survival": None if a is None else a.survival, "diffusion": None if a is None else a.diffusion,
                      "scheme": None if p is None else p.partitioning.scheme, "seed": None if a is None else a.seed})
     return rows

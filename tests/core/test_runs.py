@@ -190,6 +190,9 @@ def test_comparison_rows_are_error_table(scene):
     assert rows[1]["fps"] == pytest.approx(2.0)
     no_truth = comparison_rows({"a": a}, None)
     assert no_truth[0]["mean_cm"] is None and no_truth[0]["frames"] == 6
+    assert rows[0]["layers"] == SMALL.annealing.layers
+    a.partition_of_layer = np.array([0, 0, 0, 0, 1, 1])          # a trunk that annealed longer
+    assert comparison_rows({"a": a}, None)[0]["layers"] == f"{SMALL.annealing.layers} (trunk 4)"
 
 
 def test_plot_series_are_the_result_arrays(scene):
