@@ -264,7 +264,9 @@ def add_parsers(sub) -> None:
     t.add_argument("--out", help="result file .npz (project-less)")
     t.add_argument("--frames", help="frame range a:b (default: all)")
     t.add_argument("--init", choices=("truth", "gold", "rest"), default="truth")
-    t.add_argument("--adapt", choices=("truth", "none"), default="truth")
+    t.add_argument("--adapt", choices=("truth", "truth+shapes", "none"), default="truth",
+                   help="adapt segment lengths to the truth at the first frame; truth+shapes also moves the "
+                        "trunk's shapes to where the first frame's volume has them")
     add_filter_options(t)
     t.add_argument("--name", help="run name (projects)")
     t.add_argument("--resume", action="store_true", help="continue an interrupted run")

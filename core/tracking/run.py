@@ -21,7 +21,7 @@ from core.tracking.result import TrackResult
 from core.tracking.tracker import Tracker
 
 INITS = ("truth", "gold", "rest")
-ADAPTS = ("truth", "none")
+ADAPTS = ("truth", "truth+shapes", "none")
 
 
 def default_truth_path(volumes) -> Path | None:
@@ -62,7 +62,9 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
     truth : path, optional
         Joint truth ``.npz`` (default: the scene's ``truth.npz``), for ``init``/``adapt``.
     init : {"truth", "gold", "rest"}
-    adapt : {"truth", "none"}
+    adapt : {"truth", "truth+shapes", "none"}
+        ``truth+shapes`` also shifts the trunk's shapes to the start frame's volume
+        (:func:`core.tracking.shape_fit.fit_shapes`).
     gold : dict, optional
         Gold poses ``{frame: state}`` (for ``init="gold"``).
     """
@@ -105,7 +107,7 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
             body = default_body() if body is None else body
             truth_path = default_truth_path(volumes) if truth is None else Path(truth)
             joints = None
-            if init == "truth" or adapt == "truth":
+            if init == "truth" or adapt != "none":
                 if truth_path is None:
                     raise VolumeFileError("init/adapt from truth needs truth joints (--truth), and the "
                                           "volumes have none next to them", volumes)
@@ -117,11 +119,23 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
                                           f"evaluation points {list(body.point_names)}", truth_path)
                 joints = t.positions
             info_adapt = {"kind": adapt}
-            if adapt == "truth":
+            if adapt != "none":
                 fit = fit_to_joints(body, joints[start])
                 body = fit.body
                 info_adapt.update(frame=start, max_error_m=float(np.nanmax(fit.errors)),
                                   factors=[round(float(f), 4) for f in fit.factors])
+            if adapt == "truth+shapes":
+                from core.measure.weight import Observation
+                from core.tracking.shape_fit import fit_shapes
+                from core.tracking.tracker import tree_partitions
+
+                trunk = np.unique(body.dof_segment[tree_partitions(body)[0][1]])
+                sf = fit_shapes(body, solve_ik(body, joints[start]).state,
+                                Observation.from_grid(frames.frame(start), params.weighting.roi_margin),
+                                [body.segment_names[i] for i in trunk], params=params.weighting)
+                body = sf.body
+                info_adapt.update(shape_shifts_m=sf.shifts, shape_weight=[round(sf.weight_before, 4),
+                                                                          round(sf.weight_after, 4)])
             if init == "truth":
                 r = solve_ik(body, joints[start])
                 state = r.state
