@@ -11,6 +11,8 @@ import json
 import os
 from pathlib import Path
 
+import numpy as np
+
 
 from core.progress import ProgressBar
 
@@ -69,8 +71,6 @@ def cmd_accuracy(args) -> int:
     tab["source"] = str(Path(args.file).resolve())
     (out / "errors.json").write_text(json.dumps(tab, indent=2) + "\n")
     rec = f", recovery {params.partitioning.recovery:g}" if params.partitioning.recovery else ""
-    import numpy as np
-
     layers = np.bincount(np.asarray(result.partition_of_layer, np.int64))    # as the run searched
     first = "the trunk" if params.partitioning.scheme == "hierarchical" else "the first partition"
     trunk = f" ({layers[0]} for {first})" if len(layers) > 1 and layers[0] != layers[-1] else ""

@@ -27,8 +27,8 @@ Two forms combine them into a weight in [0, 1], 1 for a perfect match:
 
 With overlap detection, ``|M|`` is the volume the parts cover together, so a
 part hidden inside another (a hand inside the belly) costs nothing but the
-voxels it leaves unexplained, and a thin part that explains less than half
-its points weighs better hidden; ``part_volumes`` counts each part's own
+voxels it leaves unexplained, and a thin part whose share of points on
+observed voxels is below half the body's weight weighs better hidden; ``part_volumes`` counts each part's own
 volume instead, so hiding costs the part's volume. An optional penalty
 ``λ · overlap / n`` subtracts the share of points on which parts overlap
 each other. Without overlap detection the Dice form uses

@@ -130,14 +130,15 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
                 from core.tracking.tracker import tree_partitions
 
                 trunk = np.unique(body.dof_segment[tree_partitions(body)[0][1]])
-                sf = fit_shapes(body, solve_ik(body, joints[start]).state,
+                ik = solve_ik(body, joints[start])      # shapes do not move joints: the initial state too
+                sf = fit_shapes(body, ik.state,
                                 Observation.from_grid(frames.frame(start), params.weighting.roi_margin),
                                 [body.segment_names[i] for i in trunk], params=params.weighting)
                 body = sf.body
                 info_adapt.update(shape_shifts_m=sf.shifts, shape_weight=[round(sf.weight_before, 4),
                                                                           round(sf.weight_after, 4)])
             if init == "truth":
-                r = solve_ik(body, joints[start])
+                r = ik if adapt == "truth+shapes" else solve_ik(body, joints[start])
                 state = r.state
                 info_init = {"kind": "truth", "frame": start, "ik_max_error_m": r.max_error}
             elif init == "gold":

@@ -227,9 +227,7 @@ class Tracker:
 
     def part_score(self, obs: Observation, state: np.ndarray, parts: np.ndarray) -> float:
         """Share of the ``parts``' points that land on observed voxels (claimed first), for one state."""
-        c = self.scorer.state_counts(obs, state[None])
-        n = c.n_points[parts].sum()
-        return float(c.hits_first[0, parts].sum() / n) if n else 1.0
+        return self._shares(obs, state, [parts])[0]
 
     def recoverable(self) -> list[Partition]:
         """The partitions limb recovery watches: those without the root's DOFs (limbs and the head)."""
