@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import lzma
 import os
+import stat
 import struct
 import tempfile
 import tokenize
@@ -16,6 +17,78 @@ from pathlib import Path
 NPZ_ERRORS = (OSError, EOFError, ValueError, TypeError, KeyError, SyntaxError, RuntimeError, NotImplementedError,
               OverflowError, MemoryError, zipfile.BadZipFile, zlib.error, lzma.LZMAError, struct.error,
               tokenize.TokenError)
+
+
+#: Default cap on the bytes read from one text or XML input file (model, mocap, project, rig): 256 MiB.
+#: Larger inputs are refused before they are read; ``WOMBAT_MAX_FILE_MB`` raises (or lowers) it.
+DEFAULT_MAX_FILE_MB = 256
+
+
+def max_file_bytes() -> int:
+    """The cap on one input file's size in bytes (``WOMBAT_MAX_FILE_MB``, default 256 MiB)."""
+    text = os.environ.get("WOMBAT_MAX_FILE_MB", "")
+    try:
+        mb = float(text) if text.strip() else DEFAULT_MAX_FILE_MB
+    except ValueError:
+        mb = DEFAULT_MAX_FILE_MB
+    if not mb > 0:
+        mb = DEFAULT_MAX_FILE_MB
+    return int(mb * 1024 * 1024)
+
+
+def check_regular_file(path, error=OSError, what: str = "file") -> os.stat_result:
+    """Refuse anything but an existing regular file (a FIFO, device, folder or socket would hang or mislead).
+
+    ``error`` is the exception class raised, called as ``error(message, path)`` (the typed file errors of
+    :mod:`core.errors`); returns the file's ``stat`` (symlinks followed).
+    """
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise error(f"no such {what}", path) from None
+    except OSError as exc:
+        raise error(f"cannot read the {what} ({exc.strerror or exc})", path) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise error(f"is a folder, expected a {what}", path)
+    if not stat.S_ISREG(st.st_mode):
+        kind = ("a named pipe (FIFO)" if stat.S_ISFIFO(st.st_mode) else
+                "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else
+                "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+        raise error(f"is {kind}, expected a regular {what}", path)
+    return st
+
+
+def read_regular_bytes(path, error=OSError, what: str = "file", limit: int | None = None) -> bytes:
+    """The bytes of a regular file, refused (``error(message, path)``) when it is not one or is over ``limit``.
+
+    ``limit`` defaults to :func:`max_file_bytes`. The file is opened without blocking, so a FIFO that
+    appears between the check and the read cannot hang, and at most ``limit + 1`` bytes are read (a file
+    that grows while it is read is refused too).
+    """
+    path = Path(path)
+    limit = max_file_bytes() if limit is None else int(limit)
+    st = check_regular_file(path, error, what)
+    if st.st_size > limit:
+        raise error(f"the {what} is {st.st_size / 2**20:.1f} MiB, over the limit of {limit / 2**20:.0f} MiB "
+                    f"(set WOMBAT_MAX_FILE_MB to raise it)", path)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
+    except OSError as exc:
+        raise error(f"cannot read the {what} ({exc.strerror or exc})", path) from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise error(f"is not a regular file, expected a {what}", path)
+        with os.fdopen(fd, "rb", closefd=False) as fh:
+            data = fh.read(limit + 1)
+    except OSError as exc:
+        raise error(f"cannot read the {what} ({exc.strerror or exc})", path) from None
+    finally:
+        os.close(fd)
+    if len(data) > limit:
+        raise error(f"the {what} is over the limit of {limit / 2**20:.0f} MiB (set WOMBAT_MAX_FILE_MB to "
+                    f"raise it)", path)
+    return data
 
 
 def default_file_mode() -> int:
