@@ -69,21 +69,47 @@ def test_demo_runs(capsys):
     assert "39 DOFs" in out and "inverse kinematics" in out
 
 
+#: The bundled demo is compared with one made here with tolerances, not bit for bit: another CPU or
+#: other numpy/OpenCV versions place the cameras an ulp or two apart (their rotations come from
+#: trigonometry and linear algebra), and that flips a few voxels on the silhouettes' edges. Seen: the
+#: demo first committed (older installs) and one made under the lock differ in 76 of the 60 frames'
+#: 55 million voxels, at most 14 of 917,280 in a frame (of about 10,000 occupied), with the cameras
+#: 2e-16 apart in R and 9e-16 m in t; carving with the old cameras gives the old voxels exactly.
+#: A frame may differ in 0.01 % of its voxels (91, about 1 % of the occupied ones, six times the
+#: most seen); more than that is a change in what make-project builds, not rounding.
+DEMO_VOXEL_FRACTION = 1e-4
+#: the truth and the cameras are computed, not carved: they agree to rounding (metres; pixels for K)
+DEMO_ATOL = 1e-9
+
+
 def test_bundled_demo_project_loads_and_is_reproducible(tmp_path):
-    """projects/demo is what `wombat demo make-project` builds from the project's own walk."""
+    """projects/demo is what `wombat demo make-project` builds from the project's own walk (to within the
+    tolerances above; on the machine and installs of the lock it is the same bit for bit)."""
     import numpy as np
 
     from core.cli import make_demo_project
     from core.mocap import load_truth_npz
     from core.project import load_project
-    from core.volume.scene import open_volumes
+    from core.volume.cameras import load_rig
+    from core.volume.scene import SCENE_FILES, open_volumes
 
     bundled = load_project(DEFAULT_MODEL_PATH.parents[2] / "projects" / "demo" / "demo.wombat.json")
     assert bundled.check() == []
     made = load_project(make_demo_project(tmp_path / "demo", frames=60))
     with open_volumes(bundled.resolve(bundled.volumes)) as a, open_volumes(made.resolve(made.volumes)) as b:
         assert len(a) == len(b) == 60 and a.spec == b.spec
-        for k in (0, 31, 59):
-            np.testing.assert_array_equal(a.frame(k).occupancy, b.frame(k).occupancy)
+        allowed = int(DEMO_VOXEL_FRACTION * np.prod(a.spec.shape))
+        assert allowed == 91
+        for k in range(len(a)):
+            x, y = a.frame(k).occupancy, b.frame(k).occupancy
+            assert x.sum() > 5000, f"frame {k}: the walker is missing"
+            differ = int(np.count_nonzero(x != y))
+            assert differ <= allowed, f"frame {k}: {differ} of {x.size} voxels differ (at most {allowed})"
     np.testing.assert_allclose(load_truth_npz(bundled.resolve(bundled.truth)).positions,
-                               load_truth_npz(made.resolve(made.truth)).positions)
+                               load_truth_npz(made.resolve(made.truth)).positions, rtol=0, atol=DEMO_ATOL)
+    rig_a = load_rig(bundled.resolve(bundled.volumes) / SCENE_FILES["rig"])
+    rig_b = load_rig(made.resolve(made.volumes) / SCENE_FILES["rig"])
+    np.testing.assert_array_equal(rig_a.size, rig_b.size)
+    for name in ("K", "R", "t"):
+        np.testing.assert_allclose(getattr(rig_a, name), getattr(rig_b, name), rtol=0, atol=DEMO_ATOL,
+                                   err_msg=name)
