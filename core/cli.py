@@ -32,6 +32,30 @@ import numpy as np
 from core.errors import WombatError
 
 
+#: the tree printed by ``model check`` indents this many levels at most; deeper segments show their depth
+TREE_INDENT_LEVELS = 10
+
+
+def _tree_lines(segments: list[dict]) -> list[str]:
+    """The lines of ``model check``'s tree: one per segment (parents first), indented by depth.
+
+    Indentation stops at :data:`TREE_INDENT_LEVELS` levels, so a chain thousands of segments deep prints
+    lines of bounded width; a deeper segment's name is prefixed by its depth, e.g. ``[14] hand``.
+    """
+    depth: dict[str, int] = {}
+    lines = []
+    for seg in segments:
+        d = 0 if seg["parent"] is None else depth[seg["parent"]] + 1
+        depth[seg["name"]] = d
+        indent = min(d, TREE_INDENT_LEVELS)
+        name = seg["name"] if d <= TREE_INDENT_LEVELS else f"[{d}] {seg['name']}"
+        dofs = ", ".join(x.split(".", 1)[1] for x in seg["dofs"]) or "-"
+        shapes = ", ".join(seg["shapes"]) or "-"
+        width = max(24 - 2 * indent, 0)
+        lines.append(f"  {'  ' * indent}{name:<{width}} joint {seg['joint']:<14} dofs {dofs:<18} shapes {shapes}")
+    return lines
+
+
 def _cmd_model_check(args) -> int:
     from core.model.xml import load_body
 
@@ -49,14 +73,9 @@ def _cmd_model_check(args) -> int:
         return 0
     print(f"{args.file}: model {body.name!r} is valid")
     print(f"  {body.n_segments} segments, {body.n_dofs} DOFs, {body.n_points} evaluation points")
-    depth = {}
-    for seg in summary["segments"]:
-        d = 0 if seg["parent"] is None else depth[seg["parent"]] + 1
-        depth[seg["name"]] = d
-        dofs = ", ".join(x.split(".", 1)[1] for x in seg["dofs"]) or "-"
-        shapes = ", ".join(seg["shapes"]) or "-"
-        print(f"  {'  ' * d}{seg['name']:<{24 - 2 * d}} joint {seg['joint']:<14} dofs {dofs:<18} shapes {shapes}")
-    print(f"  evaluation points: {', '.join(summary['eval_points'])}")
+    for line in _tree_lines(summary["segments"]):
+        print(line)
+    print(f"  evaluation points: {', '.join(summary['eval_points']) or '-'}")
     return 0
 
 

@@ -26,6 +26,7 @@ DOF names are ``"<joint>.<axis>"``, e.g. ``"knee_l.rx"``.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass, field, replace
 from typing import Iterable, Sequence, Union
 
@@ -40,6 +41,20 @@ ROTATION_AXES = AXES[3:]
 
 Vec3 = tuple[float, float, float]
 
+# Human-scale bounds on a model's geometry (metres). Values outside them cannot describe a
+# person (a 50 m radius, a 1e-300 m one, a joint 1 km from its parent) and would make the
+# rasteriser, the tracker or the scene allocate without bound, so every Body refuses them.
+#: smallest shape dimension (radius, semi-axis, height, box edge)
+MIN_SIZE = 0.001
+#: largest radius or semi-axis (elliptic cylinder r1 r2, ellipsoid a b c, sphere r)
+MAX_RADIUS = 1.0
+#: largest full length (elliptic cylinder h, box sx sy sz)
+MAX_LENGTH = 2.0
+#: largest distance from its segment's frame of a child's anchor, a shape placement or an evaluation point
+MAX_OFFSET = 3.0
+#: largest distance of the root anchor from the world origin, and largest root translation limit or value
+MAX_ROOT_DISTANCE = 1000.0
+
 
 def _vec3(v, what: str) -> Vec3:
     try:
@@ -49,6 +64,15 @@ def _vec3(v, what: str) -> Vec3:
     if len(t) != 3 or not all(math.isfinite(x) for x in t):
         raise ModelError(f"{what}: expected three finite numbers, got {v!r}")
     return t  # type: ignore[return-value]
+
+
+def check_offset(v: Vec3, what: str, limit: float = MAX_OFFSET) -> Vec3:
+    """``v`` if it lies within ``limit`` metres of the origin, else :class:`ModelError` saying so."""
+    distance = math.hypot(*v)
+    if not distance <= limit:
+        raise ModelError(f"{what} ({', '.join(f'{x:g}' for x in v)}) is {distance:g} m from its frame's origin; "
+                         f"at most {limit:g} m is allowed")
+    return v
 
 
 @dataclass(frozen=True)
@@ -75,11 +99,24 @@ class Placement:
 # ----------------------------------------------------------------------------- shapes
 
 
-def _positive(value: float, what: str) -> float:
-    value = float(value)
+def _positive(value: float, what: str, largest: float = MAX_RADIUS) -> float:
+    """A shape dimension: a positive length from :data:`MIN_SIZE` to ``largest`` metres."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ModelError(f"{what} must be a positive length in metres, got {value!r}") from None
     if not math.isfinite(value) or value <= 0.0:
         raise ModelError(f"{what} must be a positive length in metres, got {value!r}")
+    if not MIN_SIZE <= value <= largest:
+        raise ModelError(f"{what} must be from {MIN_SIZE:g} to {largest:g} m, got {value!r}")
     return value
+
+
+def _shape_placement(shape) -> None:
+    """Check a shape's placement: a Placement within :data:`MAX_OFFSET` of the segment's frame."""
+    if not isinstance(shape.placement, Placement):
+        raise ModelError(f"{shape.kind} placement must be a Placement, got {shape.placement!r}")
+    check_offset(shape.placement.translation, f"{shape.kind.replace('_', ' ')} placement translation")
 
 
 @dataclass(frozen=True)
@@ -97,7 +134,9 @@ class EllipticCylinder:
 
     def __post_init__(self):
         for name in ("r1", "r2", "h"):
-            object.__setattr__(self, name, _positive(getattr(self, name), f"elliptic cylinder {name}"))
+            largest = MAX_LENGTH if name == "h" else MAX_RADIUS
+            object.__setattr__(self, name, _positive(getattr(self, name), f"elliptic cylinder {name}", largest))
+        _shape_placement(self)
 
     @property
     def volume(self) -> float:
@@ -125,6 +164,7 @@ class Ellipsoid:
     def __post_init__(self):
         for name in ("a", "b", "c"):
             object.__setattr__(self, name, _positive(getattr(self, name), f"ellipsoid {name}"))
+        _shape_placement(self)
 
     @property
     def volume(self) -> float:
@@ -150,7 +190,8 @@ class Box:
 
     def __post_init__(self):
         for name in ("sx", "sy", "sz"):
-            object.__setattr__(self, name, _positive(getattr(self, name), f"box {name}"))
+            object.__setattr__(self, name, _positive(getattr(self, name), f"box {name}", MAX_LENGTH))
+        _shape_placement(self)
 
     @property
     def volume(self) -> float:
@@ -175,6 +216,7 @@ class Sphere:
 
     def __post_init__(self):
         object.__setattr__(self, "r", _positive(self.r, "sphere r"))
+        _shape_placement(self)
 
     @property
     def volume(self) -> float:
@@ -240,6 +282,11 @@ class JointAxis:
             )
         if self.circular and self.axis in TRANSLATION_AXES:
             raise ModelError(f"axis {self.axis}: a translation cannot be circular")
+        if self.axis in TRANSLATION_AXES:
+            for name in ("lower", "upper", "value"):
+                if abs(getattr(self, name)) > MAX_ROOT_DISTANCE:
+                    raise ModelError(f"axis {self.axis}: {name} {getattr(self, name):g} m is more than "
+                                     f"{MAX_ROOT_DISTANCE:g} m from the origin")
 
     def _show(self, v: float) -> str:
         return f"{v:g} m" if self.axis in TRANSLATION_AXES else f"{math.degrees(v):g} deg"
@@ -257,9 +304,17 @@ class EvalPoint:
     position: Vec3 = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        object.__setattr__(self, "position", _vec3(self.position, f"point {self.name!r} position"))
         if not isinstance(self.name, str) or not self.name:
             raise ModelError("an evaluation point needs a non-empty name")
+        what = f"point {self.name!r} position"
+        object.__setattr__(self, "position", check_offset(_vec3(self.position, what), what))
+
+
+def check_anchor(anchor: Placement, root: bool, what: str = "anchor translation") -> Placement:
+    """``anchor`` if its translation is human-scale: within :data:`MAX_OFFSET` of the parent's frame for a
+    child, :data:`MAX_ROOT_DISTANCE` of the world origin for the root; else :class:`ModelError`."""
+    check_offset(anchor.translation, what, MAX_ROOT_DISTANCE if root else MAX_OFFSET)
+    return anchor
 
 
 @dataclass(frozen=True)
@@ -284,6 +339,9 @@ class Segment:
             raise ModelError("a segment needs a non-empty name")
         if not self.joint:
             object.__setattr__(self, "joint", self.name)
+        if not isinstance(self.anchor, Placement):
+            raise ModelError(f"segment {self.name!r}: the anchor must be a Placement, got {self.anchor!r}")
+        check_anchor(self.anchor, self.parent is None, f"segment {self.name!r}: anchor translation")
         axes = tuple(self.axes)
         seen = set()
         for ax in axes:
@@ -401,7 +459,7 @@ class Body:
                 point_names.append(p.name)
                 point_seg.append(i)
                 point_local.append(p.position)
-        dup = {n for n in point_names if point_names.count(n) > 1}
+        dup = {n for n, count in Counter(point_names).items() if count > 1}
         if dup:
             raise ModelError(f"duplicate evaluation point name(s): {', '.join(sorted(dup))}")
         self.segment_names: tuple[str, ...] = tuple(s.name for s in segs)
@@ -466,9 +524,11 @@ class Body:
     def subtree(self, index: int) -> list[int]:
         """Indices of segment ``index`` and all its descendants."""
         out = [index]
+        inside = {index}
         for i in range(index + 1, self.n_segments):
-            if self.parents[i] in out:
+            if int(self.parents[i]) in inside:
                 out.append(i)
+                inside.add(i)
         return out
 
     def is_rotation(self) -> np.ndarray:

@@ -54,8 +54,9 @@ from typing import Iterator, NoReturn
 from lxml import etree
 
 from core.errors import ModelError, ModelFileError
+from core.fileio import read_regular_bytes
 from core.model.body import (ROTATION_AXES, SHAPE_FIELDS, SHAPE_TYPES, TRANSLATION_AXES, Body, EvalPoint,
-                             JointAxis, Placement, Segment, Shape)
+                             JointAxis, Placement, Segment, Shape, check_anchor, check_offset)
 
 __all__ = ["FORMAT", "VERSION", "SCHEMA_PATH", "load_body", "loads_body", "save_body", "dumps_body"]
 
@@ -108,13 +109,13 @@ def load_body(path: str | os.PathLike) -> Body:
     Raises
     ------
     ModelFileError
-        If the file cannot be read, is not a valid model file, or describes an
-        inconsistent body; the message names the file and, where known, the line.
+        If the file cannot be read (missing, not a regular file -- a FIFO, a
+        device, a folder -- or larger than :func:`core.fileio.max_file_bytes`),
+        is not a valid model file, or describes an inconsistent body or one
+        outside the human-scale bounds of :mod:`core.model.body`; the message
+        names the file and, where known, the line.
     """
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise ModelFileError(f"cannot read the file: {exc.strerror or exc}", str(path)) from exc
+    data = read_regular_bytes(path, lambda message, where: ModelFileError(message, str(where)), "model file")
     return loads_body(data, path=str(path))
 
 
@@ -295,7 +296,11 @@ class _Reader:
         if missing:
             self.fail(element, f"shape type {kind!r} needs the attribute(s) {', '.join(missing)}")
         dimensions = [self.number(element, f) for f in fields]
-        placement = self.placement(element.find("placement"))
+        placement_element = element.find("placement")
+        placement = self.placement(placement_element)
+        if placement_element is not None:
+            with _located(self.path, placement_element):
+                check_offset(placement.translation, f"{kind.replace('_', ' ')} placement translation")
         with _located(self.path, element):
             return SHAPE_TYPES[kind](*dimensions, placement=placement)
 
@@ -317,7 +322,11 @@ class _Reader:
             if parent is not None and axis.axis in TRANSLATION_AXES:
                 self.fail(axis_element, f"segment {name!r}: only the root may translate (axis {axis.axis})")
             axes.append(axis)
-        anchor = self.placement(element.find("anchor"))
+        anchor_element = element.find("anchor")
+        anchor = self.placement(anchor_element)
+        if anchor_element is not None:
+            with _located(self.path, anchor_element):
+                check_anchor(anchor, parent is None, f"segment {name!r}: anchor translation")
         shapes = [self.shape(e) for e in element.iterchildren("shape")]
         points = [self.point(e) for e in element.iterchildren("point")]
         with _located(self.path, element):
@@ -350,26 +359,36 @@ class _Reader:
         if len(roots) > 1:
             self.fail(roots[1][1], f"segment {roots[1][0].name!r} is a second root (the first is "
                                    f"{roots[0][0].name!r}); every segment but one needs a parent")
+        # linear: walk down from the root through a children map (a file may hold tens of thousands of
+        # segments in any order)
         by_name = {s.name: s for s in segments}
+        children: dict[str, list[str]] = {}
+        for seg in segments:
+            if seg.parent is not None:
+                children.setdefault(seg.parent, []).append(seg.name)
         reachable = {s.name for s, _ in roots}
-        grew = True
-        while grew:
-            grew = False
-            for seg in segments:
-                if seg.name not in reachable and seg.parent in reachable:
-                    reachable.add(seg.name)
-                    grew = True
+        stack = list(reachable)
+        while stack:
+            for child in children.get(stack.pop(), ()):
+                if child not in reachable:
+                    reachable.add(child)
+                    stack.append(child)
         for seg, element in zip(segments, elements):
             if seg.name in reachable:
                 continue
             chain = [seg.name]  # follow the parents until a name repeats: that is the cycle
-            while by_name[chain[-1]].parent not in chain:
+            position = {seg.name: 0}
+            while by_name[chain[-1]].parent not in position:
+                position[by_name[chain[-1]].parent] = len(chain)
                 chain.append(by_name[chain[-1]].parent)
-            cycle = chain[chain.index(by_name[chain[-1]].parent):]
+            cycle = chain[position[by_name[chain[-1]].parent]:]
             start = min(cycle, key=lambda n: first[n].sourceline)
             if len(cycle) == 1:
                 self.fail(first[start], f"segment {start!r} is its own parent")
-            loop = cycle[cycle.index(start):] + cycle[:cycle.index(start)] + [start]
+            at = cycle.index(start)
+            loop = cycle[at:] + cycle[:at] + [start]
+            if len(loop) > 12:
+                loop = loop[:5] + [f"... {len(cycle) - 9} more ..."] + loop[-5:]
             self.fail(first[start], f"segment {start!r} is part of a parent cycle ({' -> '.join(loop)}); "
                                     "the body needs a single root")
 

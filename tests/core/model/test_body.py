@@ -161,8 +161,8 @@ def test_shape_sizes_must_be_positive(cls, fields, label, bad):
 
 
 def test_shape_sizes_are_floats():
-    s = EllipticCylinder(1, 2, 3)
-    assert (s.r1, s.r2, s.h) == (1.0, 2.0, 3.0) and isinstance(s.r1, float)
+    s = EllipticCylinder(1, 1, 2)
+    assert (s.r1, s.r2, s.h) == (1.0, 1.0, 2.0) and isinstance(s.r1, float)
 
 
 def test_duplicate_point_names_across_segments():

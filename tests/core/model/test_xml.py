@@ -334,10 +334,11 @@ def test_string_that_is_not_unicode_text():
 
 def test_missing_file_and_directory(tmp_path):
     missing = tmp_path / "nothing.xml"
-    with pytest.raises(ModelFileError, match=at(missing, None, "cannot read the file: No such file")):
+    with pytest.raises(ModelFileError, match=at(missing, None, "no such model file")):
         load_body(missing)
-    with pytest.raises(ModelFileError, match=at(tmp_path, None, "cannot read the file")):
+    with pytest.raises(ModelFileError, match=at(tmp_path, None, "is a folder, expected a model file")) as info:
         load_body(tmp_path)
+    assert info.value.path == str(tmp_path)
 
 
 DOCTYPES = [
