@@ -12,8 +12,12 @@
 #      and set-up goes on (tests that need a real OpenGL/X stack may then fail).
 #      WOMBAT_SKIP_APT=1 skips this step.
 #   2. A virtual environment `.venv` in the repository root (Python >= 3.11),
-#      and `pip install -e '.[test]'` into it whenever pyproject.toml is newer
-#      than the stamp file `.venv/.wombat-installed`.
+#      and `pip install -c constraints.txt -e '.[test]'` into it: the exact
+#      versions of the lock (constraints.txt, refreshed by scripts/lock).  It
+#      runs whenever pyproject.toml or constraints.txt is newer than the stamp
+#      file `.venv/.wombat-installed`, or the stamp was made in the other mode.
+#      WOMBAT_NO_LOCK=1 installs the newest versions pyproject.toml allows
+#      instead (`pip install --upgrade --upgrade-strategy eager -e '.[test]'`).
 #   3. Exports WOMBAT_ROOT, NUMBA_CACHE_DIR (default <repo>/.numba_cache) and
 #      WOMBAT_DATA (default <repo>/../shared/data) unless already set.
 #
@@ -141,16 +145,26 @@ _wombat_venv() {
     fi
     local rc=0
     if _wombat_needs_install "$venv"; then
-        _wombat_log "installing wombat and its test tools into $venv (pip install -e '.[test]')"
+        local mode args
+        mode=$(_wombat_install_mode)
+        if [[ $mode == lock ]]; then
+            args=(-c constraints.txt -e '.[test]')
+        else
+            args=(--upgrade --upgrade-strategy eager -e '.[test]')
+            [[ -f $WOMBAT_ROOT/constraints.txt ]] ||
+                _wombat_log "no constraints.txt: installing the newest versions"
+        fi
+        _wombat_log "installing wombat and its test tools into $venv (pip install ${args[*]})"
         # The stamp gets the time the install started, so an edit of
-        # pyproject.toml made while pip runs still triggers the next install.
+        # pyproject.toml or constraints.txt made while pip runs still triggers
+        # the next install; it holds the mode (lock or newest) it was made in.
         local started="$venv/.wombat-installing"
-        touch "$started"
-        if (cd "$WOMBAT_ROOT" && "$venv/bin/python" -m pip install -q -e '.[test]'); then
+        printf '%s\n' "$mode" >"$started"
+        if (cd "$WOMBAT_ROOT" && "$venv/bin/python" -m pip install -q "${args[@]}"); then
             mv -f "$started" "$stamp"
         else
             rm -f "$started"
-            _wombat_log "ERROR: pip install -e '.[test]' failed (see above)"
+            _wombat_log "ERROR: pip install ${args[*]} failed (see above)"
             rc=1
         fi
     fi
@@ -160,10 +174,25 @@ _wombat_venv() {
     return "$rc"
 }
 
+# "lock": the versions of constraints.txt; "newest": WOMBAT_NO_LOCK=1 (or no constraints.txt).
+_wombat_install_mode() {
+    if [[ ${WOMBAT_NO_LOCK:-0} == 1 || ! -f $WOMBAT_ROOT/constraints.txt ]]; then
+        echo newest
+    else
+        echo lock
+    fi
+}
+
 _wombat_needs_install() {
     local venv=$1
     local stamp="$venv/.wombat-installed"
-    [[ ! -e $stamp || $WOMBAT_ROOT/pyproject.toml -nt $stamp || ! -x $venv/bin/wombat ]]
+    local lock="$WOMBAT_ROOT/constraints.txt"
+    local mode made
+    [[ ! -e $stamp || $WOMBAT_ROOT/pyproject.toml -nt $stamp || ! -x $venv/bin/wombat ]] && return 0
+    mode=$(_wombat_install_mode)
+    [[ $mode == lock && $lock -nt $stamp ]] && return 0
+    made=$(<"$stamp") || return 0
+    [[ $made != "$mode" ]]
 }
 
 # --- 3. environment ---------------------------------------------------------
