@@ -19,6 +19,7 @@ comparable, hashable); :class:`VoxelGrid` is a lattice plus its occupancy.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,6 +30,92 @@ from core.errors import WombatError
 
 class GridError(WombatError, ValueError):
     """Invalid grid arguments given in code (files raise :class:`core.errors.VolumeFileError`)."""
+
+
+# ----------------------------------------------------------------------------- limits
+
+#: Default cap on the voxels of one frame a reader accepts, 64 million (64 MB a frame as uint8).
+#: The demo scene has 917,280 voxels a frame (52 x 180 x 98 at 2 cm), a 2.5 x 2.5 x 2.2 m studio at
+#: 2 cm 1.7 million, the same at 5 mm 110 million would be refused; ``WOMBAT_MAX_VOXELS`` (or the
+#: readers' ``max_voxels`` argument) raises it.
+DEFAULT_MAX_VOXELS = 64_000_000
+#: Voxel sizes a volume file or scene may have, metres: 1 mm to 1 m (a body is about 1.8 m tall; a
+#: size outside this range is a wrong unit, not a grid).
+MIN_VOXEL_SIZE = 0.001
+MAX_VOXEL_SIZE = 1.0
+#: Frame rates a volume file or scene may have, frames per second.
+MIN_FPS = 0.1
+MAX_FPS = 10_000.0
+
+
+def max_voxels(value=None) -> int:
+    """The cap on voxels per frame: ``value`` when given, else ``WOMBAT_MAX_VOXELS``, else 64 million.
+
+    ``value`` (or the variable) must be a positive whole number; a bad value raises :class:`GridError`
+    (a bad variable is a mistake to report, not to ignore: it was set to lift a limit).
+    """
+    if value is None:
+        text = os.environ.get("WOMBAT_MAX_VOXELS", "").strip()
+        if not text:
+            return DEFAULT_MAX_VOXELS
+        try:
+            number = float(text)            # "200000000", "200_000_000" and "2e8" alike
+        except ValueError:
+            number = math.nan
+        if not (math.isfinite(number) and number >= 1 and number == int(number)):
+            raise GridError(f"WOMBAT_MAX_VOXELS must be a positive whole number of voxels, got {text!r}")
+        return int(number)
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise GridError(f"max_voxels must be a positive whole number, got {value!r}")
+    return int(value)
+
+
+def voxel_limit_message(shape, limit: int) -> str | None:
+    """Why frames of ``shape (X, Y, Z)`` are over ``limit`` voxels (naming how to raise it), or None."""
+    n = math.prod(int(s) for s in shape)
+    if n <= limit:
+        return None
+    return (f"frames of {' x '.join(str(int(s)) for s in shape)} = {n:,} voxels, over the limit of "
+            f"{limit:,} voxels a frame (set WOMBAT_MAX_VOXELS, or pass max_voxels=, to raise it)")
+
+
+def _number(value) -> float | None:
+    """``value`` as a float when it is a real number (not a bool or a string), else None."""
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        return None
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError):
+        return None
+
+
+def sane_voxel_size(value, what: str = "voxel size") -> str | None:
+    """Why ``value`` (metres) cannot be a voxel size, or None when it can (finite, 1 mm .. 1 m)."""
+    v = _number(value)
+    if v is None:
+        return f"{what} must be a number (metres), got {value!r}"
+    if not math.isfinite(v):
+        return f"{what} must be finite, got {value!r}"
+    if v <= 0:
+        return f"{what} must be positive (metres), got {v:g}"
+    if not MIN_VOXEL_SIZE <= v <= MAX_VOXEL_SIZE:
+        return (f"{what} of {v:g} m is outside {MIN_VOXEL_SIZE:g} .. {MAX_VOXEL_SIZE:g} m "
+                f"(metres expected; a wrong unit?)")
+    return None
+
+
+def sane_fps(value, what: str = "fps") -> str | None:
+    """Why ``value`` cannot be a frame rate, or None when it can (finite, 0.1 .. 10000 frames/s)."""
+    v = _number(value)
+    if v is None:
+        return f"{what} must be a number (frames per second), got {value!r}"
+    if not math.isfinite(v):
+        return f"{what} must be finite, got {value!r}"
+    if v <= 0:
+        return f"{what} must be positive, got {v:g}"
+    if not MIN_FPS <= v <= MAX_FPS:
+        return f"{what} of {v:g} frames per second is outside {MIN_FPS:g} .. {MAX_FPS:g}"
+    return None
 
 
 def positive_float(value, what: str) -> float:

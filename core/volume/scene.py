@@ -28,10 +28,10 @@ from typing import Callable, Sequence
 import numpy as np
 
 from core.errors import VolumeFileError
-from core.fileio import atomic_write_text
+from core.fileio import atomic_write_text, read_regular_bytes
 from core.volume.cameras import CameraRig, load_rig, ring_rig
 from core.volume.carve import carve
-from core.volume.grid import GridSpec
+from core.volume.grid import GridSpec, max_voxels, sane_fps, sane_voxel_size, voxel_limit_message
 from core.volume.render import noisy_silhouettes, render_silhouettes
 from core.volume.npz import import_npz_to_sequence
 from core.volume.sequence import VolumeSequence, VolumeSequenceWriter
@@ -115,6 +115,24 @@ def scene_bounds(joints: np.ndarray, voxel_size: float, margin: float) -> tuple[
     return lo, hi
 
 
+def _check_grid(spec: GridSpec, fps: float) -> None:
+    """Refuse, before any work, a scene grid over the voxel cap or a frame rate that cannot be right."""
+    problem = voxel_limit_message(spec.shape, max_voxels())
+    if problem:
+        raise ValueError(f"the scene's grid has {problem}")
+    problem = sane_fps(fps)
+    if problem:
+        raise ValueError(problem)
+
+
+def _no_voxels(T: int, counts) -> str | None:
+    """Why a carved scene is useless (not one occupied voxel in any frame), or None."""
+    if T and int(np.max(counts)) == 0:
+        return (f"carving gave not one occupied voxel in any of the {T} frames: the cameras do not see the "
+                f"capture volume (check the rig's K, R and t against the bounds) or the silhouettes are empty")
+    return None
+
+
 def _write_json_atomic(path: Path, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2) + "\n")
 
@@ -143,11 +161,12 @@ def scene_from_joints(joints, fps: float, out, options: SceneOptions = SceneOpti
         raise ValueError(f"joints must be (T, 15, 3) with T >= 1, got {joints.shape}")
     if not np.all(np.isfinite(joints)):
         raise ValueError("truth joints contain NaN (gaps); fill or cut them before making a scene")
-    out = _prepare_folder(out)
     o = options
-    rng = np.random.default_rng(o.seed)
     lo, hi = scene_bounds(joints, o.voxel_size, o.margin)
     spec = GridSpec.from_bounds(lo, hi, o.voxel_size)
+    _check_grid(spec, fps)
+    out = _prepare_folder(out)
+    rng = np.random.default_rng(o.seed)
     rig = ring_rig(spec.bounds()[0], spec.bounds()[1], n_cameras=o.n_cameras, size=o.image_size)
     used = [c for c in range(rig.n_cameras) if c != o.drop_camera]
     carve_rig = rig.subset(used)
@@ -174,6 +193,9 @@ def scene_from_joints(joints, fps: float, out, options: SceneOptions = SceneOpti
             writer.append(occ)
             if progress is not None:
                 progress(k + 1, T)
+        problem = _no_voxels(T, counts)
+        if problem:   # raised inside the with block: no volumes.h5 is left behind
+            raise VolumeFileError(problem, out / SCENE_FILES["volumes"])
     elapsed = time.perf_counter() - t0
     save_truth_npz(out / SCENE_FILES["truth"], joints, list(EVAL_JOINTS), fps)
     rig.save(out / SCENE_FILES["rig"])
@@ -239,11 +261,12 @@ def load_scene(folder) -> dict:
     """Read a scene's description, checking that its files are there."""
     folder = Path(folder)
     desc_path = folder / SCENE_FILES["description"]
-    if not desc_path.is_file():
+    if not desc_path.exists():
         raise VolumeFileError(f"not a scene folder: {SCENE_FILES['description']} is missing", folder)
+    data = read_regular_bytes(desc_path, VolumeFileError, "scene description")
     try:
-        desc = json.loads(desc_path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        desc = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise VolumeFileError(f"unreadable scene description ({exc})", desc_path) from None
     if not isinstance(desc, dict):
         raise VolumeFileError("the scene description is not a JSON object", desc_path)
@@ -277,6 +300,11 @@ def scene_from_footage(rig_path, camera_paths: Sequence, out, bounds, voxel_size
     """
     from core.volume.footage import BackgroundModel, CameraSource
 
+    problem = sane_voxel_size(voxel_size)
+    if problem:
+        raise ValueError(problem)
+    spec = GridSpec.from_bounds(np.asarray(bounds[0], float), np.asarray(bounds[1], float), voxel_size)
+    _check_grid(spec, fps)
     rig: CameraRig = load_rig(rig_path)
     sources = [CameraSource(p) for p in camera_paths]
     if len(sources) != rig.n_cameras:
@@ -295,7 +323,6 @@ def scene_from_footage(rig_path, camera_paths: Sequence, out, bounds, voxel_size
             raise VolumeFileError(f"images are {p.shape[2]}x{p.shape[1]}, the rig says "
                                   f"{rig.width}x{rig.height}", camera_paths[c])
     out = _prepare_folder(out)
-    spec = GridSpec.from_bounds(np.asarray(bounds[0], float), np.asarray(bounds[1], float), voxel_size)
     meta = {"kind": "footage", "cameras": {"n": rig.n_cameras, "file": SCENE_FILES["rig"]},
             "source": {"cameras": [str(Path(p).resolve()) for p in camera_paths],
                        "background": [str(Path(p).resolve()) for p in background_paths or []],
@@ -312,6 +339,9 @@ def scene_from_footage(rig_path, camera_paths: Sequence, out, bounds, voxel_size
             writer.append(occ)
             if progress is not None:
                 progress(k + 1, T)
+        problem = _no_voxels(T, counts)
+        if problem:   # raised inside the with block: no volumes.h5 is left behind
+            raise VolumeFileError(problem, out / SCENE_FILES["volumes"])
     rig.save(out / SCENE_FILES["rig"])
     desc = {**meta, "frames": T, "fps": float(fps), "files": {k: v for k, v in SCENE_FILES.items() if k != "truth"},
             "grid": {"shape": list(spec.shape), "origin": list(map(float, spec.origin)),
@@ -347,31 +377,58 @@ def scene_from_npz(npz_path, out, truth_path=None) -> dict:
 
 class Frames:
     """Frames of any volume source — a scene folder, an ``.h5`` sequence or a plain ``.npz`` —
-    with ``len``, ``frame(k) -> VoxelGrid``, ``fps``, ``spec``, ``voxel_size`` and ``close``."""
+    with ``len``, ``frame(k) -> VoxelGrid``, ``fps``, ``spec``, ``voxel_size`` and ``close``.
 
-    def __init__(self, path):
+    An ``.h5`` sequence is read a frame at a time; a plain ``.npz`` is read once
+    and held packed (:class:`core.volume.npz.NpzFrames`), never as one array.
+    ``max_voxels`` caps the voxels of a frame (default
+    :func:`core.volume.grid.max_voxels`: ``WOMBAT_MAX_VOXELS``, else 64 million).
+    """
+
+    def __init__(self, path, max_voxels: int | None = None):
         self.path = Path(path)
         if self.path.suffix.lower() == ".npz":
-            from core.volume.npz import load_npz_volumes
+            from core.volume.npz import NpzFrames
 
-            self._npz, self._seq = load_npz_volumes(self.path), None
-            src = self._npz
+            self._src = NpzFrames(self.path, max_voxels=max_voxels)
         else:
-            self._npz, self._seq = None, open_volumes(self.path)
-            src = self._seq
-        self.fps = float(src.fps)
-        self.spec = src.spec
-        self.voxel_size = float(src.spec.voxel_size)
+            self._src = open_volumes(self.path, max_voxels=max_voxels)
+        self.fps = float(self._src.fps)
+        self.spec = self._src.spec
+        self.voxel_size = float(self._src.spec.voxel_size)
 
     def __len__(self) -> int:
-        return len(self._npz) if self._npz is not None else len(self._seq)
+        return len(self._src)
 
     def frame(self, k: int):
-        return self._npz.frame(k) if self._npz is not None else self._seq.frame(k)
+        return self._src.frame(k)
+
+    def first_occupied(self, start: int = 0, stop: int | None = None) -> int | None:
+        """The first frame in ``start .. stop - 1`` with an occupied voxel, or None when all are empty.
+
+        Cheap for a normal recording (an ``.h5`` is read until the first such frame, usually one).
+        """
+        return self._src.first_occupied(start, stop)
+
+    def check_not_empty(self, start: int = 0, stop: int | None = None) -> None:
+        """Refuse (:class:`VolumeFileError` naming the file) a range of frames none of which holds a voxel.
+
+        A single empty frame can be real (the subject out of view); every frame of the range empty
+        means there is nothing to track: the carving failed (cameras that do not see the capture
+        volume, a wrong calibration, empty silhouettes) or the file is not what it claims.
+        """
+        n = len(self)
+        stop = n if stop is None else min(int(stop), n)
+        start = max(0, int(start))
+        if start >= stop or self.first_occupied(start, stop) is not None:
+            return
+        which = (f"all {n} frames" if (start, stop) == (0, n) else f"frames {start} to {stop - 1} (of {n})")
+        raise VolumeFileError(f"{which} are empty: not one occupied voxel in a grid of "
+                              f"{' x '.join(map(str, self.spec.shape))}; nothing to track (was the scene "
+                              f"carved with cameras that see the capture volume?)", self.path)
 
     def close(self) -> None:
-        if self._seq is not None:
-            self._seq.close()
+        self._src.close()
 
     def __enter__(self) -> "Frames":
         return self
@@ -380,10 +437,10 @@ class Frames:
         self.close()
 
 
-def open_volumes(path) -> VolumeSequence:
-    """The volume sequence of a scene folder, or of a ``.h5`` sequence file."""
+def open_volumes(path, max_voxels: int | None = None) -> VolumeSequence:
+    """The volume sequence of a scene folder, or of a ``.h5`` sequence file (``max_voxels``: see VolumeSequence)."""
     path = Path(path)
     if path.is_dir():
         load_scene(path)
         path = path / SCENE_FILES["volumes"]
-    return VolumeSequence(path)
+    return VolumeSequence(path, max_voxels=max_voxels)

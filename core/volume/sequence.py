@@ -55,6 +55,16 @@ without end while this reader was fuzzed.
 Every problem with a file raises :class:`core.errors.VolumeFileError` naming
 the file.
 
+Bounded reads: the declared shape is checked before anything is allocated. A
+frame may hold at most :func:`core.volume.grid.max_voxels` voxels (64 million
+by default; ``WOMBAT_MAX_VOXELS`` or the ``max_voxels`` argument raise it), a
+chunk no more than that many bytes, and every frame the file declares must be
+stored in it: HDF5 reads a chunk that was never written as zeros, so a file of
+a few hundred bytes could otherwise declare thousands of huge, empty frames.
+The voxel size must lie in 1 mm .. 1 m and the frame rate in 0.1 .. 10000
+frames per second (:data:`core.volume.grid.MIN_VOXEL_SIZE` and its siblings);
+the writer refuses what the reader would refuse.
+
 Saving is atomic (DESIGN.md "Saving"): :class:`VolumeSequenceWriter` writes
 ``.<name>.tmp-XXXXXXXX`` in the target's folder and renames it onto the target
 only when the ``with`` block ends without an exception.
@@ -63,6 +73,7 @@ only when the ``with`` block ends without an exception.
 from __future__ import annotations
 
 import json
+import math
 import os
 import secrets
 from pathlib import Path
@@ -71,7 +82,9 @@ import h5py
 import numpy as np
 
 from core.errors import VolumeFileError
-from core.volume.grid import GridError, GridSpec, VoxelGrid, frame_occupancy, positive_float
+from core.fileio import check_regular_file
+from core.volume.grid import (GridError, GridSpec, VoxelGrid, frame_occupancy, max_voxels, positive_float,
+                              sane_fps, sane_voxel_size, voxel_limit_message)
 
 FORMAT_NAME = "wombat-volume-sequence"
 FORMAT_VERSION = 1
@@ -186,6 +199,9 @@ class VolumeSequenceWriter:
     metadata : dict, optional
         Free-form, JSON-serialisable (str keys; lists, not arrays), stored as
         the ``metadata`` attribute: cameras, provenance, command line, ...
+    max_voxels : int, optional
+        The cap on voxels per frame (default :func:`core.volume.grid.max_voxels`):
+        a file the reader would refuse is not written.
 
     Examples
     --------
@@ -196,9 +212,14 @@ class VolumeSequenceWriter:
     Only the frame being written is held in memory.
     """
 
-    def __init__(self, path, spec: GridSpec, fps: float, metadata: dict | None = None):
+    def __init__(self, path, spec: GridSpec, fps: float, metadata: dict | None = None,
+                 max_voxels: int | None = None):
         if not isinstance(spec, GridSpec):
             raise GridError(f"spec must be a GridSpec, got {type(spec).__name__}")
+        problem = (sane_voxel_size(spec.voxel_size) or voxel_limit_message(spec.shape, _limit(max_voxels))
+                   or sane_fps(positive_float(fps, "fps")))
+        if problem:
+            raise GridError(problem)
         metadata = {} if metadata is None else metadata
         if not isinstance(metadata, dict):
             raise GridError(f"metadata must be a dict, got {type(metadata).__name__}")
@@ -278,12 +299,17 @@ class VolumeSequenceWriter:
             self._target.discard()
 
 
+def _limit(value) -> int:
+    """The cap on voxels per frame for a ``max_voxels`` argument (whose name hides the function's)."""
+    return max_voxels(value)
+
+
 def _open_hdf5(path: Path) -> h5py.File:
-    """Open ``path`` read-only, turning every failure into a VolumeFileError."""
-    if not path.exists():
-        raise VolumeFileError("no such file", path)
-    if not path.is_file():
-        raise VolumeFileError("is not a file", path)
+    """Open ``path`` read-only, turning every failure into a VolumeFileError.
+
+    Anything but a regular file is refused first: libhdf5 would block for ever on a FIFO.
+    """
+    check_regular_file(path, VolumeFileError, "file")
     try:
         return h5py.File(path, "r")
     except OSError as e:
@@ -338,7 +364,38 @@ def _number_attr(attrs, name: str, path: Path, shape=()) -> np.ndarray:
     return value.astype(np.float64)
 
 
-def _read_header(f: h5py.File, path: Path):
+def _check_stored(ds, path: Path, limit: int) -> None:
+    """Refuse chunks over ``limit`` bytes and a dataset that declares more data than it stores.
+
+    HDF5 returns the fill value for chunks that were never written, so a file can declare any number
+    of frames it does not hold; the writer writes every chunk of every frame.
+    """
+    shape = tuple(int(n) for n in ds.shape)
+    if math.prod(shape) == 0:
+        return
+    layout = ds.id.get_create_plist().get_layout()
+    if layout == h5py.h5d.CHUNKED:
+        chunks = tuple(int(n) for n in ds.chunks)
+        chunk_bytes = math.prod(chunks) * ds.dtype.itemsize
+        if chunk_bytes > limit:
+            raise VolumeFileError(f"'occupancy' is stored in chunks {chunks} of {chunk_bytes:,} bytes, over the "
+                                  f"limit of {limit:,} (set WOMBAT_MAX_VOXELS, or pass max_voxels=, to raise it)",
+                                  path)
+        expected = math.prod(-(-n // c) for n, c in zip(shape, chunks))
+        stored = int(ds.id.get_num_chunks())
+        if stored < expected:
+            raise VolumeFileError(f"'occupancy' declares {shape[0]} frames of {' x '.join(map(str, shape[1:]))} "
+                                  f"voxels but stores only {stored} of its {expected} chunks (frames that were "
+                                  f"never written would read as empty); refused", path)
+    else:
+        needed = math.prod(shape) * ds.dtype.itemsize
+        stored = int(ds.id.get_storage_size())
+        if stored < needed:
+            raise VolumeFileError(f"'occupancy' declares {shape[0]} frames of {' x '.join(map(str, shape[1:]))} "
+                                  f"voxels ({needed:,} bytes) but stores {stored:,} bytes; refused", path)
+
+
+def _read_header(f: h5py.File, path: Path, limit: int):
     """Validate the layout of an open sequence file: ``(dataset, spec, fps, metadata)``."""
     attrs = f.attrs
     fmt = _text_attr(attrs, "format", path)
@@ -352,11 +409,13 @@ def _read_header(f: h5py.File, path: Path):
                               f"{FORMAT_VERSION})", path)
     origin = _number_attr(attrs, "origin", path, shape=(3,))
     voxel_size = float(_number_attr(attrs, "voxel_size", path))
-    if voxel_size <= 0:
-        raise VolumeFileError(f"attribute 'voxel_size' must be positive (metres), got {voxel_size}", path)
+    problem = sane_voxel_size(voxel_size, "attribute 'voxel_size'")
+    if problem:
+        raise VolumeFileError(problem, path)
     fps = float(_number_attr(attrs, "fps", path))
-    if fps <= 0:
-        raise VolumeFileError(f"attribute 'fps' must be positive, got {fps}", path)
+    problem = sane_fps(fps, "attribute 'fps'")
+    if problem:
+        raise VolumeFileError(problem, path)
     try:
         metadata = json.loads(_text_attr(attrs, "metadata", path))
     except (ValueError, RecursionError) as e:
@@ -388,6 +447,10 @@ def _read_header(f: h5py.File, path: Path):
         spec = GridSpec(ds.shape[1:], origin, voxel_size)
     except GridError as e:
         raise VolumeFileError(f"invalid grid: {e}", path) from None
+    problem = voxel_limit_message(spec.shape, limit)
+    if problem:
+        raise VolumeFileError(f"'occupancy' declares {problem}", path)
+    _check_stored(ds, path, limit)
     return ds, spec, fps, metadata
 
 
@@ -402,6 +465,10 @@ class VolumeSequence:
     ----------
     path : str or os.PathLike
         The ``.h5`` file, opened read-only.
+    max_voxels : int, optional
+        The cap on voxels per frame (default :func:`core.volume.grid.max_voxels`:
+        ``WOMBAT_MAX_VOXELS``, else 64 million); a file declaring larger frames
+        is refused before anything is read.
 
     Attributes
     ----------
@@ -420,12 +487,13 @@ class VolumeSequence:
     ...     for grid in seq: ...
     """
 
-    def __init__(self, path):
+    def __init__(self, path, max_voxels: int | None = None):
         self.path = Path(path)
+        limit = _limit(max_voxels)
         self._file = _open_hdf5(self.path)
         try:
             try:
-                self._ds, self.spec, self.fps, self.metadata = _read_header(self._file, self.path)
+                self._ds, self.spec, self.fps, self.metadata = _read_header(self._file, self.path, limit)
             except _H5_ERRORS as e:
                 if isinstance(e, VolumeFileError):
                     raise
@@ -440,6 +508,22 @@ class VolumeSequence:
 
     def frame(self, k: int) -> VoxelGrid:
         """Frame ``k`` (negative counts from the end) as a :class:`VoxelGrid`; reads that frame only."""
+        return VoxelGrid.from_spec(self.spec, self._occupancy(k))
+
+    def first_occupied(self, start: int = 0, stop: int | None = None) -> int | None:
+        """The first frame in ``start .. stop - 1`` with an occupied voxel, or None when all are empty.
+
+        Reads frames from ``start`` until one holds a voxel: one frame for a normal recording, every
+        frame of the range for an empty one.
+        """
+        stop = self._n if stop is None else min(int(stop), self._n)
+        for k in range(max(0, int(start)), stop):
+            if self._occupancy(k).any():
+                return k
+        return None
+
+    def _occupancy(self, k) -> np.ndarray:
+        """Frame ``k``'s occupancy, ``(X, Y, Z)`` bool, read from the file."""
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
             raise TypeError(f"frame index must be an integer, got {type(k).__name__}")
         if not -self._n <= k < self._n:
@@ -454,7 +538,7 @@ class VolumeSequence:
                                   self.path) from None
         occ = raw.view(np.uint8)
         np.minimum(occ, 1, out=occ)  # any non-zero value is occupied; in place, no second frame
-        return VoxelGrid.from_spec(self.spec, occ.view(np.bool_))
+        return occ.view(np.bool_)
 
     def __getitem__(self, key):
         """``seq[k]`` one :class:`VoxelGrid`; ``seq[a:b:s]`` a list of them, read frame by frame."""

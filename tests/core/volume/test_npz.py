@@ -210,7 +210,7 @@ def test_import_of_a_damaged_npz_leaves_no_sequence(tmp_path):
 def test_missing_file_folder_random_bytes_and_hdf5(tmp_path):
     with bad_file(tmp_path / "nope.npz", "no such file"):
         load_npz_volumes(tmp_path / "nope.npz")
-    with bad_file(tmp_path, "not a file"):
+    with bad_file(tmp_path, "is a folder, expected a file"):
         load_npz_volumes(tmp_path)
     junk = tmp_path / "junk.npz"
     junk.write_bytes(np.random.default_rng(0).bytes(3000))

@@ -308,7 +308,7 @@ def test_bool_dataset_and_values_above_one_are_occupancy(tmp_path):
 def test_missing_file_folder_random_bytes_and_other_formats(tmp_path):
     with bad_file(tmp_path / "nope.h5", "no such file"):
         VolumeSequence(tmp_path / "nope.h5")
-    with bad_file(tmp_path, "not a file"):
+    with bad_file(tmp_path, "is a folder, expected a file"):
         VolumeSequence(tmp_path)
     junk = tmp_path / "junk.h5"
     junk.write_bytes(np.random.default_rng(0).bytes(5000))
