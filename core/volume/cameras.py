@@ -10,19 +10,64 @@ Files: ``.npz`` with keys ``K, R, t, size`` (and optional ``names``), or
 OpenCV YAML (``cv2.FileStorage``) with ``num_cameras``, ``image_width``,
 ``image_height`` and per camera ``K_<i>``, ``R_<i>`` (or a Rodrigues vector
 ``rvec_<i>``) and ``t_<i>``.
+
+Every rig — read from a file or built in code — is checked camera by camera
+(the error names the camera): ``K`` finite, upper triangular with last row
+``(0, 0, 1)``, focal lengths from :data:`MIN_FOCAL_PX` to
+:data:`MAX_FOCAL_PX` pixels; ``R`` a rotation (orthonormal and ``det R = +1``
+within :data:`ROTATION_TOLERANCE`); ``t`` finite; the image size whole
+numbers from 1 to :data:`MAX_IMAGE_SIDE` pixels; at most :data:`MAX_CAMERAS`
+cameras. A zero camera matrix or a focal length of 0 would carve nothing, or
+everything, without a word. Rig files are read through
+:func:`core.fileio.read_regular_bytes` (regular files only, at most
+``WOMBAT_MAX_FILE_MB``), and an ``.npz``'s array sizes are checked on their
+headers before any array is read.
 """
 
 from __future__ import annotations
 
 import io
+import math
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from core.errors import RigFileError
-from core.fileio import NPZ_ERRORS, atomic_write_bytes, atomic_write_text
+from core.fileio import NPZ_ERRORS, atomic_write_bytes, atomic_write_text, read_regular_bytes
 from core.model.rotations import euler_zyx
+
+#: At most this many cameras in a rig.
+MAX_CAMERAS = 1000
+#: Image width and height, pixels: from 1 to this.
+MAX_IMAGE_SIDE = 100_000
+#: Focal lengths ``fx, fy`` (pixels) a camera may have: a focal length below a pixel is a field of
+#: view over 179 degrees, one over a million pixels a telescope.
+MIN_FOCAL_PX = 1.0
+MAX_FOCAL_PX = 1e6
+#: How far ``R Rᵀ`` may be from the identity and ``det R`` from +1 (and ``K``'s last row from (0, 0, 1)).
+ROTATION_TOLERANCE = 1e-6
+
+
+def _camera_problem(K: np.ndarray, R: np.ndarray, t: np.ndarray) -> str | None:
+    """What is wrong with one camera's ``K (3, 3)``, ``R (3, 3)``, ``t (3,)``, or None."""
+    for a, what in ((K, "K"), (R, "R"), (t, "t")):
+        if not np.all(np.isfinite(a)):
+            return f"{what} contains NaN or infinite values"
+    if np.any(np.abs(K[2] - (0.0, 0.0, 1.0)) > ROTATION_TOLERANCE) or abs(K[1, 0]) > ROTATION_TOLERANCE:
+        return (f"K must be a camera matrix [[fx, s, cx], [0, fy, cy], [0, 0, 1]], got "
+                f"{np.array2string(K, precision=6, separator=', ')}")
+    fx, fy = float(K[0, 0]), float(K[1, 1])
+    if not (MIN_FOCAL_PX <= fx <= MAX_FOCAL_PX and MIN_FOCAL_PX <= fy <= MAX_FOCAL_PX):
+        return (f"focal lengths must be from {MIN_FOCAL_PX:g} to {MAX_FOCAL_PX:g} pixels, got fx={fx:g}, "
+                f"fy={fy:g}")
+    if not np.allclose(R @ R.T, np.eye(3), rtol=0, atol=ROTATION_TOLERANCE):
+        return "R must be a rotation (orthonormal)"
+    det = float(np.linalg.det(R))
+    if abs(det - 1.0) > ROTATION_TOLERANCE:
+        return f"R must be a rotation, but its determinant is {det:g} (a reflection)"
+    return None
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,23 +91,33 @@ class CameraRig:
     names: tuple = field(default=())
 
     def __post_init__(self):
-        K = np.asarray(self.K, dtype=float)
-        R = np.asarray(self.R, dtype=float)
-        t = np.asarray(self.t, dtype=float).reshape(-1, 3) if np.size(self.t) else np.zeros((0, 3))
-        size = np.asarray(self.size).astype(int).reshape(-1)
+        try:
+            K = np.asarray(self.K, dtype=float)
+            R = np.asarray(self.R, dtype=float)
+            t = np.asarray(self.t, dtype=float)
+            size = np.asarray(self.size, dtype=float).reshape(-1)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"camera rig needs numbers in K, R, t and size ({exc})") from None
+        t = t.reshape(-1, 3) if t.size and t.size % 3 == 0 else t
         C = K.shape[0] if K.ndim == 3 else -1
         if K.shape != (C, 3, 3) or R.shape != (C, 3, 3) or t.shape != (C, 3) or C < 1:
             raise ValueError(f"camera rig needs K (C,3,3), R (C,3,3), t (C,3); got {K.shape}, {R.shape}, {t.shape}")
-        if size.shape != (2,) or np.any(size <= 0):
-            raise ValueError(f"image size must be (width, height) > 0, got {self.size!r}")
-        for a, what in ((K, "K"), (R, "R"), (t, "t")):
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"camera {what} contains NaN or infinite values")
-        if not np.allclose(np.einsum("cij,ckj->cik", R, R), np.eye(3), atol=1e-6):
-            raise ValueError("camera R matrices must be rotations (orthonormal)")
-        names = tuple(self.names) if self.names else tuple(f"cam{i}" for i in range(C))
+        if C > MAX_CAMERAS:
+            raise ValueError(f"a rig has at most {MAX_CAMERAS} cameras, got {C}")
+        if (size.shape != (2,) or not np.all(np.isfinite(size)) or np.any(size != np.round(size))
+                or np.any(size < 1) or np.any(size > MAX_IMAGE_SIDE)):
+            raise ValueError(f"image size must be (width, height), whole numbers from 1 to {MAX_IMAGE_SIDE} "
+                             f"pixels, got {self.size!r}")
+        size = size.astype(int)
+        names = tuple(self.names) if len(self.names) else tuple(f"cam{i}" for i in range(C))
         if len(names) != C:
             raise ValueError(f"{len(names)} camera names for {C} cameras")
+        if not all(isinstance(n, str) for n in names):
+            raise ValueError("camera names must be strings")
+        for i in range(C):
+            problem = _camera_problem(K[i], R[i], t[i])
+            if problem:
+                raise ValueError(f"camera {i} ({names[i]!r}): {problem}")
         for name, value in (("K", K), ("R", R), ("t", t), ("size", size), ("names", names)):
             object.__setattr__(self, name, value)
 
@@ -142,24 +197,54 @@ class CameraRig:
 def load_rig(path) -> CameraRig:
     """Read a rig from ``.npz`` or OpenCV YAML/XML; :class:`RigFileError` on any problem."""
     path = Path(path)
-    if not path.is_file():
-        raise RigFileError("no such file", path)
     ext = path.suffix.lower()
+    if ext not in (".npz", ".yaml", ".yml", ".xml"):
+        if not path.exists():
+            raise RigFileError("no such file", path)
+        raise RigFileError("unknown rig file type; expected .npz, .yaml, .yml or .xml", path)
+    data = read_regular_bytes(path, RigFileError, "file")   # regular files only, bounded
     try:
         if ext == ".npz":
-            return _load_npz(path)
-        if ext in (".yaml", ".yml", ".xml"):
-            return _load_opencv(path)
+            return _load_npz(data, path)
+        return _load_opencv(data, path)
     except RigFileError:
         raise
     except (ValueError, TypeError, OverflowError) as exc:  # CameraRig's own checks
         raise RigFileError(str(exc), path) from None
-    raise RigFileError("unknown rig file type; expected .npz, .yaml, .yml or .xml", path)
 
 
-def _load_npz(path: Path) -> CameraRig:
+#: The most values each array of a rig ``.npz`` may declare (checked on its header before it is read).
+_NPZ_MAX_VALUES = {"K": 9 * MAX_CAMERAS, "R": 9 * MAX_CAMERAS, "t": 3 * MAX_CAMERAS, "size": 2,
+                   "names": MAX_CAMERAS}
+
+
+def _check_npz_headers(data: bytes, path: Path) -> None:
+    """Refuse a rig ``.npz`` whose arrays declare more values than a rig can have, before numpy reads them."""
+    with zipfile.ZipFile(io.BytesIO(data)) as zf:
+        for info in zf.infolist():
+            key = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+            if key not in _NPZ_MAX_VALUES:
+                continue
+            with zf.open(info) as fh:
+                version = np.lib.format.read_magic(fh)
+                if version == (1, 0):
+                    shape, _, dtype = np.lib.format.read_array_header_1_0(fh)
+                elif version == (2, 0):
+                    shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
+                else:
+                    raise RigFileError(f"{key} is a .npy of version {version}, expected 1.0 or 2.0", path)
+            if dtype.hasobject:
+                raise RigFileError("holds pickled objects, which are not allowed", path)
+            n = math.prod(shape)
+            if n > _NPZ_MAX_VALUES[key] or dtype.itemsize > 4 * 256:
+                raise RigFileError(f"{key} declares shape {shape} of {dtype}: more than a rig of at most "
+                                   f"{MAX_CAMERAS} cameras can hold", path)
+
+
+def _load_npz(raw: bytes, path: Path) -> CameraRig:
     try:
-        with np.load(path, allow_pickle=False) as data:
+        _check_npz_headers(raw, path)
+        with np.load(io.BytesIO(raw), allow_pickle=False) as data:
             missing = [k for k in ("K", "R", "t", "size") if k not in data.files]
             if missing:
                 raise RigFileError(f"missing key(s) {', '.join(missing)}; expected K, R, t, size", path)
@@ -270,11 +355,7 @@ def _parse_opencv_xml(data: bytes, path: Path) -> dict:
     return out
 
 
-def _load_opencv(path: Path) -> CameraRig:
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise RigFileError(f"cannot read the file ({exc})", path) from None
+def _load_opencv(data: bytes, path: Path) -> CameraRig:
     if not data.strip():
         raise RigFileError("the file is empty", path)
     if path.suffix.lower() == ".xml":
@@ -301,8 +382,8 @@ def _load_opencv(path: Path) -> CameraRig:
         return m.reshape(shape)
 
     n = real("num_cameras")
-    if n != int(n) or not 1 <= n <= 1000:
-        raise RigFileError(f"num_cameras must be a whole number from 1 to 1000, got {n}", path)
+    if n != int(n) or not 1 <= n <= MAX_CAMERAS:
+        raise RigFileError(f"num_cameras must be a whole number from 1 to {MAX_CAMERAS}, got {n}", path)
     n = int(n)
     size = (real("image_width"), real("image_height"))
     K, R, t, names = [], [], [], []
@@ -327,6 +408,8 @@ def look_at(centre, target, up=(0.0, 0.0, 1.0)) -> tuple[np.ndarray, np.ndarray]
     """``R, t`` of a camera at ``centre`` looking at ``target`` with world ``up`` up in the image."""
     c = np.asarray(centre, dtype=float)
     z = np.asarray(target, dtype=float) - c
+    if c.shape != (3,) or z.shape != (3,) or not np.all(np.isfinite(z)) or np.linalg.norm(z) < 1e-9:
+        raise ValueError(f"a camera needs a finite centre and a target apart from it, got {centre!r}, {target!r}")
     z /= np.linalg.norm(z)
     x = np.cross(z, up)
     if np.linalg.norm(x) < 1e-9:
@@ -346,8 +429,12 @@ def ring_rig(lo, hi, n_cameras: int = 8, size=(640, 480), distance: float = 2.5,
     for which every corner of the box lies inside every image (times ``margin``).
     """
     lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
-    if n_cameras < 1:
-        raise ValueError("a rig needs at least one camera")
+    if lo.shape != (3,) or hi.shape != (3,) or not np.all(np.isfinite(lo) & np.isfinite(hi)) or np.any(hi < lo):
+        raise ValueError(f"the capture box must be two finite corners lo <= hi, got {lo}, {hi}")
+    if isinstance(n_cameras, bool) or not isinstance(n_cameras, (int, np.integer)) or not 1 <= n_cameras <= MAX_CAMERAS:
+        raise ValueError(f"a rig needs from 1 to {MAX_CAMERAS} cameras, got {n_cameras!r}")
+    if not (np.isfinite(distance) and distance > 0):
+        raise ValueError(f"the cameras' distance from the box must be positive metres, got {distance!r}")
     centre = 0.5 * (lo + hi)
     radius = 0.5 * np.hypot(*(hi - lo)[:2]) + distance
     Rs, ts = [], []

@@ -14,6 +14,7 @@ import numpy as np
 
 from core.volume import _kernels
 from core.volume.cameras import CameraRig
+from core.volume.grid import max_voxels, voxel_limit_message
 
 
 def projection_matrices(rig: CameraRig) -> np.ndarray:
@@ -23,6 +24,11 @@ def projection_matrices(rig: CameraRig) -> np.ndarray:
 
 
 def _check(silhouettes, rig, spec, min_views):
+    if not isinstance(rig, CameraRig):      # a CameraRig has validated every camera (K, R, t, size)
+        raise TypeError(f"rig must be a CameraRig, got {type(rig).__name__}")
+    problem = voxel_limit_message(spec.shape, max_voxels())
+    if problem:
+        raise ValueError(f"the grid has {problem}")
     sil = np.ascontiguousarray(silhouettes, dtype=np.uint8)
     if sil.shape != (rig.n_cameras, rig.height, rig.width):
         raise ValueError(f"silhouettes have shape {sil.shape}, expected "

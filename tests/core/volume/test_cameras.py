@@ -82,7 +82,7 @@ def test_subset_and_perturbed(rig):
 
 def test_invalid_rigs():
     K = np.eye(3)[None]
-    with pytest.raises(ValueError, match="rotations"):
+    with pytest.raises(ValueError, match="rotation"):
         CameraRig(K, 2 * np.eye(3)[None], np.zeros((1, 3)), (640, 480))
     with pytest.raises(ValueError, match="size"):
         CameraRig(K, np.eye(3)[None], np.zeros((1, 3)), (0, 480))
