@@ -4,7 +4,10 @@ layer diagnostics; plus the parameters, seed, model and software version.
 Stored as ``.npz`` (arrays; loaded with ``allow_pickle=False``) whose
 ``meta`` entry is a JSON string. A run saves after every few frames
 (atomically), so an interrupted run keeps the frames it finished and
-:func:`core.tracking.run.track` can resume it.
+:func:`core.tracking.run.track` can resume it. Files are written only where
+:func:`prepare_output` allows: the folder is created (with its parents) and
+must take a new file; a folder or a FIFO in the file's place is refused. A
+save that fails raises :class:`~core.errors.ResultFileError` naming the file.
 
 Exports: ``.mat`` (thesis A.3.1, scipy.io), CSV (one row per frame: frame,
 weight, the DOFs in degrees/metres, the points in metres), JSON, and the
@@ -15,6 +18,8 @@ from __future__ import annotations
 
 import io
 import json
+import os
+import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,6 +33,43 @@ FORMAT = "wombat-result"
 VERSION = 1
 ARRAYS = ("frames", "states", "points", "weights", "diagnostics", "partition_of_layer", "evaluations", "seconds",
           "recovered")
+
+
+def prepare_output(path, what: str = "result file") -> Path:
+    """Make sure ``path`` can be written before any work: :class:`ResultFileError` naming it if not.
+
+    The folder of ``path`` is created (with its parents) when missing and must take a
+    new file (a temporary file is made and removed there: atomic saving needs exactly
+    that); ``path`` itself must not be a folder or anything but a regular file.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise ResultFileError(f"is a folder, expected the {what} to write (give a file name, e.g. "
+                              f"{path / 'result.npz'})", path)
+    if path.exists() and not path.is_file():
+        raise ResultFileError(f"is not a regular file (a FIFO or device?), expected the {what} to write", path)
+    folder = path.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise ResultFileError(f"cannot create the folder {folder}: a file is in the way", path) from None
+    except OSError as exc:
+        raise ResultFileError(f"cannot create the folder {folder} ({exc.strerror or exc})", path) from None
+    try:
+        fd, probe = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".probe", dir=folder)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise ResultFileError(f"cannot write in the folder {folder} ({exc.strerror or exc})", path) from None
+    return path
+
+
+def _write(path, write) -> None:
+    """``write()`` (which writes ``path``), its ``OSError`` as :class:`ResultFileError` naming ``path``."""
+    try:
+        write()
+    except OSError as exc:
+        raise ResultFileError(f"cannot write the file ({exc.strerror or exc})", path) from None
 
 
 @dataclass
@@ -94,12 +136,14 @@ class TrackResult:
 
     # -- files ------------------------------------------------------------------------
     def save(self, path) -> None:
-        """Write the result atomically (``.npz``)."""
+        """Write the result atomically (``.npz``); :class:`ResultFileError` naming ``path`` if it cannot be."""
         buf = io.BytesIO()
         arrays = {k: getattr(self, k) for k in ARRAYS}
         meta = {"format": FORMAT, "version": VERSION, **self.meta}
         np.savez_compressed(buf, meta=np.array(json.dumps(meta)), **arrays)
-        atomic_write_bytes(path, buf.getvalue())
+        if Path(path).is_dir():
+            raise ResultFileError("is a folder, cannot save the result there", path)
+        _write(path, lambda: atomic_write_bytes(path, buf.getvalue()))
 
     @classmethod
     def load(cls, path) -> "TrackResult":
@@ -145,8 +189,18 @@ class TrackResult:
 
     # -- exports ----------------------------------------------------------------------
     def export(self, path, fmt: str) -> None:
-        """Export as ``mat``, ``csv``, ``json`` or ``npz`` (the joints, DESIGN.md format)."""
+        """Export as ``mat``, ``csv``, ``json`` or ``npz`` (the joints, DESIGN.md format).
+
+        The folder of ``path`` is created if missing; a folder in ``path``'s place, or one that
+        cannot be written, is refused (:class:`ResultFileError`) before anything is written.
+        """
         path = Path(path)
+        if fmt not in ("mat", "csv", "json", "npz"):
+            raise ValueError(f"unknown export format {fmt!r}; use mat, csv, json or npz")
+        prepare_output(path, "export file")
+        _write(path, lambda: self._export(path, fmt))
+
+    def _export(self, path: Path, fmt: str) -> None:
         if fmt == "mat":
             from scipy.io import savemat
 
@@ -181,5 +235,3 @@ class TrackResult:
             from core.mocap import save_truth_npz
 
             save_truth_npz(path, self.points, self.point_names, self.fps)
-        else:
-            raise ValueError(f"unknown export format {fmt!r}; use mat, csv, json or npz")

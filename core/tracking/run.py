@@ -4,10 +4,22 @@ Initialisation at the first frame (recorded in the result): from a gold pose,
 from truth joints by inverse kinematics, or the rest pose placed on the
 volume's centre. Adaptation of the segment lengths to the subject from the
 truth joints of the first frame (thesis 3.1.2) is optional and recorded too.
+
+**Saving.** The result file's folder is created and checked writable before any
+work (:func:`core.tracking.result.prepare_output`). The result is saved
+atomically every ``save_every`` frames, at the end, and when the run is left
+by an exception (Ctrl-C, an error in a callback): the file always holds every
+frame finished, except after a hard kill, which loses at most the frames since
+the last save. A save that fails stops the run with
+:class:`~core.errors.ResultFileError` naming the file: the frames tracked are
+then written to a rescue file in the system's temporary folder (named in the
+message; move it to the result's name and resume), and the result file keeps
+what its last save wrote.
 """
 
 from __future__ import annotations
 
+import tempfile
 import time
 from pathlib import Path
 from typing import Callable
@@ -17,7 +29,7 @@ import numpy as np
 from core.errors import ResultFileError, VolumeFileError
 from core.model.body import Body
 from core.tracking.params import FilterParams
-from core.tracking.result import TrackResult
+from core.tracking.result import TrackResult, prepare_output
 from core.tracking.tracker import Tracker
 
 INITS = ("truth", "gold", "rest")
@@ -46,11 +58,50 @@ def _rest_on_volume(body: Body, grid) -> np.ndarray:
     return body.clip(q)
 
 
+def frame_range(start: int, stop: int | None, n: int, clamp: bool = True) -> tuple[int, int]:
+    """The frames ``start:stop`` of a sequence of ``n`` frames (``stop`` ``None``: to the end), checked.
+
+    ``ValueError`` for an empty range or one outside the sequence; a ``stop`` past the end
+    is cut to ``n`` with ``clamp``, refused without.
+    """
+    start = int(start)
+    if stop is not None and int(stop) > n and not clamp and start < int(stop):
+        raise ValueError(f"frame range {start}:{stop} reaches past the end of the sequence, which has {n} "
+                         f"frames (0 to {n - 1}): give a range within it, e.g. {min(max(start, 0), n - 1)}:{n}")
+    stop = n if stop is None else min(int(stop), n)
+    if not 0 <= start < stop:
+        raise ValueError(f"frame range {start}:{stop} is empty or outside the sequence's {n} frames")
+    return start, stop
+
+
+class _SaveFailed(ResultFileError):
+    """A save during a run failed (the message says where the frames went)."""
+
+
+def rescue_path(out) -> Path:
+    """Where the frames of a run whose result ``out`` cannot be saved go: the system's temporary folder."""
+    out = Path(out)
+    return Path(tempfile.gettempdir()) / f"{out.stem}.rescued-{time.strftime('%Y%m%d-%H%M%S')}{out.suffix or '.npz'}"
+
+
+def _save_failed(result: TrackResult, out: Path, exc: ResultFileError, saved: int) -> _SaveFailed:
+    """The error of a failed save, after writing ``result`` to a rescue file (if that can be written)."""
+    kept = (f"{out} keeps the {saved} frames of its last save" if saved else f"{out} was not written")
+    try:
+        rescue = rescue_path(out)
+        result.save(rescue)
+    except (ResultFileError, OSError):
+        return _SaveFailed(f"cannot save the result ({exc.reason}); {kept}, and no rescue copy could be "
+                           f"written either", out)
+    return _SaveFailed(f"cannot save the result ({exc.reason}); the {len(result)} frames tracked so far were "
+                       f"written to {rescue} instead ({kept}): move it to {out.name} and resume the run", out)
+
+
 def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None = None, truth=None,
           init: str = "truth", adapt: str = "truth", gold: dict | None = None, start: int = 0,
           stop: int | None = None, resume: bool = False, save_every: int = 10,
           progress: Callable[[int, int], None] | None = None,
-          should_stop: Callable[[], bool] | None = None, on_frame=None) -> TrackResult:
+          should_stop: Callable[[], bool] | None = None, on_frame=None, clamp: bool = True) -> TrackResult:
     """Track frames ``start:stop`` of ``volumes`` and save the result to ``out`` as it goes.
 
     Parameters
@@ -67,6 +118,11 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
         (:func:`core.tracking.shape_fit.fit_shapes`).
     gold : dict, optional
         Gold poses ``{frame: state}`` (for ``init="gold"``).
+    start, stop : int
+        The frames ``start:stop`` (``stop`` exclusive; ``None``: to the end).
+    clamp : bool
+        A ``stop`` past the sequence's end is cut to it (a sweep over scenes of different
+        lengths); ``False``: refused with ``ValueError`` (a command line's explicit range).
     """
     from core.mocap import load_truth_npz
     from core.model.adapt import fit_to_joints
@@ -84,10 +140,8 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
     frames = Frames(volumes)
     try:
         n = len(frames)
-        stop = n if stop is None else min(int(stop), n)
-        if not 0 <= start < stop:
-            raise ValueError(f"frame range {start}:{stop} is empty or outside the sequence's {n} frames")
-        out = Path(out)
+        start, stop = frame_range(start, stop, n, clamp)
+        out = prepare_output(out)
         previous = None
         if resume and out.is_file():
             previous = TrackResult.load(out)
@@ -156,7 +210,7 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
                 "model_xml": dumps_body(body).decode("utf-8"), "init": info_init, "adapt": info_adapt,
                 "volumes": str(Path(volumes).resolve()),
                 "truth": None if truth_path is None else str(Path(truth_path).resolve()),
-                "range": [start, stop], "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+                "range": [start, stop], "created": time.strftime("%Y-%m-%dT%H:%M:%S"), "finished": False,
             }
             result = TrackResult.empty(body.n_dofs, body.n_points, 0, meta)
             before = None
@@ -168,6 +222,21 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
             tracker.reference_shares = dict(previous.meta.get("recovery_reference", {}))
         total = len(result) + len(todo)
         done = 0
+        saved = len(result) if previous is not None else 0     # frames the file holds
+
+        def save():
+            nonlocal saved
+            try:
+                try:
+                    result.save(out)
+                except ResultFileError:
+                    out.parent.mkdir(parents=True, exist_ok=True)     # the folder was removed: once more
+                    result.save(out)
+            except (ResultFileError, OSError) as exc:
+                if not isinstance(exc, ResultFileError):
+                    exc = ResultFileError(exc.strerror or str(exc), out)
+                raise _save_failed(result, out, exc, saved) from None
+            saved = len(result)
 
         def keep(k, r):
             nonlocal done
@@ -179,15 +248,27 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
                 result.meta["recovery_reference"] = dict(tracker.reference_shares)
             done += 1
             if done % save_every == 0:
-                result.save(out)
+                save()
             if progress is not None:
                 progress(len(result), total)
             if on_frame is not None:
                 on_frame(k, r)
 
-        tracker.run(frames, state, indices=todo, on_frame=keep, should_stop=should_stop, before=before)
+        try:
+            tracker.run(frames, state, indices=todo, on_frame=keep, should_stop=should_stop, before=before)
+        except _SaveFailed:
+            raise
+        except BaseException:
+            # left by Ctrl-C or a callback's error: keep every frame finished (each one is whole,
+            # with the random state after it, so the run resumes bit for bit)
+            if len(result) > saved:
+                try:
+                    result.save(out)
+                except (ResultFileError, OSError):
+                    pass                # the error that ended the run is the one to report
+            raise
         result.meta["finished"] = len(result) == stop - start
-        result.save(out)
+        save()
         return result
     finally:
         frames.close()

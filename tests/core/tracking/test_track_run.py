@@ -2,6 +2,7 @@
 
 import io
 import json
+import os
 
 import numpy as np
 import pytest
@@ -117,8 +118,9 @@ def test_interrupted_then_resumed_is_bit_for_bit(scene8, full, tmp_path):
     _same(TrackResult.load(out), whole)
 
 
-def test_crash_keeps_saved_frames_and_resumes(scene8, full, tmp_path):
-    """A run that dies mid-way keeps what it saved (every ``save_every`` frames) and resumes from there."""
+def test_interrupt_keeps_every_finished_frame_and_resumes(scene8, full, tmp_path):
+    """A run left by an exception (Ctrl-C, a callback's error) saves every frame it finished on the way out
+    (not only those of the last ``save_every`` save) and resumes from there bit for bit."""
     folder, Q, J = scene8
     _, whole = full
     out = tmp_path / "crash.npz"
@@ -128,9 +130,10 @@ def test_crash_keeps_saved_frames_and_resumes(scene8, full, tmp_path):
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        track(folder, out, PARAMS, adapt="none", save_every=2, on_frame=crash)
+        track(folder, out, PARAMS, adapt="none", save_every=3, on_frame=crash)
     saved = TrackResult.load(out)
-    np.testing.assert_array_equal(saved.frames, [0, 1, 2, 3])
+    np.testing.assert_array_equal(saved.frames, [0, 1, 2, 3, 4])
+    assert saved.meta["finished"] is False
     resumed = track(folder, out, PARAMS, adapt="none", resume=True)
     _same(resumed, whole)
 
@@ -386,3 +389,97 @@ def test_motion_prior_resumed_bit_for_bit(scene8, tmp_path):
     _same(resumed, whole)
     plain = track(folder, tmp_path / "plain.npz", PARAMS, adapt="none")
     assert not np.array_equal(plain.states, whole.states)     # the prior changes the search
+
+
+# -- outputs checked before any work; failed saves ---------------------------------------------
+
+
+def test_missing_output_folders_are_created(scene8, tmp_path):
+    folder, Q, J = scene8
+    out = tmp_path / "missing" / "dir" / "r.npz"
+    r = track(folder, out, PARAMS, adapt="none", stop=2)
+    assert len(TrackResult.load(out)) == 2 == len(r)
+
+
+@pytest.mark.parametrize("case", ["file in the way", "folder as out", "fifo as out"])
+def test_unwritable_output_is_refused_before_any_work(scene8, tmp_path, case):
+    folder, Q, J = scene8
+    if case == "file in the way":
+        (tmp_path / "missing").write_text("a file where a folder should be")
+        out, words = tmp_path / "missing" / "dir" / "r.npz", ["cannot create the folder", "in the way"]
+    elif case == "folder as out":
+        out, words = tmp_path / "adir", ["is a folder"]
+        out.mkdir()
+    else:
+        out, words = tmp_path / "pipe.npz", ["not a regular file"]
+        os.mkfifo(out)
+    calls = []
+    with pytest.raises(ResultFileError) as e:
+        track(folder, out, PARAMS, adapt="none", stop=2, progress=lambda k, n: calls.append(k))
+    assert str(out) in str(e.value) and calls == [], "refused before the first frame"
+    for w in words:
+        assert w in str(e.value)
+
+
+def test_stop_past_the_end_is_refused_without_clamp(scene8, tmp_path):
+    folder, Q, J = scene8
+    with pytest.raises(ValueError, match=r"5:1000 reaches past the end of the sequence, which has 8 frames"):
+        track(folder, tmp_path / "x.npz", PARAMS, adapt="none", start=5, stop=1000, clamp=False)
+    assert not (tmp_path / "x.npz").exists()
+    assert list(track(folder, tmp_path / "y.npz", PARAMS, adapt="none", start=6, stop=1000).frames) == [6, 7]
+
+
+def _sabotage_at(k_bad, out):
+    """on_frame that, after frame ``k_bad``, puts a file where the result's folder was: saves fail from then on."""
+    import shutil
+
+    def on_frame(k, r):
+        if k == k_bad:
+            shutil.rmtree(out.parent)
+            out.parent.write_text("in the way")
+    return on_frame
+
+
+def test_a_failed_save_stops_the_run_and_rescues_the_frames(scene8, full, tmp_path, monkeypatch):
+    import tempfile
+
+    folder, Q, J = scene8
+    _, whole = full
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    out = tmp_path / "res" / "r.npz"
+    with pytest.raises(ResultFileError) as e:
+        track(folder, out, PARAMS, adapt="none", save_every=2, on_frame=_sabotage_at(2, out))
+    msg = str(e.value)
+    (rescue,) = (tmp_path / "tmp").glob("r.rescued-*.npz")
+    assert str(out) in msg and "cannot save the result" in msg and str(rescue) in msg and "resume" in msg
+    saved = TrackResult.load(rescue)
+    np.testing.assert_array_equal(saved.frames, [0, 1, 2, 3])     # every frame tracked before the failed save
+    (tmp_path / "res").unlink()
+    (tmp_path / "res").mkdir()
+    os.replace(rescue, out)                                         # as the message says: move it, resume
+    _same(track(folder, out, PARAMS, adapt="none", resume=True), whole)
+
+
+def test_a_failed_save_without_a_rescue_says_what_the_file_keeps(scene8, tmp_path, monkeypatch):
+    import tempfile
+
+    folder, Q, J = scene8
+    (tmp_path / "notafolder").write_text("x")
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "notafolder"))
+    out = tmp_path / "res" / "r.npz"
+    with pytest.raises(ResultFileError, match="no rescue copy") as e:
+        track(folder, out, PARAMS, adapt="none", save_every=2, on_frame=_sabotage_at(2, out))
+    assert "keeps the 2 frames of its last save" in str(e.value)
+
+
+def test_export_refuses_a_folder_and_creates_missing_ones(full, tmp_path):
+    _, r = full
+    (tmp_path / "exists").mkdir()
+    with pytest.raises(ResultFileError, match="is a folder") as e:
+        r.export(tmp_path / "exists", "csv")
+    assert str(tmp_path / "exists") in str(e.value)
+    r.export(tmp_path / "new" / "sub" / "r.json", "json")
+    assert json.loads((tmp_path / "new" / "sub" / "r.json").read_text())["frames"] == list(range(8))
+    with pytest.raises(ResultFileError, match="is a folder"):
+        r.save(tmp_path / "exists")
