@@ -8,7 +8,8 @@ import pytest
 
 from core.errors import ProjectFileError
 from core.model.default import default_body
-from core.project import FORMAT, VERSION, Project, load_project, new_project
+from core.project import (FORMAT, MAX_DEPTH, VERSION, Project, check_run_name, find_project_file, load_project,
+                          new_project, run_status)
 from core.tracking.params import FilterParams
 
 
@@ -187,7 +188,7 @@ def _good():
 
 
 def test_missing_file(tmp_path):
-    _error(tmp_path / "nope.wombat.json", "cannot read")
+    _error(tmp_path / "nope.wombat.json", "no such project file")
 
 
 def test_not_utf8(tmp_path):
@@ -237,3 +238,209 @@ def test_minimal_file_loads(tmp_path):
     proj = load_project(_write(tmp_path / "p.wombat.json", _good()))
     assert isinstance(proj, Project) and proj.parameters == FilterParams()
     assert proj.check() == [f"volumes: {tmp_path / 'scenes' / 'walk'} does not exist"]
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"version": True}, ["version"]),
+    ({"volumes": "a\u0000b"}, ["volumes", "NUL"]),
+    ({"parameters": [1]}, ["parameters"]),
+    ({"gold": {"-1": [0.0]}}, ["gold", "'-1'", "frame number"]),
+    ({"gold": {"+1": [0.0]}}, ["gold", "'+1'"]),
+    ({"gold": {" 1": [0.0]}}, ["gold"]),
+    ({"gold": {"\u0663": [0.0]}}, ["gold"]),                 # an Arabic-Indic digit: int() would take it
+    ({"gold": {"01": [0.0], "1": [1.0]}}, ["gold", "frame 1", "twice"]),
+    ({"gold": {"0": []}}, ["gold", "frame 0", "non-empty"]),
+    ({"gold": {"0": [True, 1.0]}}, ["gold", "frame 0", "true"]),
+    ({"gold": {"0": [1e400]}}, ["gold", "finite"]),
+    ({"gold": {"0": [None]}}, ["gold", "finite"]),
+    ({"runs": [{"file": 5}]}, ["runs[0]", "name"]),
+    ({"runs": [5]}, ["runs[0]"]),
+    ({"runs": [{"name": "x", "file": 5}]}, ["run 'x'", "file"]),
+    ({"runs": [{"name": 5, "file": "r.npz"}]}, ["runs[0]", "text"]),
+    ({"runs": [{"name": "../../outside/escaped", "file": "r.npz"}]}, ["runs[0]", "path separator"]),
+    ({"runs": [{"name": "..", "file": "r.npz"}]}, ["runs[0]", "dot"]),
+    ({"runs": [{"name": "", "file": "r.npz"}]}, ["runs[0]", "empty"]),
+    ({"runs": [{"name": "a", "file": "a.npz"}, {"name": "a", "file": "b.npz"}]}, ["run 'a'", "twice"]),
+    ({"runs": [{"name": "a", "file": ""}]}, ["run 'a'", "file"]),
+    ({"runs": [{"name": "a", "file": "a.npz", "status": "done"}]}, ["run 'a'", "status", "running"]),
+    ({"runs": [{"name": "a", "file": "a.npz", "frames": [5, 2]}]}, ["run 'a'", "frames"]),
+    ({"runs": [{"name": "a", "file": "a.npz", "frames": [-1, None]}]}, ["run 'a'", "frames"]),
+    ({"runs": [{"name": "a", "file": "a.npz", "parameters": 3}]}, ["run 'a'", "parameters"]),
+    ({"runs": [{"name": "a", "file": "a.npz", "note": 3}]}, ["run 'a'", "note"]),
+    ({"parameter_sets": []}, ["parameter_sets"]),
+    ({"parameter_sets": {"": {}}}, ["parameter set", "name"]),
+    ({"parameter_sets": {"x": 5}}, ["parameter set 'x'"]),
+])
+def test_every_field_is_checked_with_its_type(tmp_path, change, words):
+    d = _good()
+    d.update(change)
+    _error(_write(tmp_path / "p.wombat.json", d), *words)
+
+
+def test_deeply_nested_json_is_refused(tmp_path):
+    for depth in (MAX_DEPTH + 1, 5000, 200_000):           # past the limit, and past Python's recursion limit
+        d = "[" * depth + "]" * depth
+        text = json.dumps(_good())[:-1] + f', "extra": {d}}}'
+        _error(_write(tmp_path / "p.wombat.json", text), "nests deeper")
+
+
+def test_an_integer_too_long_to_convert_is_refused(tmp_path):
+    text = json.dumps(_good())[:-1] + ', "gold": {"1": [' + "9" * 5000 + "]}}"
+    _error(_write(tmp_path / "p.wombat.json", text), "not valid JSON")
+
+
+def test_fifo_folder_and_device_are_refused_without_hanging(tmp_path):
+    import os
+
+    fifo = tmp_path / "p.wombat.json"
+    os.mkfifo(fifo)
+    _error(fifo, "FIFO")
+    (tmp_path / "d.wombat.json").mkdir()
+    _error(tmp_path / "d.wombat.json", "is a folder")
+    with pytest.raises(ProjectFileError, match="device"):
+        load_project("/dev/zero")
+
+
+def test_old_runs_without_status_are_finished_and_unknown_keys_are_kept(tmp_path):
+    d = _good()
+    d["runs"] = [{"name": "run-001", "file": "runs/run-001.npz", "parameters": {}}]
+    d["future"] = {"kept": [1, 2]}
+    proj = load_project(_write(tmp_path / "p.wombat.json", d))
+    assert run_status(proj.runs[0]) == "finished" and proj.unfinished_runs() == []
+    proj.save()
+    back = json.loads((tmp_path / "p.wombat.json").read_text())
+    assert back["future"] == {"kept": [1, 2]} and "status" not in back["runs"][0]
+
+
+def test_a_run_is_registered_as_it_starts_and_marked_when_it_ends(folder):
+    proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
+    name, path = proj.new_run_path()
+    proj.start_run(name, path, proj.parameters, 2, 9, init="truth", adapt="none")
+    entry = load_project(proj.path).runs[0]          # on disk at once
+    assert entry["status"] == "running" and entry["frames"] == [2, 9] and entry["file"] == "runs/run-001.npz"
+    assert entry["init"] == "truth" and entry["adapt"] == "none" and entry["created"]
+    assert FilterParams.from_dict(entry["parameters"]) == proj.parameters
+    assert [r["name"] for r in load_project(proj.path).unfinished_runs()] == ["run-001"]
+    assert proj.new_run_path()[0] == "run-002"       # the registered run's name is taken
+    proj.end_run(name, "stopped", tracked=4)
+    assert load_project(proj.path).runs[0]["status"] == "stopped"
+    proj.start_run(name, path, proj.parameters, 2, 9)     # resumed: running again, created kept
+    proj.end_run(name, tracked=7)
+    back = load_project(proj.path).runs
+    assert len(back) == 1 and back[0]["status"] == "finished" and back[0]["tracked"] == 7
+    assert back[0]["created"] == entry["created"]
+    with pytest.raises(ValueError, match="status"):
+        proj.end_run(name, "done")
+    assert proj.remove_run(name) and load_project(proj.path).runs == [] and not proj.remove_run(name)
+
+
+def test_run_names_stay_plain_and_taken_names_are_refused(folder):
+    proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
+    for bad in ("../../outside/escaped", "a/b", "a\\b", "..", ".hidden", "", " padded", "tab\there", "x" * 200):
+        with pytest.raises(ValueError):
+            proj.new_run_path(bad)
+    assert not (folder.parent / "outside").exists()
+    assert check_run_name("run 7 (fast)") == "run 7 (fast)"
+    name, path = proj.new_run_path("mine")
+    proj.add_run(name, path, proj.parameters)
+    with pytest.raises(ValueError, match="'mine' exists already"):
+        proj.new_run_path("mine")
+    (folder / "runs" / "orphan.npz").write_bytes(b"x")
+    with pytest.raises(ValueError, match="orphan.npz exists already"):
+        proj.new_run_path("orphan")
+    assert proj.new_run_path()[0] == "run-002"
+
+
+def test_runs_outside_the_project_are_read_but_never_written(folder, tmp_path):
+    import os
+
+    proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
+    d = json.loads(proj.path.read_text())
+    d["runs"] = [{"name": "victim", "file": "../outside/victim.npz", "status": "running"},
+                 {"name": "abs", "file": str(tmp_path / "elsewhere.npz"), "status": "running"},
+                 {"name": "inside", "file": "runs/../runs/inside.npz", "status": "running"}]
+    _write(proj.path, d)
+    proj = load_project(proj.path)                    # loads: a project saved elsewhere reads the old runs
+    for entry in proj.runs[:2]:
+        with pytest.raises(ProjectFileError, match="outside the project's folder") as e:
+            proj.writable_run_file(entry)
+        assert entry["name"] in str(e.value)
+    assert proj.writable_run_file(proj.runs[2]) == folder / "runs/../runs/inside.npz"
+    # a link inside the project that leads out of it counts as outside
+    (folder / "runs").mkdir()
+    os.symlink(tmp_path, folder / "runs" / "out")
+    with pytest.raises(ProjectFileError, match="outside"):
+        proj.writable_run_file({"name": "l", "file": "runs/out/x.npz"})
+
+
+def test_a_linked_runs_folder_is_refused(folder, tmp_path):
+    import os
+
+    proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
+    (tmp_path / "elsewhere").mkdir()
+    os.symlink(tmp_path / "elsewhere", folder / "runs")
+    with pytest.raises(ProjectFileError, match="outside the project's folder"):
+        proj.new_run_path()
+    os.unlink(folder / "runs")
+    (folder / "runs").write_text("a file")
+    with pytest.raises(ProjectFileError, match="not a folder"):
+        proj.new_run_path()
+
+
+def test_a_linked_project_file_is_written_through(folder, tmp_path):
+    import os
+
+    proj = new_project(folder / "real.wombat.json", folder / "scenes" / "walk")
+    link = folder / "link.wombat.json"
+    os.symlink("real.wombat.json", link)
+    via = load_project(link)
+    via.set_gold(3, [0.5] * 4)
+    assert link.is_symlink() and os.readlink(link) == "real.wombat.json"
+    assert load_project(proj.path).gold == {"3": [0.5] * 4}
+    assert sorted(p.name for p in folder.iterdir()) == ["link.wombat.json", "real.wombat.json", "scenes"]
+
+
+def test_save_errors_are_project_errors(folder):
+    proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
+    proj.path = folder / "gone" / "p.wombat.json"
+    with pytest.raises(ProjectFileError, match="cannot write the project") as e:
+        proj.save()
+    assert "gone" in str(e.value)
+    proj.path = folder / "scenes"
+    with pytest.raises(ProjectFileError, match="is a folder"):
+        proj.save()
+
+
+def test_gold_beyond_the_sequence_is_refused_at_use(folder):
+    proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
+    proj.set_gold(500, [0.0] * 3)
+    proj.set_gold(2, [0.0] * 3)
+    proj.check_gold(501)
+    with pytest.raises(ProjectFileError, match=r"gold pose at frame 500: the volume sequence has 60 frames"):
+        proj.check_gold(60)
+    with pytest.raises(ValueError):
+        proj.set_gold(-1, [0.0])
+    with pytest.raises(ValueError):
+        proj.set_gold(1, [float("nan")])
+
+
+def test_new_project_creates_its_folder_and_refuses_a_folder(folder, tmp_path):
+    proj = new_project(tmp_path / "new" / "deeper" / "p.wombat.json", folder / "scenes" / "walk")
+    assert proj.path.is_file() and load_project(proj.path).resolve(proj.volumes).resolve() == \
+        (folder / "scenes" / "walk").resolve()
+    with pytest.raises(ProjectFileError, match="is a folder"):
+        new_project(folder, folder / "scenes" / "walk")
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(ProjectFileError, match="cannot create the folder"):
+        new_project(tmp_path / "afile" / "p.wombat.json", folder / "scenes" / "walk")
+
+
+def test_find_project_file(folder, tmp_path):
+    assert find_project_file(folder / "x.wombat.json") == folder / "x.wombat.json"     # not a folder: as given
+    with pytest.raises(ProjectFileError, match="without a project file"):
+        find_project_file(folder)
+    new_project(folder / "a.wombat.json", folder / "scenes" / "walk")
+    assert find_project_file(folder) == folder / "a.wombat.json"
+    new_project(folder / "b.wombat.json", folder / "scenes" / "walk")
+    with pytest.raises(ProjectFileError, match="2 project files .*a.wombat.json, b.wombat.json"):
+        find_project_file(folder)
