@@ -7,11 +7,13 @@ Private to :mod:`core.mocap`.  Everything that can fail on a user's file raises
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import numpy as np
 
 from core.errors import MocapFileError
+from core.fileio import read_regular_bytes
 
 #: Metres per inch.  Acclaim (ASF/AMC) and the CMU BVH conversions count lengths in
 #: inches divided by the ASF ``:units length`` multiplier (0.45 for CMU and HDM05).
@@ -26,32 +28,55 @@ INCH = 0.0254
 Y_UP_TO_Z_UP = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
 
 
-def read_text(path: Path, encoding: str) -> list[str]:
-    """Read a text file and return its lines (without line ends).
+#: Largest joint offset or bone length, metres: no bone of a person is 10 m long.
+MAX_OFFSET = 10.0
+#: Largest distance of a root, marker or joint from the origin along any axis, metres.
+MAX_POSITION = 1000.0
+#: Frame times accepted, seconds: 10 microseconds to 10 s (100 000 down to 0.1 frames per second).
+MIN_FRAME_TIME = 1e-5
+MAX_FRAME_TIME = 10.0
+#: Most joints (BVH joints and End Sites, ASF bones) a skeleton may have.
+MAX_JOINTS = 10_000
+#: Default cap on the memory a motion may take once read, MiB (``WOMBAT_MAX_MOTION_MB`` sets it).
+DEFAULT_MAX_MOTION_MB = 1024
 
-    Parameters
-    ----------
-    path : Path
-        The file.
-    encoding : str
-        ``"utf-8"`` (strict; ASCII is a subset) or ``"latin-1"``.
 
-    Returns
-    -------
-    list of str
-        The lines; ``\\r\\n``, ``\\r`` and ``\\n`` all end a line, so line ``i`` of
-        the list is line ``i + 1`` of the file as an editor shows it.
-
-    Raises
-    ------
-    MocapFileError
-        When the file cannot be read, is not text in ``encoding``, or holds NUL
-        bytes (a binary or UTF-16 file).
-    """
+def max_motion_bytes() -> int:
+    """The cap on the memory of one motion's arrays in bytes (``WOMBAT_MAX_MOTION_MB``, default 1024 MiB)."""
+    text = os.environ.get("WOMBAT_MAX_MOTION_MB", "")
     try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise MocapFileError(f"cannot read the file ({exc.strerror or exc})", path) from exc
+        mb = float(text) if text.strip() else DEFAULT_MAX_MOTION_MB
+    except ValueError:
+        mb = DEFAULT_MAX_MOTION_MB
+    if not (math.isfinite(mb) and mb > 0):
+        mb = DEFAULT_MAX_MOTION_MB
+    return int(mb * 1024 * 1024)
+
+
+def check_motion_size(n_frames: int, n_points: int, path, values_per_frame: int = 0) -> None:
+    """Refuse a motion whose arrays would exceed :func:`max_motion_bytes`, before they are made.
+
+    The size counted is ``n_frames * (3 * n_points + values_per_frame)`` float64 values: the
+    positions, and whatever else the reader holds per frame (channel values, raw marker data).
+    """
+    need = int(n_frames) * (3 * int(n_points) + int(values_per_frame)) * 8
+    limit = max_motion_bytes()
+    if need > limit:
+        raise MocapFileError(f"{n_frames} frames of {n_points} points would take {need / 2**20:.0f} MiB, over "
+                             f"the limit of {limit / 2**20:.0f} MiB (set WOMBAT_MAX_MOTION_MB to raise it)", path)
+
+
+def check_frame_time(frame_time: float, path, line: int | None = None, what: str = "frame time") -> None:
+    """Refuse a frame time outside :data:`MIN_FRAME_TIME` .. :data:`MAX_FRAME_TIME` seconds."""
+    if not MIN_FRAME_TIME <= frame_time <= MAX_FRAME_TIME:
+        where = f"line {line}: " if line is not None else ""
+        raise MocapFileError(f"{where}{what} {frame_time:g} s is outside {MIN_FRAME_TIME:g} to {MAX_FRAME_TIME:g} s "
+                             f"({1 / MAX_FRAME_TIME:g} to {1 / MIN_FRAME_TIME:g} frames per second)", path)
+
+
+def read_text_string(path: Path, encoding: str, what: str = "file") -> str:
+    """Read a text file whole, every line end made ``\n`` (see :func:`read_text`)."""
+    data = read_regular_bytes(path, MocapFileError, what)
     nul = data.find(b"\x00")
     if nul >= 0:
         line = data.count(b"\n", 0, nul) + 1
@@ -61,7 +86,38 @@ def read_text(path: Path, encoding: str) -> list[str]:
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
         raise MocapFileError(f"line {line}: byte 0x{data[exc.start]:02x} is not {encoding} text", path) from exc
-    return text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+    del data
+    if "\r" in text:
+        text = text.replace("\r\n", "\n").replace("\r", "\n")
+    return text
+
+
+def read_text(path: Path, encoding: str, what: str = "file") -> list[str]:
+    """Read a text file and return its lines (without line ends).
+
+    Parameters
+    ----------
+    path : Path
+        The file.
+    encoding : str
+        ``"utf-8"`` (strict; ASCII is a subset) or ``"latin-1"``.
+    what : str
+        What the file is, for messages (``"BVH file"``).
+
+    Returns
+    -------
+    list of str
+        The lines; ``\r\n``, ``\r`` and ``\n`` all end a line, so line ``i`` of
+        the list is line ``i + 1`` of the file as an editor shows it.
+
+    Raises
+    ------
+    MocapFileError
+        When the file is missing, is not a regular file (a FIFO, a device, a
+        folder), is larger than :func:`core.fileio.max_file_bytes`, is not text in
+        ``encoding``, or holds NUL bytes (a binary or UTF-16 file).
+    """
+    return read_text_string(path, encoding, what).split("\n")
 
 
 def is_count(word: str) -> bool:
@@ -141,3 +197,12 @@ def check_finite_positions(positions: np.ndarray, path: Path) -> None:
     """Raise :class:`MocapFileError` when forward kinematics overflowed (huge numbers in the file)."""
     if not np.isfinite(positions).all():
         raise MocapFileError("numbers too large: the joint positions are not finite", path)
+
+
+def frame_chunks(n_frames: int, n_points: int, budget: int = 1 << 21):
+    """``slice`` objects over the frames, each small enough that ``(frames, points, 3, 3)`` rotations stay
+    within ``budget`` values: forward kinematics runs chunk by chunk, so its temporaries do not grow with
+    the length of the take."""
+    step = max(1, budget // max(9 * n_points, 1))
+    for start in range(0, n_frames, step):
+        yield slice(start, min(start + step, n_frames))

@@ -36,8 +36,9 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import MocapFileError
-from core.mocap._common import (INCH, Y_UP_TO_Z_UP, check_finite_positions, compose_rotations, is_count,
-                                read_text, to_float, to_floats)
+from core.mocap._common import (INCH, MAX_FRAME_TIME, MAX_JOINTS, MAX_OFFSET, MAX_POSITION, MIN_FRAME_TIME,
+                                Y_UP_TO_Z_UP, check_finite_positions, check_motion_size, compose_rotations,
+                                frame_chunks, is_count, read_text, to_float, to_floats)
 from core.mocap.motion import MotionData
 
 #: Rotational degrees of freedom a bone may list; translations and ``l`` are not supported.
@@ -124,7 +125,7 @@ class _AsfParser:
         self.path = path
         self.sections: dict[str, list[tuple[int, list[str]]]] = {}  # name -> (line, words) of its lines
         current = None
-        for i, line in enumerate(read_text(path, "utf-8")):
+        for i, line in enumerate(read_text(path, "utf-8", "ASF file")):
             words = line.split("#", 1)[0].split()
             if not words:
                 continue
@@ -203,6 +204,8 @@ class _AsfParser:
                 name, bone = self._bone(block, length_unit, angle_unit)
                 if name in bones or name == "root":
                     raise self.error(bone[0], f"bone name '{name}' used twice")
+                if len(bones) >= MAX_JOINTS:
+                    raise self.error(bone[0], f":bonedata has more than {MAX_JOINTS} bones")
                 bones[name] = bone
                 block = None
             elif block is None:
@@ -236,6 +239,9 @@ class _AsfParser:
         length = to_floats(words, 1, self.path, line, f"length of {name}")[0] * length_unit
         if not (0 <= length < math.inf):
             raise self.error(line, f"length of {name} is negative or too large")
+        if length > MAX_OFFSET:
+            raise self.error(line, f"length of {name} is {length:.3g} m (at {length_unit:g} m per file unit); "
+                                   f"at most {MAX_OFFSET:g} m is allowed")
         line, words = block["axis"]
         if len(words) != 4 or not _is_axis_order(words[3]):
             raise self.error(line, f"axis of {name}: expected three angles and an order such as XYZ")
@@ -311,57 +317,81 @@ def read_asf(path: str | Path) -> AsfSkeleton:
         source=str(path))
 
 
+def _is_frame_number(words: list[str]) -> bool:
+    return len(words) == 1 and is_count(words[0])
+
+
 def _parse_amc(lines: list[str], skeleton: AsfSkeleton, path: Path) -> tuple[dict[str, np.ndarray], float]:
-    """Values per bone with dofs and the root (``(T, n_dof)``, file units), and radians per angle unit."""
+    """Values per bone with dofs and the root (``(T, n_dof)``, file units), and radians per angle unit.
+
+    The frames are counted first, so that the arrays are made once, at their size, and a file whose
+    motion would not fit the memory cap is refused before anything is made.
+    """
     angle_unit = skeleton.angle_unit
     counts = {"root": len(skeleton.root_order)} | {b.name: len(b.dofs) for b in skeleton.bones}
     expected = {name for name, n in counts.items() if n}
-    frames: list[dict[str, tuple[int, list[str]]]] = []  # per frame: bone -> (line, values)
-    numbers: list[tuple[int, int]] = []  # per frame: (line, frame number)
+    n_frames = 0
+    for line in lines:
+        words = line.split()
+        n_frames += _is_frame_number(words)
+    check_motion_size(n_frames, len(skeleton.names), path, values_per_frame=sum(counts.values()))
+    values = {name: np.empty((n_frames, counts[name])) for name in expected}
+    translated = [k for k, dof in enumerate(skeleton.root_order) if dof[0] == "t"]
+    limit = MAX_POSITION / skeleton.length_unit  # the root's bound in file units
+    frame = -1  # index of the frame being read
+    number = 0  # its number in the file
+    seen: set[str] = set()  # the bones of the current frame
+    incomplete = None  # (line, number, missing) of the first frame that lacks a bone
+    frame_line = 0
     for i, line in enumerate(lines, start=1):
         words = line.split()
         if not words or words[0].startswith("#"):
             continue
         if words[0].startswith(":"):
-            if frames:
+            if frame >= 0:
                 raise MocapFileError(f"line {i}: header keyword '{words[0]}' after the first frame", path)
             if words[0].upper() in (":DEGREES", ":RADIANS"):
                 angle_unit = math.pi / 180.0 if words[0].upper() == ":DEGREES" else 1.0
             continue
-        if len(words) == 1 and is_count(words[0]):
-            if numbers and int(words[0]) != numbers[-1][1] + 1:
-                raise MocapFileError(f"line {i}: frame {words[0]} does not follow frame {numbers[-1][1]}", path)
-            frames.append({})
-            numbers.append((i, int(words[0])))
+        if _is_frame_number(words):
+            if frame >= 0 and int(words[0]) != number + 1:
+                raise MocapFileError(f"line {i}: frame {words[0]} does not follow frame {number}", path)
+            if frame >= 0 and incomplete is None and len(seen) != len(expected):
+                incomplete = (frame_line, number, expected - seen)
+            frame, number, frame_line = frame + 1, int(words[0]), i
+            seen = set()
             continue
-        if not frames:
+        if frame < 0:
             raise MocapFileError(f"line {i}: expected a frame number before '{words[0]}'", path)
         name = words[0]
         if name not in counts:
             raise MocapFileError(f"line {i}: unknown bone '{name}' (not in {skeleton.source})", path)
-        if name in frames[-1]:
-            raise MocapFileError(f"line {i}: bone '{name}' appears twice in frame {numbers[-1][1]}", path)
+        if name in seen:
+            raise MocapFileError(f"line {i}: bone '{name}' appears twice in frame {number}", path)
         if len(words) - 1 != counts[name]:
             raise MocapFileError(f"line {i}: '{name}' needs {counts[name]} values, found {len(words) - 1}", path)
-        frames[-1][name] = (i, words[1:])
-    if not frames:
+        seen.add(name)
+        if not counts[name]:
+            continue
+        row = to_floats(words[1:], counts[name], path, i, name)
+        if name == "root":
+            far = [k for k in translated if not abs(row[k]) <= limit]
+            if far:
+                k = far[0]
+                raise MocapFileError(f"line {i}: root {skeleton.root_order[k]} is "
+                                     f"{row[k] * skeleton.length_unit:.3g} m (at {skeleton.length_unit:g} m per "
+                                     f"file unit); at most {MAX_POSITION:g} m is allowed", path)
+        values[name][frame] = row
+    if frame < 0:
         raise MocapFileError("no frames", path)
-    for frame, (line, number) in zip(frames, numbers):
-        if len(frame) != len(expected):
-            missing = ", ".join(sorted(expected - set(frame)))
-            truncated = " (truncated file?)" if frame is frames[-1] else ""
-            raise MocapFileError(f"line {line}: frame {number} lacks {missing}{truncated}", path)
-    values = {}
-    for name in expected:
-        try:
-            values[name] = np.array([frame[name][1] for frame in frames], dtype=np.float64)
-            if np.isfinite(values[name]).all():
-                continue
-        except ValueError:
-            pass
-        # slow path, only for a bad file: find the value and its line
-        values[name] = np.array([to_floats(frame[name][1], counts[name], path, frame[name][0], name)
-                                 for frame in frames])
+    if incomplete is None and len(seen) != len(expected):
+        incomplete = (frame_line, number, expected - seen)
+        truncated = " (truncated file?)"
+    else:
+        truncated = ""
+    if incomplete is not None:
+        line, number, missing = incomplete
+        raise MocapFileError(f"line {line}: frame {number} lacks {', '.join(sorted(missing))}{truncated}", path)
     return values, angle_unit
 
 
@@ -396,27 +426,36 @@ def read_amc(path: str | Path, skeleton: AsfSkeleton, fps: float = 120.0) -> Mot
         missing bones, wrong value counts, bad numbers, frames out of order); the
         message names the file, the line and the problem.
     ValueError
-        When ``fps`` is not positive.
+        When ``fps`` is not from 0.1 to 100 000 (:data:`~core.mocap._common.MIN_FRAME_TIME`,
+        :data:`~core.mocap._common.MAX_FRAME_TIME`).
     """
+    fps = float(fps)
+    if not 1.0 / MAX_FRAME_TIME <= fps <= 1.0 / MIN_FRAME_TIME:
+        raise ValueError(f"fps must be from {1.0 / MAX_FRAME_TIME:g} to {1.0 / MIN_FRAME_TIME:g}, got {fps:g}")
     path = Path(path)
-    values, angle_unit = _parse_amc(read_text(path, "latin-1"), skeleton, path)
+    values, angle_unit = _parse_amc(read_text(path, "latin-1", "AMC file"), skeleton, path)
     root = values["root"]
     order = skeleton.root_order
     translated = [k for k, dof in enumerate(order) if dof[0] == "t"]
     rotated = [k for k, dof in enumerate(order) if dof[0] == "r"]
-    with np.errstate(all="ignore"):  # huge numbers overflow to inf, caught below
-        translation = np.zeros((root.shape[0], 3))
-        translation[:, ["xyz".index(order[k][1]) for k in translated]] = root[:, translated] * skeleton.length_unit
-        c = skeleton.root_axis
-        rotations = {"root": c @ _dof_rotations(tuple(order[k] for k in rotated), root[:, rotated], angle_unit) @ c.T}
-        positions = {"root": translation}
-        for bone in skeleton.bones:
-            c = bone.axis
-            m = _dof_rotations(bone.dofs, values[bone.name], angle_unit) if bone.dofs else np.eye(3)
-            rotations[bone.name] = rotations[bone.parent] @ (c @ m @ c.T)
-            positions[bone.name] = positions[bone.parent] + bone.length * (rotations[bone.name] @ bone.direction)
-        stacked = np.stack([positions[name] for name in skeleton.names], axis=1) @ Y_UP_TO_Z_UP.T
+    names = skeleton.names
+    stacked = np.empty((root.shape[0], len(names), 3))
+    for chunk in frame_chunks(root.shape[0], len(names)):  # bounded temporaries, however long the take
+        with np.errstate(all="ignore"):  # huge numbers overflow to inf, caught below
+            part = root[chunk]
+            translation = np.zeros((part.shape[0], 3))
+            translation[:, ["xyz".index(order[k][1]) for k in translated]] = part[:, translated] * skeleton.length_unit
+            c = skeleton.root_axis
+            rotations = {"root": c @ _dof_rotations(tuple(order[k] for k in rotated), part[:, rotated],
+                                                    angle_unit) @ c.T}
+            positions = {"root": translation}
+            for bone in skeleton.bones:
+                c = bone.axis
+                m = _dof_rotations(bone.dofs, values[bone.name][chunk], angle_unit) if bone.dofs else np.eye(3)
+                rotations[bone.name] = rotations[bone.parent] @ (c @ m @ c.T)
+                positions[bone.name] = positions[bone.parent] + bone.length * (rotations[bone.name] @ bone.direction)
+            stacked[chunk] = np.stack([positions[name] for name in names], axis=1) @ Y_UP_TO_Z_UP.T
     check_finite_positions(stacked, path)
-    index = {name: i for i, name in enumerate(skeleton.names)}
+    index = {name: i for i, name in enumerate(names)}
     parents = [-1] + [index[b.parent] for b in skeleton.bones]
-    return MotionData(stacked, skeleton.names, fps, np.array(parents), str(path), "skeleton")
+    return MotionData(stacked, names, fps, np.array(parents), str(path), "skeleton")

@@ -33,15 +33,19 @@ Conventions, as found in the files in ``shared/data/mocap``:
 from __future__ import annotations
 
 import math
+import re
+import warnings
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 
 from core.errors import MocapFileError
-from core.mocap._common import (INCH, Y_UP_TO_Z_UP, check_finite_positions, compose_rotations, is_count,
-                                read_text, to_float)
+from core.mocap._common import (INCH, MAX_JOINTS, MAX_OFFSET, MAX_POSITION, Y_UP_TO_Z_UP, check_finite_positions,
+                                check_frame_time, check_motion_size, compose_rotations, frame_chunks, is_count,
+                                read_text_string, to_float)
 from core.mocap.motion import MotionData
 
 #: Channel name -> ("p", component) for a position channel, ("r", axis) for a rotation.
@@ -66,34 +70,59 @@ class _Point:
     offset: np.ndarray
     channels: tuple[str, ...] = ()
     column: int = 0  # index of the first channel in a frame line
+    line: int = 0  # line of the OFFSET
+
+
+#: the MOTION line: a line whose first word is MOTION
+_MOTION = re.compile(r"^[^\S\n]*MOTION(?=[^\S\n]|$)", re.MULTILINE)
+#: one non-blank line (from its first non-blank character to its end)
+_NONBLANK = re.compile(r"\S[^\n]*")
 
 
 class _Tokens:
-    """The words of the ``HIERARCHY`` section with their line numbers."""
+    """The words of the ``HIERARCHY`` section with their line numbers, read lazily from its text.
 
-    def __init__(self, lines: list[str], path: Path):
+    Only the words read so far are kept, so a huge or malformed hierarchy costs no more memory than
+    the part of it that parses.
+    """
+
+    def __init__(self, text: str, path: Path):
         self.path = path
         self.items: list[tuple[str, int]] = []
         self.pos = 0
-        self.motion_line = None  # 0-based index of the MOTION line
-        for i, line in enumerate(lines):
-            words = line.split()
-            if words and words[0] == "MOTION":
-                self.motion_line = i
-                break
-            self.items.extend((w, i + 1) for w in words)
-        if self.motion_line is None:
-            raise MocapFileError("no MOTION section (truncated file, or not a BVH file)", path)
+        self._words = self._generate(text)
+
+    @staticmethod
+    def _generate(text: str) -> Iterator[tuple[str, int]]:
+        number, start = 1, 0
+        while start <= len(text):
+            end = text.find("\n", start)
+            end = len(text) if end < 0 else end
+            for word in text[start:end].split():
+                yield word, number
+            number, start = number + 1, end + 1
+
+    def _fill(self) -> bool:
+        """Read one more word into :attr:`items`; False at the end of the hierarchy."""
+        item = next(self._words, None)
+        if item is None:
+            return False
+        self.items.append(item)
+        return True
 
     def error(self, message: str) -> MocapFileError:
+        if self.pos >= len(self.items):
+            self._fill()
         line = self.items[min(self.pos, len(self.items) - 1)][1] if self.items else 1
         return MocapFileError(f"line {line}: {message}", self.path)
 
     def peek(self) -> str | None:
-        return self.items[self.pos][0] if self.pos < len(self.items) else None
+        if self.pos >= len(self.items) and not self._fill():
+            return None
+        return self.items[self.pos][0]
 
     def next(self, what: str) -> str:
-        if self.pos >= len(self.items):
+        if self.peek() is None:
             raise self.error(f"the hierarchy ends before {what}")
         self.pos += 1
         return self.items[self.pos - 1][0]
@@ -108,6 +137,11 @@ class _Tokens:
         word = self.next(what)
         return to_float(word, self.path, self.items[self.pos - 1][1], what)
 
+    @property
+    def line(self) -> int:
+        """The line of the word read last."""
+        return self.items[self.pos - 1][1] if self.pos else 1
+
 
 def _parse_hierarchy(tokens: _Tokens) -> list[_Point]:
     """Parse ``HIERARCHY ROOT ...`` into points (joints and End Sites), parents first.
@@ -118,9 +152,14 @@ def _parse_hierarchy(tokens: _Tokens) -> list[_Point]:
     open_joints: list[int] = []
     n_columns = 0
 
-    def offset(owner: str) -> np.ndarray:
+    def offset(owner: str) -> tuple[np.ndarray, int]:
         tokens.expect("OFFSET")
-        return np.array([tokens.number(f"OFFSET of {owner}") for _ in range(3)])
+        return np.array([tokens.number(f"OFFSET of {owner}") for _ in range(3)]), tokens.line
+
+    def add(point: _Point) -> None:
+        if len(points) >= MAX_JOINTS:
+            raise tokens.error(f"the hierarchy has more than {MAX_JOINTS} joints and End Sites")
+        points.append(point)
 
     def open_joint(parent: int) -> None:
         nonlocal n_columns
@@ -129,7 +168,8 @@ def _parse_hierarchy(tokens: _Tokens) -> list[_Point]:
             tokens.pos -= 1
             raise tokens.error("a joint has no name")
         tokens.expect("{")
-        point = _Point(name, parent, offset(name), column=n_columns)
+        vector, line = offset(name)
+        point = _Point(name, parent, vector, column=n_columns, line=line)
         if tokens.peek() == "CHANNELS":
             tokens.next("CHANNELS")
             count = tokens.next(f"the channel count of {name}")
@@ -145,7 +185,7 @@ def _parse_hierarchy(tokens: _Tokens) -> list[_Point]:
                                        f"{', '.join(CHANNELS)}, once each")
                 point.channels += (channel,)
             n_columns += len(point.channels)
-        points.append(point)
+        add(point)
         open_joints.append(len(points) - 1)
 
     tokens.expect("HIERARCHY")
@@ -163,7 +203,8 @@ def _parse_hierarchy(tokens: _Tokens) -> list[_Point]:
         elif word == "End":
             tokens.expect("Site")
             tokens.expect("{")
-            points.append(_Point(f"{current}_end", open_joints[-1], offset(f"the End Site of {current}")))
+            vector, line = offset(f"the End Site of {current}")
+            add(_Point(f"{current}_end", open_joints[-1], vector, line=line))
             tokens.expect("}")
         else:
             tokens.pos -= 1
@@ -178,20 +219,25 @@ def _parse_hierarchy(tokens: _Tokens) -> list[_Point]:
     return points
 
 
-def _header_value(lines: list[str], index: int, label: str, path: Path) -> tuple[str, int]:
-    """The word after ``label`` (``"Frames:"`` or ``"Frame Time:"``) on the next non-blank line from ``index``.
+def _header_value(text: str, start: int, line: int, label: str, path: Path) -> tuple[str, int, int]:
+    """The word after ``label`` (``"Frames:"`` or ``"Frame Time:"``) on the next non-blank line.
 
-    Returns the word and the (1-based) number of its line, which is the index of the line after it.
+    ``start`` is the position in ``text`` where line number ``line`` begins. Returns the word, the
+    number of its line and the position where the line after it begins.
     """
-    while index < len(lines) and not lines[index].strip():
-        index += 1
-    text = lines[index].strip() if index < len(lines) else ""
-    if not text.startswith(label):
-        raise MocapFileError(f"line {index + 1}: expected '{label}' in the MOTION header", path)
-    words = text[len(label):].split()
+    while True:
+        end = text.find("\n", start)
+        end = len(text) if end < 0 else end
+        content = text[start:end].strip()
+        if content or end >= len(text):
+            break
+        start, line = end + 1, line + 1
+    if not content.startswith(label):
+        raise MocapFileError(f"line {line}: expected '{label}' in the MOTION header", path)
+    words = content[len(label):].split()
     if len(words) != 1:
-        raise MocapFileError(f"line {index + 1}: expected one number after '{label}'", path)
-    return words[0], index + 1
+        raise MocapFileError(f"line {line}: expected one number after '{label}'", path)
+    return words[0], line, end + 1
 
 
 def _frame_rate(word: str, line: int, path: Path) -> float:
@@ -204,9 +250,8 @@ def _frame_rate(word: str, line: int, path: Path) -> float:
     frame_time = to_float(word, path, line, "Frame Time")
     if frame_time <= 0:
         raise MocapFileError(f"line {line}: Frame Time must be positive, found {word}", path)
+    check_frame_time(frame_time, path, line, "Frame Time")
     fps = 1.0 / frame_time
-    if not math.isfinite(fps):
-        raise MocapFileError(f"line {line}: Frame Time {word} is too small", path)
     n = round(fps)
     if n >= 1 and "." in word and "e" not in word.lower():
         decimals = len(word.split(".")[1])
@@ -215,25 +260,61 @@ def _frame_rate(word: str, line: int, path: Path) -> float:
     return fps
 
 
-def _parse_frames(lines: list[str], first: int, n_frames: int, n_columns: int, path: Path) -> np.ndarray:
-    """The channel values, ``(n_frames, n_columns)``, from the lines after the MOTION header."""
-    rows = [(i + 1, line.split()) for i, line in enumerate(lines[first:], start=first) if line.strip()]
-    if len(rows) < n_frames:
-        raise MocapFileError(f"truncated: 'Frames: {n_frames}' but only {len(rows)} frame lines", path)
-    if len(rows) > n_frames:
-        raise MocapFileError(f"line {rows[n_frames][0]}: more frame lines than 'Frames: {n_frames}'", path)
-    for k, (line, words) in enumerate(rows):
-        if len(words) != n_columns:
-            raise MocapFileError(f"line {line}: frame {k} has {len(words)} values, the hierarchy has "
-                                 f"{n_columns} channels", path)
-    try:
-        values = np.array([words for _, words in rows], dtype=np.float64)
-        if np.isfinite(values).all():
-            return values
-    except ValueError:
-        pass
-    # slow path, only for a bad file: find the offending value and its line
-    return np.array([[to_float(w, path, line, f"frame {k}") for w in words] for k, (line, words) in enumerate(rows)])
+class _FrameBlock:
+    """The frame lines of a BVH file: the text after the ``Frame Time`` line, never split into a list."""
+
+    def __init__(self, text: str, start: int, first_line: int, path: Path):
+        self.text, self.start, self.first_line, self.path = text, start, first_line, path
+
+    def rows(self) -> Iterator[tuple[int, str]]:
+        """``(line number, line)`` of every non-blank line, lazily."""
+        line, at = self.first_line, self.start
+        for match in _NONBLANK.finditer(self.text, self.start):
+            line += self.text.count("\n", at, match.start())
+            at = match.start()
+            yield line, match.group()
+
+    def count(self) -> int:
+        return sum(1 for _ in _NONBLANK.finditer(self.text, self.start))
+
+    def line_of(self, frame: int) -> int:
+        """The line of frame ``frame`` (0-based)."""
+        for k, (line, _) in enumerate(self.rows()):
+            if k == frame:
+                return line
+        raise IndexError(frame)
+
+    def check_count(self, n_frames: int) -> None:
+        """Refuse a block that does not hold exactly ``n_frames`` non-blank lines (before anything is made)."""
+        rows = self.count()
+        if rows < n_frames:
+            raise MocapFileError(f"truncated: 'Frames: {n_frames}' but only {rows} frame lines", self.path)
+        if rows > n_frames:
+            raise MocapFileError(f"line {self.line_of(n_frames)}: more frame lines than 'Frames: {n_frames}'",
+                                 self.path)
+
+    def values(self, n_frames: int, n_columns: int) -> np.ndarray:
+        """The channel values, ``(n_frames, n_columns)``, finite; MocapFileError with the line otherwise.
+
+        The block must hold ``n_frames`` lines (:meth:`check_count`).
+        """
+        try:  # numpy's own parser, reading the lines one by one
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                values = np.loadtxt((line for _, line in self.rows()), dtype=np.float64, comments=None, ndmin=2)
+            if values.shape == (n_frames, n_columns) and np.isfinite(values).all():
+                return values
+        except ValueError:
+            pass
+        # slow path, only for a bad file: find the offending line and value
+        values = np.empty((n_frames, n_columns))
+        for k, (line, text) in enumerate(self.rows()):
+            words = text.split()
+            if len(words) != n_columns:
+                raise MocapFileError(f"line {line}: frame {k} has {len(words)} values, the hierarchy has "
+                                     f"{n_columns} channels", self.path)
+            values[k] = [to_float(w, self.path, line, f"frame {k}") for w in words]
+        return values
 
 
 def _local_transforms(point: _Point, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -251,19 +332,48 @@ def _local_transforms(point: _Point, values: np.ndarray) -> tuple[np.ndarray, np
 
 
 def _forward_kinematics(points: list[_Point], values: np.ndarray) -> np.ndarray:
-    """World positions ``(T, K, 3)``, in file units and axes."""
+    """World positions ``(T, K, 3)``, in file units and axes (computed in chunks of frames)."""
     n_frames = values.shape[0]
-    rotations = np.empty((n_frames, len(points), 3, 3))
     positions = np.empty((n_frames, len(points), 3))
-    for j, point in enumerate(points):
-        local_r, local_t = _local_transforms(point, values)
-        if point.parent < 0:
-            rotations[:, j], positions[:, j] = local_r, local_t
-        else:
-            parent_r = rotations[:, point.parent]
-            rotations[:, j] = parent_r @ local_r
-            positions[:, j] = positions[:, point.parent] + np.einsum("tab,tb->ta", parent_r, local_t)
+    for chunk in frame_chunks(n_frames, len(points)):
+        part = values[chunk]
+        rotations = np.empty((part.shape[0], len(points), 3, 3))
+        for j, point in enumerate(points):
+            local_r, local_t = _local_transforms(point, part)
+            if point.parent < 0:
+                rotations[:, j], positions[chunk, j] = local_r, local_t
+            else:
+                parent_r = rotations[:, point.parent]
+                rotations[:, j] = parent_r @ local_r
+                positions[chunk, j] = positions[chunk, point.parent] + np.einsum("tab,tb->ta", parent_r, local_t)
     return positions
+
+
+def _check_ranges(points: list[_Point], values: np.ndarray, unit: float, block: _FrameBlock, path: Path) -> None:
+    """Refuse offsets and position channels no person can have, at their line.
+
+    A root's OFFSET and position channels place it in the world: at most :data:`MAX_POSITION`
+    along each axis; any other joint's OFFSET (or the position channels that replace it) is a
+    bone: at most :data:`MAX_OFFSET` long.  Checked in metres, after the unit.
+    """
+    for point in points:
+        limit, what = (MAX_POSITION, "from the origin") if point.parent < 0 else (MAX_OFFSET, "long")
+        size = float(np.abs(point.offset).max()) if point.parent < 0 else math.hypot(*point.offset)
+        if not size * unit <= limit:
+            raise MocapFileError(f"line {point.line}: OFFSET of {point.name} is {size * unit:.3g} m {what} "
+                                 f"(at {unit:g} m per file unit); at most {limit:g} m is allowed", path)
+    for point in points:
+        limit = MAX_POSITION if point.parent < 0 else MAX_OFFSET
+        for k, channel in enumerate(point.channels):
+            if CHANNELS[channel][0] != "p":
+                continue
+            column = values[:, point.column + k]
+            bad = np.flatnonzero(~(np.abs(column) * unit <= limit))
+            if len(bad):
+                frame = int(bad[0])
+                raise MocapFileError(f"line {block.line_of(frame)}: frame {frame}: {channel} of {point.name} is "
+                                     f"{column[frame] * unit:.3g} m (at {unit:g} m per file unit); at most "
+                                     f"{limit:g} m is allowed", path)
 
 
 def guess_unit(positions: np.ndarray, parents: np.ndarray) -> tuple[str, float]:
@@ -324,22 +434,33 @@ def read_bvh(path: str | Path, unit: float | None = None) -> MotionData:
     if unit is not None and not (math.isfinite(unit) and unit > 0):
         raise ValueError(f"unit must be a positive number of metres, got {unit}")
     path = Path(path)
-    lines = read_text(path, "utf-8")
-    tokens = _Tokens(lines, path)
+    text = read_text_string(path, "utf-8", "BVH file")
+    motion = _MOTION.search(text)
+    if motion is None:
+        raise MocapFileError("no MOTION section (truncated file, or not a BVH file)", path)
+    tokens = _Tokens(text[:motion.start()], path)
     points = _parse_hierarchy(tokens)
-    word, line = _header_value(lines, tokens.motion_line + 1, "Frames:", path)
+    motion_line = text.count("\n", 0, motion.start()) + 1
+    after = text.find("\n", motion.end())
+    after = len(text) if after < 0 else after + 1
+    word, line, after = _header_value(text, after, motion_line + 1, "Frames:", path)
     if not is_count(word) or int(word) < 1:
         raise MocapFileError(f"line {line}: 'Frames:' must be a positive whole number, found '{word}'", path)
     n_frames = int(word)
-    word, time_line = _header_value(lines, line, "Frame Time:", path)
+    word, time_line, after = _header_value(text, after, line + 1, "Frame Time:", path)
     fps = _frame_rate(word, time_line, path)
     n_columns = sum(len(p.channels) for p in points)
-    values = _parse_frames(lines, time_line, n_frames, n_columns, path)
+    block = _FrameBlock(text, after, time_line + 1, path)
+    block.check_count(n_frames)
+    check_motion_size(n_frames, len(points), path, values_per_frame=n_columns)
+    values = block.values(n_frames, n_columns)
     parents = np.array([p.parent for p in points])
     with np.errstate(all="ignore"):
         positions = _forward_kinematics(points, values)
         if unit is None:
             unit = guess_unit(positions, parents)[1]
+    _check_ranges(points, values, unit, block, path)
+    with np.errstate(all="ignore"):
         positions = unit * positions @ Y_UP_TO_Z_UP.T
     check_finite_positions(positions, path)
     return MotionData(positions, tuple(p.name for p in points), fps, parents, str(path), "skeleton")

@@ -36,6 +36,8 @@ import c3d
 import numpy as np
 
 from core.errors import MocapFileError
+from core.fileio import read_regular_bytes
+from core.mocap._common import MAX_FRAME_TIME, MAX_POSITION, MIN_FRAME_TIME, check_motion_size
 from core.mocap.motion import MotionData
 
 #: ``POINT:UNITS`` value -> metres per unit.
@@ -61,6 +63,8 @@ def _library_errors(path: Path):
         warnings.simplefilter("ignore")  # it warns about missing parameters and early ends
         try:
             yield
+        except MocapFileError:
+            raise
         except Exception as exc:
             raise MocapFileError(f"not a valid C3D file ({type(exc).__name__}: {exc})", path) from exc
 
@@ -74,10 +78,7 @@ def _read(path: Path) -> tuple[np.ndarray, list[str], str | None, float, int]:
         When the file cannot be read, the ``c3d`` library cannot parse it, or it
         holds fewer frames than it promises.
     """
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise MocapFileError(f"cannot read the file ({exc.strerror or exc})", path) from exc
+    data = read_regular_bytes(path, MocapFileError, "C3D file")
     with _library_errors(path):
         reader = c3d.Reader(io.BytesIO(data))
         n_points, n_frames = int(reader.point_used), int(reader.frame_count)
@@ -93,12 +94,18 @@ def _read(path: Path) -> tuple[np.ndarray, list[str], str | None, float, int]:
     if n_frames * frame_bytes > available:  # checked first: a damaged count must not make the reader loop
         raise MocapFileError(f"truncated: {n_frames} frames of {n_points} markers need {n_frames * frame_bytes} "
                              f"bytes of data, the file has {max(available, 0)}", path)
+    check_motion_size(n_frames, n_points, path, values_per_frame=4 * n_points)
+    raw = np.empty((n_frames, n_points, 4))
+    held = 0
     with _library_errors(path):
-        frames = [points[:, :4].copy() for _, points, _ in reader.read_frames(copy=False)]
-    if len(frames) != n_frames:
-        raise MocapFileError(f"truncated: the header promises {n_frames} frames, the file holds {len(frames)}",
-                             path)
-    return np.array(frames, dtype=np.float64), labels, units, rate, n_points
+        for _, points, _ in reader.read_frames(copy=False):
+            if held == n_frames:
+                raise MocapFileError(f"the file holds more frames than the {n_frames} its header promises", path)
+            raw[held] = points[:, :4]
+            held += 1
+    if held != n_frames:
+        raise MocapFileError(f"truncated: the header promises {n_frames} frames, the file holds {held}", path)
+    return raw, labels, units, rate, n_points
 
 
 def read_c3d(path: str | Path) -> MotionData:
@@ -118,18 +125,30 @@ def read_c3d(path: str | Path) -> MotionData:
     Raises
     ------
     MocapFileError
-        For any file that cannot be read as C3D (not C3D, truncated, unknown
-        units, no markers, bad frame rate); the message names the file and the problem.
+        For any file that cannot be read as C3D (missing, not a regular file or
+        over the size limit, not C3D, truncated, unknown units, no markers, a
+        frame rate outside 0.1 to 100 000, a marker more than 1 km from the
+        origin, a motion over the memory cap); the message names the file and
+        the problem.
     """
     path = Path(path)
     raw, labels, units, rate, n_points = _read(path)
     unit_name = "mm" if units is None else units.strip().lower()
     if unit_name not in UNITS:
         raise MocapFileError(f"POINT:UNITS is {units!r}; expected one of {', '.join(UNITS)}", path)
-    if not (math.isfinite(rate) and rate > 0):
-        raise MocapFileError(f"frame rate in the header is {rate}, expected a positive number", path)
+    if not (math.isfinite(rate) and 1.0 / MAX_FRAME_TIME <= rate <= 1.0 / MIN_FRAME_TIME):
+        raise MocapFileError(f"frame rate in the header is {rate:g}, expected {1.0 / MAX_FRAME_TIME:g} to "
+                             f"{1.0 / MIN_FRAME_TIME:g} frames per second", path)
     with np.errstate(all="ignore"):
         positions = raw[:, :, :3] * UNITS[unit_name]
     missing = (raw[:, :, 3] < 0) | np.all(raw[:, :, :3] == 0, axis=2) | ~np.isfinite(positions).all(axis=2)
     positions[missing] = np.nan
-    return MotionData(positions, _marker_names(labels, n_points), rate, None, str(path), "markers")
+    names = _marker_names(labels, n_points)
+    with np.errstate(invalid="ignore"):
+        far = np.argwhere(np.abs(positions) > MAX_POSITION)
+    if len(far):
+        frame, marker, axis = (int(v) for v in far[0])
+        raise MocapFileError(f"frame {frame}: marker {names[marker]} is at {'xyz'[axis]} = "
+                             f"{positions[frame, marker, axis]:.3g} m; at most {MAX_POSITION:g} m from the origin "
+                             f"is allowed", path)
+    return MotionData(positions, names, rate, None, str(path), "markers")

@@ -7,6 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from core.errors import MocapFileError
+from core.mocap._common import max_motion_bytes
+
 #: The values of :attr:`MotionData.kind`.
 KINDS = ("skeleton", "markers")
 
@@ -149,11 +152,21 @@ class MotionData:
         ------
         ValueError
             When ``fps`` is not a positive number.
+        MocapFileError
+            When the resampled positions would exceed the memory cap
+            (:func:`~core.mocap._common.max_motion_bytes`, ``WOMBAT_MAX_MOTION_MB``).
         """
         fps = float(fps)
         if not (math.isfinite(fps) and fps > 0):
             raise ValueError(f"fps must be positive, got {fps}")
-        count = math.floor((self.n_frames - 1) * fps / self.fps + 1e-9) + 1
+        span = (self.n_frames - 1) * fps / self.fps + 1e-9
+        limit = max_motion_bytes()
+        if not (span + 1) * len(self.names) * 3 * 8 <= limit:
+            raise MocapFileError(f"resampling {self.n_frames} frames from {self.fps:g} to {fps:g} fps would make "
+                                 f"{span + 1:.3g} frames of {len(self.names)} points, over the limit of "
+                                 f"{limit / 2**20:.0f} MiB (set WOMBAT_MAX_MOTION_MB to raise it)",
+                                 self.source or None)
+        count = math.floor(span) + 1
         s = np.arange(count) * self.fps / fps
         nearest = np.rint(s)
         s = np.where(np.abs(s - nearest) < 1e-9, nearest, s)

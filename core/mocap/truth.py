@@ -3,7 +3,12 @@
 ``joints (T, J, 3)`` float metres (NaN where a joint is unknown), ``names (J,)``
 unicode, ``fps`` a positive scalar.  Saving is atomic (a temporary file in the
 same folder, then :func:`os.replace`); loading never unpickles and checks every
-array's header before reading its data.
+array's header before reading its data: the size each zip entry declares must be
+within :func:`core.fileio.max_file_bytes` (``WOMBAT_MAX_FILE_MB``) and the shape
+its ``.npy`` header declares must fit that entry, so a small archive cannot unpack
+into more memory than the limit.  Joints lie within
+:data:`~core.mocap._common.MAX_POSITION` of the origin (NaN where unknown), fps
+from 0.1 to 100 000.
 """
 
 from __future__ import annotations
@@ -22,6 +27,8 @@ import numpy as np
 from numpy.lib import format as npy_format
 
 from core.errors import MocapFileError
+from core.fileio import max_file_bytes, read_regular_bytes
+from core.mocap._common import MAX_FRAME_TIME, MAX_POSITION, MIN_FRAME_TIME, check_motion_size
 from core.mocap.motion import MotionData
 
 #: The arrays of a truth file.
@@ -81,6 +88,14 @@ def _check(joints: np.ndarray, names: np.ndarray, fps: float, error) -> None:
         raise error("names must be unique and not empty")
     if not (math.isfinite(fps) and fps > 0):
         raise error(f"fps must be a positive number, found {fps}")
+    if not 1.0 / MAX_FRAME_TIME <= fps <= 1.0 / MIN_FRAME_TIME:
+        raise error(f"fps must be from {1.0 / MAX_FRAME_TIME:g} to {1.0 / MIN_FRAME_TIME:g}, found {fps:g}")
+    with np.errstate(invalid="ignore"):
+        far = np.argwhere(np.abs(joints) > MAX_POSITION)
+    if len(far):
+        frame, joint, axis = (int(v) for v in far[0])
+        raise error(f"joints: frame {frame}, joint {joint} is at {'xyz'[axis]} = {joints[frame, joint, axis]:.3g} m; "
+                    f"at most {MAX_POSITION:g} m from the origin is allowed")
 
 
 def _read_member(archive: zipfile.ZipFile, key: str, path: Path) -> np.ndarray:
@@ -89,6 +104,10 @@ def _read_member(archive: zipfile.ZipFile, key: str, path: Path) -> np.ndarray:
         info = archive.getinfo(f"{key}.npy")
     except KeyError:
         raise MocapFileError(f"no '{key}' array (a truth file holds {', '.join(KEYS)})", path) from None
+    limit = max_file_bytes()
+    if info.file_size > limit:  # declared by the archive: refused before anything is unpacked
+        raise MocapFileError(f"'{key}' would unpack to {info.file_size / 2**20:.1f} MiB, over the limit of "
+                             f"{limit / 2**20:.0f} MiB (set WOMBAT_MAX_FILE_MB to raise it)", path)
     with archive.open(info) as member:
         version = npy_format.read_magic(member)
         if version not in _HEADER_READERS:
@@ -98,6 +117,8 @@ def _read_member(archive: zipfile.ZipFile, key: str, path: Path) -> np.ndarray:
         raise MocapFileError(f"'{key}' holds Python objects (pickled data), which are not loaded", path)
     if math.prod(shape) * dtype.itemsize > info.file_size:
         raise MocapFileError(f"'{key}': the header promises more data than the archive holds", path)
+    if key == "joints" and len(shape) == 3:
+        check_motion_size(shape[0], shape[1], path)
     with archive.open(info) as member:
         return npy_format.read_array(member, allow_pickle=False)
 
@@ -118,14 +139,13 @@ def load_truth_npz(path: str | Path) -> MotionData:
     Raises
     ------
     MocapFileError
-        When the file cannot be read, is not an ``.npz`` archive, lacks an array,
-        holds pickled objects, or has arrays of the wrong shape or type.
+        When the file cannot be read (missing, not a regular file, over the size
+        limit), is not an ``.npz`` archive, lacks an array, holds pickled objects,
+        declares entries or arrays larger than the limits, or has arrays of the
+        wrong shape, type or range.
     """
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise MocapFileError(f"cannot read the file ({exc.strerror or exc})", path) from exc
+    data = read_regular_bytes(path, MocapFileError, "truth file")
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as archive:
             joints, names, fps = (_read_member(archive, key, path) for key in KEYS)

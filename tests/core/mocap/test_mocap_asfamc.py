@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -177,10 +178,21 @@ def test_asf_errors(tmp_path, edit, message):
     assert message in str(info.value)
 
 
-def test_overflow_is_a_file_error(tmp_path):
+def test_sizes_beyond_a_person_are_refused_at_their_line(tmp_path, skeleton):
     path = _write(tmp_path, ASF.replace("length 0.45", "length 1e-300"), "huge.asf", "utf-8")
-    with pytest.raises(MocapFileError, match="numbers too large"):
-        read_amc(_write(tmp_path, AMC.replace("root 0 18", "root 0 1e10")), read_asf(path))
+    with pytest.raises(MocapFileError, match=r"huge.asf: line 20: length of lfemur is 2.29e\+299 m .*at most 10 m"):
+        read_asf(path)
+    path = _write(tmp_path, ASF.replace("length 9\n     axis 0 0 0", "length 200\n     axis 0 0 0"), "long.asf",
+                  "utf-8")
+    with pytest.raises(MocapFileError, match="line 20: length of lfemur is 11.3 m"):
+        read_asf(path)
+    amc = _write(tmp_path, AMC.replace("root 0 18", "root 0 1e10"))
+    with pytest.raises(MocapFileError, match=rf"^{re.escape(str(amc))}: line 5: root ty is 5.64e\+08 m .*"
+                                             r"at most 1000 m is allowed"):
+        read_amc(amc, skeleton)
+    for fps in (0.0, 1e-3, 1e6, math.inf):
+        with pytest.raises(ValueError, match="fps must be from 0.1 to 100000"):
+            read_amc(_write(tmp_path, AMC), skeleton, fps=fps)
 
 
 def test_asf_encoding_and_io_errors(tmp_path):
@@ -188,7 +200,7 @@ def test_asf_encoding_and_io_errors(tmp_path):
     path.write_bytes(ASF.replace("test", "t\xe9st").encode("latin-1"))
     with pytest.raises(MocapFileError, match="line 1: byte 0xe9 is not utf-8 text"):
         read_asf(path)
-    with pytest.raises(MocapFileError, match="cannot read the file"):
+    with pytest.raises(MocapFileError, match="missing.asf: no such ASF file"):
         read_asf(tmp_path / "missing.asf")
 
 

@@ -163,7 +163,14 @@ BVH_ERRORS = [
     (lambda t: t.replace("End Site", "End Sight"), "line 10: expected 'Site', found 'Sight'"),
     (lambda t: t.replace("HIERARCHY", "HIERARCHIE"), "line 1: expected 'HIERARCHY'"),
     (lambda t: t.replace("10 100 20 90 90", "10 100 20 1e308 1e308").replace("OFFSET 0 -40", "OFFSET 1e308 -40"),
-     "not finite"),
+     "line 8: OFFSET of knee is 1e+306 m long (at 0.01 m per file unit); at most 10 m is allowed"),
+    (lambda t: t.replace("10 100 20 90", "1e8 100 20 90"),
+     "line 20: frame 1: Xposition of hips is 1e+06 m (at 0.01 m per file unit); at most 1000 m is allowed"),
+    (lambda t: t.replace("OFFSET 0 0 0", "OFFSET 0 2e5 0"),
+     "line 4: OFFSET of hips is 2e+03 m from the origin (at 0.01 m per file unit); at most 1000 m is allowed"),
+    (lambda t: t.replace("Frame Time: 0.0083333", "Frame Time: 1e300"),
+     "line 18: Frame Time 1e+300 s is outside 1e-05 to 10 s (0.1 to 100000 frames per second)"),
+    (lambda t: t.replace("Frame Time: 0.0083333", "Frame Time: 1e-6"), "line 18: Frame Time 1e-06 s is outside"),
 ]
 
 
@@ -177,9 +184,9 @@ def test_errors_name_file_line_and_problem(tmp_path, edit, message):
 
 
 def test_io_and_encoding_errors(tmp_path):
-    with pytest.raises(MocapFileError, match="cannot read the file"):
+    with pytest.raises(MocapFileError, match="missing.bvh: no such BVH file"):
         read_bvh(tmp_path / "missing.bvh")
-    with pytest.raises(MocapFileError, match="cannot read the file"):
+    with pytest.raises(MocapFileError, match="is a folder, expected a BVH file"):
         read_bvh(tmp_path)
     path = tmp_path / "utf16.bvh"
     path.write_text(CMU_STYLE, encoding="utf-16")

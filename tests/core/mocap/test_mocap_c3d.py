@@ -49,8 +49,16 @@ def test_errors(tmp_path, c3d_bytes):
     path.write_bytes(c3d_bytes(_frames(), ["A", "B", "C"], units="ft"))
     with pytest.raises(MocapFileError, match="POINT:UNITS is 'ft  '; expected one of mm, cm, m"):
         read_c3d(path)
-    with pytest.raises(MocapFileError, match="cannot read the file"):
+    with pytest.raises(MocapFileError, match="missing.c3d: no such C3D file"):
         read_c3d(tmp_path / "missing.c3d")
+    path.write_bytes(c3d_bytes(_frames(), ["A", "B", "C"], rate=1e6))
+    with pytest.raises(MocapFileError, match="frame rate in the header is 1e\\+06, expected 0.1 to 100000"):
+        read_c3d(path)
+    far = _frames()
+    far[3][0, 1] = 2e6  # 2 km in mm
+    path.write_bytes(c3d_bytes(far, ["A", "B", "C"]))
+    with pytest.raises(MocapFileError, match=f"^{path}: frame 3: marker A is at y = 2e\\+03 m; at most 1000 m"):
+        read_c3d(path)
 
 
 def test_hdm05_markers(mocap):

@@ -75,7 +75,7 @@ def test_load_rejects_bad_files(tmp_path):
     path.write_bytes(b"not a zip at all")
     with pytest.raises(MocapFileError, match="not an .npz \\(zip\\) archive"):
         load_truth_npz(path)
-    with pytest.raises(MocapFileError, match="cannot read the file"):
+    with pytest.raises(MocapFileError, match="missing.npz: no such truth file"):
         load_truth_npz(tmp_path / "missing.npz")
     header = io.BytesIO()
     np.save(header, np.zeros((1, 15, 3)))
