@@ -24,7 +24,10 @@ Runs made in the workbench (:meth:`Document.start_run`) are a
 calls in a worker thread. The document itself is only ever touched from its own
 (the GUI's) thread: :meth:`Document.follow_run`, called there after each finished
 frame, shows the running run's latest frame; :meth:`Document.finish_run` records
-it in the project. While a run is going the project cannot be replaced.
+it in the project. The run is entered in the project (saved) as it starts,
+unfinished, so that a crash of the program leaves it resumable
+(``wombat track PROJECT --resume --name NAME``). While a run is going the
+project cannot be replaced.
 """
 
 from __future__ import annotations
@@ -354,6 +357,11 @@ class Document:
                             adapt=adapt, truth=self.truth, name=name, threads=threads)
         except (WombatError, ValueError, TypeError, OSError) as exc:
             return self._fail(f"Cannot start the run: {exc}") or None
+        try:        # entered in the project as it starts: a crash during the run leaves it resumable
+            job.register()
+        except (WombatError, ValueError, OSError) as exc:
+            return self._fail(f"Cannot start the run: {exc}") or None
+        self._set_dirty(False)        # the project was written with the run's entry
         self.active_run, self._followed = job, 0
         self.runs_changed.emit()
         return job

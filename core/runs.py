@@ -17,6 +17,10 @@ tested without Qt:
   (:meth:`FilterRun.snapshot`), can be cancelled between frames, and on
   :meth:`FilterRun.finish` records the run, with its parameters, in the project
   (which is saved). A cancelled run keeps the frames it finished.
+  :meth:`FilterRun.register` enters the run in the project as it starts (the
+  workbench does so): if the program dies during the run, the project still
+  lists it, unfinished, and ``wombat track PROJECT --resume --name NAME``
+  continues it.
 * **Comparison.** :func:`run_errors` and :func:`comparison_rows` evaluate runs
   against the truth with :func:`core.evaluate.joints.error_table`;
   :func:`layer_series` and :func:`sequence_series` are the arrays the live plots
@@ -270,9 +274,17 @@ class FilterRun:
         self.started: float | None = None   # time.perf_counter() when execute() began
         self.ended: float | None = None
         self.total = 0                      # frames to track
+        self.registered = False             # entered in the project as it starts (register())
         self._cancel = threading.Event()
         self._lock = threading.Lock()
         self._live: TrackResult | None = None
+
+    def register(self) -> None:
+        """Enter the run in the project as it starts (``"status": "running"``, saved at once), in the
+        project's thread before :meth:`execute`; :meth:`finish` then marks it ended (or removes it)."""
+        self.project.start_run(self.name, self.path, self.params, self.start, self.stop, init=self.init,
+                               adapt="truth" if self.adapt else "none")
+        self.registered = True
 
     # -- from any thread -------------------------------------------------------------
     def cancel(self) -> None:
@@ -367,21 +379,28 @@ class FilterRun:
     def finish(self, note: str = "") -> TrackResult | None:
         """Record the run in the project (which is saved) and return its result.
 
-        A cancelled run is recorded with the frames it finished; a run that
-        finished no frame (or failed before the first) is not recorded, and its
-        file is removed. ``None`` then.
+        A run that tracked its whole range is marked ``"finished"``; a cancelled
+        (or failed) one is recorded with the frames it finished, as ``"stopped"``;
+        a run that finished no frame (or failed before the first) is not recorded
+        (a registered entry is removed), and its file is removed. ``None`` then.
         """
         if self.status == "running":
             raise RuntimeError("the run is still going")
         result = self.result
         if result is None or len(result) == 0:
-            if self.path.is_file() and not any(r["name"] == self.name for r in self.project.runs):
+            registered = self.registered and self.project.run_entry(self.name) is not None
+            if self.path.is_file() and (registered or self.project.run_entry(self.name) is None):
                 self.path.unlink()
+            if registered:
+                self.project.remove_run(self.name)
             return None
         elapsed = (self.ended or time.perf_counter()) - (self.started or 0.0)
         text = note or (f"{self.status}: frames {int(result.frames[0])}-{int(result.frames[-1])}, "
                         f"{len(result)} of {self.total}, {elapsed:.1f} s")
-        self.project.add_run(self.name, self.path, self.params, note=text)
+        if self.project.run_entry(self.name) is None:
+            self.project.add_run(self.name, self.path, self.params, note=text)
+        status = "finished" if self.status == "finished" and result.meta.get("finished", True) else "stopped"
+        self.project.end_run(self.name, status, note=text, tracked=len(result))
         return result
 
 

@@ -276,3 +276,63 @@ def test_built_in_presets_load_but_are_not_overwritten(project):
     assert not doc.delete_parameter_set("wombat (preset)")
     assert "thesis (preset)" not in doc.project.parameter_sets
     doc._set_dirty(False)
+
+
+# -- runs entered in the project as they start -------------------------------------------------
+
+def test_a_registered_run_is_in_the_project_while_it_goes(project, scene):
+    truth = load_truth_npz(scene / "truth.npz")
+    job = FilterRun(project, SMALL, 1, 3, truth=truth)
+    job.register()
+    (entry,) = load_project(project.path).runs          # on disk before the first frame
+    assert entry["name"] == job.name and entry["status"] == "running" and entry["frames"] == [1, 3]
+    assert entry["init"] == "truth" and entry["adapt"] == "truth"
+    job.execute()
+    job.finish()
+    (entry,) = load_project(project.path).runs
+    assert entry["status"] == "finished" and entry["tracked"] == 2
+
+
+def test_a_registered_run_cancelled_before_its_first_frame_leaves_nothing(project, scene):
+    job = FilterRun(project, SMALL, 0, 3, truth=load_truth_npz(scene / "truth.npz"))
+    job.register()
+    job.cancel()
+    job.execute()
+    assert job.finish() is None
+    assert load_project(project.path).runs == [] and not job.path.exists()
+
+
+def test_a_cancelled_registered_run_is_stopped_and_resumable_from_the_command_line(project, scene, capsys):
+    from core.cli import main
+
+    truth = load_truth_npz(scene / "truth.npz")
+    job = FilterRun(project, SMALL, 0, 4, truth=truth, adapt=False)
+    job.register()
+    job.execute(on_frame=lambda k: job.cancel() if k == 1 else None)
+    assert job.status == "cancelled" and job.done == 2
+    job.finish()
+    (entry,) = load_project(project.path).runs
+    assert entry["status"] == "stopped" and entry["tracked"] == 2 and "cancelled" in entry["note"]
+    assert main(["track", str(project.path), "--resume"]) == 0
+    assert f"resuming run {job.name}" in capsys.readouterr().out
+    (entry,) = load_project(project.path).runs
+    assert entry["status"] == "finished" and entry["tracked"] == 4
+    whole = FilterRun(project, SMALL, 0, 4, truth=truth, adapt=False)
+    whole.execute()
+    np.testing.assert_array_equal(TrackResult.load(job.path).states, whole.result.states)   # bit for bit
+
+
+def test_the_document_registers_a_run_as_it_starts(project, scene):
+    doc = Document()
+    assert doc.open_project(project.path)
+    doc.set_parameters(SMALL.with_annealing(layers=2))          # unsaved: written with the run's entry
+    job = doc.start_run(0, 2)
+    assert job is not None and not doc.dirty
+    (entry,) = load_project(project.path).runs
+    assert entry["name"] == job.name and entry["status"] == "running"
+    assert load_project(project.path).parameters.annealing.layers == 2
+    job.execute()
+    doc.finish_run()
+    (entry,) = load_project(project.path).runs
+    assert entry["status"] == "finished"
+    assert doc.start_run(0, 2, name=job.name) is None and "exists already" in doc.last_error
