@@ -47,32 +47,33 @@ def cmd_track(args) -> int:
     start, stop = _frame_range(args.frames)
     bar = ProgressBar(0, "tracking")
     if args.project:
-        from core.project import load_project
-
-        proj = load_project(args.project)
-        problems = proj.check()
-        if problems:
-            raise ValueError(f"{args.project}: " + "; ".join(problems))
-        params = _params(proj.parameters if args.preset is None else preset(args.preset), args)
-        name, out = proj.new_run_path(args.name)
-        if args.resume and proj.runs:
-            name, out = proj.runs[-1]["name"], proj.resolve(proj.runs[-1]["file"])
-        result = track(proj.resolve(proj.volumes), out, params, body=proj.body(), truth=proj.resolve(proj.truth),
-                       init=args.init, adapt=args.adapt, gold=proj.gold_states(), start=start, stop=stop,
-                       resume=args.resume, progress=bar)
-        proj.add_run(name, out, params)
+        for option in ("out", "volumes", "truth"):
+            if getattr(args, option) is not None:
+                raise ValueError(f"--{option} is for runs without a project: a project names its volumes and "
+                                 "truth, and keeps its runs in its runs/ folder")
+        result, out = _track_project(args, start, stop, bar)
     else:
         if not args.volumes or not args.out:
             raise ValueError("give a PROJECT, or --volumes and --out")
+        if args.name is not None:
+            raise ValueError("--name names a run of a project; without a project the run is its --out file")
         params = _params(preset(args.preset or "wombat"), args)
         out = Path(args.out)
-        result = track(args.volumes, out, params, truth=args.truth, init=args.init, adapt=args.adapt,
-                       start=start, stop=stop, resume=args.resume, progress=bar)
+        if args.resume and not out.is_file():
+            print(f"no result at {out} yet: starting the run")
+        result = track(args.volumes, out, params, truth=args.truth, init=args.init or "truth",
+                       adapt=args.adapt or "truth", start=start, stop=stop, resume=args.resume, progress=bar,
+                       clamp=False)
     bar.close()
+    _report(result, out)
+    return 0
+
+
+def _report(result, out) -> None:
     fps = len(result) / max(result.seconds.sum(), 1e-9)
     print(f"tracked {len(result)} frames ({fps:.1f} frames/s, {int(result.evaluations.sum())} evaluations) -> {out}")
     truth = result.meta.get("truth")
-    if truth:
+    if truth and len(result):
         from core.evaluate.joints import error_table
         from core.mocap import load_truth_npz
 
@@ -80,7 +81,161 @@ def cmd_track(args) -> int:
         tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames)
         print(f"mean joint error {tab['mean_cm']:.2f} cm, p95 {tab['p95_cm']:.2f} cm, max {tab['max_cm']:.1f} cm, "
               f"{len(tab['lost_frames'])} frames with a lost joint")
-    return 0
+
+
+def _differences(run: dict, asked: dict, prefix: str = "") -> list[str]:
+    """The parameters that differ between a run's (``run``) and those asked for, as ``group.name``."""
+    out = []
+    for k in sorted(set(run) | set(asked)):
+        a, b = run.get(k), asked.get(k)
+        if isinstance(a, dict) and isinstance(b, dict):
+            out += _differences(a, b, f"{prefix}{k}.")
+        elif a != b:
+            out.append(f"{prefix}{k} {b!r} (the run's: {a!r})")
+    return out
+
+
+def _run_to_resume(proj, name):
+    """The runs entry ``--resume`` continues: the one named, else the newest unfinished one."""
+    from core.project import check_run_name, run_status
+
+    if name is not None:
+        check_run_name(name)
+        entry = proj.run_entry(name)
+        if entry is None:
+            names = ", ".join(r["name"] for r in proj.runs) or "none"
+            raise ValueError(f"{proj.path}: there is no run named {name!r} to resume (the project's runs: {names}); "
+                             "leave out --resume to start it")
+        if run_status(entry) == "finished":
+            raise ValueError(f"{proj.path}: run {name!r} is finished: there is nothing to resume (a finished run "
+                             "is never continued); leave out --resume to start a new run")
+        return entry
+    unfinished = proj.unfinished_runs()
+    if not unfinished:
+        raise ValueError(f"{proj.path}: no unfinished run to resume (the project's {len(proj.runs)} runs are all "
+                         "finished); leave out --resume to start a new run")
+    return unfinished[-1]
+
+
+def _resume_settings(proj, entry, args, start, stop):
+    """The parameters, frames, init and adapt a resumed run goes on with: its own; options given must agree."""
+    from core.errors import ProjectFileError
+    from core.tracking.params import FilterParams, preset
+
+    name = entry["name"]
+    try:
+        stored = FilterParams.from_dict(entry.get("parameters") or {})
+    except (ValueError, TypeError) as exc:
+        raise ProjectFileError(f"run {name!r}: its parameters cannot be read ({exc})", proj.path) from None
+    params = _params(preset(args.preset) if args.preset else stored, args)
+    diff = _differences(stored.to_dict(), params.to_dict())
+    if diff:
+        raise ValueError(f"{proj.path}: cannot resume run {name!r} with other parameters: " + "; ".join(diff[:6])
+                         + ("; ..." if len(diff) > 6 else "") + ". Leave the options out to go on with the run's "
+                         "own, or leave out --resume for a new run")
+    frames = entry.get("frames")
+    if frames is not None:
+        if args.frames is not None and [start, stop] != list(frames):
+            raise ValueError(f"{proj.path}: run {name!r} tracks frames {_range_text(frames)}: resume it without "
+                             f"--frames (or with the same), not {args.frames}")
+        start, stop = frames
+    settings = {}
+    for key in ("init", "adapt"):
+        given, recorded = getattr(args, key), entry.get(key)
+        if given is not None and recorded is not None and given != recorded:
+            raise ValueError(f"{proj.path}: run {name!r} was started with --{key} {recorded}: resume it with the "
+                             f"same (or without --{key}), not {given}")
+        settings[key] = given or recorded or "truth"
+    return params, start, stop, settings["init"], settings["adapt"]
+
+
+def _range_text(frames) -> str:
+    return f"{frames[0]}:{'' if frames[1] is None else frames[1]}"
+
+
+def _track_project(args, start, stop, bar):
+    """``wombat track PROJECT``: a new run registered in the project as it starts, or ``--resume``."""
+    from core.errors import WombatError
+    from core.project import load_project
+    from core.tracking.params import preset
+    from core.tracking.result import TrackResult
+    from core.tracking.run import frame_range, track
+    from core.volume.scene import Frames
+
+    proj = load_project(args.project)
+    problems = [p for p in proj.check() if not p.startswith("run ")]
+    if problems:
+        raise ValueError(f"{args.project}: " + "; ".join(problems))
+    volumes = proj.resolve(proj.volumes)
+    with Frames(volumes) as f:
+        n = len(f)
+    saved = 0
+    if args.resume:
+        entry = _run_to_resume(proj, args.name)
+        name = entry["name"]
+        out = proj.writable_run_file(entry)
+        params, start, stop, init, adapt = _resume_settings(proj, entry, args, start, stop)
+        frame_range(start, stop, n, clamp=False)
+        if out.is_file():
+            saved = len(TrackResult.load(out))
+        todo = frame_range(start, stop, n)[1] - start
+        print(f"resuming run {name} ({proj.relative(out)}, frames {_range_text([start, stop])}): "
+              + (f"{saved} of {todo} frames saved" if saved else "no frame was saved, starting it again"))
+    else:
+        frame_range(start, stop, n, clamp=False)
+        params = _params(proj.parameters if args.preset is None else preset(args.preset), args)
+        init, adapt = args.init or "truth", args.adapt or "truth"
+        name, out = proj.new_run_path(args.name)
+        unfinished = [r["name"] for r in proj.unfinished_runs()]
+        if unfinished:
+            print(f"starting run {name}; unfinished: {', '.join(unfinished)} (--resume --name NAME continues one)")
+    if init == "gold":
+        proj.check_gold(n)
+    proj.start_run(name, out, params, start, stop, init=init, adapt=adapt)
+    try:
+        result = track(volumes, out, params, body=proj.body(), truth=proj.resolve(proj.truth), init=init,
+                       adapt=adapt, gold=proj.gold_states(), start=start, stop=stop, resume=args.resume,
+                       progress=bar, clamp=False)
+    except BaseException as exc:
+        bar.close()
+        kept = _record_stop(proj, name, out, exc, new=not args.resume)
+        if isinstance(exc, KeyboardInterrupt):
+            raise WombatError(f"interrupted: run {name} keeps {kept} frames in {out}; `wombat track "
+                              f"{args.project} --resume --name {name}` continues it") from None
+        raise
+    status = "finished" if result.meta.get("finished") else "stopped"
+    if saved and saved == len(result):
+        print(f"run {name} was complete already ({saved} frames): marked finished")
+    proj.reload()
+    if proj.run_entry(name) is None:        # removed while it ran: recorded again
+        proj.add_run(name, out, params)
+    proj.end_run(name, status, tracked=len(result))
+    return result, out
+
+
+def _record_stop(proj, name, out, exc, new: bool) -> int:
+    """Mark a project's run that ended with ``exc`` as stopped (or forget a ``new`` one that saved no frame);
+    returns the frames its file keeps. Bookkeeping errors are reported, not raised."""
+    import sys
+
+    from core.errors import WombatError
+    from core.tracking.result import TrackResult
+
+    kept = 0
+    try:
+        if out.is_file():
+            kept = len(TrackResult.load(out))
+        proj.reload()
+        if proj.run_entry(name) is None:
+            return kept
+        if new and not out.is_file():
+            proj.remove_run(name)
+        else:
+            reason = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"stopped: {exc}"
+            proj.end_run(name, "stopped", note=reason[:300], tracked=kept)
+    except (WombatError, OSError, ValueError) as err:
+        print(f"wombat: the project could not record how run {name} ended ({err})", file=sys.stderr)
+    return kept
 
 
 def cmd_eval(args) -> int:
@@ -127,6 +282,7 @@ def _gold_table(result, project_path) -> list[dict]:
     scorer = Scorer(body, frames.voxel_size)
     rows = []
     try:
+        proj.check_gold(len(frames))
         for k, state in sorted(gold.items()):
             hit = np.flatnonzero(result.frames == k)
             if len(hit) == 0 or len(state) != body.n_dofs:
@@ -170,6 +326,7 @@ def gold_result(project):
     states = np.array([body.check_state(gold[k]) for k in frames])
     _, points = forward_kinematics_batch(body, states)
     with Frames(project.resolve(project.volumes)) as volumes:
+        project.check_gold(len(volumes))
         scorer = Scorer(body, volumes.voxel_size, project.parameters.weighting)
         weights = np.array([scorer.weigh(Observation.from_grid(volumes.frame(k)), s[None])[0]
                             for k, s in zip(frames, states)])
@@ -197,6 +354,11 @@ def cmd_project_new(args) -> int:
     from core.project import new_project
     from core.tracking.params import preset
 
+    from core.errors import ProjectFileError
+
+    if Path(args.file).is_file() and not args.force:
+        raise ProjectFileError("exists already (its gold poses and runs would be lost): give --force to replace "
+                               "it, or another file name", args.file)
     proj = new_project(args.file, args.volumes, model=args.model, truth=args.truth, parameters=preset(args.preset))
     print(f"wrote project {proj.path}: volumes {proj.volumes}" + (f", truth {proj.truth}" if proj.truth else ""))
     return 0
@@ -257,19 +419,34 @@ def add_parsers(sub) -> None:
     sw.add_argument("--workers", type=int, default=1, help="workers of the local cluster (default 1)")
     sw.set_defaults(func=cmd_sweep)
 
-    t = sub.add_parser("track", help="track a project or a volume sequence with the annealed particle filter")
+    t = sub.add_parser(
+        "track", help="track a project or a volume sequence with the annealed particle filter",
+        description="Track a project's volumes (a new run, registered in the project as it starts, stored in its "
+                    "runs/ folder) or a volume sequence without a project (--volumes, --out). The result is saved "
+                    "every 10 frames and when the run is interrupted (Ctrl-C); a killed run keeps the frames of "
+                    "its last save, and --resume continues it bit for bit. The output folder is created and "
+                    "checked writable before any work. If a save fails during the run, the run stops: the "
+                    "frames tracked so far are written to a rescue file in the temporary folder, named in the "
+                    "message, and the result file keeps what its last save wrote.")
     t.add_argument("project", nargs="?", help="project file (or use --volumes/--out)")
     t.add_argument("--volumes", help="scene folder, .h5 sequence or plain .npz (project-less)")
-    t.add_argument("--truth", help="truth joints .npz (default: the scene's)")
-    t.add_argument("--out", help="result file .npz (project-less)")
-    t.add_argument("--frames", help="frame range a:b (default: all)")
-    t.add_argument("--init", choices=("truth", "gold", "rest"), default="truth")
-    t.add_argument("--adapt", choices=("truth", "truth+shapes", "none"), default="truth",
-                   help="adapt segment lengths to the truth at the first frame; truth+shapes also moves the "
-                        "trunk's shapes to where the first frame's volume has them")
+    t.add_argument("--truth", help="truth joints .npz (project-less; default: the scene's)")
+    t.add_argument("--out", help="result file .npz (project-less); missing folders are created")
+    t.add_argument("--frames", help="frame range a:b, b exclusive (default: all); a range past the sequence's "
+                                    "end is refused")
+    t.add_argument("--init", choices=("truth", "gold", "rest"), help="the first frame's pose (default truth)")
+    t.add_argument("--adapt", choices=("truth", "truth+shapes", "none"),
+                   help="adapt segment lengths to the truth at the first frame (the default); truth+shapes also "
+                        "moves the trunk's shapes to where the first frame's volume has them")
     add_filter_options(t)
-    t.add_argument("--name", help="run name (projects)")
-    t.add_argument("--resume", action="store_true", help="continue an interrupted run")
+    t.add_argument("--name", help="name of a project's run: a plain name (no folders), not one the project has "
+                                  "(default: the next run-NNN); with --resume, the run to continue")
+    t.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run. With a project: the run --name names, else the newest "
+                        "unfinished one; a finished run is never continued. The run goes on with its own "
+                        "parameters, frames, --init and --adapt: options that differ are refused. Without a "
+                        "project: the --out file, started afresh if it does not exist yet; it must have been "
+                        "made with the same parameters")
     t.set_defaults(func=cmd_track)
 
     e = sub.add_parser("eval", help="joint errors of a tracking result against truth")
@@ -282,23 +459,25 @@ def add_parsers(sub) -> None:
     x = sub.add_parser("export", help="export a tracking result")
     x.add_argument("result")
     x.add_argument("--format", choices=("mat", "csv", "json", "npz"), required=True)
-    x.add_argument("--out", required=True)
+    x.add_argument("--out", required=True, help="file to write (missing folders are created)")
     x.set_defaults(func=cmd_export)
 
     g = sub.add_parser("export-gold", help="export a project's gold poses (states and evaluation points)")
     g.add_argument("project")
     g.add_argument("--format", choices=("mat", "csv", "json", "npz"), required=True)
-    g.add_argument("--out", required=True)
+    g.add_argument("--out", required=True, help="file to write (missing folders are created)")
     g.set_defaults(func=cmd_export_gold)
 
     pr = sub.add_parser("project", help="projects")
     psub = pr.add_subparsers(dest="project_command", required=True)
     n = psub.add_parser("new", help="create a project file")
-    n.add_argument("file")
+    n.add_argument("file", help="the project file to write (e.g. study/walk.wombat.json); missing folders are "
+                                "created")
     n.add_argument("--volumes", required=True)
     n.add_argument("--model")
     n.add_argument("--truth")
     n.add_argument("--preset", choices=PRESET_NAMES, default="wombat", help="filter parameters (default: wombat)")
+    n.add_argument("--force", action="store_true", help="replace an existing project file")
     n.set_defaults(func=cmd_project_new)
 
 

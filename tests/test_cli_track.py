@@ -59,19 +59,22 @@ def test_project_new_and_track(scene, tmp_path, capsys):
     assert proj.parameters.partitioning.scheme == "hierarchical"      # the wombat preset
     assert r.diagnostics.shape == (3, 6 + 5 * 3, 7)                    # the trunk's six layers, five limbs' three
 
-    # a second run gets its own file; --resume continues the last one
+    assert proj.runs[0]["status"] == "finished" and proj.runs[0]["frames"] == [0, 3]
+    assert proj.runs[0]["tracked"] == 3 and proj.runs[0]["init"] == "truth"
+
+    # a second run gets its own file; finished runs are not resumed
     assert main(["track", str(pfile), "--frames", "0:2", "--scheme", "thesis", *TINY]) == 0
     proj = load_project(pfile)
     assert [r["name"] for r in proj.runs] == ["run-001", "run-002"]
     r2 = TrackResult.load(proj.resolve(proj.runs[1]["file"]))
     assert len(r2) == 2 and r2.diagnostics.shape == (2, 6 + 3, 7)       # the trunk factor stays: 2 x 3 + 3
-    assert main(["track", str(pfile), "--frames", "0:4", "--scheme", "thesis", "--resume", *TINY]) == 0
-    assert "tracked 4 frames" in capsys.readouterr().out
-    proj = load_project(pfile)
-    assert [r["name"] for r in proj.runs] == ["run-001", "run-002"]
-    r2b = TrackResult.load(proj.resolve(proj.runs[1]["file"]))
-    np.testing.assert_array_equal(r2b.frames, [0, 1, 2, 3])
-    np.testing.assert_array_equal(r2b.states[:2], r2.states)
+    capsys.readouterr()
+    before = pfile.read_bytes()
+    err = _fails(["track", str(pfile), "--frames", "0:4", "--scheme", "thesis", "--resume", *TINY], capsys,
+                 "no unfinished run to resume", "finished")
+    assert "leave out --resume" in err
+    _fails(["track", str(pfile), "--resume", "--name", "run-002", *TINY], capsys, "run-002", "is finished")
+    assert pfile.read_bytes() == before
 
 
 def test_presets(scene, tmp_path):
@@ -240,3 +243,191 @@ def test_export_gold_poses(tmp_path):
     assert [r["frame"] for r in rows] == ["1", "3"] and float(rows[0]["weight"]) > 0.7
     bare = load_project(make_demo_project(tmp_path / "bare", frames=2))
     assert main(["export-gold", str(bare.path), "--format", "csv", "--out", str(csv_out)]) == 1
+
+
+# -- runs that survive interruption and misdirection -----------------------------------------------
+
+
+def _project(scene, folder):
+    pfile = folder / "p.wombat.json"
+    assert main(["project", "new", str(pfile), "--volumes", str(scene)]) == 0
+    return pfile
+
+
+def _interrupting(monkeypatch, after):
+    """Make `track`'s progress bar raise KeyboardInterrupt (Ctrl-C) once ``after`` frames are done."""
+    import core.cli_track as ct
+
+    class Bar:
+        def __init__(self, *a, **k):
+            pass
+
+        def __call__(self, done, total):
+            if done >= after:
+                raise KeyboardInterrupt
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(ct, "ProgressBar", Bar)
+
+
+def test_an_interrupted_project_run_is_registered_and_resumed(scene, tmp_path, capsys, monkeypatch):
+    pfile = _project(scene, tmp_path)
+    assert main(["track", str(pfile), "--frames", "0:5", "--seed", "4", *TINY]) == 0       # run-001, finished
+    _interrupting(monkeypatch, 3)
+    capsys.readouterr()
+    err = _fails(["track", str(pfile), "--frames", "1:7", "--seed", "4", *TINY], capsys, "interrupted",
+                 "run-002 keeps 3 frames", "--resume --name run-002")
+    assert "Traceback" not in err
+    monkeypatch.undo()
+    runs = load_project(pfile).runs
+    assert [(r["name"], r["status"]) for r in runs] == [("run-001", "finished"), ("run-002", "stopped")]
+    assert runs[1]["tracked"] == 3 and runs[1]["frames"] == [1, 7] and runs[1]["note"] == "interrupted"
+    # --resume: the interrupted run (not a new one, not the older finished one), with its own settings
+    assert main(["track", str(pfile), "--resume"]) == 0
+    out = capsys.readouterr().out
+    assert "resuming run run-002" in out and "3 of 6 frames saved" in out and "tracked 6 frames" in out
+    runs = load_project(pfile).runs
+    assert [(r["name"], r["status"]) for r in runs] == [("run-001", "finished"), ("run-002", "finished")]
+    resumed = TrackResult.load(load_project(pfile).resolve(runs[1]["file"]))
+    np.testing.assert_array_equal(resumed.frames, np.arange(1, 7))
+    assert main(["track", str(pfile), "--frames", "1:7", "--seed", "4", "--name", "whole", *TINY]) == 0
+    whole = TrackResult.load(load_project(pfile).resolve(load_project(pfile).run_entry("whole")["file"]))
+    np.testing.assert_array_equal(resumed.states, whole.states)              # bit for bit
+    np.testing.assert_array_equal(resumed.weights, whole.weights)
+    assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["run-001.npz", "run-002.npz", "whole.npz"]
+
+
+def test_resume_refuses_other_settings_and_names_what_differs(scene, tmp_path, capsys, monkeypatch):
+    pfile = _project(scene, tmp_path)
+    _interrupting(monkeypatch, 1)
+    assert main(["track", str(pfile), "--frames", "0:3", "--init", "rest", *TINY]) == 1
+    monkeypatch.undo()
+    capsys.readouterr()
+    before = pfile.read_bytes()
+    _fails(["track", str(pfile), "--resume", "--particles", "30", "--layers", "3"], capsys,
+           "cannot resume run 'run-001' with other parameters", "annealing.particles 30 (the run's: 20)")
+    _fails(["track", str(pfile), "--resume", "--frames", "0:4"], capsys, "tracks frames 0:3", "not 0:4")
+    _fails(["track", str(pfile), "--resume", "--init", "truth"], capsys, "--init rest", "not truth")
+    _fails(["track", str(pfile), "--resume", "--name", "nothing"], capsys, "no run named 'nothing'")
+    _fails(["track", str(pfile), "--name", "run-001", *TINY], capsys, "'run-001' exists already", "resume it")
+    assert pfile.read_bytes() == before
+    assert main(["track", str(pfile), "--resume", "--name", "run-001", "--frames", "0:3"]) == 0
+    assert load_project(pfile).runs[0]["status"] == "finished"
+
+
+def test_a_run_killed_before_its_first_save_resumes_from_scratch(scene, tmp_path, capsys):
+    pfile = _project(scene, tmp_path)
+    proj = load_project(pfile)
+    name, out = proj.new_run_path()
+    proj.start_run(name, out, proj.parameters.with_annealing(particles=20, layers=3), 0, 2, init="truth",
+                   adapt="truth")                   # what a kill -9 right after the start leaves
+    assert main(["track", str(pfile), "--resume"]) == 0
+    assert "no frame was saved, starting it again" in capsys.readouterr().out
+    (entry,) = load_project(pfile).runs
+    assert entry["status"] == "finished" and len(TrackResult.load(out)) == 2
+
+
+def test_a_failed_start_leaves_no_entry(scene, tmp_path, capsys):
+    pfile = _project(scene, tmp_path)
+    _fails(["track", str(pfile), "--init", "gold", *TINY], capsys, "gold pose at frame 0")
+    assert load_project(pfile).runs == [] and list((tmp_path / "runs").iterdir()) == []
+
+
+def test_run_names_and_entries_stay_inside_the_project(scene, tmp_path, capsys):
+    study = tmp_path / "a" / "b"
+    study.mkdir(parents=True)
+    pfile = _project(scene, study)
+    _fails(["track", str(pfile), "--name", "../../outside/escaped", *TINY], capsys, "path separator")
+    assert not (tmp_path / "outside").exists() and load_project(pfile).runs == []
+    victim = tmp_path / "a" / "outside" / "victim.npz"
+    victim.parent.mkdir()
+    victim.write_bytes(b"precious")
+    d = json.loads(pfile.read_text())
+    d["runs"] = [{"name": "r", "file": "../outside/victim.npz", "status": "running", "parameters": {}}]
+    pfile.write_text(json.dumps(d))
+    _fails(["track", str(pfile), "--resume", *TINY], capsys, "outside the project's folder", "victim.npz")
+    assert victim.read_bytes() == b"precious"
+
+
+def test_a_linked_project_keeps_its_link(scene, tmp_path):
+    import os
+
+    pfile = _project(scene, tmp_path)
+    link = tmp_path / "link.wombat.json"
+    os.symlink(pfile.name, link)
+    assert main(["track", str(link), "--frames", "0:1", *TINY]) == 0
+    assert link.is_symlink() and [r["status"] for r in load_project(pfile).runs] == ["finished"]
+
+
+def test_project_options_that_would_be_ignored_are_refused(scene, tmp_path, capsys):
+    pfile = _project(scene, tmp_path)
+    _fails(["track", str(pfile), "--out", str(tmp_path / "r.npz"), *TINY], capsys, "--out is for runs without")
+    _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--name", "x", *TINY], capsys,
+           "--name names a run of a project")
+
+
+def test_output_folders_are_created_or_refused_before_tracking(scene, tmp_path, capsys):
+    out = tmp_path / "missing" / "dir" / "r.npz"
+    assert main(["track", "--volumes", str(scene), "--out", str(out), "--frames", "0:1", "--adapt", "none",
+                 *TINY]) == 0
+    assert len(TrackResult.load(out)) == 1
+    capsys.readouterr()
+    (tmp_path / "file").write_text("x")
+    err = _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "file" / "r.npz"), *TINY], capsys,
+                 "cannot create the folder", "in the way")
+    assert "tracked" not in err
+    _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "missing"), *TINY], capsys, "is a folder")
+
+
+def test_frames_past_the_end_are_refused(scene, tmp_path, capsys):
+    _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--frames", "5:1000", *TINY],
+           capsys, "5:1000", "past the end", "8 frames")
+    pfile = _project(scene, tmp_path)
+    _fails(["track", str(pfile), "--frames", "5:1000", *TINY], capsys, "past the end", "8 frames")
+    assert load_project(pfile).runs == [] and not (tmp_path / "r.npz").exists()
+
+
+def test_export_into_a_folder_or_a_missing_folder(result, tmp_path, capsys):
+    _fails(["export", str(result), "--format", "csv", "--out", str(tmp_path)], capsys, str(tmp_path), "is a folder")
+    out = tmp_path / "new" / "r.csv"
+    assert main(["export", str(result), "--format", "csv", "--out", str(out)]) == 0
+    assert out.read_text().startswith("frame,weight")
+
+
+def test_project_new_into_a_missing_folder_and_over_a_file(scene, tmp_path, capsys):
+    pfile = tmp_path / "new" / "study" / "p.wombat.json"
+    assert main(["project", "new", str(pfile), "--volumes", str(scene)]) == 0
+    assert load_project(pfile).resolve(load_project(pfile).volumes).resolve() == scene.resolve()
+    capsys.readouterr()
+    _fails(["project", "new", str(pfile), "--volumes", str(scene)], capsys, "exists already", "--force")
+    assert main(["project", "new", str(pfile), "--volumes", str(scene), "--force"]) == 0
+    capsys.readouterr()
+    _fails(["project", "new", str(tmp_path), "--volumes", str(scene)], capsys, "is a folder")
+
+
+def test_gold_poses_beyond_the_sequence_are_refused_at_use(scene, tmp_path, capsys, result):
+    pfile = _project(scene, tmp_path)
+    d = json.loads(pfile.read_text())
+    d["gold"] = {"0": [0.0] * 39, "500": [0.0] * 39}
+    pfile.write_text(json.dumps(d))
+    words = [str(pfile), "gold pose at frame 500", "has 8 frames"]
+    _fails(["export-gold", str(pfile), "--format", "csv", "--out", str(tmp_path / "g.csv")], capsys, *words)
+    _fails(["eval", str(result), "--project", str(pfile)], capsys, *words)
+    _fails(["track", str(pfile), "--init", "gold", *TINY], capsys, *words)
+    assert not (tmp_path / "g.csv").exists() and load_project(pfile).runs == []
+    d["gold"] = {"-1": [0.0] * 39}
+    pfile.write_text(json.dumps(d))
+    _fails(["eval", str(result), "--project", str(pfile)], capsys, "'-1' is not a frame number")
+
+
+def test_broken_project_fields_are_one_line_errors(scene, tmp_path, capsys):
+    pfile = _project(scene, tmp_path)
+    d = json.loads(pfile.read_text())
+    for runs, words in (([{"file": 5}], ["runs[0]"]), ([{"name": "x", "file": 5}], ["run 'x'", "file"])):
+        d["runs"] = runs
+        pfile.write_text(json.dumps(d))
+        _fails(["track", str(pfile), *TINY], capsys, str(pfile), *words)
+    pfile.write_text('{"format": "wombat-project", "version": 1, "volumes": ' + "[" * 100000 + "]" * 100000 + "}")
+    _fails(["track", str(pfile), *TINY], capsys, "nests deeper")
