@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
 
 from core.progress import ProgressBar
 
@@ -42,13 +46,64 @@ def cmd_from_mocap(args) -> int:
     return 0
 
 
+def write_scene(out, force: bool, build):
+    """Write a scene folder ``out`` with ``build(folder) -> description`` without mixing two scenes.
+
+    A missing or empty ``out`` is written directly. A folder holding files is refused
+    (``VolumeFileError``) unless ``force``; then the new scene is built in a temporary
+    folder inside ``out`` and replaces the old one's files (:data:`SCENE_FILES`): files
+    of the old scene the new one does not have (a ``truth.npz``, a ``rig.yaml``) are
+    removed, so nothing of the old scene is taken for the new one's. Other files in the
+    folder are left alone. If the build fails, the old scene stays as it was.
+    """
+    from core.errors import VolumeFileError
+    from core.volume.scene import SCENE_FILES
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise VolumeFileError("exists and is not a folder", out)
+    try:
+        held = sorted(p.name for p in out.iterdir()) if out.is_dir() else []
+    except OSError as exc:
+        raise VolumeFileError(f"cannot read the folder ({exc.strerror or exc})", out) from None
+    if not held:
+        return build(out)
+    if not force:
+        shown = ", ".join(held[:5]) + (", ..." if len(held) > 5 else "")
+        raise VolumeFileError(f"the folder holds files already ({shown}): give --force to replace the scene in it "
+                              "(its volumes, truth, rig and description), or another --out", out)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=".new-scene-", dir=out))
+    except OSError as exc:
+        raise VolumeFileError(f"cannot write in the folder ({exc.strerror or exc})", out) from None
+    try:
+        desc = build(tmp)
+        names = list(SCENE_FILES.values())
+        description = SCENE_FILES["description"]
+        for name in names:       # the old scene's description first: a half-replaced folder is no scene
+            if name not in {description} and not (tmp / name).exists() and os.path.lexists(out / name):
+                (out / name).unlink()
+        if os.path.lexists(out / description):
+            (out / description).unlink()
+        for name in names:
+            if name != description and (tmp / name).exists():
+                os.replace(tmp / name, out / name)
+        os.replace(tmp / description, out / description)
+    except OSError as exc:
+        raise VolumeFileError(f"cannot replace the scene ({exc.strerror or exc})", out) from None
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return desc
+
+
 def cmd_from_video(args) -> int:
     from core.volume.scene import scene_from_footage
 
     bar = ProgressBar(0, "carving")
-    desc = scene_from_footage(args.rig, args.camera, args.out, args.bounds, voxel_size=args.voxel, fps=args.fps,
-                              background_paths=args.background or None, method=args.method,
-                              threshold=args.threshold, min_views=args.min_views, progress=bar)
+    desc = write_scene(args.out, args.force, lambda folder: scene_from_footage(
+        args.rig, args.camera, folder, args.bounds, voxel_size=args.voxel, fps=args.fps,
+        background_paths=args.background or None, method=args.method, threshold=args.threshold,
+        min_views=args.min_views, progress=bar))
     bar.close()
     _print_summary(desc, args.out)
     return 0
@@ -71,7 +126,7 @@ def cmd_export_npz(args) -> int:
 def cmd_import_npz(args) -> int:
     from core.volume.scene import scene_from_npz
 
-    desc = scene_from_npz(args.file, args.out, args.truth)
+    desc = write_scene(args.out, args.force, lambda folder: scene_from_npz(args.file, folder, args.truth))
     print(f"wrote scene {args.out}: {desc['frames']} frames at {desc['fps']:g} fps, grid {desc['grid']['shape']}"
           + (", with truth" if "truth" in desc["files"] else ""))
     return 0
@@ -103,6 +158,11 @@ def cmd_snapshot(args) -> int:
                                 title=title))
     print(f"wrote {args.out}")
     return 0
+
+
+FORCE_HELP = ("write into a folder that holds files already: the scene in it (volumes, truth, rig, description) "
+              "is replaced as a whole, and an old truth or rig the new scene lacks is removed; without it such "
+              "a folder is refused")
 
 
 def add_parser(sub) -> None:
@@ -138,6 +198,7 @@ def add_parser(sub) -> None:
     v.add_argument("--method", choices=("median", "mog2"), default="median")
     v.add_argument("--threshold", type=float, default=30.0)
     v.add_argument("--min-views", type=int)
+    v.add_argument("--force", action="store_true", help=FORCE_HELP)
     v.set_defaults(func=cmd_from_video)
 
     e = ssub.add_parser("export-npz", help="write a scene's volumes as a plain .npz")
@@ -148,7 +209,8 @@ def add_parser(sub) -> None:
     i = ssub.add_parser("import-npz", help="make a scene folder from a plain volumes .npz")
     i.add_argument("file")
     i.add_argument("--truth", help="joint truth .npz (DESIGN.md format)")
-    i.add_argument("--out", required=True)
+    i.add_argument("--out", required=True, help="scene folder to write (missing or empty; see --force)")
+    i.add_argument("--force", action="store_true", help=FORCE_HELP)
     i.set_defaults(func=cmd_import_npz)
 
     snap = ssub.add_parser("snapshot", help="PNG of one frame: front and side views with the truth joints")
