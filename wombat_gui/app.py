@@ -72,7 +72,8 @@ def run_gui(project=None, frame=None, screenshot=None, settings=None, dialogs=No
 
 def parse_args(argv):
     parser = argparse.ArgumentParser(prog="wombat gui", description="The wombat workbench.")
-    parser.add_argument("project", nargs="?", help="project file (.wombat.json) to open")
+    parser.add_argument("project", nargs="?",
+                        help="project file (.wombat.json) to open, or a folder holding one")
     parser.add_argument("--frame", type=int, help="frame to show")
     parser.add_argument("--screenshot", metavar="FILE.png", help="write a screenshot of the window and exit")
     parser.add_argument("--settings", metavar="FILE.ini", help="keep the settings in this file")
@@ -84,6 +85,15 @@ def parse_args(argv):
 
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    if args.project is not None:
+        from core.errors import WombatError
+        from core.project import find_project_file
+
+        try:
+            args.project = str(find_project_file(args.project))
+        except WombatError as exc:
+            print(f"wombat gui: {exc}", file=sys.stderr)
+            return 1
     settings = make_settings(args.settings) if args.settings else None
     return run_gui(args.project, args.frame, args.screenshot, settings=settings)
 

@@ -2,7 +2,8 @@
 
 ``wombat`` with no arguments, or ``wombat gui [PROJECT] [--frame K]
 [--screenshot FILE.png]``, opens the workbench window (the bundled demo
-project when none is named and none was open before); ``wombat model-editor
+project when none is named and none was open before; PROJECT may be a folder
+holding one ``*.wombat.json``); ``wombat model-editor
 [FILE] [--screenshot FILE.png]`` opens the body model editor; everything else is
 the headless command line of :mod:`core.cli`. The entry point lives here,
 not in ``core``, because ``core`` never imports the GUI; this module imports
@@ -44,10 +45,20 @@ def gui(argv) -> int:
     from core import cli
 
     parser = argparse.ArgumentParser(prog="wombat gui", description="the workbench window")
-    parser.add_argument("project", nargs="?", help="project file (default: the last one, else the demo)")
+    parser.add_argument("project", nargs="?", help="project file, or a folder holding one *.wombat.json "
+                                                   "(default: the last one, else the demo)")
     parser.add_argument("--frame", type=int)
     parser.add_argument("--screenshot", help="render the window at --frame into this PNG and exit")
     args = parser.parse_args(argv)
+    if args.project is not None:
+        from core.errors import WombatError
+        from core.project import find_project_file
+
+        try:
+            args.project = str(find_project_file(args.project))
+        except WombatError as exc:
+            print(f"wombat: {exc}", file=sys.stderr)
+            return 1
     if not _window_possible(args.screenshot):
         print("wombat: no display (DISPLAY is not set). Run it under a display, or `xvfb-run -a scripts/run`, "
               "or write a picture with `scripts/run gui --screenshot out.png`. Running the headless demo "
