@@ -9,7 +9,11 @@ on its undo stack as plain values: undo is "show the previous draft".
 
 After every edit the draft is checked by building the :class:`Body` it describes
 (unique segment, joint and point names, one root, only the root translates,
-lower <= upper, positive lengths), so a non-empty draft always converts with
+lower <= upper, and the human-scale geometry of :mod:`core.model.body`: shape
+sizes from ``MIN_SIZE`` to ``MAX_RADIUS``/``MAX_LENGTH``, anchors, shape
+placements and points within ``MAX_OFFSET`` of their frame, the root within
+``MAX_ROOT_DISTANCE``), so the editor refuses a 50 m radius or a 1e-300 m one
+with the reason, the same check a model file gets; a non-empty draft always converts with
 :meth:`Draft.to_body`; its segments are kept in the body's topological order, so
 ``Draft.from_body(d.to_body()) == d``.
 

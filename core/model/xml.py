@@ -49,7 +49,7 @@ import stat
 import threading
 from functools import lru_cache
 from pathlib import Path
-from typing import Iterator, NoReturn
+from typing import NoReturn
 
 from lxml import etree
 
@@ -222,15 +222,25 @@ def _validate(root: etree._Element, path: str) -> None:
         raise ModelFileError(problem[0], path, problem[1])
 
 
-@contextlib.contextmanager
-def _located(path: str, element: etree._Element) -> Iterator[None]:
-    """Turn a :class:`ModelError` raised inside into a ModelFileError at ``element``'s line."""
-    try:
-        yield
-    except ModelFileError:
-        raise
-    except ModelError as exc:
-        raise ModelFileError(str(exc), path, element.sourceline) from exc
+class _located:
+    """Turn a :class:`ModelError` raised inside into a ModelFileError at ``element``'s line.
+
+    A class rather than a generator-based context manager: it is entered several times per segment,
+    and a model may have tens of thousands of them.
+    """
+
+    __slots__ = ("path", "element")
+
+    def __init__(self, path: str, element: etree._Element):
+        self.path, self.element = path, element
+
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, kind, exc, traceback) -> bool:
+        if exc is not None and isinstance(exc, ModelError) and not isinstance(exc, ModelFileError):
+            raise ModelFileError(str(exc), self.path, self.element.sourceline) from exc
+        return False
 
 
 class _Reader:

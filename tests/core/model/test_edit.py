@@ -181,6 +181,17 @@ def test_duplicate_makes_unique_names():
     (lambda d: d.set_point("thigh_l", 0, EvalPoint("bad name")), "white space"),
     (lambda d: d.set_joint_name("shank_l", "thigh_l"), "already used"),
     (lambda d: d.set_anchor("thigh_l", Placement((math.nan, 0, 0))), "finite"),
+    (lambda d: d.update_shape("thigh_l", 0, r1=50.0), r"elliptic cylinder r1 must be from 0.001 to 1 m, got 50.0"),
+    (lambda d: d.update_shape("thigh_l", 0, r2=1e-300), r"elliptic cylinder r2 must be from 0.001 to 1 m"),
+    (lambda d: d.update_shape("thigh_l", 0, h=2.5), r"elliptic cylinder h must be from 0.001 to 2 m"),
+    (lambda d: d.update_shape("thigh_l", 0, placement=Placement((0, 0, 3.5))),
+     r"elliptic cylinder placement translation \(0, 0, 3.5\) is 3.5 m from its frame's origin; at most 3 m"),
+    (lambda d: d.set_shape_kind("thigh_l", 0, "sphere").update_shape("thigh_l", 0, r=1.5), "sphere r must be from"),
+    (lambda d: d.set_anchor("shank_l", Placement((0.0, 0.0, -4.0))),
+     r"segment 'shank_l': anchor translation \(0, 0, -4\) is 4 m from its frame's origin; at most 3 m"),
+    (lambda d: d.set_anchor("pelvis", Placement((2000.0, 0.0, 0.0))), "at most 1000 m is allowed"),
+    (lambda d: d.update_axis("pelvis", "tx", lower=-1e6), "lower -1e\\+06 m is more than 1000 m"),
+    (lambda d: d.set_point("thigh_l", 0, EvalPoint("hip_l", (0, 5, 0))), "point 'hip_l' position .* 5 m"),
     (lambda d: d.rename_model(""), "empty"),
 ])
 def test_refused_edits_leave_the_draft_unchanged(change, match):
