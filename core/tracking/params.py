@@ -2,21 +2,211 @@
 
 Grouped as in the thesis's workbench (A.3.1): rasterisation (the voxel size is
 the observation's), weighting (:class:`core.measure.weight.WeightParams`),
-partitioning, annealing — plus the transition between frames. An out-of-range
-value raises ``ValueError`` naming the field before anything runs.
+partitioning, annealing — plus the transition between frames.
+
+Every field of every group is checked by one table, :data:`SCHEMA` — its type
+first (a number is an ``int`` or ``float``, never a ``bool`` or a string; a
+flag is a ``bool``, never ``"no"``; a choice is one of its names), then its
+range — by the dataclasses' own ``__post_init__`` and by
+:meth:`FilterParams.from_dict` before anything is built, so the GUI's
+parameter tree, the command line and project files are checked alike. A bad
+value raises ``ValueError`` naming the group and the field, e.g.
+``transition.root_angular_speed must be a number, got 'fast'``; unknown groups
+and fields are errors too. Accepted values are normalised (``1`` for a float
+field becomes ``1.0``, lists become tuples), so ``to_dict``/``from_dict``
+round trips compare equal.
 """
 
 from __future__ import annotations
 
+import math
 import numbers
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import MISSING, asdict, dataclass, field, fields, replace
 
-from core.measure.weight import WeightParams
+import numpy as np
+
+from core.measure.weight import FORMS, WeightParams
 from core.tracking.diffusion import STRATEGIES
 from core.tracking.resampling import RESAMPLERS
 
 ESTIMATES = ("mean", "best")
 SCHEMES = ("global", "thesis", "hierarchical", "custom")
+#: At most this many partitions, names in a partition, and part weights.
+MAX_LIST = 1000
+
+
+# ----------------------------------------------------------------------------- field checks
+
+
+def _show(value) -> str:
+    """A value as a message shows it (a long one cut short)."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+@dataclass(frozen=True)
+class _Int:
+    """A whole number from ``lo`` to ``hi`` (``hi`` may be the name of another field of the group, less one)."""
+
+    lo: int
+    hi: int | str
+
+    def __call__(self, where: str, v, group: dict):
+        hi = self.hi if isinstance(self.hi, int) else group[self.hi] - 1
+        if not isinstance(v, numbers.Integral) or isinstance(v, (bool, np.bool_)):
+            raise ValueError(f"{where} must be a whole number from {self.lo} to {hi}, got {_show(v)}")
+        if not self.lo <= int(v) <= hi:
+            raise ValueError(f"{where} must be a whole number from {self.lo} to {hi}, got {int(v)}")
+        return int(v)
+
+
+@dataclass(frozen=True)
+class _Real:
+    """A finite number in the interval ``lo .. hi`` (each end open or closed)."""
+
+    lo: float
+    hi: float | None            # None: no upper end
+    lo_open: bool = False
+    hi_open: bool = False
+    unit: str = ""
+    label: str = ""             # how a range message calls the field, after ``group.field:``
+    note: str = ""              # said after the interval
+
+    def interval(self) -> str:
+        hi = "inf)" if self.hi is None else f"{self.hi:g}{')' if self.hi_open else ']'}"
+        return f"{'(' if self.lo_open else '['}{self.lo:g}, {hi}" + (f" {self.unit}" if self.unit else "")
+
+    def __call__(self, where: str, v, group: dict):
+        if not _is_number(v):
+            raise ValueError(f"{where} must be a number, got {_show(v)}")
+        try:
+            x = float(v)
+        except (OverflowError, ValueError, TypeError):
+            x = math.inf
+        ok = (math.isfinite(x) and (x > self.lo if self.lo_open else x >= self.lo)
+              and (self.hi is None or (x < self.hi if self.hi_open else x <= self.hi)))
+        if not ok:
+            name = f"{where}: {self.label}" if self.label else where
+            note = f" {self.note}" if self.note else ""
+            raise ValueError(f"{name} must be in {self.interval()}{note}, got {_show(v)}")
+        return x
+
+
+def _bool(where: str, v, group: dict):
+    if not isinstance(v, (bool, np.bool_)):
+        raise ValueError(f"{where} must be true or false, got {_show(v)}")
+    return bool(v)
+
+
+@dataclass(frozen=True)
+class _Choice:
+    options: tuple
+
+    def __call__(self, where: str, v, group: dict):
+        if not isinstance(v, str) or v not in self.options:
+            raise ValueError(f"{where} must be one of {', '.join(self.options)}, got {_show(v)}")
+        return str(v)
+
+
+def _partitions(where: str, v, group: dict):
+    """A list of lists of DOF or joint names, as a tuple of tuples of str."""
+    usage = "a list of lists of DOF or joint names, e.g. [['root'], ['hip_l']]"
+    if isinstance(v, (str, bytes)) or not isinstance(v, (list, tuple)):
+        raise ValueError(f"{where} must be {usage}, got {_show(v)}")
+    if len(v) > MAX_LIST:
+        raise ValueError(f"{where} must hold at most {MAX_LIST} partitions, got {len(v)}")
+    out = []
+    for p in v:
+        if isinstance(p, (str, bytes)) or not isinstance(p, (list, tuple)) or len(p) > MAX_LIST:
+            raise ValueError(f"{where} must be {usage}, got the partition {_show(p)}")
+        for n in p:
+            if not isinstance(n, str) or not n.strip():
+                raise ValueError(f"{where}: a DOF or joint name must be non-empty text, got {_show(n)}")
+        out.append(tuple(p))
+    if group.get("scheme") == "custom" and (not out or any(len(p) == 0 for p in out)):
+        raise ValueError(f"{where}: a custom partition scheme needs non-empty partitions of DOF names")
+    return tuple(out)
+
+
+def _part_weights(where: str, v, group: dict):
+    """None, or a list of non-negative finite numbers with a positive sum, as a tuple of floats."""
+    if v is None:
+        return None
+    if isinstance(v, (str, bytes)) or not isinstance(v, (list, tuple, np.ndarray)):
+        raise ValueError(f"{where} must be a list of numbers (one per segment) or null, got {_show(v)}")
+    if len(v) > MAX_LIST:
+        raise ValueError(f"{where} must hold at most {MAX_LIST} numbers, got {len(v)}")
+    bad = [x for x in v if not _is_number(x)]
+    if bad:
+        raise ValueError(f"{where}: part weights must be numbers, got {_show(bad[0])}")
+    try:
+        w = tuple(float(x) for x in v)
+    except OverflowError:
+        w = (math.inf,)
+    if not w or any(not math.isfinite(x) or x < 0 for x in w) or sum(w) <= 0:
+        raise ValueError(f"{where}: part weights must be non-negative numbers with a positive sum, got {_show(v)}")
+    return w
+
+
+#: Every field of every group: its check (type, then range), in the order the fields are checked.
+SCHEMA = {
+    "weighting": {
+        "form": _Choice(FORMS),
+        "overlap_detection": _bool,
+        "self_overlap_penalty": _Real(0.0, 100.0, label="self-overlap penalty"),
+        "part_weights": _part_weights,
+        "roi_margin": _Real(0.0, 10.0, unit="m"),
+        "part_volumes": _bool,
+    },
+    "partitioning": {
+        "scheme": _Choice(SCHEMES),
+        "partitions": _partitions,
+        "recovery": _Real(0.0, 1.0, hi_open=True, note="(0 = off)"),
+        "trunk_factor": _Real(0.0, 10.0, lo_open=True),
+    },
+    "annealing": {
+        "particles": _Int(2, 1_000_000),
+        "layers": _Int(1, 10_000),
+        "survival": _Real(0.0, 1.0, lo_open=True, hi_open=True, label="survival rate alpha"),
+        "resampling": _Choice(tuple(RESAMPLERS)),
+        "diffusion": _Choice(STRATEGIES),
+        "diffusion_scale": _Real(0.0, 10.0, lo_open=True),
+        "decay": _Real(0.0, 1.0, lo_open=True),
+        "elites": _Int(0, "particles"),
+        "estimate": _Choice(ESTIMATES),
+        "seed": _Int(0, 2**63 - 1),
+    },
+    "transition": {
+        "angular_speed": _Real(0.0, 100.0, lo_open=True, unit="rad/s"),
+        "root_angular_speed": _Real(0.0, 100.0, lo_open=True, unit="rad/s"),
+        "linear_speed": _Real(0.0, 50.0, lo_open=True, unit="m/s"),
+        "wide_fraction": _Real(0.0, 1.0, hi_open=True),
+        "wide_factor": _Real(1.0, 100.0),
+        "velocity": _Real(0.0, 1.0, label="velocity (motion prior)"),
+    },
+}
+
+
+def check_group(group: str, values: dict) -> dict:
+    """``values`` (every field of ``group``) checked and normalised; ValueError naming ``group.field``.
+
+    A field the table does not know is passed through as it is (its dataclass checks it).
+    """
+    out = {}
+    for name, check in SCHEMA[group].items():
+        out[name] = check(f"{group}.{name}", values[name], out)
+    return {**values, **out}
+
+
+def _validate(obj, group: str) -> None:
+    """A dataclass's ``__post_init__``: check every field, store the normalised values."""
+    checked = check_group(group, {f.name: getattr(obj, f.name) for f in fields(obj)})
+    for name, value in checked.items():
+        object.__setattr__(obj, name, value)
 
 
 @dataclass(frozen=True)
@@ -56,20 +246,7 @@ class AnnealingParams:
     seed: int = 0
 
     def __post_init__(self):
-        _int(self, "particles", 2, 1_000_000)
-        _int(self, "layers", 1, 10_000)
-        _int(self, "elites", 0, self.particles - 1)
-        _int(self, "seed", 0, 2**63 - 1)
-        _real(self, "survival", "diffusion_scale", "decay")
-        if not 0.0 < self.survival < 1.0:
-            raise ValueError(f"survival rate alpha must be in (0, 1), got {self.survival}")
-        _choice(self, "resampling", tuple(RESAMPLERS))
-        _choice(self, "diffusion", STRATEGIES)
-        _choice(self, "estimate", ESTIMATES)
-        if not 0.0 < self.diffusion_scale <= 10.0:
-            raise ValueError(f"diffusion_scale must be in (0, 10], got {self.diffusion_scale}")
-        if not 0.0 < self.decay <= 1.0:
-            raise ValueError(f"decay must be in (0, 1], got {self.decay}")
+        _validate(self, "annealing")
 
 
 @dataclass(frozen=True)
@@ -106,17 +283,7 @@ class TransitionParams:
     velocity: float = 0.0
 
     def __post_init__(self):
-        _real(self, "angular_speed", "linear_speed", "wide_fraction", "wide_factor", "velocity")
-        if not 0.0 <= self.velocity <= 1.0:
-            raise ValueError(f"velocity (motion prior) must be in [0, 1], got {self.velocity}")
-        if not 0.0 < self.angular_speed <= 100.0:
-            raise ValueError(f"angular_speed must be in (0, 100] rad/s, got {self.angular_speed}")
-        if not 0.0 < self.linear_speed <= 50.0:
-            raise ValueError(f"linear_speed must be in (0, 50] m/s, got {self.linear_speed}")
-        if not 0.0 <= self.wide_fraction < 1.0:
-            raise ValueError(f"wide_fraction must be in [0, 1), got {self.wide_fraction}")
-        if not 1.0 <= self.wide_factor <= 100.0:
-            raise ValueError(f"wide_factor must be in [1, 100], got {self.wide_factor}")
+        _validate(self, "transition")
 
 
 @dataclass(frozen=True)
@@ -157,28 +324,34 @@ class PartitionParams:
     trunk_factor: float = 1.0
 
     def __post_init__(self):
-        _choice(self, "scheme", SCHEMES)
-        _real(self, "recovery", "trunk_factor")
-        if not 0.0 < self.trunk_factor <= 10.0:
-            raise ValueError(f"trunk_factor must be in (0, 10], got {self.trunk_factor}")
-        if not 0.0 <= self.recovery < 1.0:
-            raise ValueError(f"recovery must be in [0, 1) (0 = off), got {self.recovery}")
-        if isinstance(self.partitions, str) or any(isinstance(p, str) for p in self.partitions):
-            raise ValueError("partitions must be a list of lists of DOF or joint names, e.g. [['root'], ['hip_l']]")
-        parts = tuple(tuple(str(n) for n in p) for p in self.partitions)
-        object.__setattr__(self, "partitions", parts)
-        if self.scheme == "custom" and (not parts or any(len(p) == 0 for p in parts)):
-            raise ValueError("a custom partition scheme needs non-empty partitions of DOF names")
+        _validate(self, "partitioning")
 
 
 @dataclass(frozen=True)
 class FilterParams:
-    """Everything a tracking run is configured by."""
+    """Everything a tracking run is configured by.
+
+    Each group must be its dataclass; the weighting group
+    (:class:`core.measure.weight.WeightParams`, whose own checks are about
+    ranges) is checked here against :data:`SCHEMA` as well, so a flag given
+    as ``"no"`` is refused however the parameters were built.
+    """
 
     weighting: WeightParams = field(default_factory=WeightParams)
     partitioning: PartitionParams = field(default_factory=PartitionParams)
     annealing: AnnealingParams = field(default_factory=AnnealingParams)
     transition: TransitionParams = field(default_factory=TransitionParams)
+
+    def __post_init__(self):
+        for name, klass in GROUPS.items():
+            value = getattr(self, name)
+            if not isinstance(value, klass):
+                raise ValueError(f"{name} must be {klass.__name__}, got {_show(value)}")
+        w = self.weighting
+        current = {f.name: getattr(w, f.name) for f in fields(w)}
+        checked = check_group("weighting", current)
+        if any(type(checked[k]) is not type(current[k]) or checked[k] != current[k] for k in checked):
+            object.__setattr__(self, "weighting", WeightParams(**checked))
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -189,53 +362,47 @@ class FilterParams:
 
     @classmethod
     def from_dict(cls, d: dict) -> "FilterParams":
-        """Build from a (possibly partial) dict; unknown keys are an error naming them."""
+        """Build from a (possibly partial) dict of groups of fields, as ``to_dict`` writes it.
+
+        A missing group or field, or a group given as ``None``, takes its
+        default. Unknown groups and fields are errors naming them; every value
+        is checked (:data:`SCHEMA`) before any dataclass is built. Raises
+        ``ValueError`` only.
+        """
         if not isinstance(d, dict):
-            raise ValueError("filter parameters must be a mapping of groups")
-        groups = {"weighting": WeightParams, "partitioning": PartitionParams,
-                  "annealing": AnnealingParams, "transition": TransitionParams}
-        unknown = set(d) - set(groups)
+            raise ValueError(f"filter parameters must be a mapping of groups, got {_show(d)}")
+        unknown = [k for k in d if k not in GROUPS]
         if unknown:
-            raise ValueError(f"unknown parameter group(s): {', '.join(sorted(unknown))}")
+            raise ValueError(f"unknown parameter group(s): {', '.join(sorted(map(str, unknown)))}; "
+                             f"the groups are {', '.join(GROUPS)}")
         kwargs = {}
-        for name, klass in groups.items():
-            values = d.get(name, {}) or {}
+        for name, klass in GROUPS.items():
+            values = d.get(name)
+            values = {} if values is None else values
             if not isinstance(values, dict):
-                raise ValueError(f"parameter group {name!r} must be a mapping")
-            known = {f.name for f in fields(klass)}
-            bad = set(values) - known
+                raise ValueError(f"parameter group {name!r} must be a mapping of fields, got {_show(values)}")
+            bad = [k for k in values if k not in _DEFAULTS[name]]
             if bad:
-                raise ValueError(f"unknown {name} parameter(s): {', '.join(sorted(bad))}")
-            values = dict(values)
-            for k in ("partitions", "part_weights"):
-                if k in values and values[k] is not None:
-                    values[k] = tuple(tuple(p) if isinstance(p, (list, tuple)) else p for p in values[k])
-            kwargs[name] = klass(**values)
+                raise ValueError(f"unknown {name} parameter(s): {', '.join(sorted(map(str, bad)))}; "
+                                 f"the {name} parameters are {', '.join(_DEFAULTS[name])}")
+            kwargs[name] = klass(**check_group(name, {**_DEFAULTS[name], **values}))
         return cls(**kwargs)
 
     def with_annealing(self, **changes) -> "FilterParams":
         return replace(self, annealing=replace(self.annealing, **changes))
 
 
-def _int(obj, name, lo, hi):
-    v = getattr(obj, name)
-    if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-        raise ValueError(f"{name} must be a whole number from {lo} to {hi}, got {v!r}")
+#: The groups of :class:`FilterParams`, by name, and their dataclasses.
+GROUPS = {"weighting": WeightParams, "partitioning": PartitionParams,
+          "annealing": AnnealingParams, "transition": TransitionParams}
 
 
-def _real(obj, *names):
-    """A number (not a string, None or a bool) in each of ``names``: else a ValueError naming the field,
-    not the bare TypeError a comparison would raise."""
-    for name in names:
-        v = getattr(obj, name)
-        if isinstance(v, bool) or not isinstance(v, numbers.Real):
-            raise ValueError(f"{name} must be a number, got {v!r}")
+def _defaults(klass) -> dict:
+    return {f.name: f.default if f.default is not MISSING else f.default_factory() for f in fields(klass)}
 
 
-def _choice(obj, name, options):
-    v = getattr(obj, name)
-    if v not in options:
-        raise ValueError(f"{name} must be one of {', '.join(options)}, got {v!r}")
+#: Each group's field defaults (what a partial dict is completed with).
+_DEFAULTS = {name: _defaults(klass) for name, klass in GROUPS.items()}
 
 
 #: the named parameter sets (:func:`preset`)
