@@ -1,5 +1,7 @@
 """Camera rigs: projection, the default ring, OpenCV YAML and npz files."""
 
+import re
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -88,6 +90,102 @@ def test_invalid_rigs():
         CameraRig(K, np.eye(3)[None], np.zeros((1, 3)), (0, 480))
     with pytest.raises(ValueError, match="NaN"):
         CameraRig(K * np.nan, np.eye(3)[None], np.zeros((1, 3)), (640, 480))
+
+
+def _broken(rig, camera: int, K=None, R=None, t=None):
+    """``rig``'s arrays with one camera's K, R or t replaced."""
+    Ks, Rs, ts = rig.K.copy(), rig.R.copy(), rig.t.copy()
+    for a, v in ((Ks, K), (Rs, R), (ts, t)):
+        if v is not None:
+            a[camera] = v
+    return Ks, Rs, ts
+
+
+@pytest.mark.parametrize("change, reason", [
+    ({"K": np.zeros((3, 3))}, r"K must be a camera matrix \[\[fx, s, cx\], \[0, fy, cy\], \[0, 0, 1\]\]"),
+    ({"K": np.diag([0.0, 0.0, 1.0])}, "focal lengths must be from 1 to 1e.06 pixels, got fx=0, fy=0"),
+    ({"K": np.array([[500.0, 0, 320], [0, -500.0, 240], [0, 0, 1]])}, "fy=-500"),
+    ({"K": np.array([[1e9, 0, 320], [0, 1e9, 240], [0, 0, 1]])}, "focal lengths"),
+    ({"K": np.array([[500.0, 0, 320], [0, 500.0, 240], [0, 0, 2]])}, "K must be a camera matrix"),
+    ({"K": np.array([[500.0, 0, np.nan], [0, 500.0, 240], [0, 0, 1]])}, "K contains NaN"),
+    ({"R": np.zeros((3, 3))}, r"R must be a rotation \(orthonormal\)"),
+    ({"R": np.diag([1.0, 1.0, -1.0])}, r"its determinant is -1 \(a reflection\)"),
+    ({"t": np.array([0.0, np.inf, 0.0])}, "t contains NaN or infinite"),
+])
+def test_each_camera_is_checked_and_named(rig, change, reason):
+    K, R, t = _broken(rig, 2, **change)
+    with pytest.raises(ValueError, match=r"camera 2 \('cam2'\): .*" + reason):
+        CameraRig(K, R, t, rig.size, rig.names)
+
+
+@pytest.mark.parametrize("size", [(640.5, 480), (np.nan, 480), (640, 10**6), (-640, 480), (640,), ("w", "h")])
+def test_image_sizes_whole_positive_and_bounded(rig, size):
+    with pytest.raises(ValueError, match="size|numbers"):
+        CameraRig(rig.K, rig.R, rig.t, size)
+
+
+def test_rig_sizes_and_names():
+    K, R, t = np.eye(3)[None], np.eye(3)[None], np.zeros((1, 3))
+    with pytest.raises(ValueError, match="at most 1000 cameras"):
+        CameraRig(np.repeat(K, 1001, 0), np.repeat(R, 1001, 0), np.repeat(t, 1001, 0), (640, 480))
+    with pytest.raises(ValueError, match="names must be strings"):
+        CameraRig(K, R, t, (640, 480), (3,))
+    assert CameraRig(K, R, t, np.array([640.0, 480.0])).size.dtype.kind == "i"
+
+
+def test_ring_rig_and_look_at_arguments():
+    with pytest.raises(ValueError, match="target apart from it"):
+        look_at((1.0, 2.0, 3.0), (1.0, 2.0, 3.0))
+    with pytest.raises(ValueError, match="target apart from it"):
+        look_at((np.nan, 0.0, 0.0), (0.0, 0.0, 1.0))
+    with pytest.raises(ValueError, match="from 1 to 1000 cameras"):
+        ring_rig(LO, HI, n_cameras=0)
+    with pytest.raises(ValueError, match="from 1 to 1000 cameras"):
+        ring_rig(LO, HI, n_cameras=2.5)
+    with pytest.raises(ValueError, match="capture box"):
+        ring_rig(HI, LO)
+    with pytest.raises(ValueError, match="distance"):
+        ring_rig(LO, HI, distance=0.0)
+
+
+@pytest.mark.parametrize("suffix", [".npz", ".yaml", ".xml"])
+@pytest.mark.parametrize("what, change, reason", [
+    ("zero camera matrix", {"K": np.zeros((3, 3))}, "K must be a camera matrix"),
+    ("zero focal lengths", {"K": np.array([[0.0, 0, 319.5], [0, 0.0, 239.5], [0, 0, 1]])}, "focal lengths"),
+    ("reflection", {"R": -np.eye(3)}, "determinant is -1"),
+])
+def test_rig_files_with_impossible_cameras_are_refused(rig, tmp_path, suffix, what, change, reason):
+    """A zero camera matrix or focal lengths of 0 would carve no voxel (or every voxel) without a word."""
+    K, R, t = _broken(rig, 1, **change)
+    good = tmp_path / f"good{suffix}"
+    rig.save(good)
+    p = tmp_path / f"bad{suffix}"
+    if suffix == ".npz":
+        np.savez(p, K=K, R=R, t=t, size=rig.size, names=np.array(rig.names))
+    else:   # the same file with camera 1's matrices replaced (the writer itself would refuse the rig)
+        import cv2
+
+        fs = cv2.FileStorage(suffix, cv2.FILE_STORAGE_WRITE | cv2.FILE_STORAGE_MEMORY)
+        fs.write("num_cameras", rig.n_cameras)
+        fs.write("image_width", rig.width)
+        fs.write("image_height", rig.height)
+        for i in range(rig.n_cameras):
+            fs.write(f"name_{i}", rig.names[i])
+            fs.write(f"K_{i}", K[i])
+            fs.write(f"R_{i}", R[i])
+            fs.write(f"t_{i}", t[i].reshape(3, 1))
+        p.write_text(fs.releaseAndGetString())
+    assert load_rig(good) == rig
+    with pytest.raises(RigFileError, match=rf"^{re.escape(str(p))}: camera 1 \('cam1'\): .*{reason}"):
+        load_rig(p)
+
+
+def test_rig_npz_arrays_are_checked_on_their_headers(rig, tmp_path):
+    p = tmp_path / "big.npz"
+    np.savez_compressed(p, K=np.zeros((200_000, 3, 3)), R=rig.R, t=rig.t, size=rig.size)
+    assert p.stat().st_size < 100_000
+    with pytest.raises(RigFileError, match=r"K declares shape \(200000, 3, 3\) of float64: more than a rig"):
+        load_rig(p)
 
 
 def test_bad_files(tmp_path, rig):
