@@ -76,7 +76,7 @@ def voxel_limit_message(shape, limit: int) -> str | None:
     if n <= limit:
         return None
     return (f"frames of {' x '.join(str(int(s)) for s in shape)} = {n:,} voxels, over the limit of "
-            f"{limit:,} voxels a frame (set WOMBAT_MAX_VOXELS, or pass max_voxels=, to raise it)")
+            f"{limit:,} voxels a frame (set the environment variable WOMBAT_MAX_VOXELS to raise it)")
 
 
 def _number(value) -> float | None:

@@ -379,7 +379,7 @@ def _check_stored(ds, path: Path, limit: int) -> None:
         chunk_bytes = math.prod(chunks) * ds.dtype.itemsize
         if chunk_bytes > limit:
             raise VolumeFileError(f"'occupancy' is stored in chunks {chunks} of {chunk_bytes:,} bytes, over the "
-                                  f"limit of {limit:,} (set WOMBAT_MAX_VOXELS, or pass max_voxels=, to raise it)",
+                                  f"limit of {limit:,} (set the environment variable WOMBAT_MAX_VOXELS to raise it)",
                                   path)
         expected = math.prod(-(-n // c) for n, c in zip(shape, chunks))
         stored = int(ds.id.get_num_chunks())

@@ -97,7 +97,7 @@ def test_tiny_h5_declaring_huge_frames_is_refused_before_reading(tmp_path):
     tracemalloc.start()
     try:
         with bad_file(p, r"declares frames of 1000 x 1000 x 1000 = 1,000,000,000 voxels, over the limit of "
-                         r"64,000,000 voxels a frame \(set WOMBAT_MAX_VOXELS"):
+                         r"64,000,000 voxels a frame \(set the environment variable WOMBAT_MAX_VOXELS"):
             VolumeSequence(p)
         _, peak = tracemalloc.get_traced_memory()
     finally:
