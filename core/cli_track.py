@@ -100,7 +100,7 @@ def _run_to_resume(proj, name):
     from core.project import check_run_name, run_status
 
     if name is not None:
-        check_run_name(name)
+        check_run_name(name, new=False)
         entry = proj.run_entry(name)
         if entry is None:
             names = ", ".join(r["name"] for r in proj.runs) or "none"
@@ -112,8 +112,8 @@ def _run_to_resume(proj, name):
         return entry
     unfinished = proj.unfinished_runs()
     if not unfinished:
-        raise ValueError(f"{proj.path}: no unfinished run to resume (the project's {len(proj.runs)} runs are all "
-                         "finished); leave out --resume to start a new run")
+        held = (f"the project's {len(proj.runs)} runs are all finished" if proj.runs else "the project has no runs")
+        raise ValueError(f"{proj.path}: no unfinished run to resume ({held}); leave out --resume to start a new run")
     return unfinished[-1]
 
 
@@ -191,7 +191,8 @@ def _track_project(args, start, stop, bar):
             print(f"starting run {name}; unfinished: {', '.join(unfinished)} (--resume --name NAME continues one)")
     if init == "gold":
         proj.check_gold(n)
-    proj.start_run(name, out, params, start, stop, init=init, adapt=adapt)
+    proj.start_run(name, out, params, start, stop, init=init, adapt=adapt,
+                   note=f"resumed after {saved} frames" if args.resume else "")
     try:
         result = track(volumes, out, params, body=proj.body(), truth=proj.resolve(proj.truth), init=init,
                        adapt=adapt, gold=proj.gold_states(), start=start, stop=stop, resume=args.resume,

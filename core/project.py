@@ -66,11 +66,13 @@ MAX_RUN_NAME = 120
 _KNOWN = {"format", "version", "volumes", "model", "truth", "gold", "parameters", "parameter_sets", "runs"}
 
 
-def check_run_name(name) -> str:
+def check_run_name(name, new: bool = True) -> str:
     """``name`` if it can name a run (a file ``runs/<name>.npz``), else ``ValueError`` saying why.
 
-    A run name is a plain, non-empty name: no path separators, not ``.`` or ``..``, not starting with
-    a dot (hidden files), no control characters, at most :data:`MAX_RUN_NAME` characters.
+    A run name is a plain, non-empty name: no path separators, not ``.`` or ``..``, no control
+    characters, at most :data:`MAX_RUN_NAME` characters. A ``new`` run's name also does not
+    start with a dot (a hidden file) nor start or end with spaces; names already in a project
+    file are not held to those two.
     """
     if not isinstance(name, str):
         raise ValueError(f"a run name must be text, got {type(name).__name__}")
@@ -79,14 +81,16 @@ def check_run_name(name) -> str:
     if "/" in name or "\\" in name:
         raise ValueError(f"run name {name!r} must not contain a path separator (runs are stored in the "
                          "project's runs/ folder)")
-    if name.startswith("."):
-        raise ValueError(f"run name {name!r} must not start with a dot")
+    if name in (".", ".."):
+        raise ValueError(f"run name {name!r} names a folder, not a run")
     if any(ord(c) < 32 or ord(c) == 127 for c in name):
         raise ValueError(f"run name {name!r} must not contain control characters")
-    if name != name.strip():
-        raise ValueError(f"run name {name!r} must not start or end with spaces")
     if len(name) > MAX_RUN_NAME:
         raise ValueError(f"run name {name[:20]!r}... is {len(name)} characters long, at most {MAX_RUN_NAME}")
+    if new and name.startswith("."):
+        raise ValueError(f"run name {name!r} must not start with a dot")
+    if new and name != name.strip():
+        raise ValueError(f"run name {name!r} must not start or end with spaces")
     return name
 
 
@@ -249,7 +253,7 @@ class Project:
         frame range), and ``wombat track PROJECT --resume`` continues it. A registered entry of
         the same name is replaced (a resumed run keeps its ``created`` time).
         """
-        check_run_name(name)
+        check_run_name(name, new=self.run_entry(name) is None)
         if not self.inside(file):
             raise ProjectFileError(f"run {name!r}: its file {file} lies outside the project's folder", self.path)
         old = self.run_entry(name)
@@ -507,7 +511,7 @@ def _runs(d: dict, path) -> list:
                 raise ProjectFileError(f"{where} has no \"{key}\": \"runs\" must be a list of "
                                        "{\"name\", \"file\", ...}", path)
         try:
-            check_run_name(r["name"])
+            check_run_name(r["name"], new=False)
         except ValueError as exc:
             raise ProjectFileError(f"{where}: {exc}", path) from None
         where = f"run {r['name']!r}"

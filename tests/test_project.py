@@ -258,7 +258,8 @@ def test_minimal_file_loads(tmp_path):
     ({"runs": [{"name": "x", "file": 5}]}, ["run 'x'", "file"]),
     ({"runs": [{"name": 5, "file": "r.npz"}]}, ["runs[0]", "text"]),
     ({"runs": [{"name": "../../outside/escaped", "file": "r.npz"}]}, ["runs[0]", "path separator"]),
-    ({"runs": [{"name": "..", "file": "r.npz"}]}, ["runs[0]", "dot"]),
+    ({"runs": [{"name": "..", "file": "r.npz"}]}, ["runs[0]", "'..' names a folder"]),
+    ({"runs": [{"name": "a\u0001", "file": "r.npz"}]}, ["runs[0]", "control"]),
     ({"runs": [{"name": "", "file": "r.npz"}]}, ["runs[0]", "empty"]),
     ({"runs": [{"name": "a", "file": "a.npz"}, {"name": "a", "file": "b.npz"}]}, ["run 'a'", "twice"]),
     ({"runs": [{"name": "a", "file": ""}]}, ["run 'a'", "file"]),
@@ -303,7 +304,8 @@ def test_fifo_folder_and_device_are_refused_without_hanging(tmp_path):
 
 def test_old_runs_without_status_are_finished_and_unknown_keys_are_kept(tmp_path):
     d = _good()
-    d["runs"] = [{"name": "run-001", "file": "runs/run-001.npz", "parameters": {}}]
+    d["runs"] = [{"name": "run-001", "file": "runs/run-001.npz", "parameters": {}},
+                 {"name": ".old name ", "file": "runs/.old name .npz"}]      # a name new runs may not take
     d["future"] = {"kept": [1, 2]}
     proj = load_project(_write(tmp_path / "p.wombat.json", d))
     assert run_status(proj.runs[0]) == "finished" and proj.unfinished_runs() == []

@@ -44,8 +44,7 @@ def prepare_output(path, what: str = "result file") -> Path:
     """
     path = Path(path)
     if path.is_dir():
-        raise ResultFileError(f"is a folder, expected the {what} to write (give a file name, e.g. "
-                              f"{path / 'result.npz'})", path)
+        raise ResultFileError(f"is a folder, expected the {what} to write (give a file name in it)", path)
     if path.exists() and not path.is_file():
         raise ResultFileError(f"is not a regular file (a FIFO or device?), expected the {what} to write", path)
     folder = path.parent
