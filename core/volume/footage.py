@@ -160,7 +160,8 @@ class CameraSource:
     def __init__(self, path):
         self.path = Path(path)
         if self.path.is_dir():
-            self.files = sorted(p for p in self.path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
+            # regular files only: OpenCV would wait for ever on a named pipe called frame0001.png
+            self.files = sorted(p for p in self.path.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES and p.is_file())
             if not self.files:
                 raise VolumeFileError(f"no images ({', '.join(IMAGE_SUFFIXES)}) in the folder", self.path)
             self._n = len(self.files)

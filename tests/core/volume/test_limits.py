@@ -409,3 +409,16 @@ def test_the_demo_scene_is_well_inside_the_limits():
         assert frames.first_occupied() == 0
         frames.check_not_empty()
     assert load_rig(root / "projects" / "demo" / "scene" / "rig.yaml").n_cameras == 8
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="named pipes are POSIX")
+def test_footage_folders_skip_what_is_not_a_regular_file(tmp_path):
+    import cv2
+
+    from core.volume.footage import CameraSource
+
+    cv2.imwrite(str(tmp_path / "frame0.png"), np.zeros((4, 6, 3), np.uint8))
+    os.mkfifo(tmp_path / "frame1.png")
+    (tmp_path / "frame2.png").mkdir()
+    source = CameraSource(tmp_path)
+    assert len(source) == 1 and [f.shape for f in source.frames()] == [(4, 6, 3)]
