@@ -103,7 +103,10 @@ def scale_to_height(body: Body, height: float) -> Body:
     height = float(height)
     if not np.isfinite(height) or height <= 0:
         raise ModelError(f"height must be a positive length in metres, got {height!r}")
-    return scale_body(body, height / body_height(body))
+    try:
+        return scale_body(body, height / body_height(body))
+    except ModelError as exc:  # a size or offset left the human-scale bounds of core.model.body
+        raise ModelError(f"body {body.name!r} cannot be scaled to {height:g} m: {exc}") from exc
 
 
 def _mirror_groups(body: Body, symmetric: bool) -> np.ndarray:

@@ -287,3 +287,13 @@ def test_a_long_cycle_is_reported_briefly():
                                              r"\(s0 -> s1999 -> s1998 -> s1997 -> s1996 -> \.\.\. 1991 more "
                                              r"\.\.\. -> s4 -> s3 -> s2 -> s1 -> s0\)"):
         loads_body(text)
+
+
+@pytest.mark.parametrize("height", [100.0, 0.01])
+def test_scaling_beyond_a_person_is_refused_with_the_reason(height):
+    from core.model.adapt import body_height, scale_to_height
+
+    with pytest.raises(ModelError, match=rf"body 'human39' cannot be scaled to {height:g} m: elliptic cylinder r1 "
+                                         r"must be from 0.001 to 1 m"):
+        scale_to_height(default_body(), height)
+    assert body_height(scale_to_height(default_body(), 2.2)) == pytest.approx(2.2)
