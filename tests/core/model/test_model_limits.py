@@ -297,3 +297,14 @@ def test_scaling_beyond_a_person_is_refused_with_the_reason(height):
                                          r"must be from 0.001 to 1 m"):
         scale_to_height(default_body(), height)
     assert body_height(scale_to_height(default_body(), 2.2)) == pytest.approx(2.2)
+
+
+def test_xinclude_is_not_followed(tmp_path):
+    secret = tmp_path / "secret.txt"
+    secret.write_text("do-not-read", encoding="utf-8")
+    include = (f'<xi:include xmlns:xi="http://www.w3.org/2001/XInclude" href="{secret}" parse="text"/>')
+    for where in ('<point name="knee" position="0 0 -0.42"/>', "</segment>\n</body>"):
+        text = MODEL.replace(where, include + where, 1)
+        with pytest.raises(ModelFileError) as info:
+            loads_body(text)
+        assert "This element is not expected" in str(info.value) and "do-not-read" not in str(info.value)
