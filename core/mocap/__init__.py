@@ -2,7 +2,9 @@
 
 Every reader returns a :class:`MotionData` (metres, wombat's right-handed z-up
 world) and raises :class:`~core.errors.MocapFileError` for a file it cannot
-read.  :func:`load_eval_joints` goes from any supported file to the evaluation
+read: one that is not a regular file (a FIFO, a device, a folder) or is over
+the size limit (:func:`core.fileio.max_file_bytes`), or whose values no person
+can have (the bounds of :mod:`core.mocap._common`), naming the file and the line.  :func:`load_eval_joints` goes from any supported file to the evaluation
 joints of DESIGN.md in one call.
 """
 

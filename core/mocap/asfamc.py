@@ -24,6 +24,11 @@ Conventions (checked on the CMU and HDM05 files in ``shared/data/mocap``):
   for the mapping to wombat's z up.
 * **Encoding**: ASF is read as UTF-8 (ASCII), AMC as latin-1 (the HDM05 AMC
   names its source path in ISO-8859-1).
+* **Limits** (:mod:`core.mocap._common`), each refused with its line: bone
+  lengths at most ``MAX_OFFSET`` (10 m), AMC root translations within
+  ``MAX_POSITION`` (1 km), at most ``MAX_JOINTS`` bones; the AMC's frames are
+  counted first and the motion must fit the memory cap (``WOMBAT_MAX_MOTION_MB``)
+  before its arrays are made.
 """
 
 from __future__ import annotations

@@ -28,6 +28,15 @@ Conventions, as found in the files in ``shared/data/mocap``:
   CMU/Acclaim units, ``0.0254 / 0.45`` m (e.g. the 131 thigh, ``LeftHip`` to
   ``LeftKnee``, is 7.29 units = 0.41 m; read as inches it would be 0.19 m), the
   Bandai Namco files in centimetres (thigh 0.42 m).
+* **Limits** (:mod:`core.mocap._common`), checked in metres after the unit, each
+  refused with its line: a root's OFFSET and position channels within
+  ``MAX_POSITION`` (1 km) of the origin, any other OFFSET (or position channels
+  standing for it) at most ``MAX_OFFSET`` (10 m) long, ``Frame Time`` from
+  ``MIN_FRAME_TIME`` to ``MAX_FRAME_TIME`` (1e-5 to 10 s), ``Frames:`` exactly the
+  frame lines there are, at most ``MAX_JOINTS`` joints and End Sites, and the
+  motion within the memory cap (``WOMBAT_MAX_MOTION_MB``), checked before its
+  arrays are made.  The frame lines are parsed by numpy from the text, never
+  split into a list, and forward kinematics runs in chunks of frames.
 """
 
 from __future__ import annotations

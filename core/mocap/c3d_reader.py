@@ -18,6 +18,10 @@ Conventions:
   but it is a mirror image, and puts the AMC's left knee 32 cm from ``LKNE``.)
 * **Gaps**: a marker whose residual is negative (not seen), or whose
   coordinates are all exactly zero, or not finite, is NaN in that frame.
+* **Limits**: the frame rate from 0.1 to 100 000, markers within 1 km of the
+  origin (a farther one is refused, naming its frame and label), and the
+  frames within the memory cap (``WOMBAT_MAX_MOTION_MB``), checked before they
+  are read.
 * **Names**: labels with surrounding blanks and any subject prefix (``"dg:"``,
   ``"Daniel:"``: everything up to the last colon) removed.  A label that is
   empty, missing or used twice after that becomes ``"<label or point>_<index>"``.

@@ -21,6 +21,12 @@ The state vector holds, in segment order, each segment's free DOFs in the
 order ``tx, ty, tz, rx, ry, rz``; for the default model this is root
 translation (3), root rotation (3), then the joints' angles, as DESIGN.md asks.
 DOF names are ``"<joint>.<axis>"``, e.g. ``"knee_l.rx"``.
+
+Geometry is held to human scale (:data:`MIN_SIZE`, :data:`MAX_RADIUS`,
+:data:`MAX_LENGTH`, :data:`MAX_OFFSET`, :data:`MAX_ROOT_DISTANCE`): every
+shape, point, anchor and root translation limit is checked where it is built,
+so a body from a file, from code or from the editor cannot hold a 50 m radius,
+a 1e-300 m one or a joint metres from its parent.
 """
 
 from __future__ import annotations

@@ -31,10 +31,14 @@ has its default value (``parent`` of the root, ``joint`` equal to the name,
 float and angles as a decimal that converts back to the very same radians, so
 that load -> save -> load gives an equal body and saving again identical bytes.
 
-Reading is defensive: any problem -- unreadable file, malformed XML, a DOCTYPE
-or entity declaration (refused outright, never resolved), a schema violation or
-an inconsistent model -- raises :class:`~core.errors.ModelFileError` naming the
-file and, where known, the line.
+Reading is defensive: any problem -- unreadable file (missing, a FIFO, a
+device, a folder, larger than :func:`core.fileio.max_file_bytes`), malformed
+XML, a DOCTYPE or entity declaration (refused outright, never resolved), a
+schema violation, an inconsistent model or geometry outside the human-scale
+bounds of :mod:`core.model.body` -- raises :class:`~core.errors.ModelFileError`
+naming the file and, where known, the line.  (libxml2 reports the lines of
+elements past line 65 535 of a file one too late.)  The tree checks are linear
+in the number of segments, in any order.
 """
 
 from __future__ import annotations
