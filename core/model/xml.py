@@ -36,9 +36,9 @@ device, a folder, larger than :func:`core.fileio.max_file_bytes`), malformed
 XML, a DOCTYPE or entity declaration (refused outright, never resolved), a
 schema violation, an inconsistent model or geometry outside the human-scale
 bounds of :mod:`core.model.body` -- raises :class:`~core.errors.ModelFileError`
-naming the file and, where known, the line.  (libxml2 reports the lines of
-elements past line 65 535 of a file one too late.)  The tree checks are linear
-in the number of segments, in any order.
+naming the file and, where known, the line.  (Past line 65 535 libxml2 takes an
+element's line from the text after its start tag: one line late in a pretty-printed
+file.)  The tree checks are linear in the number of segments, in any order.
 """
 
 from __future__ import annotations
