@@ -85,7 +85,16 @@ class WeightParams:
     part_volumes: bool = False
 
     def __post_init__(self):
-        if self.form not in FORMS:
+        for name in ("overlap_detection", "part_volumes"):
+            value = getattr(self, name)
+            if not isinstance(value, (bool, np.bool_)):
+                raise ValueError(f"weighting.{name} must be true or false, got {value!r}")
+            object.__setattr__(self, name, bool(value))
+        for name in ("self_overlap_penalty", "roi_margin"):
+            value = getattr(self, name)
+            if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+                raise ValueError(f"weighting.{name} must be a number, got {value!r}")
+        if not isinstance(self.form, str) or self.form not in FORMS:
             raise ValueError(f"weighting form must be one of {', '.join(FORMS)}, got {self.form!r}")
         if not (np.isfinite(self.self_overlap_penalty) and self.self_overlap_penalty >= 0):
             raise ValueError(f"self-overlap penalty must be >= 0, got {self.self_overlap_penalty}")
