@@ -17,6 +17,7 @@
     wombat project new FILE --volumes V [--model M] [--truth T]
     wombat benchmark accuracy MOCAPFILE --out DIR [--frames N] [filter options]
     wombat bench [--json] [--scene DIR]
+    wombat bench --gui [--json] [--sections ...]   the workbench's timings (wombat_gui.bench)
 """
 
 from __future__ import annotations
@@ -98,6 +99,10 @@ def _cmd_model_default(args) -> int:
 def _cmd_bench(args) -> int:
     from core.bench import run_bench
 
+    if args.gui:        # the `wombat` command (wombat_gui.launcher) takes it before it gets here
+        print("wombat bench --gui times the workbench window: run it as the `wombat` command "
+              "(scripts/run bench --gui)", file=sys.stderr)
+        return 2
     result = run_bench(scene=args.scene)
     if args.json:
         print(json.dumps(result, indent=2))
@@ -214,6 +219,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="measure the core kernels")
     bench.add_argument("--json", action="store_true", help="print a JSON object")
     bench.add_argument("--scene", help="scene folder to time tracking on (default: the project's own walk)")
+    bench.add_argument("--gui", action="store_true",
+                       help="time the workbench window instead (frame change, pose slider, a filter run, the "
+                            "model editor) on the bundled demo; `wombat bench --gui --help` for its options")
     bench.set_defaults(func=_cmd_bench)
     return parser
 

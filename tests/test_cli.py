@@ -63,6 +63,12 @@ def test_bench_json(capsys, monkeypatch):
     assert result["fk_poses_per_s"] > 0 and result["dofs"] == 39
 
 
+def test_bench_gui_is_the_wombat_commands(capsys):
+    """core.cli only points to it: the GUI bench lives in wombat_gui (tests/gui/test_gui_bench.py)."""
+    assert main(["bench", "--gui"]) == 2
+    assert "scripts/run bench --gui" in capsys.readouterr().err
+
+
 def test_demo_runs(capsys):
     assert main(["demo", "--frames", "6"]) == 0
     out = capsys.readouterr().out

@@ -96,6 +96,10 @@ def main(argv=None) -> int:
         return gui(argv[1:])
     if argv[0] == "model-editor":
         return model_editor(argv[1:])
+    if argv[0] == "bench" and "--gui" in argv[1:]:     # the workbench's timings (wombat_gui.bench)
+        from wombat_gui.bench import main as bench_gui
+
+        return bench_gui([a for a in argv[1:] if a != "--gui"])
     from core import cli
 
     return cli.main(argv)
