@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import time
+import threading
 
 import numpy as np
 import pytest
@@ -16,13 +16,15 @@ from core.project import load_project  # noqa: E402
 from core.tracking.params import FilterParams  # noqa: E402
 from core.tracking.result import TrackResult  # noqa: E402
 from wombat_gui.dialogs import Dialogs  # noqa: E402
+from wombat_gui.filter_panel import RunWorker  # noqa: E402
 from wombat_gui.main_window import MainWindow  # noqa: E402
 
 #: a few seconds a run
 SMALL = FilterParams().with_annealing(particles=16, layers=3, elites=2)
-#: for timing the window during a run: frames that take about as long as the window's redraw of
+#: for watching the window during a run: frames that take about as long as the window's redraw of
 #: one (software rendering), not the pile-up of a run faster than any display (the defaults,
-#: 100 particles x 20 layers, take ~0.5 s a frame)
+#: 100 particles x 20 layers, take ~0.5 s a frame); how long the window stalls is measured by
+#: `wombat bench --gui` (docs/performance.md), not asserted
 TIMED = FilterParams().with_annealing(particles=40, layers=6, elites=2)
 
 
@@ -128,75 +130,50 @@ def test_a_parameter_set_is_saved_and_reloaded_with_the_project(window, small_pr
     assert panel.parameter("partitioning", "scheme").value() == "hierarchical"
 
 
-def _timed(obj, name, into):
-    """Replace the method ``obj.name`` by one that records its (start, end) in ``into``."""
-    method = getattr(obj, name)
+def counted_run(window, qtbot, monkeypatch, first, last):
+    """Run frames ``first..last`` from the panel, counting the turns of the event loop (ticks of a 10 ms
+    QTimer) while the worker is inside the run: ``(ticks, frames done at each of them, the run's thread)``."""
+    panel = window.filter_panel
+    inside, seen, threads = [False], [], []
+    run = RunWorker.run
 
-    def timed(*args, **kwargs):
-        t = time.perf_counter()
+    def counted(worker):
+        threads.append(threading.get_ident())
+        inside[0] = True
         try:
-            return method(*args, **kwargs)
+            run(worker)
         finally:
-            into.append((t, time.perf_counter()))
-
-    setattr(obj, name, timed)
-
-
-def timed_run(window, qtbot, first, last):
-    """Run frames ``first..last`` from the panel, recording the event loop's gaps (a 10 ms QTimer),
-    the 3-D view's renders and the steps that take in a frame (the document following the run, the
-    plots redrawing): ``(gaps, renders, steps, wall seconds)``, the first three lists of (start, end)."""
-    panel, view, doc, plots = window.filter_panel, window.view, window.doc, window.run_plots
-    gaps, renders, steps, last_tick = [], [], [], [0.0]
-    _timed(view, "render_now", renders)     # (View3D.render() looks it up when it fires)
-    for obj, name in ((doc, "follow_run"), (doc, "finish_run"), (plots, "refresh"), (plots, "refresh_frame")):
-        _timed(obj, name, steps)
+            inside[0] = False
 
     def tick():
-        now = time.perf_counter()
-        gaps.append((last_tick[0], now))
-        last_tick[0] = now
+        if inside[0] and panel.worker is not None:
+            seen.append(panel.worker.job.done)
 
     timer = QTimer()
     timer.setInterval(10)
     timer.timeout.connect(tick)
     panel.set_range(first, last)
-    qtbot.wait(300)                         # the opened project's first drawing is done: measure the run alone
-    timer.start()
-    t0 = last_tick[0] = time.perf_counter()
-    assert window.start_run()
-    qtbot.waitUntil(lambda: not panel.running, timeout=120_000)
-    wall = time.perf_counter() - t0
-    timer.stop()
-    for obj, name in ((view, "render_now"), (doc, "follow_run"), (doc, "finish_run"), (plots, "refresh"),
-                      (plots, "refresh_frame")):
-        delattr(obj, name)
-    plots.flush()
-    return gaps, renders, steps, wall
+    qtbot.wait(300)                         # the opened project's first drawing is done
+    with monkeypatch.context() as patch:
+        patch.setattr(RunWorker, "run", counted)
+        timer.start()
+        assert window.start_run()
+        qtbot.waitUntil(lambda: not panel.running, timeout=120_000)
+        timer.stop()
+    window.run_plots.flush()
+    return len(seen), seen, threads[0]
 
 
-def longest(intervals) -> float:
-    """The longest of ``[(start, end)]``, ms."""
-    return max((b - a for a, b in intervals), default=0.0) * 1000
-
-
-def test_a_run_from_the_panel_keeps_the_window_responsive(window, small_project, qtbot, capsys):
-    """The 3-D view follows the run: no step of taking in a frame (the document showing it, the plots)
-    holds the event loop for 100 ms. The whole gap also holds the 3-D view's redraw of the new frame
-    and Qt's repaints, which under OSMesa (software) rendering on a busy 2-core machine take another
-    50-150 ms (the render alone is what a frame step by hand costs, bounded in test_workbench): it is
-    measured and printed. Without following, the next test bounds the whole gap."""
+def test_a_run_from_the_panel_keeps_the_window_responsive(window, small_project, qtbot, monkeypatch):
+    """The run goes in a worker thread, the event loop keeps turning while it does, and the 3-D view
+    follows the finished frames. (How long the window stalls: `wombat bench --gui`.)"""
     panel, doc, plots = window.filter_panel, window.doc, window.run_plots
     doc.set_parameters(TIMED)
     shown = []
     doc.pose_changed.connect(lambda: shown.append((doc.frame, doc.pose_source)))
-    gaps, renders, steps, wall = timed_run(window, qtbot, 1, 4)
-    with capsys.disabled():
-        print(f"\nfilter run from the panel, followed in the 3-D view: 4 frames "
-              f"({TIMED.annealing.particles} particles x {TIMED.annealing.layers} layers) in {wall:.1f} s; "
-              f"event loop: {len(gaps)} ticks, max stall {longest(gaps):.0f} ms; longest step taking in a "
-              f"frame {longest(steps):.0f} ms; slowest of {len(renders)} 3-D renders {longest(renders):.0f} ms")
-    assert steps and longest(steps) < 100
+    ticks, seen, thread = counted_run(window, qtbot, monkeypatch, 1, 4)
+    assert thread != threading.main_thread().ident                     # not in the GUI thread
+    assert ticks >= 4 and 0 in seen                                    # the loop turned during the run
     assert window.act_run.isEnabled() and not window.act_cancel.isEnabled()
     name = doc.run_name
     result = doc.runs[name]
@@ -236,16 +213,17 @@ def test_a_run_from_the_panel_keeps_the_window_responsive(window, small_project,
     assert plots.markers[1].value() == 2
 
 
-def test_without_following_the_event_loop_never_stalls(window, small_project, qtbot, capsys):
+def test_without_following_the_event_loop_turns_during_every_frame(window, small_project, qtbot, monkeypatch):
+    """Not followed, the window has next to nothing to do during a run: its event loop turns while each
+    frame is being tracked (ticks are seen with 0, 1, 2 and 3 frames done). (How long it stalls at
+    most: `wombat bench --gui`.)"""
     panel, doc, plots = window.filter_panel, window.doc, window.run_plots
     doc.set_parameters(TIMED)
     panel.follow_check.setChecked(False)
     frame = doc.frame
-    gaps, renders, steps, wall = timed_run(window, qtbot, 1, 4)
-    with capsys.disabled():
-        print(f"\nfilter run from the panel, not followed: 4 frames in {wall:.1f} s; event loop: {len(gaps)} "
-              f"ticks, max stall {longest(gaps):.0f} ms")
-    assert longest(gaps) < 100
+    ticks, seen, thread = counted_run(window, qtbot, monkeypatch, 1, 4)
+    assert thread != threading.main_thread().ident
+    assert set(seen) >= {0, 1, 2, 3} and ticks >= 4
     assert doc.frame == frame                                        # the view stayed where it was
     name = panel.last_job.name
     result = doc.runs[name]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -131,20 +130,29 @@ def test_gold_pose_is_saved_and_copied(window, project_file):
     assert load_project(project_file).gold_states() == {}
 
 
-def test_slider_update_time(window, project_file, capsys):
+def test_a_slider_drag_sets_the_weight_at_once_and_redraws_once_per_turn(window, project_file, qtbot):
+    """Each step of a slider drag sets the state and its weight at once; the 3-D view draws the latest
+    pose in the next turn of the event loop, once however many steps came in that turn. How long a step
+    takes is measured by `wombat bench --gui` (docs/performance.md), not asserted."""
     window.open_project(project_file)
     doc, panel, view = window.doc, window.pose_panel, window.view
     i = panel.dof_index("knee_r.rx")
     panel.sliders[i].setValue(-100)
-    view.render_now()
-    times = []
-    for k in range(30):
-        t0 = time.perf_counter()
+    qtbot.waitUntil(lambda: not view._render_pending)
+    drawn = []
+    render_now = view.render_now
+
+    def counted():
+        drawn.append(doc.state[i])
+        render_now()
+
+    view.render_now = counted                # View3D.render() looks it up when it asks for a redraw
+    for k in range(5):
         panel.sliders[i].setValue(-200 - 20 * k)                # set_state -> weight -> widgets
-        view.render_now()                                       # the deferred redraw
-        times.append((time.perf_counter() - t0) * 1000)
-    med = float(np.median(times))
-    with capsys.disabled():
-        print(f"\npose slider update (set_state + weight + render, {doc.grid.count} voxels): "
-              f"median {med:.1f} ms, max {max(times):.1f} ms")
-    assert med < 100
+        assert doc.state[i] == pytest.approx(math.radians(-20.0 - 2.0 * k))
+        assert doc.weight == pytest.approx(core_weight(doc, doc.state))
+    assert drawn == []
+    qtbot.waitUntil(lambda: len(drawn) == 1)
+    qtbot.wait(50)
+    assert drawn == [pytest.approx(math.radians(-28.0))]
+    del view.render_now

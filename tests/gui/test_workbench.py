@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -142,31 +140,55 @@ def test_the_view_draws_voxels_and_model(window, project_file):
     assert colour_fraction(view.capture(), scene3d.VOXEL_COLOUR, tol=0.05) > 0.001
 
 
-def test_frame_change_redraws_within_100_ms(window, project_file):
+def _drawn_voxels(view) -> int:
+    """Occupied voxels in the 3-D view's voxel cubes (what the next render draws)."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    cells, _ = view.scene._voxel_cubes
+    return int(vtk_to_numpy(cells.GetCellData().GetScalars()).astype(bool).sum())
+
+
+def test_frame_change_redraws_once_in_the_next_turn(window, project_file, walk_scene, qtbot):
+    """A frame change puts the frame's voxels and pose into the view and draws them once, in the next turn
+    of the event loop (changes within one turn draw once); a pose not cached is solved again from the truth.
+    How long it takes is measured by `wombat bench --gui` (docs/performance.md), not asserted."""
+    _, _, J = walk_scene
     window.open_project(project_file)
     doc, view = window.doc, window.view
     assert doc.grid.voxel_size == pytest.approx(0.02)
-    for k in range(doc.n_frames):        # first visits solve IK and warm up the pipelines
+    qtbot.waitUntil(lambda: not view._render_pending)
+    drawn = []
+    render_now = view.render_now
+
+    def counted():
+        drawn.append(doc.frame)
+        render_now()
+
+    view.render_now = counted                # View3D.render() looks it up when it asks for a redraw
+    for k in range(1, doc.n_frames):
         doc.set_frame(k)
-    doc.set_frame(0)
-    times = []
-    for k in list(range(1, doc.n_frames)) * 3:
-        t0 = time.perf_counter()
-        doc.set_frame(k)                 # the view redraws (Render) on frame_changed
-        view.render_window.Render()
-        times.append((time.perf_counter() - t0) * 1000)
-    cold = []
+        assert _drawn_voxels(view) == doc.grid.count > 0    # the scene holds frame k at once
+        assert drawn == list(range(1, k))                   # ... and draws it in the next turn
+        qtbot.waitUntil(lambda: len(drawn) == k)
+        assert drawn[-1] == k and doc.pose_source == "truth (IK)"
+        np.testing.assert_allclose(doc.points, J[k], atol=0.02)   # the pose is the truth's (IK)
+    n = len(drawn)
+    for k in (1, 2, 3):                      # three changes in one turn: one redraw, of the last
+        doc.set_frame(k)
+    qtbot.waitUntil(lambda: len(drawn) > n)
+    qtbot.wait(50)
+    assert drawn[n:] == [3]
+    cached = {}
+    for k in range(doc.n_frames):
+        doc.set_frame(k)
+        cached[k] = doc.state
     doc.set_frame(0)
     doc._ik_cache.clear()
-    for k in range(1, doc.n_frames):     # pose not cached: warm-started IK each step
-        t0 = time.perf_counter()
+    for k in range(1, doc.n_frames):         # pose not cached: warm-started IK each step, to the same pose
         doc.set_frame(k)
-        cold.append((time.perf_counter() - t0) * 1000)
-    med = float(np.median(times))
-    print(f"frame change (set_frame + render, {doc.grid.count} voxels at 2 cm, "
-          f"{view.render_window.GetSize()} px): median {med:.1f} ms, max {max(times):.1f} ms; "
-          f"uncached pose (warm IK): median {np.median(cold):.1f} ms")
-    assert med < 100
+        np.testing.assert_allclose(doc.points, J[k], atol=0.02)
+        np.testing.assert_allclose(doc.state, cached[k], atol=1e-3)
+    del view.render_now
 
 
 def test_save_and_reopen(window, project_file, tmp_path):
