@@ -26,14 +26,17 @@ DEFAULT_MAX_FILE_MB = 256
 
 def max_file_bytes() -> int:
     """The cap on one input file's size in bytes (``WOMBAT_MAX_FILE_MB``, default 256 MiB)."""
-    text = os.environ.get("WOMBAT_MAX_FILE_MB", "")
+    text = os.environ.get("WOMBAT_MAX_FILE_MB", "").strip()
+    if not text:
+        return DEFAULT_MAX_FILE_MB * 2**20
     try:
-        mb = float(text) if text.strip() else DEFAULT_MAX_FILE_MB
+        mb = float(text)
     except ValueError:
-        mb = DEFAULT_MAX_FILE_MB
-    if not mb > 0:
-        mb = DEFAULT_MAX_FILE_MB
-    return int(mb * 1024 * 1024)
+        mb = float("nan")
+    if not (mb > 0 and mb < float("inf")):
+        raise ValueError(f"the environment variable WOMBAT_MAX_FILE_MB must be a positive number of MiB, "
+                         f"got {text!r}")
+    return int(mb * 2**20)
 
 
 def check_regular_file(path, error=OSError, what: str = "file") -> os.stat_result:
@@ -59,6 +62,10 @@ def check_regular_file(path, error=OSError, what: str = "file") -> os.stat_resul
     return st
 
 
+def _mib(n: int) -> str:
+    return f"{n / 2**20:.3g} MiB"
+
+
 def read_regular_bytes(path, error=OSError, what: str = "file", limit: int | None = None) -> bytes:
     """The bytes of a regular file, refused (``error(message, path)``) when it is not one or is over ``limit``.
 
@@ -70,7 +77,7 @@ def read_regular_bytes(path, error=OSError, what: str = "file", limit: int | Non
     limit = max_file_bytes() if limit is None else int(limit)
     st = check_regular_file(path, error, what)
     if st.st_size > limit:
-        raise error(f"the {what} is {st.st_size / 2**20:.1f} MiB, over the limit of {limit / 2**20:.0f} MiB "
+        raise error(f"the {what} is {_mib(st.st_size)}, over the limit of {_mib(limit)} "
                     f"(set WOMBAT_MAX_FILE_MB to raise it)", path)
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
@@ -86,7 +93,7 @@ def read_regular_bytes(path, error=OSError, what: str = "file", limit: int | Non
     finally:
         os.close(fd)
     if len(data) > limit:
-        raise error(f"the {what} is over the limit of {limit / 2**20:.0f} MiB (set WOMBAT_MAX_FILE_MB to "
+        raise error(f"the {what} is over the limit of {_mib(limit)} (set WOMBAT_MAX_FILE_MB to "
                     f"raise it)", path)
     return data
 
