@@ -141,6 +141,7 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
     try:
         n = len(frames)
         start, stop = frame_range(start, stop, n, clamp)
+        frames.check_not_empty(start, stop)
         out = prepare_output(out)
         previous = None
         if resume and out.is_file():

@@ -7,7 +7,7 @@ import os
 import numpy as np
 import pytest
 
-from core.errors import ResultFileError
+from core.errors import ResultFileError, VolumeFileError
 from core.model.default import default_body
 from core.model.xml import loads_body
 from core.tracking.params import FilterParams
@@ -483,3 +483,15 @@ def test_export_refuses_a_folder_and_creates_missing_ones(full, tmp_path):
     assert json.loads((tmp_path / "new" / "sub" / "r.json").read_text())["frames"] == list(range(8))
     with pytest.raises(ResultFileError, match="is a folder"):
         r.save(tmp_path / "exists")
+
+
+def test_a_sequence_of_empty_frames_is_refused_before_any_output(tmp_path):
+    from core.volume.grid import GridSpec
+    from core.volume.npz import save_npz_volumes
+
+    spec = GridSpec(origin=(0.0, 0.0, 0.0), shape=(6, 5, 4), voxel_size=0.02)
+    p = tmp_path / "empty.npz"
+    save_npz_volumes(p, np.zeros((3, 6, 5, 4), bool), spec, 30.0)
+    with pytest.raises(VolumeFileError, match="empty.npz: all 3 frames are empty"):
+        track(p, tmp_path / "out" / "r.npz", PARAMS, init="rest", adapt="none")
+    assert not (tmp_path / "out").exists()
