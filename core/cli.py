@@ -236,6 +236,13 @@ def main(argv=None) -> int:
     except (WombatError, ValueError) as exc:  # our typed errors, and validation of parameters
         print(f"wombat: {exc}", file=sys.stderr)
         return 1
+    except OSError as exc:  # a file the system refused (permissions, a full disk): the file and the reason
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"wombat: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("wombat: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -119,3 +119,29 @@ def test_bundled_demo_project_loads_and_is_reproducible(tmp_path):
     for name in ("K", "R", "t"):
         np.testing.assert_allclose(getattr(rig_a, name), getattr(rig_b, name), rtol=0, atol=DEMO_ATOL,
                                    err_msg=name)
+
+
+def test_system_errors_and_interrupts_are_one_line(tmp_path, capsys, monkeypatch):
+    import core.cli as cli
+
+    def refused(args):
+        raise PermissionError(13, "Permission denied", str(tmp_path / "r.npz"))
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    parser = cli.build_parser()
+    for fn, rc, text in ((refused, 1, f"wombat: {tmp_path / 'r.npz'}: Permission denied"),
+                         (interrupted, 130, "wombat: interrupted")):
+        monkeypatch.setattr(cli, "build_parser", lambda fn=fn: _with_func(parser, fn))
+        assert main(["bench"]) == rc
+        assert capsys.readouterr().err.strip() == text
+
+
+def _with_func(parser, fn):
+    class P:
+        def parse_args(self, argv):
+            args = parser.parse_args(argv)
+            args.func = fn
+            return args
+    return P()
