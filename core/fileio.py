@@ -114,7 +114,11 @@ def atomic_write_bytes(path, data: bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        os.chmod(tmp, default_file_mode())
+        try:    # a file written again keeps its permissions; a new one gets what open() would give it
+            mode = os.stat(path).st_mode & 0o7777
+        except OSError:
+            mode = default_file_mode()
+        os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

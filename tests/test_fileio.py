@@ -51,3 +51,13 @@ def test_a_bad_limit_setting_is_an_error_naming_the_variable(monkeypatch):
         monkeypatch.setenv("WOMBAT_MAX_FILE_MB", text)
         with pytest.raises(ValueError, match="WOMBAT_MAX_FILE_MB must be a positive number"):
             max_file_bytes()
+
+
+def test_an_atomic_rewrite_keeps_the_file_mode(tmp_path):
+    from core.fileio import atomic_write_text
+
+    p = tmp_path / "p.wombat.json"
+    atomic_write_text(p, "{}")
+    os.chmod(p, 0o640)
+    atomic_write_text(p, "{\"a\": 1}")
+    assert p.read_text() == "{\"a\": 1}" and (os.stat(p).st_mode & 0o777) == 0o640
