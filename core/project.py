@@ -132,9 +132,10 @@ class Project:
         return self.path.parent
 
     def inside(self, p) -> bool:
-        """Whether ``p`` (symbolic links and ``..`` resolved) lies inside the project's folder."""
+        """Whether the path ``p`` (as given: absolute, or relative to the working folder, like the paths
+        :meth:`resolve` returns; symbolic links and ``..`` resolved) lies inside the project's folder."""
         root = os.path.realpath(self.folder)
-        target = os.path.realpath(self.resolve(str(p)))
+        target = os.path.realpath(p)
         try:
             return os.path.commonpath([root, target]) == root
         except ValueError:      # different drives

@@ -375,6 +375,22 @@ def test_runs_outside_the_project_are_read_but_never_written(folder, tmp_path):
         proj.writable_run_file({"name": "l", "file": "runs/out/x.npz"})
 
 
+def test_runs_outside_are_refused_also_for_a_project_named_by_a_relative_path(folder, monkeypatch):
+    """As a user types it: ``wombat track proj/p.wombat.json`` from the folder above."""
+    proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
+    d = json.loads(proj.path.read_text())
+    d["runs"] = [{"name": "victim", "file": "../outside/victim.npz", "status": "running"}]
+    _write(proj.path, d)
+    monkeypatch.chdir(folder.parent)
+    proj = load_project(f"{folder.name}/p.wombat.json")
+    with pytest.raises(ProjectFileError, match="outside the project's folder"):
+        proj.writable_run_file(proj.runs[0])
+    with pytest.raises(ProjectFileError, match="outside the project's folder"):
+        proj.start_run("victim", proj.resolve("../outside/victim.npz"), proj.parameters)
+    name, path = proj.new_run_path()
+    assert proj.writable_run_file({"name": name, "file": "runs/run-002.npz"}) == path.parent / "run-002.npz"
+
+
 def test_a_linked_runs_folder_is_refused(folder, tmp_path):
     import os
 
