@@ -43,14 +43,17 @@ DEFAULT_MAX_MOTION_MB = 1024
 
 def max_motion_bytes() -> int:
     """The cap on the memory of one motion's arrays in bytes (``WOMBAT_MAX_MOTION_MB``, default 1024 MiB)."""
-    text = os.environ.get("WOMBAT_MAX_MOTION_MB", "")
+    text = os.environ.get("WOMBAT_MAX_MOTION_MB", "").strip()
+    if not text:
+        return DEFAULT_MAX_MOTION_MB * 2**20
     try:
-        mb = float(text) if text.strip() else DEFAULT_MAX_MOTION_MB
+        mb = float(text)
     except ValueError:
-        mb = DEFAULT_MAX_MOTION_MB
+        mb = float("nan")
     if not (math.isfinite(mb) and mb > 0):
-        mb = DEFAULT_MAX_MOTION_MB
-    return int(mb * 1024 * 1024)
+        raise ValueError(f"the environment variable WOMBAT_MAX_MOTION_MB must be a positive number of MiB, "
+                         f"got {text!r}")
+    return int(mb * 2**20)
 
 
 def check_motion_size(n_frames: int, n_points: int, path, values_per_frame: int = 0) -> None:

@@ -248,6 +248,17 @@ def test_motions_over_the_memory_cap_are_refused_before_they_are_made(tmp_path, 
         read_bvh(path)
 
 
+def test_a_bad_memory_cap_setting_is_an_error_naming_the_variable(monkeypatch):
+    from core.mocap._common import max_motion_bytes
+
+    monkeypatch.setenv("WOMBAT_MAX_MOTION_MB", "")
+    assert max_motion_bytes() == 1024 * 2**20
+    for text in ("lots", "0", "-1", "inf"):
+        monkeypatch.setenv("WOMBAT_MAX_MOTION_MB", text)
+        with pytest.raises(ValueError, match="WOMBAT_MAX_MOTION_MB must be a positive number"):
+            max_motion_bytes()
+
+
 def test_resampling_over_the_memory_cap_is_refused():
     slow = MotionData(np.zeros((1000, 15, 3)), EVAL_JOINTS, 0.1, source="slow.bvh")
     assert slow.resample(0.2).n_frames == 1999
