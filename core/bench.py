@@ -1,6 +1,6 @@
 """``wombat bench``: throughput of the core kernels, measured after warm-up.
 
-Later issues add their kernels here; every figure is a real timed run. The
+New kernels add their figures here; every figure is a real timed run. The
 workbench's responsiveness (Qt and VTK, which core never imports) is timed by
 ``wombat bench --gui`` in :mod:`wombat_gui.bench`; docs/performance.md lists
 the figures measured and the commands that gave them.

@@ -1,4 +1,4 @@
-"""Filter runs made from the workbench, headless (issue 7, thesis A.3.1).
+"""Filter runs made from the workbench, headless (thesis A.3.1).
 
 Three pieces the workbench's Filter panel is a thin view over, each usable and
 tested without Qt:

@@ -1,4 +1,4 @@
-"""The Filter dock: the filter's parameters, named parameter sets, and runs in the background (issue 7).
+"""The Filter dock: the filter's parameters, named parameter sets, and runs in the background.
 
 The parameters are a pyqtgraph :class:`ParameterTree` generated from
 :func:`core.runs.parameter_groups` (the fields of the frozen parameter

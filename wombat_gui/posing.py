@@ -1,4 +1,4 @@
-"""The pose dock: manual gold-standard posing (thesis 5.3.1, issue 7).
+"""The pose dock: manual gold-standard posing (thesis 5.3.1).
 
 One slider and one spin box per DOF of the shown body, grouped by joint, bounded
 by the joint limits: degrees for rotations, metres for the root translation.

@@ -1,4 +1,4 @@
-"""Editing a body model: the headless core of the model editor (issue 6).
+"""Editing a body model: the headless core of the model editor.
 
 A :class:`Draft` is an immutable description of a body that, unlike
 :class:`~core.model.body.Body`, may be empty (a new model has no segments yet).

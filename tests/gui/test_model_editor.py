@@ -1,4 +1,4 @@
-"""The model editor window (issue 6): build, save, reload, undo, mirror, refusals, files, preview."""
+"""The model editor window: build, save, reload, undo, mirror, refusals, files, preview."""
 
 from __future__ import annotations
 

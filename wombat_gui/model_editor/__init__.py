@@ -1,4 +1,4 @@
-"""The model editor (issue 6): build a body model's scene graph and save it as XML.
+"""The model editor: build a body model's scene graph and save it as XML.
 
 ``wombat model-editor [FILE]`` opens it as its own window; the workbench opens
 it with :func:`open_model_editor` and listens to
