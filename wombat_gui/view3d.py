@@ -117,7 +117,7 @@ class View3D(QWidget):
         """Ask for a redraw; the changes of one event-loop turn (frame, pose, layers) draw once."""
         if not self._render_pending:
             self._render_pending = True
-            QTimer.singleShot(self.render_delay_ms, self.render_now)
+            QTimer.singleShot(self.render_delay_ms, self, self.render_now)   # no call once the view is gone
 
     def render_now(self) -> None:
         self._render_pending = False

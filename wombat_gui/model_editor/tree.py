@@ -90,7 +90,7 @@ class SegmentTree(QTreeWidget):
         old, new = item.data(0, NAME_ROLE), item.text(0).strip()
         if new == old:
             return
-        QTimer.singleShot(0, lambda: self.rename(old, new))  # not while the item's editor is still writing
+        QTimer.singleShot(0, self, lambda: self.rename(old, new))  # later, not while the editor writes; never once gone
 
     def rename(self, old: str, new: str) -> bool:
         ok = self.session.edit(f"rename {old} to {new}", "rename", old, new, select=new)
