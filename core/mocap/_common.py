@@ -37,6 +37,9 @@ MIN_FRAME_TIME = 1e-5
 MAX_FRAME_TIME = 10.0
 #: Most joints (BVH joints and End Sites, ASF bones) a skeleton may have.
 MAX_JOINTS = 10_000
+#: Lines of a text motion file read as a list of lines (ASF/AMC): a 256 MiB file of very short lines
+#: would otherwise take several GiB as Python strings; 10 million lines (~500 MiB of lists at most).
+MAX_LINES = 10_000_000
 #: Default cap on the memory a motion may take once read, MiB (``WOMBAT_MAX_MOTION_MB`` sets it).
 DEFAULT_MAX_MOTION_MB = 1024
 
@@ -120,7 +123,12 @@ def read_text(path: Path, encoding: str, what: str = "file") -> list[str]:
         folder), is larger than :func:`core.fileio.max_file_bytes`, is not text in
         ``encoding``, or holds NUL bytes (a binary or UTF-16 file).
     """
-    return read_text_string(path, encoding, what).split("\n")
+    text = read_text_string(path, encoding, what)
+    lines = text.count("\n") + 1
+    if lines > MAX_LINES:   # a list of lines costs ~50 bytes a line beyond the text: bounded here
+        raise MocapFileError(f"the {what} has {lines:,} lines, more than the {MAX_LINES:,} a motion file is read "
+                             f"with", path)
+    return text.split("\n")
 
 
 def is_count(word: str) -> bool:

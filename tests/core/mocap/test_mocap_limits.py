@@ -328,3 +328,14 @@ def test_amc_over_the_memory_cap_is_refused_before_it_is_made(tmp_path, monkeypa
     monkeypatch.setenv("WOMBAT_MAX_MOTION_MB", "0.001")
     with pytest.raises(MocapFileError, match=_error(amc, "100 frames of 2 points would take .* over the limit")):
         read_amc(amc, skeleton)
+
+
+def test_a_text_motion_of_too_many_lines_is_refused_before_it_is_split(tmp_path, monkeypatch):
+    import core.mocap._common as common
+    from core.mocap.asfamc import read_asf
+
+    path = tmp_path / "many.asf"
+    path.write_text("#\n" * 50)
+    monkeypatch.setattr(common, "MAX_LINES", 20)
+    with pytest.raises(MocapFileError, match=_error(path, "the ASF file has 51 lines, more than the 20")):
+        read_asf(path)
