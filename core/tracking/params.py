@@ -422,8 +422,8 @@ def preset(name: str = "wombat") -> FilterParams:
         trunk) with limb recovery when a limb, or a step of its chain,
         explains less than 65 % of the share of points it explained in the
         initial pose, a motion prior carrying 70 % of the last change
-        forward, and the body's orientation allowed to turn at 10 rad/s. It won on the walk, the kick and the dance (README,
-        "Tracking"); the thesis's setting stays one word away.
+        forward, and the body's orientation allowed to turn at 10 rad/s. It won on the walk, the kick and the dance
+        (docs/accuracy.md); the thesis's setting stays one word away.
     """
     if name == "thesis":
         return FilterParams()

@@ -4,7 +4,7 @@ The thesis's setting (global search, 100 particles x 20 layers), initialised and
 adapted from truth at frame 0, on the first 30 frames of the CMU 131_01 walk
 scene (8 cameras, 2 cm, 30 fps). The bound is a regression guard with some
 margin over what the tracker reaches today (mean 2.5-5 cm over these frames,
-depending on the seed), not the issue's target for the whole sequence.
+depending on the seed), not the target for the whole sequence (docs/accuracy.md).
 """
 
 import numpy as np
