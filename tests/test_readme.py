@@ -2,7 +2,7 @@
 
 The one ``python`` block of README.md is taken out of the file and executed
 from the repository root, so the example a newcomer copies is the one the suite
-checks.
+checks. A traceback names README.md and the block's own line numbers there.
 """
 
 from __future__ import annotations
@@ -11,11 +11,14 @@ import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+BLOCK = re.compile(r"^```python\n(.*?)^```", flags=re.DOTALL | re.MULTILINE)
 
 
-def readme_python_blocks() -> list[str]:
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    return re.findall(r"^```python\n(.*?)^```", text, flags=re.DOTALL | re.MULTILINE)
+def readme_python_blocks() -> list[tuple[int, str]]:
+    """``(line of the block's first code line, code)`` for each ``python`` block of the README."""
+    text = README.read_text(encoding="utf-8")
+    return [(text.count("\n", 0, m.start(1)) + 1, m.group(1)) for m in BLOCK.finditer(text)]
 
 
 def test_readme_has_one_python_example():
@@ -23,12 +26,13 @@ def test_readme_has_one_python_example():
 
 
 def test_readme_python_example_runs(monkeypatch, capsys):
-    (code,) = readme_python_blocks()
+    ((line, code),) = readme_python_blocks()
     monkeypatch.chdir(ROOT)
-    exec(compile(code, str(ROOT / "README.md"), "exec"), {"__name__": "readme_example"})
+    source = "\n" * (line - 1) + code      # line numbers as in README.md
+    exec(compile(source, str(README), "exec"), {"__name__": "readme_example"})
     out = capsys.readouterr().out
     assert re.search(r"^5 frames, mean joint error \d+\.\d cm", out, flags=re.MULTILINE), out
 
 
 def test_readme_is_short():
-    assert len((ROOT / "README.md").read_text(encoding="utf-8").splitlines()) <= 250
+    assert len(README.read_text(encoding="utf-8").splitlines()) <= 250
