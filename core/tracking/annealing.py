@@ -5,11 +5,18 @@ diagnostic ``D = (Σ π_i²)⁻¹`` (the effective sample size) says how many
 particles the weighting keeps alive; the thesis chooses ``β_m`` so that
 ``D = α·N``. Worked in the log domain, ``log π = β log w - logsumexp``, no
 weight underflows, so the numerical cap on β the thesis needed is not needed.
+
+The rules that pick a layer's β share one signature, ``beta = rule(logw,
+alpha)`` for the layer's log-weights and the survival rate asked for, and are
+registered by name in :data:`BETA_RULES`; the thesis's rule, eq. 4.9, is
+``"survival"`` (:func:`choose_beta`).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from core.tracking.registry import Registry
 
 #: weights below this count as this (log 0 is -inf)
 TINY = 1e-300
@@ -72,3 +79,7 @@ def choose_beta(logw, alpha: float, beta_max: float = 1e6) -> float:
     s_lo, s_hi = _survival_many(logw, np.exp(np.array([lo, hi])))
     f = 0.0 if s_lo == s_hi else (s_lo - alpha) / (s_lo - s_hi)
     return float(np.exp(lo + f * (hi - lo)))
+
+
+#: every rule choosing a layer's exponent by name: ``beta = BETA_RULES[name](logw, alpha)``
+BETA_RULES = Registry("β rule", {"survival": choose_beta})

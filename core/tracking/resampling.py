@@ -1,12 +1,15 @@
 """Resampling schemes: ``indices = scheme(W, M, rng)`` for normalised weights ``W (N,)``.
 
 All three are unbiased (each particle is expected ``M·W_i`` times); they differ
-in how much randomness they add. Registered by name in :data:`RESAMPLERS`.
+in how much randomness they add. Registered by name in :data:`RESAMPLERS`
+(an unknown name is a ``ValueError`` listing the known ones).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from core.tracking.registry import Registry
 
 
 def _check(W, M):
@@ -46,4 +49,6 @@ def residual(W, M: int, rng: np.random.Generator) -> np.ndarray:
     return idx
 
 
-RESAMPLERS = {"multinomial": multinomial, "systematic": systematic, "residual": residual}
+#: every resampling scheme by name: ``indices = RESAMPLERS[name](W, M, rng)``
+RESAMPLERS = Registry("resampling scheme",
+                      {"multinomial": multinomial, "systematic": systematic, "residual": residual})

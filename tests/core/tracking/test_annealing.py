@@ -88,3 +88,11 @@ def test_unreachable_alpha_returns_beta_max():
 def test_alpha_outside_open_interval_raises(alpha):
     with pytest.raises(ValueError, match="alpha"):
         choose_beta(np.log([0.1, 0.5, 0.9]), alpha)
+
+
+def test_beta_rules():
+    from core.tracking.annealing import BETA_RULES
+
+    assert tuple(BETA_RULES) == ("survival",) and BETA_RULES["survival"] is choose_beta
+    with pytest.raises(ValueError, match="unknown β rule 'linear'; use one of survival"):
+        BETA_RULES["linear"]

@@ -100,3 +100,11 @@ def test_bad_weights_raise(name, bad, M, match):
 def test_single_particle():
     for scheme in (multinomial, systematic, residual):
         np.testing.assert_array_equal(scheme([3.0], 4, np.random.default_rng(0)), [0, 0, 0, 0])
+
+
+def test_unknown_scheme_lists_the_known_ones():
+    assert tuple(RESAMPLERS) == ("multinomial", "systematic", "residual")
+    with pytest.raises(ValueError, match="unknown resampling scheme 'stratified'; use one of multinomial, "
+                                         "systematic, residual"):
+        RESAMPLERS["stratified"]
+    assert "stratified" not in RESAMPLERS
