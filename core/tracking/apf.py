@@ -1,11 +1,13 @@
 """The annealed particle filter's search within one frame (thesis 4.4.2, algorithm 2).
 
 :func:`anneal` knows nothing about bodies: it moves ``(N, D)`` particles
-through ``M`` layers against any ``weigh(states) -> (N,)`` function, within
-limits, perturbing only the ``active`` DOFs (one partition). Per layer it
-weighs, picks β for the survival rate α, records the diagnostics, carries
-the elites over unchanged (thesis 5.1.3; their weights are reused, not
-recomputed), resamples the rest and diffuses them.
+through ``M`` layers against any ``weigh(states) -> (N,)`` function within a
+:class:`~core.tracking.search.SearchSpace`, perturbing only its active DOFs
+(one partition). Per layer it weighs, picks β for the survival rate α
+(:data:`~core.tracking.annealing.BETA_RULES`), records the diagnostics,
+carries the elites over unchanged (thesis 5.1.3; their weights are reused,
+not recomputed), resamples the rest (:data:`~core.tracking.resampling.RESAMPLERS`)
+and diffuses them (:data:`~core.tracking.diffusion.DIFFUSIONS`).
 """
 
 from __future__ import annotations
@@ -16,10 +18,11 @@ from typing import Callable
 
 import numpy as np
 
-from core.tracking.annealing import choose_beta, log_weights, normalised, survival
-from core.tracking.diffusion import diffuse, respect_limits, weighted_mean
+from core.tracking.annealing import BETA_RULES, log_weights, normalised, survival
+from core.tracking.diffusion import DIFFUSIONS, Spread, weighted_mean
 from core.tracking.params import AnnealingParams
 from core.tracking.resampling import RESAMPLERS
+from core.tracking.search import SearchSpace
 
 #: the per-layer diagnostics, in column order
 DIAGNOSTICS = ("best", "mean", "std", "beta", "alpha", "evaluations", "seconds")
@@ -51,25 +54,25 @@ class SearchResult:
     diagnostics: np.ndarray
 
 
-def anneal(weigh: Callable[[np.ndarray], np.ndarray], particles, active, lower, upper, circular,
-           base_sigma, params: AnnealingParams, rng: np.random.Generator) -> SearchResult:
+def anneal(weigh: Callable[[np.ndarray], np.ndarray], particles, space: SearchSpace, sigma,
+           params: AnnealingParams, rng: np.random.Generator, beta_rule: str = "survival") -> SearchResult:
     """Run ``params.layers`` annealing layers from an initial set ``particles (N, D)``.
 
-    ``base_sigma (D,)`` is the first layer's spread (constant strategy) and the
-    floor's scale. Circular DOFs wrap, the others are reflected into their limits.
+    ``sigma (D,)`` is the first layer's spread (constant strategy) and the
+    floor's scale; only ``space.active`` DOFs move. Circular DOFs wrap, the
+    others are reflected into their limits.
     """
     S = np.array(particles, dtype=float)
     N, D = S.shape
-    active = np.asarray(active, bool)
-    circular = np.asarray(circular, bool)
-    base = np.where(active, np.asarray(base_sigma, dtype=float), 0.0)
-    floor = np.where(active, 1e-3 * base, 0.0)
+    active = space.active
+    base = np.where(active, np.asarray(sigma, dtype=float), 0.0)
+    spread = Spread(base, space.circular, params.diffusion_scale, params.decay, np.where(active, 1e-3 * base, 0.0))
+    choose_beta, resample, diffuse = BETA_RULES[beta_rule], RESAMPLERS[params.resampling], DIFFUSIONS[params.diffusion]
     t0 = time.perf_counter()
     w = np.asarray(weigh(S), dtype=float)
     evals = N
     diags = []
     n_elite = min(params.elites, N - 1)
-    resample = RESAMPLERS[params.resampling]
     for layer in range(params.layers):
         logw = log_weights(w)
         beta = choose_beta(logw, params.survival)
@@ -79,17 +82,15 @@ def anneal(weigh: Callable[[np.ndarray], np.ndarray], particles, active, lower, 
         if layer == params.layers - 1:
             break
         t0 = time.perf_counter()
-        order = np.argsort(-w, kind="stable")
-        elite = order[:n_elite]
+        elite = np.argsort(-w, kind="stable")[:n_elite]
         idx = resample(pi, N - n_elite, rng)
-        noise = diffuse(params.diffusion, rng, N - n_elite, S, pi, circular, base, layer,
-                        params.diffusion_scale, params.decay, floor)
+        noise = diffuse(S, pi, N - n_elite, layer, spread, rng)
         noise[:, ~active] = 0.0
-        new = respect_limits(S[idx] + noise, lower, upper, circular)
+        new = space.limit(S[idx] + noise)
         S = np.concatenate([S[elite], new])
         w = np.concatenate([w[elite], np.asarray(weigh(new), dtype=float)])
         evals = N - n_elite
     k = int(np.argmax(w))
-    estimate = weighted_mean(S, pi, circular) if params.estimate == "mean" else S[k].copy()
-    estimate = respect_limits(estimate[None], lower, upper, circular)[0]
+    estimate = weighted_mean(S, pi, space.circular) if params.estimate == "mean" else S[k].copy()
+    estimate = space.limit(estimate[None])[0]
     return SearchResult(estimate, float(w[k]), S[k].copy(), S, w, pi, np.array(diags, dtype=float))

@@ -1,6 +1,10 @@
 """Diffusion strategies: how particles move between annealing layers (thesis 4.4.5).
 
-Each returns additive Gaussian noise ``(M, D)`` for ``M`` particles:
+Every strategy has one signature, ``noise = strategy(S, pi, M, layer,
+spread, rng)``: additive Gaussian noise ``(M, D)`` for ``M`` particles, given
+the current layer's particles ``S (N, D)`` and normalised weights ``pi
+(N,)``, the layers done so far in this search and the search's
+:class:`Spread`. They are registered by name in :data:`DIFFUSIONS`:
 
 * ``constant``: a fixed spread per DOF, multiplied by ``decay`` every layer.
 * ``variance``: each DOF's spread follows the weighted spread of the current
@@ -14,9 +18,11 @@ floor keeps a collapsed set moving.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-STRATEGIES = ("constant", "variance", "covariance")
+from core.tracking.registry import Registry
 
 
 def weighted_mean(S, pi, circular) -> np.ndarray:
@@ -45,54 +51,62 @@ def weighted_covariance(S, pi, circular) -> np.ndarray:
     return (d * np.asarray(pi)[:, None]).T @ d
 
 
-def diffuse(strategy: str, rng: np.random.Generator, M: int, S, pi, circular, base_sigma, layer: int,
-            scale: float = 0.5, decay: float = 0.8, floor=None) -> np.ndarray:
-    """Noise ``(M, D)`` for the next layer.
+@dataclass(frozen=True, eq=False)
+class Spread:
+    """What a diffusion strategy is given besides the particle set; fixed for one search.
 
-    Parameters
+    Attributes
     ----------
-    strategy : {"constant", "variance", "covariance"}
-    S, pi : (N, D), (N,)
-        The current layer's particles and normalised weights.
-    base_sigma : (D,)
-        The spread of the first layer (``constant``) and the floor's scale.
-    layer : int
-        Layers done so far in this search (0 for the first).
-    scale, decay : float
-        Multiplier of the particle set's spread; per-layer decay of ``constant``.
-    floor : (D,) optional
-        Least spread per DOF (default ``1e-3 · base_sigma``).
+    base : (D,) ndarray
+        The spread of the first layer (``constant``) and the floor's scale;
+        zero for DOFs that hold.
+    circular : (D,) bool ndarray
+    scale : float
+        Multiplier of the particle set's spread (``variance``, ``covariance``).
+    decay : float
+        Per-layer factor of ``constant``.
+    floor : (D,) ndarray, optional
+        Least spread per DOF (default ``1e-3 · base``).
     """
-    base = np.asarray(base_sigma, dtype=float)
-    lo = 1e-3 * base if floor is None else np.asarray(floor, dtype=float)
-    D = base.shape[0]
-    if strategy == "constant":
-        sigma = np.maximum(base * decay**layer, lo)
-        return rng.normal(size=(M, D)) * sigma
-    if strategy == "variance":
-        d = deviations(S, weighted_mean(S, pi, circular), circular)
-        sigma = np.maximum(scale * np.sqrt(np.asarray(pi) @ (d * d)), lo)
-        return rng.normal(size=(M, D)) * sigma
-    if strategy == "covariance":
-        C = scale**2 * weighted_covariance(S, pi, circular) + np.diag(lo**2)
-        try:
-            L = np.linalg.cholesky(C)
-        except np.linalg.LinAlgError:  # numerically not positive definite: fall back to the diagonal
-            L = np.diag(np.sqrt(np.maximum(np.diag(C), lo**2)))
-        return rng.normal(size=(M, D)) @ L.T
-    raise ValueError(f"unknown diffusion strategy {strategy!r}; use one of {', '.join(STRATEGIES)}")
+
+    base: np.ndarray
+    circular: np.ndarray
+    scale: float = 0.5
+    decay: float = 0.8
+    floor: np.ndarray | None = None
+
+    @property
+    def least(self) -> np.ndarray:
+        """The floor, ``(D,)``."""
+        return 1e-3 * np.asarray(self.base, dtype=float) if self.floor is None else np.asarray(self.floor, dtype=float)
 
 
-def respect_limits(S, lower, upper, circular) -> np.ndarray:
-    """Reflect particles back into their limits (then clip); wrap circular DOFs."""
-    S = np.array(S, dtype=float, copy=True)
-    c = np.asarray(circular, bool)
-    nc = ~c
-    lo, hi = np.asarray(lower)[nc], np.asarray(upper)[nc]
-    x = S[:, nc]
-    x = np.where(x < lo, 2 * lo - x, x)
-    x = np.where(x > hi, 2 * hi - x, x)
-    S[:, nc] = np.clip(x, lo, hi)
-    if c.any():
-        S[:, c] = (S[:, c] + np.pi) % (2 * np.pi) - np.pi
-    return S
+def constant(S, pi, M: int, layer: int, spread: Spread, rng: np.random.Generator) -> np.ndarray:
+    """``base · decay^layer`` per DOF (at least the floor), whatever the particle set."""
+    base = np.asarray(spread.base, dtype=float)
+    sigma = np.maximum(base * spread.decay**layer, spread.least)
+    return rng.normal(size=(M, base.shape[0])) * sigma
+
+
+def variance(S, pi, M: int, layer: int, spread: Spread, rng: np.random.Generator) -> np.ndarray:
+    """``scale`` times the set's weighted spread along each DOF (at least the floor), uncorrelated."""
+    d = deviations(S, weighted_mean(S, pi, spread.circular), spread.circular)
+    sigma = np.maximum(spread.scale * np.sqrt(np.asarray(pi) @ (d * d)), spread.least)
+    return rng.normal(size=(M, len(spread.base))) * sigma
+
+
+def covariance(S, pi, M: int, layer: int, spread: Spread, rng: np.random.Generator) -> np.ndarray:
+    """Noise with ``scale²`` times the set's weighted covariance, plus the floor squared on the diagonal."""
+    lo = spread.least
+    C = spread.scale**2 * weighted_covariance(S, pi, spread.circular) + np.diag(lo**2)
+    try:
+        L = np.linalg.cholesky(C)
+    except np.linalg.LinAlgError:  # numerically not positive definite: fall back to the diagonal
+        L = np.diag(np.sqrt(np.maximum(np.diag(C), lo**2)))
+    return rng.normal(size=(M, len(spread.base))) @ L.T
+
+
+#: every diffusion strategy by name: ``noise = DIFFUSIONS[name](S, pi, M, layer, spread, rng)``
+DIFFUSIONS = Registry("diffusion strategy", {"constant": constant, "variance": variance, "covariance": covariance})
+#: their names
+STRATEGIES = tuple(DIFFUSIONS)

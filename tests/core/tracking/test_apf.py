@@ -7,6 +7,7 @@ from core.tracking.apf import DIAGNOSTICS, anneal
 from core.tracking.diffusion import STRATEGIES
 from core.tracking.params import AnnealingParams
 from core.tracking.resampling import RESAMPLERS
+from core.tracking.search import SearchSpace
 
 X_STAR = np.array([0.3, -0.2, 0.5, 0.1])
 SIGMA = 0.2
@@ -32,7 +33,7 @@ def _run(params, seed=1, active=np.ones(4, bool), weigh=None, S0=None):
     weigh = Gauss() if weigh is None else weigh
     if S0 is None:
         S0 = np.random.default_rng(100).uniform(-1, 1, (params.particles, 4))
-    r = anneal(weigh, S0, active, LOWER, UPPER, CIRC, np.full(4, 0.3), params, np.random.default_rng(seed))
+    r = anneal(weigh, S0, SearchSpace(LOWER, UPPER, CIRC, active), np.full(4, 0.3), params, np.random.default_rng(seed))
     return r, weigh
 
 
@@ -125,8 +126,7 @@ def test_circular_dof_across_the_seam():
     weigh = Gauss(centre=target, sigma=0.2, circular=circ)
     S0 = np.column_stack([np.random.default_rng(4).uniform(-np.pi, np.pi, 200), np.zeros(200)])
     p = AnnealingParams(particles=200, layers=10)
-    r = anneal(weigh, S0, [True, True], [-np.pi, -1.0], [np.pi, 1.0], circ, [0.3, 0.3], p,
-               np.random.default_rng(0))
+    r = anneal(weigh, S0, SearchSpace([-np.pi, -1.0], [np.pi, 1.0], circ), [0.3, 0.3], p, np.random.default_rng(0))
     d = (r.estimate[0] - 3.1 + np.pi) % (2 * np.pi) - np.pi
     assert abs(d) < 0.06 and -np.pi <= r.estimate[0] < np.pi
     for X in weigh.calls:

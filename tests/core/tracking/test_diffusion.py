@@ -3,8 +3,15 @@
 import numpy as np
 import pytest
 
-from core.tracking.diffusion import (STRATEGIES, deviations, diffuse, respect_limits, weighted_covariance,
+from core.tracking.diffusion import (DIFFUSIONS, STRATEGIES, Spread, deviations, weighted_covariance,
                                      weighted_mean)
+from core.tracking.search import respect_limits
+
+
+def diffuse(strategy, rng, M, S, pi, circular, base, layer, scale=0.5, decay=0.8, floor=None):
+    """One strategy's noise, by name."""
+    return DIFFUSIONS[strategy](S, pi, M, layer, Spread(np.asarray(base, float), np.asarray(circular, bool),
+                                                        scale, decay, floor), rng)
 
 
 def _set(rng, N=400, D=3):
@@ -116,8 +123,16 @@ def test_same_seed_same_noise():
 
 
 def test_unknown_strategy():
-    with pytest.raises(ValueError, match="wiggle"):
+    with pytest.raises(ValueError, match="unknown diffusion strategy 'wiggle'; use one of constant, variance, "
+                                         "covariance"):
         diffuse("wiggle", np.random.default_rng(0), 5, np.zeros((2, 1)), [0.5, 0.5], [False], [1.0], 0)
+
+
+def test_registry():
+    assert STRATEGIES == tuple(DIFFUSIONS) == ("constant", "variance", "covariance")
+    assert "wiggle" not in DIFFUSIONS and DIFFUSIONS.get("wiggle") is None
+    with pytest.raises(KeyError):      # a KeyError too: a mapping lookup
+        DIFFUSIONS["wiggle"]
 
 
 def test_respect_limits_reflects_and_wraps():
