@@ -6,7 +6,9 @@ import pytest
 from core.measure.weight import Observation
 from core.model.default import default_body
 from core.tracking.params import FilterParams, PartitionParams
-from core.tracking.tracker import Tracker, resolve_partitions, tree_partitions
+from core.tracking.recovery import shares
+from core.tracking.schemes import resolve_partitions, tree_partitions
+from core.tracking.tracker import Tracker
 
 
 def test_tree_partitions_of_the_default_model():
@@ -57,16 +59,16 @@ def test_recovery_brings_back_a_lost_arm(walk6):
     lost = Q[0].copy()
     lost[body.dof("shoulder_r.rx")] = np.radians(100)   # arm raised forward: nowhere near the voxels
     lost[body.dof("shoulder_r.ry")] = np.radians(-90)
-    assert tracker.part_score(obs, lost, arm.parts) < 0.3
-    back, did = tracker._recover(obs, lost, arm)
+    assert shares(tracker.scorer, obs, lost, [arm.parts])[0] < 0.3
+    back, did = tracker.recovery.recover(tracker, obs, lost, arm)
     assert did == 1
-    assert tracker.part_score(obs, back, arm.parts) > 0.55
+    assert shares(tracker.scorer, obs, back, [arm.parts])[0] > 0.55
     wrist = body.point("wrist_r")
     from core.model.kinematics import forward_kinematics
 
     assert np.linalg.norm(forward_kinematics(body, back)[1][wrist] - J[0][wrist]) < 0.08
     # a limb in place is left alone
-    same, did = tracker._recover(obs, Q[0], arm)
+    same, did = tracker.recovery.recover(tracker, obs, Q[0], arm)
     assert did == 0 and np.array_equal(same, Q[0])
 
 
@@ -79,13 +81,13 @@ def test_recovery_threshold_is_relative_to_the_initial_pose(walk6):
     tracker = Tracker(body, 0.02, params, fps=30.0)
     tracker.run(frames, Q[0], indices=[0])
     obs = Observation.from_grid(frames.frame(0))
-    limbs = {p.name: p for p in tracker.recoverable()}
+    limbs = {p.name: p for p in tracker.recovery.limbs}
     whole = {k for k in tracker.reference_shares if "/" not in k}
     assert whole == set(limbs) == {"thigh_l", "thigh_r", "head", "clavicle_l", "clavicle_r"}
     for name, share in tracker.reference_shares.items():
         limb, _, step = name.partition("/")
-        parts = limbs[limb].parts if not step else {q.name: q for q in tracker.limb_steps(limbs[limb])}[step].parts
-        assert share == pytest.approx(tracker.part_score(obs, Q[0], parts))
+        parts = limbs[limb].parts if not step else {q.name: q for q in tracker.recovery.steps[limb]}[step].parts
+        assert share == pytest.approx(shares(tracker.scorer, obs, Q[0], [parts])[0])
     # every step of a chain has its own reference (the head is a chain of one step)
     assert {k for k in tracker.reference_shares if "/" in k} == {
         "thigh_l/thigh_l", "thigh_l/shank_l+foot_l", "thigh_r/thigh_r", "thigh_r/shank_r+foot_r",
@@ -93,14 +95,14 @@ def test_recovery_threshold_is_relative_to_the_initial_pose(walk6):
         "clavicle_r/clavicle_r+upperarm_r", "clavicle_r/forearm_r+hand_r"}
     arm = limbs["clavicle_r"]
     # just under 55 % of its own reference: recovered; above: left alone
-    share = tracker.part_score(obs, Q[0], arm.parts)
+    share = shares(tracker.scorer, obs, Q[0], [arm.parts])[0]
     tracker.reference_shares["clavicle_r"] = share / 0.5            # now well under 55 % of its reference
     before = tracker.scorer.evaluations
-    tracker._recover(obs, Q[0], arm)
+    tracker.recovery.recover(tracker, obs, Q[0], arm)
     assert tracker.scorer.evaluations - before > 3 * 20             # the chain search ran (2 steps + the limb)
     tracker.reference_shares["clavicle_r"] = share                  # at its reference: left alone
     before = tracker.scorer.evaluations
-    same, did = tracker._recover(obs, Q[0], arm)
+    same, did = tracker.recovery.recover(tracker, obs, Q[0], arm)
     assert did == 0 and np.array_equal(same, Q[0]) and tracker.scorer.evaluations - before == 1
 
 
@@ -126,12 +128,12 @@ def test_limb_steps_merge_small_ends_of_a_chain(walk6):
     """A clavicle is searched with its upper arm, a hand with its forearm, a foot with its shank."""
     body = walk6[0]
     tracker = Tracker(body, 0.02, FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.5}}))
-    steps = {p.name: [q.name for q in tracker.limb_steps(p)] for p in tracker.recoverable()}
+    steps = {p.name: [q.name for q in tracker.recovery.steps[p.name]] for p in tracker.recovery.limbs}
     assert steps == {"thigh_l": ["thigh_l", "shank_l+foot_l"], "thigh_r": ["thigh_r", "shank_r+foot_r"],
                      "head": ["head"], "clavicle_l": ["clavicle_l+upperarm_l", "forearm_l+hand_l"],
                      "clavicle_r": ["clavicle_r+upperarm_r", "forearm_r+hand_r"]}
-    for p in tracker.recoverable():      # the steps split the limb's DOFs
-        masks = np.array([q.dofs for q in tracker.limb_steps(p)])
+    for p in tracker.recovery.limbs:      # the steps split the limb's DOFs
+        masks = np.array([q.dofs for q in tracker.recovery.steps[p.name]])
         np.testing.assert_array_equal(masks.sum(axis=0), p.dofs.astype(int))
 
 
@@ -145,15 +147,15 @@ def test_recovery_of_a_forearm_turned_away_inside_an_arm_that_fits(walk6):
     params = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.6},
                                      "annealing": {"particles": 40, "layers": 6, "seed": 5}})
     tracker = Tracker(body, 0.02, params, fps=30.0)
-    tracker.set_reference(obs, Q[0])
+    tracker.recovery.set_reference(tracker, obs, Q[0])
     arm = [p for p in tracker.partitions if p.name == "clavicle_r"][0]
     folded = Q[0].copy()
     folded[body.dof("elbow_r.rx")] = np.radians(150)     # forearm folded onto the upper arm
     ref = tracker.reference_shares
-    assert tracker.part_score(obs, folded, arm.parts) > 0.6 * ref["clavicle_r"]      # the arm "fits"
-    assert tracker.collapsed(obs, folded, arm) == 1                                    # its forearm does not
-    assert tracker.collapsed(obs, Q[0], arm) is None
-    back, did = tracker._recover(obs, folded, arm)
+    assert shares(tracker.scorer, obs, folded, [arm.parts])[0] > 0.6 * ref["clavicle_r"]      # the arm "fits"
+    assert tracker.recovery.collapsed(tracker, obs, folded, arm) == 1                  # its forearm does not
+    assert tracker.recovery.collapsed(tracker, obs, Q[0], arm) is None
+    back, did = tracker.recovery.recover(tracker, obs, folded, arm)
     assert did == 1
     wrist = body.point("wrist_r")
     assert np.linalg.norm(forward_kinematics(body, folded)[1][wrist] - J[0][wrist]) > 0.15

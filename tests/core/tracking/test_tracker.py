@@ -8,7 +8,8 @@ import pytest
 from core.model.default import default_body
 from core.model.kinematics import forward_kinematics_batch
 from core.tracking.params import AnnealingParams, FilterParams, PartitionParams, TransitionParams
-from core.tracking.tracker import THESIS_FIRST_PARTITION, Tracker, parts_of, resolve_partitions, transition_sigma
+from core.tracking.schemes import THESIS_FIRST_PARTITION, parts_of, resolve_partitions
+from core.tracking.tracker import Tracker, transition_sigma
 
 
 @pytest.fixture(scope="module")
