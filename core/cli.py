@@ -1,9 +1,11 @@
-"""The ``wombat`` command.
+"""The ``wombat`` command: one parser for every command, the window's included.
 
 ::
 
-    wombat                         the workbench window (wombat_gui.launcher; headless: the demo)
-    wombat gui [PROJECT] [--frame K] [--screenshot FILE.png]   (handled by wombat_gui.launcher)
+    wombat                         the workbench window (as ``wombat gui``; core alone: the demo)
+    wombat --version               wombat's version, and Python's, numpy's and numba's
+    wombat gui [PROJECT] [--frame K] [--screenshot FILE.png] [--settings FILE.ini]   the workbench window
+    wombat model-editor [FILE] [--screenshot FILE.png]                              the body model editor
     wombat demo [--frames N]       headless demo of the body model
     wombat model check FILE [--json]
     wombat model default [--height M] [--out FILE]
@@ -17,15 +19,26 @@
     wombat project new FILE --volumes V [--model M] [--truth T]
     wombat benchmark accuracy MOCAPFILE --out DIR [--frames N] [filter options]
     wombat bench [--json] [--scene DIR]
-    wombat bench --gui [--json] [--sections ...]   the workbench's timings (wombat_gui.bench)
+    wombat bench --gui [--json] [--sections ...] [--project FILE]   the workbench's timings
+
+:func:`build_parser` declares all of them, with their options, so that the command line is
+parsed once and ``wombat --help`` lists every command. Three of them are the workbench's
+(:data:`FRONT_END_COMMANDS`): core never imports the GUI, so :func:`main` hands them, parsed,
+to the functions of the front end that started it. The ``wombat`` console script is
+:func:`wombat_gui.launcher.main`, which passes its own; it imports Qt only when a window is
+wanted, so an install without the GUI extra runs every other command, and these three say in
+one line how to add it. Called without a front end (``python -m core.cli``), they say that
+the ``wombat`` command runs them.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import platform
 import sys
 import time
+from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
@@ -99,9 +112,9 @@ def _cmd_model_default(args) -> int:
 def _cmd_bench(args) -> int:
     from core.bench import run_bench
 
-    if args.gui:        # the `wombat` command (wombat_gui.launcher) takes it before it gets here
-        print("wombat bench --gui times the workbench window: run it as the `wombat` command "
-              "(scripts/run bench --gui)", file=sys.stderr)
+    if args.sections is not None or args.project is not None:
+        print("wombat bench: error: --sections and --project time the workbench window: they go with --gui",
+              file=sys.stderr)
         return 2
     result = run_bench(scene=args.scene)
     if args.json:
@@ -184,11 +197,88 @@ def _cmd_make_demo(args) -> int:
     return 0
 
 
+#: The commands the workbench's front end carries out. :func:`build_parser` declares them and their
+#: options like any other; :func:`main` calls the function its ``front_end`` maps the name to.
+FRONT_END_COMMANDS = ("gui", "model-editor", "bench --gui")
+
+#: What each front-end command does, for the line that says the ``wombat`` command runs it.
+_FRONT_END_DOES = {"gui": "opens the workbench window", "model-editor": "opens the body model editor",
+                   "bench --gui": "times the workbench window"}
+
+
+def front_end_command(args: argparse.Namespace) -> str | None:
+    """The :data:`FRONT_END_COMMANDS` entry the parsed ``args`` ask for, or None for a core command."""
+    command = getattr(args, "command", None)
+    if command in ("gui", "model-editor"):
+        return command
+    if command == "bench" and getattr(args, "gui", False):
+        return "bench --gui"
+    return None
+
+
+def _version() -> str:
+    """wombat's version: the installed distribution's, else the ``pyproject.toml`` of this checkout."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("wombat")
+    except metadata.PackageNotFoundError:
+        pass
+    try:
+        import tomllib
+
+        with open(Path(__file__).resolve().parents[1] / "pyproject.toml", "rb") as f:
+            return str(tomllib.load(f)["project"]["version"])
+    except (OSError, KeyError, ValueError):
+        return "unknown"
+
+
+def version_text() -> str:
+    """What ``wombat --version`` prints: ``wombat X.Y.Z``, then the Python, numpy and numba versions."""
+    from importlib import metadata
+
+    try:
+        numba = metadata.version("numba")
+    except metadata.PackageNotFoundError:
+        numba = "not installed"
+    return f"wombat {_version()}\nPython {platform.python_version()}, numpy {np.__version__}, numba {numba}"
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: print :func:`version_text` and exit (the versions are looked up only then)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_text())
+        parser.exit()
+
+
+def _add_front_end_parsers(sub) -> None:
+    """``gui`` and ``model-editor``: declared here, carried out by the front end (:func:`main`)."""
+    gui = sub.add_parser("gui", help="the workbench window (`wombat` alone opens it too)",
+                         description="the workbench window: a project's volumes, the model's pose, the filter "
+                                     "and its runs")
+    gui.add_argument("project", nargs="?", help="project file (.wombat.json), or a folder holding one "
+                                                "(default: the last one, else the bundled demo)")
+    gui.add_argument("--frame", type=int, help="frame to show")
+    gui.add_argument("--screenshot", metavar="FILE.png", help="render the window at --frame into this PNG and exit")
+    gui.add_argument("--settings", metavar="FILE.ini", help="keep the window's settings in this file")
+    editor = sub.add_parser("model-editor", help="the body model editor",
+                            description="the body model editor: build a model's scene graph, save it as XML")
+    editor.add_argument("model", nargs="?", help="body model file (.xml) to open (default: a new, empty model)")
+    editor.add_argument("--screenshot", metavar="FILE.png", help="draw the window into this PNG and exit")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="wombat", description="working environment for model-based tracking",
-        epilog="wombat gui [PROJECT] [--frame K] [--screenshot FILE.png] opens the workbench window.")
+        epilog="`wombat` alone opens the workbench window (wombat gui); each command has its own --help.")
+    parser.add_argument("--version", action=_VersionAction,
+                        help="print wombat's version (and Python's, numpy's, numba's) and exit")
     sub = parser.add_subparsers(dest="command")
+    _add_front_end_parsers(sub)
 
     demo = sub.add_parser("demo", help="headless demo of the body model")
     demo.add_argument("--frames", type=int, default=60, help="frames of the walk (default 60)")
@@ -216,23 +306,50 @@ def build_parser() -> argparse.ArgumentParser:
     cli_track.add_parsers(sub)
     cli_benchmark.add_parser(sub)
 
-    bench = sub.add_parser("bench", help="measure the core kernels")
+    bench = sub.add_parser("bench", help="measure the core kernels (--gui: the workbench window)")
     bench.add_argument("--json", action="store_true", help="print a JSON object")
-    bench.add_argument("--scene", help="scene folder to time tracking on (default: the project's own walk)")
-    bench.add_argument("--gui", action="store_true",
+    which = bench.add_mutually_exclusive_group()
+    which.add_argument("--scene", help="scene folder to time tracking on (default: the project's own walk)")
+    which.add_argument("--gui", action="store_true",
                        help="time the workbench window instead (frame change, pose slider, a filter run, the "
-                            "model editor) on the bundled demo; `wombat bench --gui --help` for its options")
+                            "model editor) on a copy of the bundled demo")
+    bench.add_argument("--sections", help="with --gui: comma-separated, from frame, pose, run, editor "
+                                          "(default: all)")
+    bench.add_argument("--project", help="with --gui: time this project instead of a copy of the bundled demo "
+                                         "(the run section stores its runs in it)")
     bench.set_defaults(func=_cmd_bench)
     return parser
 
 
-def main(argv=None) -> int:
+FrontEnd = Mapping[str, Callable[[argparse.Namespace], int]]
+
+
+def _no_front_end(name: str) -> Callable[[argparse.Namespace], int]:
+    def refuse(args) -> int:
+        print(f"wombat {name} {_FRONT_END_DOES[name]}: run it as the `wombat` command (scripts/run {name})",
+              file=sys.stderr)
+        return 2
+    return refuse
+
+
+def main(argv=None, front_end: FrontEnd | None = None) -> int:
+    """Parse ``argv`` (default: ``sys.argv[1:]``) once and run the command; returns the exit status.
+
+    ``front_end`` maps the names of :data:`FRONT_END_COMMANDS` to the functions that carry them out
+    (``wombat_gui.launcher`` passes its own); each gets the parsed arguments. Without one of them, that
+    command says the ``wombat`` command runs it (status 2). No command: ``gui`` when the front end has
+    it, else ``demo``. A typed error, a refused file or an interrupt is one line on stderr, status 1
+    (130 for an interrupt), from the front end's commands as from core's.
+    """
+    front_end = front_end or {}
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
-        args = parser.parse_args(["demo"])
+        args = parser.parse_args(["gui"] if "gui" in front_end else ["demo"])
+    name = front_end_command(args)
+    run = args.func if name is None else front_end.get(name) or _no_front_end(name)
     try:
-        return int(args.func(args) or 0)
+        return int(run(args) or 0)
     except (WombatError, ValueError) as exc:  # our typed errors, and validation of parameters
         print(f"wombat: {exc}", file=sys.stderr)
         return 1

@@ -69,6 +69,85 @@ def test_bench_gui_is_the_wombat_commands(capsys):
     assert "scripts/run bench --gui" in capsys.readouterr().err
 
 
+def test_version(capsys, monkeypatch):
+    """`wombat --version`: the distribution's version (else pyproject.toml's), then Python, numpy, numba."""
+    import tomllib
+    from importlib import metadata
+    from pathlib import Path
+
+    version = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"]["version"]
+    assert version == "0.1.0"
+    with pytest.raises(SystemExit) as exit_:
+        main(["--version"])
+    assert exit_.value.code == 0
+    first, second = capsys.readouterr().out.splitlines()
+    assert first == "wombat 0.1.0"
+    assert second.startswith("Python ") and ", numpy " in second and ", numba " in second
+
+    real = metadata.version
+
+    def not_installed(name):
+        if name == "wombat":
+            raise metadata.PackageNotFoundError(name)
+        return real(name)
+
+    monkeypatch.setattr(metadata, "version", not_installed)
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.splitlines()[0] == "wombat 0.1.0"
+
+
+def test_help_lists_every_command_and_the_window_s(capsys):
+    import core.cli as cli
+
+    with pytest.raises(SystemExit) as exit_:
+        main(["--help"])
+    assert exit_.value.code == 0
+    out = capsys.readouterr().out
+    for command in ("gui", "model-editor", "demo", "model", "scene", "track", "eval", "export", "bench"):
+        assert f"\n    {command} " in out, command
+    assert cli.FRONT_END_COMMANDS == ("gui", "model-editor", "bench --gui")
+
+
+def test_the_window_s_commands_are_parsed_here_and_run_by_the_front_end(capsys, monkeypatch):
+    """Core's parser takes the options of `gui`, `model-editor` and `bench --gui` and hands them, parsed, to the
+    front end's functions; without a front end each says the `wombat` command runs it."""
+    seen = []
+    front_end = {name: (lambda args, name=name: seen.append((name, args)) or 7) for name in
+                 ("gui", "model-editor", "bench --gui")}
+    assert main(["gui", "p.wombat.json", "--frame", "3", "--screenshot", "s.png", "--settings", "s.ini"],
+                front_end=front_end) == 7
+    name, args = seen.pop()
+    assert name == "gui" and (args.project, args.frame, args.screenshot, args.settings) == \
+        ("p.wombat.json", 3, "s.png", "s.ini")
+    assert main([], front_end=front_end) == 7                   # `wombat` alone: the window
+    name, args = seen.pop()
+    assert name == "gui" and args.project is None and args.frame is None
+    assert main(["model-editor", "m.xml", "--screenshot", "e.png"], front_end=front_end) == 7
+    name, args = seen.pop()
+    assert name == "model-editor" and (args.model, args.screenshot) == ("m.xml", "e.png")
+    assert main(["bench", "--gui", "--json", "--sections", "pose", "--project", "p"], front_end=front_end) == 7
+    name, args = seen.pop()
+    assert name == "bench --gui" and args.json and (args.sections, args.project) == ("pose", "p")
+    assert main(["model", "check", str(DEFAULT_MODEL_PATH)], front_end=front_end) == 0 and not seen
+    capsys.readouterr()
+
+    for argv, does in ((["gui"], "opens the workbench window"), (["model-editor"], "opens the body model editor")):
+        assert main(argv) == 2
+        assert capsys.readouterr().err.strip() == (f"wombat {argv[0]} {does}: run it as the `wombat` command "
+                                                   f"(scripts/run {argv[0]})")
+    monkeypatch.setattr("core.cli._cmd_demo", lambda args: 5)
+    assert main([]) == 5                                         # core alone: the demo
+
+
+def test_bench_gui_options_go_with_gui(capsys):
+    assert main(["bench", "--sections", "pose"]) == 2
+    assert "go with --gui" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        main(["bench", "--gui", "--scene", "x"])
+    assert exit_.value.code == 2
+
+
 def test_demo_runs(capsys):
     assert main(["demo", "--frames", "6"]) == 0
     out = capsys.readouterr().out

@@ -1,16 +1,16 @@
-"""Starting the workbench: ``main(argv)`` and :func:`run_gui`.
+"""Starting the workbench: :func:`run_gui`, and ``main(argv)``.
 
 ``main(["gui", PROJECT, "--frame", K, "--screenshot", FILE])`` (the leading
-``"gui"`` is optional) opens the project at frame ``K``; with ``--screenshot``
-it renders the window, writes the PNG and returns without entering the event
-loop. Without a project it opens the last project of the previous session.
-``WOMBAT_SETTINGS=FILE.ini`` keeps the settings in that file instead of the
-user's.
+``"gui"`` is optional) is ``wombat gui PROJECT --frame K --screenshot FILE``:
+it opens the project at frame ``K``; with ``--screenshot`` it renders the
+window, writes the PNG and returns without entering the event loop. Without a
+project it opens the last project of the previous session, else the bundled
+demo. ``WOMBAT_SETTINGS=FILE.ini`` (or ``--settings FILE.ini``) keeps the
+settings in that file instead of the user's.
 """
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 
@@ -70,32 +70,15 @@ def run_gui(project=None, frame=None, screenshot=None, settings=None, dialogs=No
     return screenshot_and_close(app, window, window.view.reset_view, screenshot, errors, "wombat gui", ok)
 
 
-def parse_args(argv):
-    parser = argparse.ArgumentParser(prog="wombat gui", description="The wombat workbench.")
-    parser.add_argument("project", nargs="?",
-                        help="project file (.wombat.json) to open, or a folder holding one")
-    parser.add_argument("--frame", type=int, help="frame to show")
-    parser.add_argument("--screenshot", metavar="FILE.png", help="write a screenshot of the window and exit")
-    parser.add_argument("--settings", metavar="FILE.ini", help="keep the settings in this file")
-    argv = list(argv)
-    if argv and argv[0] == "gui":
-        argv = argv[1:]
-    return parser.parse_args(argv)
-
-
 def main(argv=None) -> int:
-    args = parse_args(sys.argv[1:] if argv is None else argv)
-    if args.project is not None:
-        from core.errors import WombatError
-        from core.project import find_project_file
+    """``python -m wombat_gui.app [gui] [PROJECT] [options]``: the same as ``wombat gui [PROJECT] [options]``,
+    parsed by the one command line (:func:`wombat_gui.launcher.main`)."""
+    from wombat_gui.launcher import main as wombat
 
-        try:
-            args.project = str(find_project_file(args.project))
-        except WombatError as exc:
-            print(f"wombat gui: {exc}", file=sys.stderr)
-            return 1
-    settings = make_settings(args.settings) if args.settings else None
-    return run_gui(args.project, args.frame, args.screenshot, settings=settings)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["gui"]:
+        argv = argv[1:]
+    return wombat(["gui", *argv])
 
 
 if __name__ == "__main__":
