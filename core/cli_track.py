@@ -9,9 +9,17 @@ from pathlib import Path
 import numpy as np
 
 from core.progress import ProgressBar
+from core.tracking.params import PRESETS
 
-#: the parameter presets of :func:`core.tracking.params.preset` (not imported here: it loads the kernels)
-PRESET_NAMES = ("wombat", "thesis")
+#: the parameter presets of :func:`core.tracking.params.preset`
+PRESET_NAMES = PRESETS
+
+#: The filter parameters the command line sets, ``group.name`` each (the option ``--name``), in the
+#: order ``--help`` lists them. Their type, choices and help are their declarations',
+#: :data:`core.tracking.params.PARAMETERS`.
+FILTER_OPTIONS = ("annealing.particles", "annealing.layers", "annealing.survival", "annealing.seed",
+                  "annealing.diffusion", "annealing.resampling", "annealing.elites", "annealing.estimate",
+                  "partitioning.scheme", "partitioning.recovery")
 
 
 def _frame_range(text: str | None):
@@ -25,18 +33,18 @@ def _frame_range(text: str | None):
 
 
 def _params(base, args):
+    """``base`` with the filter options given on the command line (:data:`FILTER_OPTIONS`), group by group."""
     from dataclasses import replace
 
-    a = {k: v for k, v in {
-        "particles": args.particles, "layers": args.layers, "survival": args.survival, "seed": args.seed,
-        "diffusion": args.diffusion, "resampling": args.resampling, "elites": args.elites,
-        "estimate": args.estimate}.items() if v is not None}
-    p = base.with_annealing(**a) if a else base
-    if args.scheme is not None or getattr(args, "recovery", None) is not None:
-        part = p.partitioning
-        p = replace(p, partitioning=replace(
-            part, scheme=args.scheme or part.scheme,
-            recovery=part.recovery if getattr(args, "recovery", None) is None else args.recovery))
+    changes: dict[str, dict] = {}
+    for option in FILTER_OPTIONS:
+        group, name = option.split(".")
+        value = getattr(args, name, None)
+        if value is not None:
+            changes.setdefault(group, {})[name] = value
+    p = base
+    for group, values in changes.items():
+        p = replace(p, **{group: replace(getattr(p, group), **values)})
     return p
 
 
@@ -393,19 +401,24 @@ def add_filter_options(parser) -> None:
                         help="parameter set to start from: wombat (hierarchical search; the default without a "
                              "project) or thesis (the thesis's global search, 100 x 20); a project's own parameters "
                              "otherwise; the options below change it")
-    parser.add_argument("--particles", type=int)
-    parser.add_argument("--layers", type=int)
-    parser.add_argument("--survival", type=float, help="survival rate alpha in (0, 1)")
-    parser.add_argument("--seed", type=int)
-    parser.add_argument("--diffusion", choices=("constant", "variance", "covariance"))
-    parser.add_argument("--resampling", choices=("multinomial", "systematic", "residual"))
-    parser.add_argument("--elites", type=int)
-    parser.add_argument("--estimate", choices=("mean", "best"))
-    parser.add_argument("--scheme", choices=("global", "thesis", "hierarchical"), help="search-space partitioning")
-    parser.add_argument("--recovery", type=float,
-                        help="limb recovery threshold in [0, 1): re-search a limb whose share of explained points "
-                             "(or that of one step of its chain) is below this fraction of its share in the "
-                             "initial pose")
+    for option in FILTER_OPTIONS:
+        _add_parameter_option(parser, *option.split("."))
+
+
+def _add_parameter_option(parser, group: str, name: str) -> None:
+    """``--name`` for the filter parameter ``group.name``, as its declaration says (type, choices, help)."""
+    from core.tracking.params import PARAMETERS
+
+    param = PARAMETERS[group][name]
+    given = {o.split(".")[1] for o in FILTER_OPTIONS if o.startswith(f"{group}.")}
+    kwargs = {"help": param.summary or None}
+    if param.choices:        # less those that need a field the command line does not set
+        kwargs["choices"] = tuple(c for c in param.choices if param.choice_needs.get(c, name) in given)
+    elif param.value_type in (int, float):
+        kwargs["type"] = param.value_type
+    else:
+        raise ValueError(f"{group}.{name} has no command-line form")
+    parser.add_argument(f"--{name.replace('_', '-')}", dest=name, **kwargs)
 
 
 def add_parsers(sub) -> None:

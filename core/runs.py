@@ -6,8 +6,9 @@ tested without Qt:
 * **The parameter schema.** :func:`parameter_groups` lists the filter's
   parameters in the thesis's groups (rasterisation, weighting, partitioning,
   annealing, plus the transition between frames), generated from the fields of
-  the frozen dataclasses of :mod:`core.tracking.params`: a field added there
-  appears in the panel with no change here. :func:`with_value` changes one
+  the frozen dataclasses of :mod:`core.tracking.params` and their declarations
+  there (:data:`~core.tracking.params.PARAMETERS`: label, unit, help, choices):
+  a field added there appears in the panel with no change here. :func:`with_value` changes one
   field and validates the whole set (``ValueError`` with the dataclass's own
   message), so a view can refuse a value and keep the last valid parameters.
 * **A run's bookkeeping.** :class:`FilterRun` names a new run of a project,
@@ -35,11 +36,8 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from core.measure.weight import FORMS
 from core.tracking.apf import DIAGNOSTICS
-from core.tracking.diffusion import STRATEGIES
-from core.tracking.params import ESTIMATES, SCHEMES, FilterParams
-from core.tracking.resampling import RESAMPLERS
+from core.tracking.params import GROUP_TITLES, PARAMETERS, FilterParams
 from core.tracking.result import TrackResult
 
 # -- the parameter schema ------------------------------------------------------------------
@@ -47,21 +45,8 @@ from core.tracking.result import TrackResult
 #: The groups of the panel, in order: (key, title). ``rasterisation`` is not a field of
 #: :class:`FilterParams` (the model is rasterised at the observation's voxel size); the
 #: others are its fields, in the order the thesis's workbench shows them.
-GROUPS = (("rasterisation", "Rasterisation"), ("weighting", "Weighting"), ("partitioning", "Partitioning"),
-          ("annealing", "Annealing"), ("transition", "Transition between frames"))
-
-#: Fields whose value is one of a fixed set (the options the dataclasses validate against).
-CHOICES = {("weighting", "form"): FORMS, ("partitioning", "scheme"): SCHEMES,
-           ("annealing", "resampling"): tuple(RESAMPLERS), ("annealing", "diffusion"): STRATEGIES,
-           ("annealing", "estimate"): ESTIMATES}
-
-#: Labels that say more than the field name with spaces for underscores.
-LABELS = {"survival": "survival rate α", "diffusion": "diffusion strategy", "elites": "elites (carried over)",
-          "self_overlap_penalty": "self-overlap penalty λ", "roi_margin": "ROI margin (m)",
-          "angular_speed": "angular speed (rad/s)", "root_angular_speed": "body turning speed (rad/s)",
-          "linear_speed": "linear speed (m/s)",
-          "recovery": "limb recovery", "part_weights": "part weights", "trunk_factor": "trunk layers (× layers)",
-          "part_volumes": "count the parts' own volumes"}
+GROUPS = (("rasterisation", "Rasterisation"),
+          *((g, GROUP_TITLES[g]) for g in ("weighting", "partitioning", "annealing", "transition")))
 
 
 @dataclass(frozen=True)
@@ -70,7 +55,9 @@ class Field:
 
     ``kind`` is ``"int"``, ``"float"``, ``"bool"``, ``"choice"`` (one of
     ``choices``), ``"text"`` (a tuple field edited as text, see
-    :func:`text_value`) or ``"info"`` (read only).
+    :func:`text_value`) or ``"info"`` (read only). ``label`` (with the unit),
+    ``choices`` and ``tip`` come from the field's declaration,
+    :data:`core.tracking.params.PARAMETERS`.
     """
 
     group: str
@@ -82,38 +69,8 @@ class Field:
     tip: str = ""
 
 
-def _attribute_docs(cls) -> dict[str, str]:
-    """The numpydoc ``Attributes`` section of ``cls``'s docstring: field name -> its description."""
-    doc = (cls.__doc__ or "").expandtabs()
-    lines = doc.splitlines()
-    out: dict[str, str] = {}
-    try:
-        i = next(k for k, line in enumerate(lines) if line.strip() == "Attributes") + 2
-    except StopIteration:
-        return out
-    name, text, indent = None, [], None
-    for line in lines[i:]:
-        if not line.strip():
-            continue
-        ind = len(line) - len(line.lstrip())
-        if indent is None:
-            indent = ind
-        if ind < indent:                      # the section ended
-            break
-        if ind == indent:
-            if name:
-                out[name] = " ".join(text)
-            name = line.strip().split(":")[0].strip()
-            text = []
-        else:
-            text.append(line.strip().replace("``", ""))
-    if name:
-        out[name] = " ".join(text)
-    return out
-
-
-def _kind(group: str, f, value) -> str:
-    if (group, f.name) in CHOICES:
+def _kind(param, value) -> str:
+    if param is not None and param.choices:
         return "choice"
     if isinstance(value, bool):
         return "bool"
@@ -162,14 +119,15 @@ def parameter_groups(params: FilterParams, voxel_size: float | None = None) -> l
     titles = dict(GROUPS)
     for f in fields(params):
         sub = getattr(params, f.name)
-        docs = _attribute_docs(type(sub))
+        declared = PARAMETERS.get(f.name, {})
         items = []
         for g in fields(sub):
-            value = getattr(sub, g.name)
-            kind = _kind(f.name, g, value)
-            items.append(Field(f.name, g.name, LABELS.get(g.name, g.name.replace("_", " ")), kind,
-                               field_text(value) if kind == "text" else value,
-                               CHOICES.get((f.name, g.name), ()), docs.get(g.name, "")))
+            value, param = getattr(sub, g.name), declared.get(g.name)
+            kind = _kind(param, value)
+            label = param.title(g.name) if param is not None else g.name.replace("_", " ")
+            tip = param.help.replace("``", "") if param is not None else ""
+            items.append(Field(f.name, g.name, label, kind, field_text(value) if kind == "text" else value,
+                               param.choices if param is not None else (), tip))
         groups.append((f.name, titles.get(f.name, f.name.capitalize()), items))
     order = [k for k, _ in GROUPS]
     groups.sort(key=lambda g: order.index(g[0]) if g[0] in order else len(order))

@@ -431,3 +431,33 @@ def test_broken_project_fields_are_one_line_errors(scene, tmp_path, capsys):
         _fails(["track", str(pfile), *TINY], capsys, str(pfile), *words)
     pfile.write_text('{"format": "wombat-project", "version": 1, "volumes": ' + "[" * 100000 + "]" * 100000 + "}")
     _fails(["track", str(pfile), *TINY], capsys, "nests deeper")
+
+
+def test_filter_options_are_made_from_the_parameters_declarations():
+    """--particles, --diffusion, ...: type, choices and help as core.tracking.params.PARAMETERS declares them."""
+    import argparse
+
+    from core.cli_track import FILTER_OPTIONS, _params, add_filter_options
+    from core.tracking.params import PARAMETERS, preset
+
+    parser = argparse.ArgumentParser()
+    add_filter_options(parser)
+    actions = {a.dest: a for a in parser._actions}
+    for option in FILTER_OPTIONS:
+        group, name = option.split(".")
+        param, action = PARAMETERS[group][name], actions[name]
+        assert action.option_strings == [f"--{name}"]
+        assert action.help == (param.summary or None)
+        if param.choices:      # a custom partition scheme needs partitions, which no option gives
+            assert action.choices == tuple(c for c in param.choices if c not in param.choice_needs)
+        else:
+            assert action.type is param.value_type
+    assert actions["scheme"].choices == ("global", "thesis", "hierarchical")
+    assert actions["diffusion"].choices == PARAMETERS["annealing"]["diffusion"].choices
+    args = parser.parse_args(["--particles", "30", "--elites", "3", "--scheme", "thesis", "--recovery", "0.5"])
+    p = _params(preset("wombat"), args)
+    assert (p.annealing.particles, p.annealing.elites) == (30, 3)
+    assert (p.partitioning.scheme, p.partitioning.recovery) == ("thesis", 0.5)
+    assert p.partitioning.trunk_factor == preset("wombat").partitioning.trunk_factor
+    assert _params(preset("thesis"), parser.parse_args([])) == preset("thesis")
+

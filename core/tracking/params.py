@@ -15,13 +15,20 @@ value raises ``ValueError`` naming the group and the field, e.g.
 and fields are errors too. Accepted values are normalised (``1`` for a float
 field becomes ``1.0``, lists become tuples), so ``to_dict``/``from_dict``
 round trips compare equal.
+
+Each field is declared once, in :data:`PARAMETERS` (a :class:`Param` per field): its check
+and how it is shown — label, unit, help and, for a choice, its options. The workbench's
+parameter tree, the command line's filter options and the groups' docstrings are made from
+it; :data:`SCHEMA` is its table of checks.
 """
 
 from __future__ import annotations
 
 import math
 import numbers
+import textwrap
 from dataclasses import MISSING, asdict, dataclass, field, fields, replace
+from typing import Callable
 
 import numpy as np
 
@@ -152,43 +159,172 @@ def _part_weights(where: str, v, group: dict):
     return w
 
 
-#: Every field of every group: its check (type, then range), in the order the fields are checked.
-SCHEMA = {
+@dataclass(frozen=True)
+class Param:
+    """One field of a parameter group, declared once: its check and how views and command lines show it.
+
+    The parameter tree (:func:`core.runs.parameter_groups`), the command line's
+    filter options (:func:`core.cli_track.add_filter_options`) and the groups'
+    docstrings are made from these; the check is the one the dataclasses and
+    :meth:`FilterParams.from_dict` run.
+
+    Attributes
+    ----------
+    check : callable
+        ``check(where, value, group) -> value``: type, then range (``ValueError`` naming ``where``).
+    label : str
+        What a view calls the field (default: its name with spaces for underscores).
+    unit : str
+        Shown after the label (default: the unit of the check's range, if it has one).
+    help : str
+        What the field does: the tool tip and the docstring (reST markup).
+    summary : str
+        One line for a command line's ``--help`` (empty: none).
+    type : str
+        The docstring's type (default: from the check).
+    choice_needs : dict
+        Choices that only work with another field set, ``{choice: field}``: a
+        front end that cannot set that field does not offer them.
+    """
+
+    check: Callable
+    label: str = ""
+    unit: str = ""
+    help: str = ""
+    summary: str = ""
+    type: str = ""
+    choice_needs: dict = field(default_factory=dict)
+
+    @property
+    def choices(self) -> tuple:
+        """The values a choice field takes (``()`` for any other field)."""
+        return self.check.options if isinstance(self.check, _Choice) else ()
+
+    @property
+    def value_type(self) -> type | None:
+        """The type of the field's value: ``int``, ``float``, ``bool``, ``str`` (a choice); ``None`` for lists."""
+        if isinstance(self.check, _Choice):
+            return str
+        return {_Int: int, _Real: float}.get(type(self.check), bool if self.check is _bool else None)
+
+    def title(self, name: str) -> str:
+        """The label with its unit, e.g. ``"ROI margin (m)"``."""
+        unit = self.unit or getattr(self.check, "unit", "")
+        return (self.label or name.replace("_", " ")) + (f" ({unit})" if unit else "")
+
+    def type_text(self) -> str:
+        if self.type:
+            return self.type
+        if isinstance(self.check, _Choice):
+            return "{" + ", ".join(f'"{c}"' for c in self.check.options) + "}"
+        return getattr(self.value_type, "__name__", "")
+
+
+#: Every field of every group, in the order the fields are checked: its check (type, then range),
+#: label, unit and help (:class:`Param`).
+PARAMETERS = {
     "weighting": {
-        "form": _Choice(FORMS),
-        "overlap_detection": _bool,
-        "self_overlap_penalty": _Real(0.0, 100.0, label="self-overlap penalty"),
-        "part_weights": _part_weights,
-        "roi_margin": _Real(0.0, 10.0, unit="m"),
-        "part_volumes": _bool,
+        "form": Param(_Choice(FORMS)),
+        "overlap_detection": Param(_bool, help="Count each observed voxel once, for the part that claims it first."),
+        "self_overlap_penalty": Param(
+            _Real(0.0, 100.0, label="self-overlap penalty"), label="self-overlap penalty λ",
+            help="``λ >= 0``: weight lost per unit share of points on which parts overlap."),
+        "part_weights": Param(
+            _part_weights, type="tuple of float, optional",
+            help="The thesis form's per-part mask, one value per segment (normalised to sum 1); default: "
+                 "proportional to each part's number of points."),
+        "roi_margin": Param(_Real(0.0, 10.0, unit="m"), label="ROI margin",
+                            help="Metres of empty space kept around the observed voxels (see module doc)."),
+        "part_volumes": Param(
+            _bool, label="count the parts' own volumes",
+            help="Dice form: the model's volume ``|M|`` is the sum of the parts' own volumes (their points) "
+                 "instead of the volume they cover together, so a part hidden inside another costs its volume "
+                 "instead of nothing."),
     },
     "partitioning": {
-        "scheme": _Choice(SCHEMES),
-        "partitions": _partitions,
-        "recovery": _Real(0.0, 1.0, hi_open=True, note="(0 = off)"),
-        "trunk_factor": _Real(0.0, 10.0, lo_open=True),
+        "scheme": Param(
+            _Choice(SCHEMES), summary="search-space partitioning", choice_needs={"custom": "partitions"},
+            help="``global``: all DOFs at once; ``thesis``: fig. 4.8, the torso with upper arms and thighs "
+                 "first, then the rest; ``hierarchical``: down the tree, the trunk first, then each limb (and "
+                 "the head) on its own parts (thesis outlook 6.2); ``custom``: ``partitions``. Particles and "
+                 "layers apply to each partition (the trunk's layers: ``trunk_factor``)."),
+        "partitions": Param(
+            _partitions, type="tuple of tuple of str",
+            help="DOF names (or joint names, meaning all their DOFs) per partition, searched in order."),
+        "recovery": Param(
+            _Real(0.0, 1.0, hi_open=True, note="(0 = off)"), label="limb recovery",
+            summary="limb recovery threshold in [0, 1): re-search a limb whose share of explained points (or "
+                    "that of one step of its chain) is below this fraction of its share in the initial pose",
+            help="Limb recovery (0 = off): after a limb's search, when the share of the limb's points on "
+                 "observed voxels — or that of one step of its chain (a forearm with its hand) — is below this "
+                 "fraction of the share it had in the run's initial pose, the limb is searched again over the "
+                 "whole joint range from the first collapsed step down its chain while the rest holds, and the "
+                 "candidate is kept if the whole body weighs more with it. Only partitions without the root's "
+                 "DOFs (limbs) are recovered."),
+        "trunk_factor": Param(
+            _Real(0.0, 10.0, lo_open=True), label="trunk layers", unit="× layers",
+            help="The first partition holding root DOFs (the trunk; with the ``thesis`` scheme the torso with "
+                 "upper arms and thighs) anneals this many times ``annealing.layers`` (rounded half up; at least "
+                 "one layer) when the search is partitioned, in (0, 10]. The trunk carries every limb: budget "
+                 "spent there is spent where a mistake costs most (the body's orientation in a fast spin)."),
     },
     "annealing": {
-        "particles": _Int(2, 1_000_000),
-        "layers": _Int(1, 10_000),
-        "survival": _Real(0.0, 1.0, lo_open=True, hi_open=True, label="survival rate alpha"),
-        "resampling": _Choice(tuple(RESAMPLERS)),
-        "diffusion": _Choice(STRATEGIES),
-        "diffusion_scale": _Real(0.0, 10.0, lo_open=True),
-        "decay": _Real(0.0, 1.0, lo_open=True),
-        "elites": _Int(0, "particles"),
-        "estimate": _Choice(ESTIMATES),
-        "seed": _Int(0, 2**63 - 1),
+        "particles": Param(_Int(2, 1_000_000), help="Particles per layer, ``N >= 2``."),
+        "layers": Param(_Int(1, 10_000), help="Annealing layers per search, ``M >= 1`` (each one weighing)."),
+        "survival": Param(
+            _Real(0.0, 1.0, lo_open=True, hi_open=True, label="survival rate alpha"), label="survival rate α",
+            summary="survival rate alpha in (0, 1)",
+            help="Survival rate ``α`` in (0, 1): each layer's β keeps ``D = α·N`` (eq. 4.9)."),
+        "resampling": Param(_Choice(tuple(RESAMPLERS))),
+        "diffusion": Param(_Choice(STRATEGIES), label="diffusion strategy"),
+        "diffusion_scale": Param(_Real(0.0, 10.0, lo_open=True),
+                                 help="Multiplier of the particle set's spread (variance/covariance strategies)."),
+        "decay": Param(_Real(0.0, 1.0, lo_open=True), help="Per-layer factor of the constant strategy, in (0, 1]."),
+        "elites": Param(_Int(0, "particles"), label="elites (carried over)",
+                        help="Best particles carried into the next layer unchanged (thesis 5.1.3), ``< N``."),
+        "estimate": Param(_Choice(ESTIMATES),
+                          help="Weighted mean of the last layer (eq. 4.5) or its best particle."),
+        "seed": Param(_Int(0, 2**63 - 1)),
     },
     "transition": {
-        "angular_speed": _Real(0.0, 100.0, lo_open=True, unit="rad/s"),
-        "root_angular_speed": _Real(0.0, 100.0, lo_open=True, unit="rad/s"),
-        "linear_speed": _Real(0.0, 50.0, lo_open=True, unit="m/s"),
-        "wide_fraction": _Real(0.0, 1.0, hi_open=True),
-        "wide_factor": _Real(1.0, 100.0),
-        "velocity": _Real(0.0, 1.0, label="velocity (motion prior)"),
+        "angular_speed": Param(_Real(0.0, 100.0, lo_open=True, unit="rad/s"),
+                               help="Typical joint angular speed, rad/s."),
+        "root_angular_speed": Param(
+            _Real(0.0, 100.0, lo_open=True, unit="rad/s"), label="body turning speed",
+            help="Typical angular speed of the whole body's orientation (the root's rotations), rad/s: a spin "
+                 "turns the body faster than a joint bends."),
+        "linear_speed": Param(_Real(0.0, 50.0, lo_open=True, unit="m/s"), help="Typical root speed, m/s."),
+        "wide_fraction": Param(_Real(0.0, 1.0, hi_open=True),
+                               help="Share of particles seeded with a wider spread, in [0, 1)."),
+        "wide_factor": Param(_Real(1.0, 100.0), help="How much wider, >= 1."),
+        "velocity": Param(
+            _Real(0.0, 1.0, label="velocity (motion prior)"),
+            help="Motion prior, in [0, 1]: the particles are seeded around the last estimate moved on by this "
+                 "share of its change since the frame before (0: around the last estimate, as in the thesis); "
+                 "the last estimate itself still competes."),
     },
 }
+
+#: Every field of every group: its check (type, then range), in the order the fields are checked.
+SCHEMA = {group: {name: p.check for name, p in params.items()} for group, params in PARAMETERS.items()}
+
+#: How views title the groups.
+GROUP_TITLES = {"weighting": "Weighting", "partitioning": "Partitioning", "annealing": "Annealing",
+                "transition": "Transition between frames"}
+
+
+def _document(klass, group: str) -> None:
+    """Append the numpydoc ``Attributes`` section of ``klass``'s fields, made from :data:`PARAMETERS`."""
+    doc = klass.__doc__ or ""
+    lines = doc.splitlines()[1:]
+    indent = min((len(s) - len(s.lstrip()) for s in lines if s.strip()), default=0)
+    pad = " " * indent
+    out = [doc.rstrip(), "", f"{pad}Attributes", f"{pad}----------"]
+    for name, p in PARAMETERS[group].items():
+        out.append(f"{pad}{name} : {p.type_text()}".rstrip())
+        if p.help:
+            out += textwrap.wrap(p.help, 100 - indent, initial_indent=pad + "    ", subsequent_indent=pad + "    ")
+    klass.__doc__ = "\n".join(out) + "\n" + pad
 
 
 def check_group(group: str, values: dict) -> dict:
@@ -213,25 +349,8 @@ def _validate(obj, group: str) -> None:
 class AnnealingParams:
     """The annealed particle filter (thesis 4.4).
 
-    Attributes
-    ----------
-    particles : int
-        Particles per layer, ``N >= 2``.
-    layers : int
-        Annealing layers per search, ``M >= 1`` (each one weighing).
-    survival : float
-        Survival rate ``α`` in (0, 1): each layer's β keeps ``D = α·N`` (eq. 4.9).
-    resampling : {"multinomial", "systematic", "residual"}
-    diffusion : {"constant", "variance", "covariance"}
-    diffusion_scale : float
-        Multiplier of the particle set's spread (variance/covariance strategies).
-    decay : float
-        Per-layer factor of the constant strategy, in (0, 1].
-    elites : int
-        Best particles carried into the next layer unchanged (thesis 5.1.3), ``< N``.
-    estimate : {"mean", "best"}
-        Weighted mean of the last layer (eq. 4.5) or its best particle.
-    seed : int
+    Each field's description (the ``Attributes`` section, added on import) is declared in
+    :data:`PARAMETERS`.
     """
 
     particles: int = 100
@@ -249,30 +368,17 @@ class AnnealingParams:
         _validate(self, "annealing")
 
 
+_document(AnnealingParams, "annealing")
+
+
 @dataclass(frozen=True)
 class TransitionParams:
     """Re-seeding the particles around the last estimate for the next frame (thesis 4.4.4).
 
     Spreads are sized from the frame rate: ``σ = speed / fps`` per DOF.
 
-    Attributes
-    ----------
-    angular_speed : float
-        Typical joint angular speed, rad/s.
-    root_angular_speed : float
-        Typical angular speed of the whole body's orientation (the root's
-        rotations), rad/s: a spin turns the body faster than a joint bends.
-    linear_speed : float
-        Typical root speed, m/s.
-    wide_fraction : float
-        Share of particles seeded with a wider spread, in [0, 1).
-    wide_factor : float
-        How much wider, >= 1.
-    velocity : float
-        Motion prior, in [0, 1]: the particles are seeded around the last
-        estimate moved on by this share of its change since the frame before
-        (0: around the last estimate, as in the thesis); the last estimate
-        itself still competes.
+    Each field's description (the ``Attributes`` section, added on import) is declared in
+    :data:`PARAMETERS`.
     """
 
     angular_speed: float = 3.0
@@ -286,36 +392,15 @@ class TransitionParams:
         _validate(self, "transition")
 
 
+_document(TransitionParams, "transition")
+
+
 @dataclass(frozen=True)
 class PartitionParams:
     """Search-space partitioning (thesis 4.5.1).
 
-    Attributes
-    ----------
-    scheme : {"global", "thesis", "hierarchical", "custom"}
-        ``global``: all DOFs at once; ``thesis``: fig. 4.8, the torso with upper
-        arms and thighs first, then the rest; ``hierarchical``: down the tree,
-        the trunk first, then each limb (and the head) on its own parts
-        (thesis outlook 6.2); ``custom``: ``partitions``. Particles and layers
-        apply to each partition (the trunk's layers: ``trunk_factor``).
-    partitions : tuple of tuple of str
-        DOF names (or joint names, meaning all their DOFs) per partition, searched in order.
-    recovery : float
-        Limb recovery (0 = off): after a limb's search, when the share of the
-        limb's points on observed voxels — or that of one step of its chain
-        (a forearm with its hand) — is below this fraction of the share it had
-        in the run's initial pose, the limb is searched again over the whole
-        joint range from the first collapsed step down its chain while the
-        rest holds, and the candidate is kept if the whole body weighs more
-        with it. Only partitions without the root's DOFs (limbs) are
-        recovered.
-    trunk_factor : float
-        The first partition holding root DOFs (the trunk; with the
-        ``thesis`` scheme the torso with upper arms and thighs) anneals this
-        many times ``annealing.layers`` (rounded half up; at least one layer)
-        when the search is partitioned, in (0, 10]. The trunk carries every limb:
-        budget spent there is spent where a mistake costs most (the body's
-        orientation in a fast spin).
+    Each field's description (the ``Attributes`` section, added on import) is declared in
+    :data:`PARAMETERS`.
     """
 
     scheme: str = "global"
@@ -325,6 +410,9 @@ class PartitionParams:
 
     def __post_init__(self):
         _validate(self, "partitioning")
+
+
+_document(PartitionParams, "partitioning")
 
 
 @dataclass(frozen=True)

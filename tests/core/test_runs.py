@@ -66,6 +66,23 @@ def test_groups_are_generated_from_the_dataclasses():
     assert w["overlap_detection"].kind == "bool"
 
 
+def test_labels_tips_and_choices_are_the_fields_declarations():
+    from core.tracking.params import PARAMETERS
+
+    groups = {k: items for k, _t, items in parameter_groups(FilterParams())}
+    for group, declared in PARAMETERS.items():
+        assert [f.name for f in groups[group]] == list(declared)
+        for f in groups[group]:
+            param = declared[f.name]
+            assert f.label == param.title(f.name) and f.tip == param.help.replace("``", "")
+            assert f.choices == param.choices and (f.kind == "choice") == bool(param.choices)
+    by = {f.name: f for f in groups["weighting"] + groups["transition"] + groups["partitioning"]}
+    assert by["roi_margin"].label == "ROI margin (m)"                  # the label and the range's unit
+    assert by["root_angular_speed"].label == "body turning speed (rad/s)"
+    assert by["trunk_factor"].label == "trunk layers (× layers)"
+    assert "custom" in by["scheme"].choices                           # the tree sets partitions too
+
+
 def test_with_value_validates_and_keeps_the_old_params():
     p = FilterParams()
     q = with_value(p, "annealing", "particles", 40)
