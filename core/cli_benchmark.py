@@ -43,11 +43,11 @@ def error_plot(result, truth, title: str):
 
 
 def cmd_accuracy(args) -> int:
+    from core.app import RunSpec, run
     from core.cli_track import _params
     from core.evaluate.joints import error_table
     from core.mocap import load_truth_npz
     from core.tracking.params import preset
-    from core.tracking.run import track
     from core.volume.scene import scene_from_mocap
     from core.volume.snapshot import save_png
 
@@ -60,7 +60,7 @@ def cmd_accuracy(args) -> int:
         bar.close()
     params = _params(preset(args.preset or "wombat"), args)
     bar = ProgressBar(0, "tracking")
-    result = track(scene, out / "run.npz", params, progress=bar)
+    result = run(RunSpec(scene, out / "run.npz", params), progress=bar)
     bar.close()
     truth = load_truth_npz(scene / "truth.npz")
     names = result.point_names

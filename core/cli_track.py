@@ -49,8 +49,8 @@ def _params(base, args):
 
 
 def cmd_track(args) -> int:
+    from core.app import DEFAULT_ADAPTATION, DEFAULT_START, RunSpec, run
     from core.tracking.params import preset
-    from core.tracking.run import track
 
     start, stop = _frame_range(args.frames)
     bar = ProgressBar(0, "tracking")
@@ -69,9 +69,10 @@ def cmd_track(args) -> int:
         out = Path(args.out)
         if args.resume and not out.is_file():
             print(f"no result at {out} yet: starting the run")
-        result = track(args.volumes, out, params, truth=args.truth, init=args.init or "truth",
-                       adapt=args.adapt or "truth", start=start, stop=stop, resume=args.resume, progress=bar,
+        spec = RunSpec(args.volumes, out, params, truth=args.truth, init=args.init or DEFAULT_START,
+                       adapt=args.adapt or DEFAULT_ADAPTATION, start=start, stop=stop, resume=args.resume,
                        clamp=False)
+        result = run(spec, progress=bar)
     bar.close()
     _report(result, out)
     return 0
@@ -127,6 +128,7 @@ def _run_to_resume(proj, name):
 
 def _resume_settings(proj, entry, args, start, stop):
     """The parameters, frames, init and adapt a resumed run goes on with: its own; options given must agree."""
+    from core.app import DEFAULT_ADAPTATION, DEFAULT_START
     from core.errors import ProjectFileError
     from core.tracking.params import FilterParams, preset
 
@@ -148,12 +150,12 @@ def _resume_settings(proj, entry, args, start, stop):
                              f"--frames (or with the same), not {args.frames}")
         start, stop = frames
     settings = {}
-    for key in ("init", "adapt"):
+    for key, default in (("init", DEFAULT_START), ("adapt", DEFAULT_ADAPTATION)):
         given, recorded = getattr(args, key), entry.get(key)
         if given is not None and recorded is not None and given != recorded:
             raise ValueError(f"{proj.path}: run {name!r} was started with --{key} {recorded}: resume it with the "
                              f"same (or without --{key}), not {given}")
-        settings[key] = given or recorded or "truth"
+        settings[key] = given or recorded or default
     return params, start, stop, settings["init"], settings["adapt"]
 
 
@@ -163,11 +165,11 @@ def _range_text(frames) -> str:
 
 def _track_project(args, start, stop, bar):
     """``wombat track PROJECT``: a new run registered in the project as it starts, or ``--resume``."""
+    from core.app import DEFAULT_ADAPTATION, DEFAULT_START, RunSpec, frame_range, run
     from core.errors import WombatError
     from core.project import load_project
     from core.tracking.params import preset
     from core.tracking.result import TrackResult
-    from core.tracking.run import frame_range, track
     from core.volume.scene import Frames
 
     proj = load_project(args.project)
@@ -192,7 +194,7 @@ def _track_project(args, start, stop, bar):
     else:
         frame_range(start, stop, n, clamp=False)
         params = _params(proj.parameters if args.preset is None else preset(args.preset), args)
-        init, adapt = args.init or "truth", args.adapt or "truth"
+        init, adapt = args.init or DEFAULT_START, args.adapt or DEFAULT_ADAPTATION
         name, out = proj.new_run_path(args.name)
         unfinished = [r["name"] for r in proj.unfinished_runs()]
         if unfinished:
@@ -202,9 +204,10 @@ def _track_project(args, start, stop, bar):
     proj.start_run(name, out, params, start, stop, init=init, adapt=adapt,
                    note=f"resumed after {saved} frames" if args.resume else "")
     try:
-        result = track(volumes, out, params, body=proj.body(), truth=proj.resolve(proj.truth), init=init,
+        spec = RunSpec(volumes, out, params, body=proj.body(), truth=proj.resolve(proj.truth), init=init,
                        adapt=adapt, gold=proj.gold_states(), start=start, stop=stop, resume=args.resume,
-                       progress=bar, clamp=False)
+                       clamp=False)
+        result = run(spec, progress=bar)
     except BaseException as exc:
         bar.close()
         kept = _record_stop(proj, name, out, exc, new=not args.resume)
@@ -319,39 +322,8 @@ def cmd_export(args) -> int:
     return 0
 
 
-def gold_result(project):
-    """The project's gold poses as a result (states, evaluation points, weights), for exporting."""
-    from core.measure.weight import Observation, Scorer
-    from core.model.kinematics import forward_kinematics_batch
-    from core.model.xml import dumps_body
-    from core.tracking.result import TrackResult
-    from core.volume.scene import Frames
-
-    body = project.body()
-    gold = project.gold_states()
-    if not gold:
-        raise ValueError(f"{project.path}: the project has no gold poses")
-    frames = sorted(gold)
-    states = np.array([body.check_state(gold[k]) for k in frames])
-    _, points = forward_kinematics_batch(body, states)
-    with Frames(project.resolve(project.volumes)) as volumes:
-        project.check_gold(len(volumes))
-        scorer = Scorer(body, volumes.voxel_size, project.parameters.weighting)
-        weights = np.array([scorer.weigh(Observation.from_grid(volumes.frame(k)), s[None])[0]
-                            for k, s in zip(frames, states)])
-        fps = volumes.fps
-    result = TrackResult.empty(body.n_dofs, body.n_points, 0, {
-        "kind": "gold poses", "dof_names": list(body.dof_names), "point_names": list(body.point_names),
-        "fps": fps, "project": str(project.path), "model_xml": dumps_body(body).decode("utf-8")})
-    result.frames = np.array(frames, np.int64)
-    result.states, result.points, result.weights = states, points, weights
-    n = len(frames)
-    result.diagnostics = np.zeros((n, 0, 7))
-    result.evaluations, result.seconds, result.recovered = np.zeros(n, np.int64), np.zeros(n), np.zeros(n, np.int64)
-    return result
-
-
 def cmd_export_gold(args) -> int:
+    from core.app import gold_result
     from core.project import load_project
 
     gold_result(load_project(args.project)).export(args.out, args.format)
@@ -421,7 +393,14 @@ def _add_parameter_option(parser, group: str, name: str) -> None:
     parser.add_argument(f"--{name.replace('_', '-')}", dest=name, **kwargs)
 
 
+def _with_entries(text: str, registry: dict) -> str:
+    """An option's help: ``text`` and the help of each entry of ``registry`` that has one."""
+    return "; ".join([text, *(e.help for e in registry.values() if e.help)])
+
+
 def add_parsers(sub) -> None:
+    from core.app import ADAPTATIONS, DEFAULT_START, START_MODES
+
     sw = sub.add_parser("sweep", help="batch runs and parameter sweeps on Dask")
     sw.add_argument("spec", nargs="?", help="sweep spec (.toml or .yaml)")
     sw.add_argument("--preset", help="thesis-layers (fig. 5.7) or thesis-survival (fig. 5.6)")
@@ -448,10 +427,11 @@ def add_parsers(sub) -> None:
     t.add_argument("--out", help="result file .npz (project-less); missing folders are created")
     t.add_argument("--frames", help="frame range a:b, b exclusive (default: all); a range past the sequence's "
                                     "end is refused")
-    t.add_argument("--init", choices=("truth", "gold", "rest"), help="the first frame's pose (default truth)")
-    t.add_argument("--adapt", choices=("truth", "truth+shapes", "none"),
-                   help="adapt segment lengths to the truth at the first frame (the default); truth+shapes also "
-                        "moves the trunk's shapes to where the first frame's volume has them")
+    t.add_argument("--init", choices=tuple(START_MODES),
+                   help=_with_entries(f"the first frame's pose (default {DEFAULT_START})", START_MODES))
+    t.add_argument("--adapt", choices=tuple(ADAPTATIONS),
+                   help=_with_entries("adapt segment lengths to the truth at the first frame (the default)",
+                                      ADAPTATIONS))
     add_filter_options(t)
     t.add_argument("--name", help="name of a project's run: a plain name (no folders), not one the project has "
                                   "(default: the next run-NNN); with --resume, the run to continue")

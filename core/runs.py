@@ -12,7 +12,7 @@ tested without Qt:
   field and validates the whole set (``ValueError`` with the dataclass's own
   message), so a view can refuse a value and keep the last valid parameters.
 * **A run's bookkeeping.** :class:`FilterRun` names a new run of a project,
-  runs :func:`core.tracking.run.track` over a frame range in the calling
+  runs it (:func:`core.app.run`) over a frame range in the calling
   thread (the workbench calls :meth:`FilterRun.execute` from a worker thread),
   keeps a thread-safe copy of the frames finished so far for the live views
   (:meth:`FilterRun.snapshot`), can be cancelled between frames, and on
@@ -36,6 +36,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
+from core.app import MemorySink, ResultFile, RunSpec, Tee, auto_start, run
 from core.tracking.apf import DIAGNOSTICS
 from core.tracking.params import GROUP_TITLES, PARAMETERS, FilterParams
 from core.tracking.result import TrackResult
@@ -156,16 +157,10 @@ def with_value(params: FilterParams, group: str, name: str, value) -> FilterPara
 
 # -- a run ------------------------------------------------------------------------------------
 
-INITS = ("gold", "truth", "rest")
-
-
 def default_init(project, truth, start: int) -> str:
-    """How a run from ``start`` starts by default: a gold pose there, else the truth (IK), else the rest pose."""
-    if project is not None and int(start) in project.gold_states():
-        return "gold"
-    if truth is not None and int(start) < truth.n_frames and np.isfinite(truth.positions[int(start)]).any():
-        return "truth"
-    return "rest"
+    """How a run from ``start`` starts by default (:func:`core.app.auto_start`): a gold pose there, else
+    the truth (IK), else the rest pose."""
+    return auto_start(int(start), truth, None if project is None else project.gold_states())
 
 
 class FilterRun:
@@ -175,7 +170,8 @@ class FilterRun:
     thread (it blocks until the run ends), read :meth:`snapshot` and
     :attr:`done` from any thread while it runs, :meth:`cancel` from any thread,
     and call :meth:`finish` back in the project's thread once :meth:`execute`
-    returned.
+    returned. The run itself is :func:`core.app.run` of :attr:`spec` (checked
+    when the job is made) into the project's run file and a live copy.
 
     Parameters
     ----------
@@ -184,8 +180,8 @@ class FilterRun:
     params : FilterParams
     start, stop : int
         The frame range, ``stop`` exclusive (``None``: to the end).
-    init : {"gold", "truth", "rest"}, optional
-        The first frame's pose (default: :func:`default_init`).
+    init : str, optional
+        A start mode of :data:`core.app.START_MODES` (default: :func:`default_init`).
     adapt : bool, optional
         Adapt the segment lengths to the truth's first frame (default: when there is truth).
     truth : MotionData, optional
@@ -202,46 +198,64 @@ class FilterRun:
                  threads: int | None = None):
         if project is None:
             raise ValueError("no project is open")
-        if not isinstance(params, FilterParams):
-            raise TypeError(f"params must be FilterParams, got {type(params).__name__}")
-        self.project, self.params, self.truth = project, params, truth
-        self.start = int(start)
-        self.stop = None if stop is None else int(stop)
-        if self.stop is not None and self.stop <= self.start:
-            raise ValueError(f"the frame range {self.start} to {self.stop - 1} is empty")
-        self.init = default_init(project, truth, self.start) if init is None else init
-        if self.init not in INITS:
-            raise ValueError(f"init must be one of {', '.join(INITS)}, got {self.init!r}")
-        if self.init == "truth" and truth is None:
-            raise ValueError("the project has no truth to start from: start from a gold pose or the rest pose")
-        if self.init == "gold" and self.start not in project.gold_states():
-            raise ValueError(f"there is no gold pose at frame {self.start} to start from")
-        self.threads = None if threads is None else max(1, int(threads))
+        self.project, self.truth = project, truth
+        start = int(start)
+        init = default_init(project, truth, start) if init is None else init
         self.adapt = (truth is not None) if adapt is None else bool(adapt)
-        if self.adapt and truth is None:
+        spec = RunSpec(project.resolve(project.volumes), None, params, body=project.body(),
+                       truth=project.resolve(project.truth), init=init, adapt="truth" if self.adapt else "none",
+                       gold=project.gold_states(), start=start, stop=stop)
+        if spec.stop is not None and spec.stop <= spec.start:
+            raise ValueError(f"the frame range {spec.start} to {spec.stop - 1} is empty")
+        # the project's truth, not a scene's truth.npz beside the volumes, is what the workbench offers
+        if spec.start_mode.needs_truth and truth is None:
+            raise ValueError("the project has no truth to start from: start from a gold pose or the rest pose")
+        if spec.adaptation.needs_truth and truth is None:
             raise ValueError("the project has no truth to adapt the model to")
+        self.threads = None if threads is None else max(1, int(threads))
         self.name, self.path = project.new_run_path(name)
-        self.volumes = project.resolve(project.volumes)
-        self.truth_path = project.resolve(project.truth)
-        self.gold = project.gold_states()
-        self.base_body = project.body()
-        self.body = None                    # the model tracked with (adapted), set by execute()
+        self.spec = replace(spec, out=self.path)
         self.status = "ready"               # ready, running, finished, cancelled, failed
         self.error: str | None = None
         self.result: TrackResult | None = None
         self.started: float | None = None   # time.perf_counter() when execute() began
         self.ended: float | None = None
-        self.total = 0                      # frames to track
         self.registered = False             # entered in the project as it starts (register())
         self._cancel = threading.Event()
-        self._lock = threading.Lock()
-        self._live: TrackResult | None = None
+        self._live = MemorySink({"live": True})
+
+    # -- the run's settings (its spec) ----------------------------------------------------
+    params = property(lambda self: self.spec.params)
+    start = property(lambda self: self.spec.start)
+    stop = property(lambda self: self.spec.stop)
+    init = property(lambda self: self.spec.init)
+    truth_path = property(lambda self: self.spec.truth)
+    gold = property(lambda self: self.spec.gold)
+    base_body = property(lambda self: self.spec.body)
+
+    @property
+    def volumes(self):
+        return self.spec.volumes
+
+    @volumes.setter
+    def volumes(self, path) -> None:
+        self.spec = replace(self.spec, volumes=path)
+
+    @property
+    def body(self):
+        """The model tracked with (adapted), once :meth:`execute` has prepared the run; ``None`` before."""
+        return self._live.body
+
+    @property
+    def total(self) -> int:
+        """Frames to track (known once :meth:`execute` has prepared the run)."""
+        return self._live.total
 
     def register(self) -> None:
         """Enter the run in the project as it starts (``"status": "running"``, saved at once), in the
         project's thread before :meth:`execute`; :meth:`finish` then marks it ended (or removes it)."""
         self.project.start_run(self.name, self.path, self.params, self.start, self.stop, init=self.init,
-                               adapt="truth" if self.adapt else "none")
+                               adapt=self.spec.adapt)
         self.registered = True
 
     # -- from any thread -------------------------------------------------------------
@@ -260,15 +274,11 @@ class FilterRun:
     @property
     def done(self) -> int:
         """Frames finished so far."""
-        with self._lock:
-            return 0 if self._live is None else len(self._live)
+        return self._live.done
 
     def snapshot(self) -> TrackResult | None:
         """The frames finished so far, as a result of their own (``None`` before the first frame)."""
-        with self._lock:
-            # append() replaces the arrays, never writes into them: sharing them is safe
-            return None if self._live is None or len(self._live) == 0 else replace(self._live,
-                                                                                  meta=dict(self._live.meta))
+        return self._live.snapshot()
 
     def frames_per_second(self) -> float:
         """Frames finished per second of wall time since :meth:`execute` began (set-up included)."""
@@ -285,10 +295,6 @@ class FilterRun:
         :attr:`error` holds the message.
         """
         from core.errors import WombatError
-        from core.model.adapt import fit_to_joints
-        from core.model.xml import dumps_body
-        from core.tracking.run import track
-        from core.volume.scene import Frames
 
         self.status, self.started = "running", time.perf_counter()
         try:
@@ -296,34 +302,9 @@ class FilterRun:
                 import numba
 
                 numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))   # this thread's
-            with Frames(self.volumes) as frames:
-                n, fps, voxel_size = len(frames), float(frames.fps), float(frames.voxel_size)
-            stop = n if self.stop is None else min(self.stop, n)
-            self.total = max(0, stop - self.start)
-            # the model track() will use, for showing the frames as they come (its own copy is
-            # stored in the result): the same deterministic adaptation to the first frame's truth
-            body = self.base_body
-            if self.adapt:
-                body = fit_to_joints(body, self.truth.positions[self.start]).body
-            self.body = body
-            meta = {"dof_names": list(body.dof_names), "point_names": list(body.point_names), "fps": fps,
-                    "voxel_size": voxel_size, "params": self.params.to_dict(), "seed": self.params.annealing.seed,
-                    "model_xml": dumps_body(body).decode("utf-8"), "live": True}
-            with self._lock:
-                self._live = TrackResult.empty(body.n_dofs, body.n_points, 0, meta)
-
-            def frame_done(k, r):
-                with self._lock:
-                    if len(self._live) == 0:
-                        self._live.diagnostics = np.zeros((0,) + r.diagnostics.shape)
-                    self._live.append(k, r)
-                if on_frame is not None:
-                    on_frame(int(k))
-
-            self.result = track(self.volumes, self.path, self.params, body=self.base_body,
-                                truth=self.truth_path, init=self.init, adapt="truth" if self.adapt else "none",
-                                gold=self.gold, start=self.start, stop=stop, on_frame=frame_done,
-                                should_stop=self._cancel.is_set)
+            sink = Tee(ResultFile(self.path, self.spec.save_every), self._live)
+            frame_done = None if on_frame is None else (lambda k, r: on_frame(int(k)))
+            self.result = run(self.spec, sink, on_frame=frame_done, should_stop=self._cancel.is_set)
             self.status = "cancelled" if self._cancel.is_set() and len(self.result) < self.total else "finished"
         except (WombatError, ValueError, OSError) as exc:
             self.status, self.error = "failed", str(exc)

@@ -234,11 +234,11 @@ def run_one(task: dict, threads: int | None = None) -> dict:
             import numba
 
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        from core.app import RunSpec, run
         from core.evaluate.joints import error_table
         from core.mocap import load_truth_npz
         from core.tracking.params import FilterParams
         from core.tracking.result import TrackResult
-        from core.tracking.run import track
 
         out = Path(task["out"])
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -247,8 +247,8 @@ def run_one(task: dict, threads: int | None = None) -> dict:
         if result is None or not result.meta.get("finished"):
             volumes, truth, body = _scene_inputs(task["scene"])
             start, stop = task["frames"]
-            result = track(volumes, out, params, body=body, truth=truth, start=start, stop=stop,
-                           resume=out.is_file())
+            result = run(RunSpec(volumes, out, params, body=body, truth=truth, start=start, stop=stop,
+                                 resume=out.is_file()))
         row = {"id": task["id"], "scene": task["scene"], "seed": task["seed"], **task["label"],
                "frames": len(result), "evaluations": int(result.evaluations.sum()),
                "seconds": round(float(result.seconds.sum()), 3), "error": ""}

@@ -461,3 +461,13 @@ def test_filter_options_are_made_from_the_parameters_declarations():
     assert p.partitioning.trunk_factor == preset("wombat").partitioning.trunk_factor
     assert _params(preset("thesis"), parser.parse_args([])) == preset("thesis")
 
+
+def test_init_and_adapt_choices_are_the_registries(capsys):
+    from core.app import ADAPTATIONS, START_MODES
+
+    with pytest.raises(SystemExit):
+        main(["track", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert "--init {" + ",".join(START_MODES) + "}" in out
+    assert "--adapt {" + ",".join(ADAPTATIONS) + "}" in out
+    assert "truth+shapes also moves the trunk's shapes" in out

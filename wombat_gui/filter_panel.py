@@ -2,7 +2,8 @@
 
 The parameters are a pyqtgraph :class:`ParameterTree` generated from
 :func:`core.runs.parameter_groups` (the fields of the frozen parameter
-dataclasses, in the thesis's groups). An edit is validated by core
+dataclasses, in the thesis's groups, titled and explained as
+:data:`core.tracking.params.PARAMETERS` declares them). An edit is validated by core
 (:func:`core.runs.with_value`): a valid one goes to
 :meth:`Document.set_parameters`; an invalid one is refused, its message shown,
 and the tree put back to the last valid parameters.
@@ -26,6 +27,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QFrame, QGridLayout, QGroup
                                QProgressBar, QPushButton, QScrollArea, QSpinBox, QVBoxLayout, QWidget)
 from pyqtgraph.parametertree import Parameter, ParameterTree
 
+from core.app.modes import by_priority
 from core.runs import parameter_groups, with_value
 
 #: pyqtgraph parameter types of the schema's field kinds
@@ -37,7 +39,8 @@ PG_TYPES = {"int": "int", "float": "float", "bool": "bool", "choice": "list", "t
 #: at the default. The worker loses a few per cent of its speed to the extra switches.
 RUN_SWITCH_INTERVAL = 0.0005
 
-INIT_CHOICES = (("auto", "auto"), ("gold", "gold pose"), ("truth", "truth (IK)"), ("rest", "rest pose"))
+#: The Start choice: "auto", then the start modes in the order "auto" tries them.
+INIT_CHOICES = (("auto", "auto"), *((m.name, m.label) for m in by_priority()))
 
 
 def run_threads() -> int:

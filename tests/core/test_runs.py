@@ -162,7 +162,7 @@ def test_a_run_cancelled_before_its_first_frame_is_not_recorded(project, scene):
 def test_bad_runs_are_refused_or_reported(project, scene):
     with pytest.raises(ValueError, match="no truth"):
         FilterRun(project, SMALL, 0, 3, init="truth", truth=None)
-    with pytest.raises(ValueError, match="no gold pose"):
+    with pytest.raises(ValueError, match="gold pose at frame 2"):
         FilterRun(project, SMALL, 2, 3, init="gold")
     with pytest.raises(ValueError, match="empty"):
         FilterRun(project, SMALL, 3, 3)

@@ -85,6 +85,14 @@ def test_the_tree_is_generated_from_the_parameters(window, small_project):
                 continue
             assert item.value() == value, (group, item.name())
     assert panel.parameter("annealing", "diffusion").opts["limits"] == ["constant", "variance", "covariance"]
+    from core.app.modes import by_priority
+    from core.tracking.params import PARAMETERS
+
+    survival = panel.parameter("annealing", "survival")           # titled and explained as declared
+    assert survival.opts["title"] == "survival rate α"
+    assert survival.opts["tip"] == PARAMETERS["annealing"]["survival"].help.replace("``", "")
+    starts = [panel.init_combo.itemData(i) for i in range(panel.init_combo.count())]
+    assert starts == ["auto", *(m.name for m in by_priority())] == ["auto", "gold", "truth", "rest"]
     assert panel.set_parameter("annealing", "layers", 4)           # a valid edit goes to the document
     assert doc.project.parameters.annealing.layers == 4 and doc.dirty
     assert panel.set_parameter("weighting", "overlap_detection", False)
