@@ -32,7 +32,7 @@ from typing import Callable
 
 import numpy as np
 
-from core.measure.weight import FORMS, WeightParams
+from core.measure.weighting import FORMS, WeightParams
 from core.tracking.diffusion import STRATEGIES
 from core.tracking.resampling import RESAMPLERS
 
