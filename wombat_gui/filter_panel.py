@@ -237,7 +237,7 @@ class FilterPanel(QWidget):
             except ValueError as exc:
                 self.message.setText(f"Refused: {exc}")
                 self.message.setToolTip(str(exc))
-                QTimer.singleShot(0, self._revert)     # not from inside pyqtgraph's own change handling
+                QTimer.singleShot(0, self, self._revert)   # not inside pyqtgraph's own change handling; never once gone
                 return
             self.message.setText("")
             if new != self.doc.project.parameters:
