@@ -12,12 +12,14 @@
 #      and set-up goes on (tests that need a real OpenGL/X stack may then fail).
 #      WOMBAT_SKIP_APT=1 skips this step.
 #   2. A virtual environment `.venv` in the repository root (Python >= 3.11),
-#      and `pip install -c constraints.txt -e '.[test]'` into it: the exact
-#      versions of the lock (constraints.txt, refreshed by scripts/lock).  It
-#      runs whenever pyproject.toml or constraints.txt is newer than the stamp
-#      file `.venv/.wombat-installed`, or the stamp was made in the other mode.
-#      WOMBAT_NO_LOCK=1 installs the newest versions pyproject.toml allows
-#      instead (`pip install --upgrade --upgrade-strategy eager -e '.[test]'`).
+#      and `pip install -c constraints.txt -e '.[gui,test]'` into it (wombat
+#      with the window's extra and the test tools): the exact versions of the
+#      lock (constraints.txt, refreshed by scripts/lock).  It runs whenever
+#      pyproject.toml or constraints.txt is newer than the stamp file
+#      `.venv/.wombat-installed`, or the stamp was made in the other mode or
+#      for other extras.  WOMBAT_NO_LOCK=1 installs the newest versions
+#      pyproject.toml allows instead
+#      (`pip install --upgrade --upgrade-strategy eager -e '.[gui,test]'`).
 #   3. Exports WOMBAT_ROOT, NUMBA_CACHE_DIR (default <repo>/.numba_cache) and
 #      WOMBAT_DATA (default <repo>/../shared/data) unless already set.
 #
@@ -91,6 +93,9 @@ _wombat_system_packages() {
 
 # --- 2. virtual environment -----------------------------------------------
 
+# What is installed: wombat, editable, with the window (gui) and the test tools (test).
+WOMBAT_INSTALL_TARGET=".[gui,test]"
+
 _wombat_find_python() {
     local py
     for py in python3.11 python3; do
@@ -148,18 +153,19 @@ _wombat_venv() {
         local mode args
         mode=$(_wombat_install_mode)
         if [[ $mode == lock ]]; then
-            args=(-c constraints.txt -e '.[test]')
+            args=(-c constraints.txt -e "$WOMBAT_INSTALL_TARGET")
         else
-            args=(--upgrade --upgrade-strategy eager -e '.[test]')
+            args=(--upgrade --upgrade-strategy eager -e "$WOMBAT_INSTALL_TARGET")
             [[ -f $WOMBAT_ROOT/constraints.txt ]] ||
                 _wombat_log "no constraints.txt: installing the newest versions"
         fi
-        _wombat_log "installing wombat and its test tools into $venv (pip install ${args[*]})"
+        _wombat_log "installing wombat, its window and its test tools into $venv (pip install ${args[*]})"
         # The stamp gets the time the install started, so an edit of
         # pyproject.toml or constraints.txt made while pip runs still triggers
-        # the next install; it holds the mode (lock or newest) it was made in.
+        # the next install; it holds the mode (lock or newest) it was made in
+        # and what it installed.
         local started="$venv/.wombat-installing"
-        printf '%s\n' "$mode" >"$started"
+        _wombat_stamp_text >"$started"
         if (cd "$WOMBAT_ROOT" && "$venv/bin/python" -m pip install -q "${args[@]}"); then
             mv -f "$started" "$stamp"
         else
@@ -172,6 +178,11 @@ _wombat_venv() {
         exec {lock_fd}>&-
     fi
     return "$rc"
+}
+
+# What the stamp holds: the mode and the install target, e.g. "lock .[gui,test]".
+_wombat_stamp_text() {
+    printf '%s %s\n' "$(_wombat_install_mode)" "$WOMBAT_INSTALL_TARGET"
 }
 
 # "lock": the versions of constraints.txt; "newest": WOMBAT_NO_LOCK=1 (or no constraints.txt).
@@ -192,7 +203,7 @@ _wombat_needs_install() {
     mode=$(_wombat_install_mode)
     [[ $mode == lock && $lock -nt $stamp ]] && return 0
     made=$(<"$stamp") || return 0
-    [[ $made != "$mode" ]]
+    [[ $made != "$(_wombat_stamp_text)" ]]
 }
 
 # --- 3. environment ---------------------------------------------------------
