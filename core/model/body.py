@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from dataclasses import dataclass, field, replace
-from typing import Iterable, Sequence, Union
+from typing import ClassVar, Iterable, Sequence, Union
 
 import numpy as np
 
@@ -125,8 +125,43 @@ def _shape_placement(shape) -> None:
     check_offset(shape.placement.translation, f"{shape.kind.replace('_', ' ')} placement translation")
 
 
+class _Primitive:
+    """What the four shape primitives share.
+
+    A primitive is a frozen dataclass of its dimensions (:attr:`dims`, in file order) and a
+    ``placement`` in its segment's frame. On construction every dimension becomes a float
+    checked to be a positive length from :data:`MIN_SIZE` to its largest value
+    (:attr:`largest`, else :data:`MAX_RADIUS`), and the placement is checked. A shape centred
+    on its origin gives its half extents and has the bounds ``±`` them. Its own are the
+    volume and the inside test, and the bounds of one that is not centred.
+    """
+
+    #: the name of the shape type in model files
+    kind: ClassVar[str]
+    #: the dimension fields, in file order
+    dims: ClassVar[tuple[str, ...]]
+    #: the largest value of a dimension, where it is not :data:`MAX_RADIUS`
+    largest: ClassVar[dict[str, float]] = {}
+
+    def __post_init__(self):
+        what = self.kind.replace("_", " ")
+        for name in self.dims:
+            value = _positive(getattr(self, name), f"{what} {name}", self.largest.get(name, MAX_RADIUS))
+            object.__setattr__(self, name, value)
+        _shape_placement(self)
+
+    def half_extents(self) -> np.ndarray:
+        """Half the edge lengths of the bounding box of a shape centred on its origin (x, y, z)."""
+        raise NotImplementedError
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Axis-aligned bounds in the shape's own frame."""
+        e = self.half_extents()
+        return -e, e
+
+
 @dataclass(frozen=True)
-class EllipticCylinder:
+class EllipticCylinder(_Primitive):
     """Straight cylinder with elliptic base (thesis eq. 4.1).
 
     In its own frame: ``x²/r1² + y²/r2² <= 1`` and ``0 <= z <= h``.
@@ -137,19 +172,15 @@ class EllipticCylinder:
     h: float
     placement: Placement = field(default_factory=Placement)
     kind = "elliptic_cylinder"
-
-    def __post_init__(self):
-        for name in ("r1", "r2", "h"):
-            largest = MAX_LENGTH if name == "h" else MAX_RADIUS
-            object.__setattr__(self, name, _positive(getattr(self, name), f"elliptic cylinder {name}", largest))
-        _shape_placement(self)
+    dims = ("r1", "r2", "h")
+    largest = {"h": MAX_LENGTH}
 
     @property
     def volume(self) -> float:
         return math.pi * self.r1 * self.r2 * self.h
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Axis-aligned bounds in the shape's own frame."""
+        """Axis-aligned bounds in the shape's own frame (its base is at ``z = 0``)."""
         return np.array([-self.r1, -self.r2, 0.0]), np.array([self.r1, self.r2, self.h])
 
     def contains(self, p: np.ndarray) -> np.ndarray:
@@ -158,7 +189,7 @@ class EllipticCylinder:
 
 
 @dataclass(frozen=True)
-class Ellipsoid:
+class Ellipsoid(_Primitive):
     """Ellipsoid with semi-axes a, b, c along its own x, y, z, centred at its origin."""
 
     a: float
@@ -166,26 +197,21 @@ class Ellipsoid:
     c: float
     placement: Placement = field(default_factory=Placement)
     kind = "ellipsoid"
-
-    def __post_init__(self):
-        for name in ("a", "b", "c"):
-            object.__setattr__(self, name, _positive(getattr(self, name), f"ellipsoid {name}"))
-        _shape_placement(self)
+    dims = ("a", "b", "c")
 
     @property
     def volume(self) -> float:
         return 4.0 / 3.0 * math.pi * self.a * self.b * self.c
 
-    def bounds(self):
-        e = np.array([self.a, self.b, self.c])
-        return -e, e
+    def half_extents(self) -> np.ndarray:
+        return np.array([self.a, self.b, self.c])
 
     def contains(self, p):
         return (p[..., 0] / self.a) ** 2 + (p[..., 1] / self.b) ** 2 + (p[..., 2] / self.c) ** 2 <= 1.0
 
 
 @dataclass(frozen=True)
-class Box:
+class Box(_Primitive):
     """Box with edge lengths sx, sy, sz, centred at its origin."""
 
     sx: float
@@ -193,63 +219,44 @@ class Box:
     sz: float
     placement: Placement = field(default_factory=Placement)
     kind = "box"
-
-    def __post_init__(self):
-        for name in ("sx", "sy", "sz"):
-            object.__setattr__(self, name, _positive(getattr(self, name), f"box {name}", MAX_LENGTH))
-        _shape_placement(self)
+    dims = ("sx", "sy", "sz")
+    largest = {"sx": MAX_LENGTH, "sy": MAX_LENGTH, "sz": MAX_LENGTH}
 
     @property
     def volume(self) -> float:
         return self.sx * self.sy * self.sz
 
-    def bounds(self):
-        e = np.array([self.sx, self.sy, self.sz]) / 2.0
-        return -e, e
+    def half_extents(self) -> np.ndarray:
+        return np.array([self.sx, self.sy, self.sz]) / 2.0
 
     def contains(self, p):
-        e = np.array([self.sx, self.sy, self.sz]) / 2.0
-        return np.all(np.abs(p) <= e, axis=-1)
+        return np.all(np.abs(p) <= self.half_extents(), axis=-1)
 
 
 @dataclass(frozen=True)
-class Sphere:
+class Sphere(_Primitive):
     """Sphere of radius r centred at its origin."""
 
     r: float
     placement: Placement = field(default_factory=Placement)
     kind = "sphere"
-
-    def __post_init__(self):
-        object.__setattr__(self, "r", _positive(self.r, "sphere r"))
-        _shape_placement(self)
+    dims = ("r",)
 
     @property
     def volume(self) -> float:
         return 4.0 / 3.0 * math.pi * self.r**3
 
-    def bounds(self):
-        e = np.full(3, self.r)
-        return -e, e
+    def half_extents(self) -> np.ndarray:
+        return np.full(3, self.r)
 
     def contains(self, p):
         return np.sum(p * p, axis=-1) <= self.r**2
 
 
 Shape = Union[EllipticCylinder, Ellipsoid, Box, Sphere]
-SHAPE_TYPES: dict[str, type] = {
-    "elliptic_cylinder": EllipticCylinder,
-    "ellipsoid": Ellipsoid,
-    "box": Box,
-    "sphere": Sphere,
-}
+SHAPE_TYPES: dict[str, type] = {cls.kind: cls for cls in (EllipticCylinder, Ellipsoid, Box, Sphere)}
 #: the dimension fields of each shape kind, in file order
-SHAPE_FIELDS: dict[str, tuple[str, ...]] = {
-    "elliptic_cylinder": ("r1", "r2", "h"),
-    "ellipsoid": ("a", "b", "c"),
-    "box": ("sx", "sy", "sz"),
-    "sphere": ("r",),
-}
+SHAPE_FIELDS: dict[str, tuple[str, ...]] = {kind: cls.dims for kind, cls in SHAPE_TYPES.items()}
 
 
 # ----------------------------------------------------------------------------- joints

@@ -20,7 +20,7 @@ from functools import lru_cache
 import numpy as np
 
 from core.errors import ModelError
-from core.model.body import Body, Box, EllipticCylinder, Shape
+from core.model.body import Body, Shape
 
 
 def _axis_positions(lo: float, hi: float, v: float, phase: float) -> np.ndarray:
@@ -36,30 +36,25 @@ def _count_positions(lo: float, hi: float, v: float) -> np.ndarray:
     return 0.5 * (lo + hi) + (np.arange(n) - (n - 1) / 2.0) * v
 
 
+#: the axes of each shape kind whose lattice may be shifted by half a voxel: those its surface curves
+#: along; along the others (a box's three, a cylinder's height) it has ``round(extent / v)`` points
+CURVED_AXES: dict[str, tuple[int, ...]] = {"elliptic_cylinder": (0, 1), "ellipsoid": (0, 1, 2),
+                                           "box": (), "sphere": (0, 1, 2)}
+
+
 def rasterise_shape_local(shape: Shape, voxel_size: float) -> np.ndarray:
     """Voxel-centre points ``(K, 3)`` of ``shape`` in the shape's own frame."""
     v = float(voxel_size)
     if not np.isfinite(v) or v <= 0:
         raise ModelError(f"voxel size must be a positive length in metres, got {voxel_size!r}")
     lo, hi = shape.bounds()
-    if isinstance(shape, Box):
-        axes = [_count_positions(lo[k], hi[k], v) for k in range(3)]
-        return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    free = (0, 1) if isinstance(shape, EllipticCylinder) else (0, 1, 2)
+    curved = CURVED_AXES[shape.kind]
     best = None
-    for phases in itertools.product((0.0, 0.5), repeat=len(free)):
-        axes = []
-        for k in range(3):
-            if k in free:
-                axes.append(_axis_positions(lo[k], hi[k], v, phases[free.index(k)]))
-            else:
-                axes.append(_count_positions(lo[k], hi[k], v))
+    for phases in itertools.product((0.0, 0.5), repeat=len(curved)):
+        axes = [_axis_positions(lo[k], hi[k], v, phases[curved.index(k)]) if k in curved
+                else _count_positions(lo[k], hi[k], v) for k in range(3)]
         pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        if isinstance(shape, EllipticCylinder):  # height handled by the count positions
-            inside = (pts[:, 0] / shape.r1) ** 2 + (pts[:, 1] / shape.r2) ** 2 <= 1.0
-        else:
-            inside = shape.contains(pts)
-        pts = pts[inside]
+        pts = pts[shape.contains(pts)]     # (the count positions are all inside: the centre, or v/4 in)
         # an empty point set is never preferred to a non-empty one: a shape thinner than a voxel
         # (a 3 mm disc at 1 cm) would otherwise vanish because "no points" is nearer its volume
         err = (len(pts) == 0, abs(len(pts) * v**3 - shape.volume))
