@@ -57,7 +57,7 @@ def test_resource_file_is_generated_from_builder():
 
 
 def test_bench_json(capsys, monkeypatch):
-    import core.bench as bench
+    import core.cli.bench as bench
 
     result = bench.run_bench(n_poses=500, repeats=1)
     assert result["fk_poses_per_s"] > 0 and result["dofs"] == 39

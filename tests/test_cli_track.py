@@ -256,7 +256,7 @@ def _project(scene, folder):
 
 def _interrupting(monkeypatch, after):
     """Make `track`'s progress bar raise KeyboardInterrupt (Ctrl-C) once ``after`` frames are done."""
-    import core.cli_track as ct
+    import core.cli.track as ct
 
     class Bar:
         def __init__(self, *a, **k):
@@ -437,7 +437,7 @@ def test_filter_options_are_made_from_the_parameters_declarations():
     """--particles, --diffusion, ...: type, choices and help as core.tracking.params.PARAMETERS declares them."""
     import argparse
 
-    from core.cli_track import FILTER_OPTIONS, _params, add_filter_options
+    from core.cli.track import FILTER_OPTIONS, _params, add_filter_options
     from core.tracking.params import PARAMETERS, preset
 
     parser = argparse.ArgumentParser()

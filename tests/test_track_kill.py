@@ -39,7 +39,7 @@ def project(tmp_path_factory):
 CHILD = textwrap.dedent("""
     import sys, time
     from pathlib import Path
-    import core.cli_track as ct
+    import core.cli.track as ct
 
     marker = Path(sys.argv[1])
 

@@ -110,7 +110,7 @@ def _cmd_model_default(args) -> int:
 
 
 def _cmd_bench(args) -> int:
-    from core.bench import run_bench
+    from core.cli.bench import run_bench
 
     if args.sections is not None or args.project is not None:
         print("wombat bench: error: --sections and --project time the workbench window: they go with --gui",
@@ -227,7 +227,7 @@ def _version() -> str:
     try:
         import tomllib
 
-        with open(Path(__file__).resolve().parents[1] / "pyproject.toml", "rb") as f:
+        with open(Path(__file__).resolve().parents[2] / "pyproject.toml", "rb") as f:
             return str(tomllib.load(f)["project"]["version"])
     except (OSError, KeyError, ValueError):
         return "unknown"
@@ -300,7 +300,7 @@ def build_parser() -> argparse.ArgumentParser:
     default.add_argument("--out", help="file to write (default: standard output)")
     default.set_defaults(func=_cmd_model_default)
 
-    from core import cli_benchmark, cli_scene, cli_track
+    from core.cli import benchmark as cli_benchmark, scene as cli_scene, track as cli_track
 
     cli_scene.add_parser(sub)
     cli_track.add_parsers(sub)
@@ -361,6 +361,3 @@ def main(argv=None, front_end: FrontEnd | None = None) -> int:
         print("wombat: interrupted", file=sys.stderr)
         return 130
 
-
-if __name__ == "__main__":
-    sys.exit(main())

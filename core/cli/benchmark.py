@@ -44,7 +44,7 @@ def error_plot(result, truth, title: str):
 
 def cmd_accuracy(args) -> int:
     from core.app import RunSpec, run
-    from core.cli_track import _params
+    from core.cli.track import _params
     from core.evaluate.joints import error_table
     from core.mocap import load_truth_npz
     from core.tracking.params import preset
@@ -147,7 +147,7 @@ def _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, 
 
 
 def add_parser(sub) -> None:
-    from core.cli_track import add_filter_options
+    from core.cli.track import add_filter_options
 
     b = sub.add_parser("benchmark", help="reproducible accuracy benchmarks on real mocap")
     bsub = b.add_subparsers(dest="benchmark_command", required=True)

@@ -112,7 +112,7 @@ def test_a_new_start_mode_is_one_entry(scene6, tmp_path, monkeypatch):
 
     from core.app import START_MODES
     from core.app.modes import StartMode
-    from core.cli_track import add_parsers
+    from core.cli.track import add_parsers
 
     folder, Q, J = scene6
     mode = StartMode("standing", "standing still", needs_truth=False, priority=5,

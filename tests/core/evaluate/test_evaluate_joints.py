@@ -112,7 +112,7 @@ def test_error_table_without_frames_numbers_from_zero():
 
 @pytest.fixture(scope="module")
 def observed():
-    from core.bench import _walk_scene
+    from core.cli.bench import _walk_scene
     from core.measure.weight import Observation, Scorer
 
     body, Q, grids = _walk_scene(1)

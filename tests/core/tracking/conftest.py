@@ -24,8 +24,8 @@ class GridFrames:
 
 @pytest.fixture(scope="session")
 def walk6():
-    """Six frames of the walk at 2 cm (as ``core.bench`` builds them): body, states, grids, joints."""
-    from core.bench import _walk_scene
+    """Six frames of the walk at 2 cm (as ``core.cli.bench`` builds them): body, states, grids, joints."""
+    from core.cli.bench import _walk_scene
     from core.model.kinematics import forward_kinematics_batch
 
     body, Q, grids = _walk_scene(6)

@@ -138,7 +138,7 @@ def test_with_annealing():
 
 
 def test_presets():
-    from core.cli_track import PRESET_NAMES
+    from core.cli.track import PRESET_NAMES
     from core.tracking.params import PRESETS, preset
 
     assert PRESET_NAMES == PRESETS
