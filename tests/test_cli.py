@@ -174,7 +174,7 @@ def test_bundled_demo_project_loads_and_is_reproducible(tmp_path):
 
     from core.cli import make_demo_project
     from core.mocap import load_truth_npz
-    from core.project import load_project
+    from core.project.file import load_project
     from core.volume.cameras import load_rig
     from core.volume.scene import SCENE_FILES, open_volumes
 

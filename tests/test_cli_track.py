@@ -7,7 +7,7 @@ import pytest
 
 from core.cli import main
 from core.mocap import load_truth_npz
-from core.project import load_project
+from core.project.file import load_project
 from core.tracking.result import TrackResult
 
 TINY = ["--particles", "20", "--layers", "3"]
@@ -201,7 +201,7 @@ def test_eval_compares_with_gold_poses(tmp_path, capsys):
     from core.cli import main, make_demo_project
     from core.mocap import load_truth_npz
     from core.model.ik import solve_ik
-    from core.project import load_project
+    from core.project.file import load_project
 
     proj = load_project(make_demo_project(tmp_path / "demo", frames=4))
     truth = load_truth_npz(proj.resolve(proj.truth)).positions
@@ -225,7 +225,7 @@ def test_export_gold_poses(tmp_path):
     from core.cli import main, make_demo_project
     from core.mocap import load_truth_npz
     from core.model.ik import solve_ik
-    from core.project import load_project
+    from core.project.file import load_project
 
     proj = load_project(make_demo_project(tmp_path / "demo", frames=5))
     truth = load_truth_npz(proj.resolve(proj.truth)).positions

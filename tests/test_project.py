@@ -8,7 +8,7 @@ import pytest
 
 from core.errors import ProjectFileError
 from core.model.default import default_body
-from core.project import (FORMAT, MAX_DEPTH, VERSION, Project, check_run_name, find_project_file, load_project,
+from core.project.file import (FORMAT, MAX_DEPTH, VERSION, Project, check_run_name, find_project_file, load_project,
                           new_project, run_status)
 from core.tracking.params import FilterParams
 

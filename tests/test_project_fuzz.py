@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from core.errors import ProjectFileError
-from core.project import FORMAT, VERSION, Project, load_project
+from core.project.file import FORMAT, VERSION, Project, load_project
 from core.tracking.params import FilterParams, preset
 
 FUZZ = settings(max_examples=200, derandomize=True, deadline=None,

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from core.studies import STUDIES, grid_image, study, study_plot, study_table, summarise, verdict
+from core.batch.studies import STUDIES, grid_image, study, study_plot, study_table, summarise, verdict
 
 
 def _rows():
@@ -40,7 +40,7 @@ def test_table_and_plot():
 
 
 def test_every_study_names_a_sweep_preset():
-    from core.sweep import PRESETS
+    from core.batch.sweep import PRESETS
 
     assert {s.preset for s in STUDIES} <= set(PRESETS)
     with pytest.raises(ValueError, match="unknown study"):

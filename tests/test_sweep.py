@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from core.cli import make_demo_project
-from core.sweep import SweepSpecError, load_spec, run_sweep
+from core.batch.sweep import SweepSpecError, load_spec, run_sweep
 
 
 @pytest.fixture(scope="module")

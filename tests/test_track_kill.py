@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from core.cli import main
-from core.project import load_project
+from core.project.file import load_project
 from core.tracking.result import TrackResult
 
 TINY = ["--particles", "20", "--layers", "3", "--seed", "3"]

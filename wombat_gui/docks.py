@@ -6,7 +6,7 @@ from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QGridLayout, QHBoxLayout, QLabel, QPushButton, QSlider,
                                QSpinBox, QTreeWidget, QTreeWidgetItem, QWidget)
 
-from core.document import LAYERS
+from core.app.document import LAYERS
 
 LAYER_LABELS = {"voxels": "Voxels", "model": "Model", "points": "Evaluation points", "truth": "Truth joints",
                 "cameras": "Cameras", "floor": "Floor"}

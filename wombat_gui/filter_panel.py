@@ -1,14 +1,14 @@
 """The Filter dock: the filter's parameters, named parameter sets, and runs in the background.
 
 The parameters are a pyqtgraph :class:`ParameterTree` generated from
-:func:`core.runs.parameter_groups` (the fields of the frozen parameter
+:func:`core.app.runs.parameter_groups` (the fields of the frozen parameter
 dataclasses, in the thesis's groups, titled and explained as
 :data:`core.tracking.params.PARAMETERS` declares them). An edit is validated by core
-(:func:`core.runs.with_value`): a valid one goes to
+(:func:`core.app.runs.with_value`): a valid one goes to
 :meth:`Document.set_parameters`; an invalid one is refused, its message shown,
 and the tree put back to the last valid parameters.
 
-A run (Run, Ctrl+R) is a :class:`core.runs.FilterRun` whose ``execute`` runs in
+A run (Run, Ctrl+R) is a :class:`core.app.runs.FilterRun` whose ``execute`` runs in
 a :class:`RunWorker` thread. The worker only emits signals; everything that
 touches the document or a widget happens here, in the GUI thread: after each
 finished frame :meth:`Document.follow_run` shows it (so the 3-D view and the
@@ -28,7 +28,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QFrame, QGridLayout, QGroup
 from pyqtgraph.parametertree import Parameter, ParameterTree
 
 from core.app.modes import by_priority
-from core.runs import parameter_groups, with_value
+from core.app.runs import parameter_groups, with_value
 
 #: pyqtgraph parameter types of the schema's field kinds
 PG_TYPES = {"int": "int", "float": "float", "bool": "bool", "choice": "list", "text": "str", "info": "str"}
@@ -49,7 +49,7 @@ def run_threads() -> int:
 
 
 class RunWorker(QThread):
-    """Runs one :class:`core.runs.FilterRun` and reports each finished frame; touches no widget."""
+    """Runs one :class:`core.app.runs.FilterRun` and reports each finished frame; touches no widget."""
 
     frame_done = Signal(int)
 

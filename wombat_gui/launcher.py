@@ -88,7 +88,7 @@ def gui(args) -> int:
         return 1
     project = args.project
     if project is not None:
-        from core.project import find_project_file
+        from core.project.file import find_project_file
 
         project = str(find_project_file(project))
     if not _window_possible(args.screenshot):

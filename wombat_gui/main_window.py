@@ -10,7 +10,7 @@ from PySide6.QtCore import QByteArray, QSettings, Qt
 from PySide6.QtGui import QAction, QKeySequence, QPainter
 from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QVBoxLayout, QWidget
 
-from core.document import Document
+from core.app.document import Document
 from wombat_gui.dialogs import Dialogs
 from wombat_gui.docks import LayersPanel, ProjectTree, Timeline
 from wombat_gui.filter_panel import FilterPanel
@@ -31,7 +31,7 @@ def default_settings() -> QSettings:
 
 
 class MainWindow(QMainWindow):
-    """The workbench window over a :class:`~core.document.Document`.
+    """The workbench window over a :class:`~core.app.document.Document`.
 
     Parameters
     ----------

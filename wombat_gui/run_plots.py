@@ -6,11 +6,11 @@ survival rate achieved against the one asked for (fig. 5.7). Over the sequence:
 the weight per frame and, with truth, the mean joint error per frame in cm, with
 a line at the current frame. A second run picked under "Compare with" is drawn
 dashed in the same plots. The table lists every run of the project with its
-errors (:func:`core.runs.comparison_rows`, i.e. :func:`error_table`), frames,
+errors (:func:`core.app.runs.comparison_rows`, i.e. :func:`error_table`), frames,
 time and key parameters.
 
-The arrays come from :func:`core.runs.layer_series` and
-:func:`core.runs.sequence_series`; this module only draws them.
+The arrays come from :func:`core.app.runs.layer_series` and
+:func:`core.app.runs.sequence_series`; this module only draws them.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from PySide6.QtCore import Qt, QTimer
 from PySide6.QtWidgets import (QComboBox, QHBoxLayout, QLabel, QSizePolicy, QTableWidget, QTableWidgetItem,
                                QTabWidget, QVBoxLayout, QWidget)
 
-from core.runs import COMPARISON_COLUMNS, comparison_rows, layer_series, sequence_series
+from core.app.runs import COMPARISON_COLUMNS, comparison_rows, layer_series, sequence_series
 
 MAIN, OTHER = "#1f5fa8", "#e07b00"
 NONE = "(none)"

@@ -1,7 +1,7 @@
-"""The VTK scene of the 3-D view: one small pipeline per layer of :data:`core.document.LAYERS`.
+"""The VTK scene of the 3-D view: one small pipeline per layer of :data:`core.app.document.LAYERS`.
 
 No Qt here: :class:`Scene3D` owns a ``vtkRenderer`` and updates its actors from a
-:class:`core.document.Document` (frame, pose, layer flags). The Qt widget
+:class:`core.app.document.Document` (frame, pose, layer flags). The Qt widget
 (:mod:`wombat_gui.view3d`) puts the renderer in a window and forwards the events.
 
 Voxels: the frame's occupancy goes into the cell scalars of a ``vtkImageData``

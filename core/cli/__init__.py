@@ -179,7 +179,7 @@ def make_demo_project(folder, frames: int = 60) -> Path:
     from core.model.default import default_body
     from core.model.kinematics import forward_kinematics_batch
     from core.model.motion import synthetic_walk
-    from core.project import new_project
+    from core.project.file import new_project
     from core.volume.scene import scene_from_joints
 
     folder = Path(folder)

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 
-from core.progress import ProgressBar
+from core.cli.progress import ProgressBar
 
 
 def markdown_table(tab: dict, names, title: str) -> str:
@@ -85,7 +85,7 @@ def cmd_accuracy(args) -> int:
 
 def cmd_studies(args) -> int:
     """Run the component studies (sweep presets) on one scene over seeds; write the table and plots."""
-    from core.studies import STUDIES, grid_image, study, study_table
+    from core.batch.studies import STUDIES, grid_image, study, study_table
     from core.volume.snapshot import save_png
 
     if not Path(args.scene).exists():
@@ -122,8 +122,8 @@ def cmd_studies(args) -> int:
 
 def _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, images) -> int:
     """Run the chosen studies, filling ``results`` and ``images``; returns the number of failed runs."""
-    from core.studies import study_plot, summarise
-    from core.sweep import load_spec, run_sweep
+    from core.batch.studies import study_plot, summarise
+    from core.batch.sweep import load_spec, run_sweep
     from core.volume.snapshot import save_png
 
     failed = 0

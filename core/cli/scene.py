@@ -9,7 +9,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from core.progress import ProgressBar
+from core.cli.progress import ProgressBar
 
 
 def _bounds(text):

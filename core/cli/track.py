@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.progress import ProgressBar
+from core.cli.progress import ProgressBar
 from core.tracking.params import PRESETS
 
 #: the parameter presets of :func:`core.tracking.params.preset`
@@ -106,7 +106,7 @@ def _differences(run: dict, asked: dict, prefix: str = "") -> list[str]:
 
 def _run_to_resume(proj, name):
     """The runs entry ``--resume`` continues: the one named, else the newest unfinished one."""
-    from core.project import check_run_name, run_status
+    from core.project.file import check_run_name, run_status
 
     if name is not None:
         check_run_name(name, new=False)
@@ -167,7 +167,7 @@ def _track_project(args, start, stop, bar):
     """``wombat track PROJECT``: a new run registered in the project as it starts, or ``--resume``."""
     from core.app import DEFAULT_ADAPTATION, DEFAULT_START, RunSpec, frame_range, run
     from core.errors import WombatError
-    from core.project import load_project
+    from core.project.file import load_project
     from core.tracking.params import preset
     from core.tracking.result import TrackResult
     from core.volume.scene import Frames
@@ -284,7 +284,7 @@ def _gold_table(result, project_path) -> list[dict]:
     from core.evaluate.joints import gold_comparison
     from core.measure.weight import Observation, Scorer
     from core.model.xml import loads_body
-    from core.project import load_project
+    from core.project.file import load_project
     from core.volume.scene import Frames
 
     proj = load_project(project_path)
@@ -324,7 +324,7 @@ def cmd_export(args) -> int:
 
 def cmd_export_gold(args) -> int:
     from core.app import gold_result
-    from core.project import load_project
+    from core.project.file import load_project
 
     gold_result(load_project(args.project)).export(args.out, args.format)
     print(f"wrote {args.out}")
@@ -332,7 +332,7 @@ def cmd_export_gold(args) -> int:
 
 
 def cmd_project_new(args) -> int:
-    from core.project import new_project
+    from core.project.file import new_project
     from core.tracking.params import preset
 
     from core.errors import ProjectFileError
@@ -346,7 +346,7 @@ def cmd_project_new(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from core.sweep import format_rows, load_spec, run_sweep
+    from core.batch.sweep import format_rows, load_spec, run_sweep
 
     overrides = {"scenes": args.scene or None, "out": args.out, "frames": args.frames}
     if args.seeds:

@@ -10,11 +10,11 @@ from dataclasses import fields
 import numpy as np
 import pytest
 
-from core.document import Document
+from core.app.document import Document
 from core.evaluate.joints import error_table
 from core.mocap import load_truth_npz
-from core.project import load_project, new_project
-from core.runs import (COMPARISON_COLUMNS, FilterRun, comparison_rows, default_init, layer_series,
+from core.project.file import load_project, new_project
+from core.app.runs import (COMPARISON_COLUMNS, FilterRun, comparison_rows, default_init, layer_series,
                        parameter_groups, run_errors, sequence_series, text_value, with_value)
 from core.tracking.params import FilterParams
 from core.tracking.result import TrackResult

@@ -36,7 +36,7 @@ def walk_scene(tmp_path_factory):
 @pytest.fixture
 def project_file(walk_scene, tmp_path):
     """A fresh project file over the walk scene (in its own folder, so tests may change it)."""
-    from core.project import new_project
+    from core.project.file import new_project
 
     folder, _, _ = walk_scene
     path = tmp_path / "walk.wombat.json"
@@ -47,7 +47,7 @@ def project_file(walk_scene, tmp_path):
 @pytest.fixture
 def project_with_run(walk_scene, project_file):
     """The project with one run covering frames 0-2 (the walk's own states, shifted 10 cm in x)."""
-    from core.project import load_project
+    from core.project.file import load_project
     from core.tracking.params import FilterParams
     from core.tracking.result import TrackResult
 

@@ -8,13 +8,13 @@ import sys
 import numpy as np
 import pytest
 
-from core.document import LAYERS, Document
+from core.app.document import LAYERS, Document
 
 
 def test_document_imports_no_qt():
     import subprocess
 
-    code = ("import sys, core.document; bad = [m for m in sys.modules if m.split('.')[0] in "
+    code = ("import sys, core.app.document; bad = [m for m in sys.modules if m.split('.')[0] in "
             "('PySide6', 'vtk', 'vtkmodules', 'pyqtgraph', 'wombat_gui')]; assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)
 
@@ -156,7 +156,7 @@ def test_close_and_edit_pose(project_file):
 
 def test_a_tracked_run_is_shown_with_its_adapted_model(walk_scene, tmp_path):
     """A real tracking run (adapted to the subject) shows its points where the run put them."""
-    from core.project import new_project
+    from core.project.file import new_project
     from core.tracking.params import FilterParams
     from core.tracking.run import track
 
@@ -178,7 +178,7 @@ def test_a_tracked_run_is_shown_with_its_adapted_model(walk_scene, tmp_path):
 
 
 def test_storing_a_gold_pose_writes_the_project_and_clears_dirty(project_file):
-    from core.project import load_project
+    from core.project.file import load_project
     from core.tracking.params import FilterParams
 
     doc = Document()

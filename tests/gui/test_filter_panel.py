@@ -12,7 +12,7 @@ pytest.importorskip("pytestqt")
 from PySide6.QtCore import QSettings, QTimer  # noqa: E402
 
 from core.evaluate.joints import error_table  # noqa: E402
-from core.project import load_project  # noqa: E402
+from core.project.file import load_project  # noqa: E402
 from core.tracking.params import FilterParams  # noqa: E402
 from core.tracking.result import TrackResult  # noqa: E402
 from wombat_gui.dialogs import Dialogs  # noqa: E402

@@ -12,7 +12,7 @@ pytest.importorskip("pytestqt")
 from PySide6.QtCore import QSettings  # noqa: E402
 
 from core.measure.weight import Observation, Scorer  # noqa: E402
-from core.project import load_project  # noqa: E402
+from core.project.file import load_project  # noqa: E402
 from wombat_gui.dialogs import Dialogs  # noqa: E402
 from wombat_gui.main_window import MainWindow  # noqa: E402
 

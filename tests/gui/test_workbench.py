@@ -327,7 +327,7 @@ def test_new_project_from_plain_npz_with_truth(qtbot, walk_scene, settings, tmp_
 
 def test_sweep_summary_opens_and_loads_a_run(qtbot, window, walk_scene, tmp_path):
     """The workbench opens a sweep's summary and shows any of its runs on the run's volumes."""
-    from core.sweep import load_spec, run_one, write_summary
+    from core.batch.sweep import load_spec, run_one, write_summary
 
     spec = tmp_path / "spec.toml"
     spec.write_text(f'scenes = ["{walk_scene[0]}"]\nframes = "0:3"\nseeds = [0, 1]\n'

@@ -207,7 +207,7 @@ def _scene_inputs(scene: str):
     """(volumes, truth, body) of a scene folder, a volume file or a project file."""
     p = Path(scene)
     if p.suffix == ".json":
-        from core.project import load_project
+        from core.project.file import load_project
 
         proj = load_project(p)
         return proj.resolve(proj.volumes), proj.resolve(proj.truth), proj.body()

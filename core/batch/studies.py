@@ -1,6 +1,6 @@
 """The thesis's component studies (chapter 5), reproduced as sweeps over seeds, with a table and plots.
 
-Each study is one of the sweep presets of :mod:`core.sweep` on one scene: the
+Each study is one of the sweep presets of :mod:`core.batch.sweep` on one scene: the
 diffusion strategies (thesis fig. 5.2), overlap detection on and off (5.3),
 elite transfer (5.4), partitioned vs global vs hierarchical search (5.5),
 survival rates (5.6) and particles × layers at a fixed budget of 10,000

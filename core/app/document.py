@@ -1,6 +1,6 @@
 """The workbench document: what the workbench shows, headless (thesis A.3.1).
 
-One :class:`Document` holds the open :class:`~core.project.Project`, its volume
+One :class:`Document` holds the open :class:`~core.project.file.Project`, its volume
 sequence, truth joints, camera rig and runs, the current frame and the pose shown
 there, the display flags of the 3-D view's layers, and whether there are unsaved
 changes. Setters validate, change the field, and emit a psygnal event; the Qt
@@ -20,7 +20,7 @@ that stepping costs a few ms instead of a cold solve's ~0.3 s), else the body's 
 pose. :attr:`Document.pose_source` says which.
 
 Runs made in the workbench (:meth:`Document.start_run`) are a
-:class:`core.runs.FilterRun` whose :meth:`~core.runs.FilterRun.execute` the GUI
+:class:`core.app.runs.FilterRun` whose :meth:`~core.app.runs.FilterRun.execute` the GUI
 calls in a worker thread. The document itself is only ever touched from its own
 (the GUI's) thread: :meth:`Document.follow_run`, called there after each finished
 frame, shows the running run's latest frame; :meth:`Document.finish_run` records
@@ -130,7 +130,7 @@ class Document:
     # -- project lifecycle ------------------------------------------------------
     def open_project(self, path) -> bool:
         """Open the project file ``path``; ``False`` (and :attr:`error`) on a broken project."""
-        from core.project import load_project
+        from core.project.file import load_project
 
         if self.run_going:
             return self._fail("A filter run is going: cancel it before opening another project.")
@@ -150,7 +150,7 @@ class Document:
         With ``path`` the project file is written at once; without, the project is
         *untitled* and dirty until :meth:`save_as`.
         """
-        from core.project import Project, _relative_to, new_project
+        from core.project.file import Project, _relative_to, new_project
 
         if self.run_going:
             return self._fail("A filter run is going: cancel it before creating a project.")
@@ -186,7 +186,7 @@ class Document:
         import copy
 
         from core.model.xml import load_body
-        from core.project import _relative_to
+        from core.project.file import _relative_to
 
         if self.project is None:
             return self._fail("Open or create a project first: there is no project to give the model to.")
@@ -338,12 +338,12 @@ class Document:
                   adapt: bool | None = None, name: str | None = None, threads: int | None = None):
         """Prepare a run of the filter over frames ``start:stop`` (``stop`` exclusive, ``None``: to the end).
 
-        Returns the :class:`core.runs.FilterRun` (``None`` and :attr:`error` when it
+        Returns the :class:`core.app.runs.FilterRun` (``None`` and :attr:`error` when it
         cannot start); the caller runs its ``execute()`` (in a worker thread), calls
         :meth:`follow_run` after each frame and :meth:`finish_run` at the end.
         The parameters default to the project's; ``threads`` is passed on to the run.
         """
-        from core.runs import FilterRun
+        from core.app.runs import FilterRun
 
         if self.project is None:
             return self._fail("There is no project to run the filter on.") or None
