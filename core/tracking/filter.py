@@ -45,6 +45,8 @@ class FrameResult:
 class Refinement(Protocol):
     """A step run after each partition's search (e.g. :class:`core.tracking.recovery.LimbRecovery`).
 
+    After each partition's, not once after all of them: a limb is refined before the next
+    partition is searched from the estimate.
     Both methods get the filter itself (its ``scorer``, ``space``, ``sigma``,
     ``rng``, :meth:`~AnnealedParticleFilter.seed_particles` and
     :meth:`~AnnealedParticleFilter.search`) and the frame's observation.
