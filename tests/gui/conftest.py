@@ -63,3 +63,36 @@ def project_with_run(walk_scene, project_file):
     res.save(path)
     proj.add_run(name, path, FilterParams())
     return project_file, name
+
+
+@pytest.fixture
+def settings(tmp_path):
+    """The window's settings in an ini file of the test's own (never the user's)."""
+    from PySide6.QtCore import QSettings
+
+    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+
+
+@pytest.fixture
+def dialogs(request):
+    """The window's dialogs: scripted (an unexpected question fails), or quiet (every question answered
+    *discard*) in a module that sets ``QUIET_DIALOGS = True``."""
+    from scripted_dialogs import QuietDialogs, ScriptedDialogs
+
+    return QuietDialogs() if getattr(request.module, "QUIET_DIALOGS", False) else ScriptedDialogs()
+
+
+@pytest.fixture
+def window(qtbot, settings, dialogs):
+    """The workbench window, shown offscreen at 1000 x 700; closed without questions afterwards."""
+    from wombat_gui.main_window import MainWindow
+
+    w = MainWindow(settings=settings, dialogs=dialogs)
+    qtbot.addWidget(w)
+    w.resize(1000, 700)
+    w.show()
+    qtbot.waitExposed(w)
+    yield w
+    w.filter_panel.shutdown()
+    w.doc._set_dirty(False)       # never ask on teardown
+    w.close()

@@ -9,15 +9,16 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from PySide6.QtCore import QSettings, QTimer  # noqa: E402
+from PySide6.QtCore import QTimer  # noqa: E402
 
 from core.evaluate.joints import error_table  # noqa: E402
 from core.project.file import load_project  # noqa: E402
 from core.tracking.params import FilterParams  # noqa: E402
 from core.tracking.result import TrackResult  # noqa: E402
-from wombat_gui.dialogs import Dialogs  # noqa: E402
 from wombat_gui.filter_panel import RunWorker  # noqa: E402
-from wombat_gui.main_window import MainWindow  # noqa: E402
+
+#: the window answers every unsaved-changes question with "discard" (see conftest.py)
+QUIET_DIALOGS = True
 
 #: a few seconds a run
 SMALL = FilterParams().with_annealing(particles=16, layers=3, elites=2)
@@ -26,31 +27,6 @@ SMALL = FilterParams().with_annealing(particles=16, layers=3, elites=2)
 #: 100 particles x 20 layers, take ~0.5 s a frame); how long the window stalls is measured by
 #: `wombat bench --gui` (docs/performance.md), not asserted
 TIMED = FilterParams().with_annealing(particles=40, layers=6, elites=2)
-
-
-class QuietDialogs(Dialogs):
-    def __init__(self):
-        self.errors = []
-
-    def ask_unsaved(self, parent, title):
-        return "discard"
-
-    def error(self, parent, message):
-        self.errors.append(message)
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = MainWindow(settings=settings, dialogs=QuietDialogs())
-    qtbot.addWidget(w)
-    w.resize(1000, 700)
-    w.show()
-    qtbot.waitExposed(w)
-    yield w
-    w.filter_panel.shutdown()
-    w.doc._set_dirty(False)
-    w.close()
 
 
 @pytest.fixture

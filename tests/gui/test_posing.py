@@ -9,36 +9,11 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from PySide6.QtCore import QSettings  # noqa: E402
-
 from core.measure.weight import Observation, Scorer  # noqa: E402
 from core.project.file import load_project  # noqa: E402
-from wombat_gui.dialogs import Dialogs  # noqa: E402
-from wombat_gui.main_window import MainWindow  # noqa: E402
 
-
-class QuietDialogs(Dialogs):
-    def __init__(self):
-        self.errors = []
-
-    def ask_unsaved(self, parent, title):
-        return "discard"
-
-    def error(self, parent, message):
-        self.errors.append(message)
-
-
-@pytest.fixture
-def window(qtbot, tmp_path):
-    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-    w = MainWindow(settings=settings, dialogs=QuietDialogs())
-    qtbot.addWidget(w)
-    w.resize(1000, 700)
-    w.show()
-    qtbot.waitExposed(w)
-    yield w
-    w.doc._set_dirty(False)
-    w.close()
+#: the window answers every unsaved-changes question with "discard" (see conftest.py)
+QUIET_DIALOGS = True
 
 
 def core_weight(doc, state) -> float:

@@ -7,57 +7,11 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from PySide6.QtCore import QSettings, Qt  # noqa: E402
+from PySide6.QtCore import Qt  # noqa: E402
 
 from wombat_gui import scene3d  # noqa: E402
-from wombat_gui.dialogs import Dialogs  # noqa: E402
 from wombat_gui.main_window import MainWindow  # noqa: E402
-
-
-class ScriptedDialogs(Dialogs):
-    """Answers the window's questions from lists; records the errors shown."""
-
-    def __init__(self, unsaved=(), open_paths=(), save_paths=(), volumes=()):
-        self.unsaved, self.open_paths = list(unsaved), list(open_paths)
-        self.save_paths, self.volume_paths = list(save_paths), list(volumes)
-        self.asked, self.errors = [], []
-
-    def ask_unsaved(self, parent, title):
-        self.asked.append(title)
-        return self.unsaved.pop(0)
-
-    def open_project(self, parent, folder=""):
-        return self.open_paths.pop(0) if self.open_paths else None
-
-    def save_project(self, parent, folder=""):
-        return self.save_paths.pop(0) if self.save_paths else None
-
-    def new_project(self, parent, folder=""):
-        return self.volume_paths.pop(0) if self.volume_paths else None
-
-    def screenshot(self, parent, folder=""):
-        return None
-
-    def error(self, parent, message):
-        self.errors.append(message)
-
-
-@pytest.fixture
-def settings(tmp_path):
-    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
-
-
-@pytest.fixture
-def window(qtbot, settings):
-    dialogs = ScriptedDialogs()
-    w = MainWindow(settings=settings, dialogs=dialogs)
-    qtbot.addWidget(w)
-    w.resize(1000, 700)
-    w.show()
-    qtbot.waitExposed(w)
-    yield w
-    w.doc._set_dirty(False)       # never ask on teardown
-    w.close()
+from scripted_dialogs import ScriptedDialogs  # noqa: E402
 
 
 def colour_fraction(image: np.ndarray, colour, tol: float = 0.03) -> float:

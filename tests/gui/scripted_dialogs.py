@@ -1,0 +1,50 @@
+"""Stand-ins for the workbench's dialogs: scripted answers, errors recorded, no dialog opens.
+
+Shared by the GUI tests (``from scripted_dialogs import ScriptedDialogs``) and their conftest.
+"""
+
+from __future__ import annotations
+
+from wombat_gui.dialogs import Dialogs
+
+
+class ScriptedDialogs(Dialogs):
+    """Answers the window's questions from lists and records the errors shown (no dialog opens).
+
+    ``ask_unsaved`` takes the next scripted answer; with none scripted it is ``default_unsaved``
+    (``None``: a question nobody expected fails the test).
+    """
+
+    default_unsaved = None
+
+    def __init__(self, unsaved=(), open_paths=(), save_paths=(), volumes=()):
+        self.unsaved, self.open_paths = list(unsaved), list(open_paths)
+        self.save_paths, self.volume_paths = list(save_paths), list(volumes)
+        self.asked, self.errors = [], []
+
+    def ask_unsaved(self, parent, title):
+        self.asked.append(title)
+        if not self.unsaved and self.default_unsaved is not None:
+            return self.default_unsaved
+        return self.unsaved.pop(0)
+
+    def open_project(self, parent, folder=""):
+        return self.open_paths.pop(0) if self.open_paths else None
+
+    def save_project(self, parent, folder=""):
+        return self.save_paths.pop(0) if self.save_paths else None
+
+    def new_project(self, parent, folder=""):
+        return self.volume_paths.pop(0) if self.volume_paths else None
+
+    def screenshot(self, parent, folder=""):
+        return None
+
+    def error(self, parent, message):
+        self.errors.append(message)
+
+
+class QuietDialogs(ScriptedDialogs):
+    """Every unsaved-changes question answered with *discard*; errors recorded."""
+
+    default_unsaved = "discard"
