@@ -163,8 +163,8 @@ def _part_weights(where: str, v, group: dict):
 class Param:
     """One field of a parameter group, declared once: its check and how views and command lines show it.
 
-    The parameter tree (:func:`core.runs.parameter_groups`), the command line's
-    filter options (:func:`core.cli_track.add_filter_options`) and the groups'
+    The parameter tree (:func:`core.app.runs.parameter_groups`), the command line's
+    filter options (:func:`core.cli.track.add_filter_options`) and the groups'
     docstrings are made from these; the check is the one the dataclasses and
     :meth:`FilterParams.from_dict` run.
 
