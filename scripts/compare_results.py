@@ -79,9 +79,15 @@ def run_one(folder: Path, preset_name: str, seed: int, frames: int) -> dict:
     params = preset(preset_name).with_annealing(seed=seed)
     with tempfile.TemporaryDirectory(prefix="wombat-compare-") as tmp:
         r = track(folder, Path(tmp) / "run.npz", params, start=0, stop=frames)
-    return {"states": r.states, "weights": r.weights, "points": r.points, "evaluations": r.evaluations,
-            "recovered": r.recovered, "diagnostics": r.diagnostics[..., :6],
-            "partition_of_layer": r.partition_of_layer}
+    return {
+        "states": r.states,
+        "weights": r.weights,
+        "points": r.points,
+        "evaluations": r.evaluations,
+        "recovered": r.recovered,
+        "diagnostics": r.diagnostics[..., :6],
+        "partition_of_layer": r.partition_of_layer,
+    }
 
 
 def runs(settings: dict):
@@ -95,16 +101,21 @@ def git_head() -> str:
     import subprocess
 
     try:
-        return subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True,
-                              check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):   # a copy without .git
+        return subprocess.run(
+            ["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):  # a copy without .git
         return "unknown"
 
 
 def record(out: Path, cache: Path, settings: dict) -> int:
     out.mkdir(parents=True, exist_ok=True)
-    (out / "settings.json").write_text(json.dumps({**settings, "commit": git_head(), "root": str(ROOT),
-                                                   "created": time.strftime("%Y-%m-%dT%H:%M:%S")}, indent=2))
+    (out / "settings.json").write_text(
+        json.dumps(
+            {**settings, "commit": git_head(), "root": str(ROOT), "created": time.strftime("%Y-%m-%dT%H:%M:%S")},
+            indent=2,
+        )
+    )
     for name, p, s, file in runs(settings):
         t0 = time.perf_counter()
         arrays = run_one(scene(name, cache, settings["frames"]), p, s, settings["frames"])
@@ -142,10 +153,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("mode", choices=("record", "check"))
     ap.add_argument("dir", type=Path, help="where record writes the runs and check reads them")
-    ap.add_argument("--scenes", type=Path, default=Path(tempfile.gettempdir()) / "wombat-compare" / "scenes",
-                    help="cache of the scenes (made when missing)")
-    ap.add_argument("--only", help="record: a comma-separated subset of the scenes "
-                                   f"({', '.join(SCENES)}); default all")
+    ap.add_argument(
+        "--scenes",
+        type=Path,
+        default=Path(tempfile.gettempdir()) / "wombat-compare" / "scenes",
+        help="cache of the scenes (made when missing)",
+    )
+    ap.add_argument("--only", help=f"record: a comma-separated subset of the scenes ({', '.join(SCENES)}); default all")
     ap.add_argument("--frames", type=int, default=FRAMES, help=f"record: frames per run (default {FRAMES})")
     a = ap.parse_args(argv)
     if a.mode == "record":

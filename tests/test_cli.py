@@ -113,14 +113,25 @@ def test_the_window_s_commands_are_parsed_here_and_run_by_the_front_end(capsys, 
     """Core's parser takes the options of `gui`, `model-editor` and `bench --gui` and hands them, parsed, to the
     front end's functions; without a front end each says the `wombat` command runs it."""
     seen = []
-    front_end = {name: (lambda args, name=name: seen.append((name, args)) or 7) for name in
-                 ("gui", "model-editor", "bench --gui")}
-    assert main(["gui", "p.wombat.json", "--frame", "3", "--screenshot", "s.png", "--settings", "s.ini"],
-                front_end=front_end) == 7
+    front_end = {
+        name: (lambda args, name=name: seen.append((name, args)) or 7)
+        for name in ("gui", "model-editor", "bench --gui")
+    }
+    assert (
+        main(
+            ["gui", "p.wombat.json", "--frame", "3", "--screenshot", "s.png", "--settings", "s.ini"],
+            front_end=front_end,
+        )
+        == 7
+    )
     name, args = seen.pop()
-    assert name == "gui" and (args.project, args.frame, args.screenshot, args.settings) == \
-        ("p.wombat.json", 3, "s.png", "s.ini")
-    assert main([], front_end=front_end) == 7                   # `wombat` alone: the window
+    assert name == "gui" and (args.project, args.frame, args.screenshot, args.settings) == (
+        "p.wombat.json",
+        3,
+        "s.png",
+        "s.ini",
+    )
+    assert main([], front_end=front_end) == 7  # `wombat` alone: the window
     name, args = seen.pop()
     assert name == "gui" and args.project is None and args.frame is None
     assert main(["model-editor", "m.xml", "--screenshot", "e.png"], front_end=front_end) == 7
@@ -134,10 +145,11 @@ def test_the_window_s_commands_are_parsed_here_and_run_by_the_front_end(capsys, 
 
     for argv, does in ((["gui"], "opens the workbench window"), (["model-editor"], "opens the body model editor")):
         assert main(argv) == 2
-        assert capsys.readouterr().err.strip() == (f"wombat {argv[0]} {does}: run it as the `wombat` command "
-                                                   f"(scripts/run {argv[0]})")
+        assert capsys.readouterr().err.strip() == (
+            f"wombat {argv[0]} {does}: run it as the `wombat` command (scripts/run {argv[0]})"
+        )
     monkeypatch.setattr("core.cli._cmd_demo", lambda args: 5)
-    assert main([]) == 5                                         # core alone: the demo
+    assert main([]) == 5  # core alone: the demo
 
 
 def test_bench_gui_options_go_with_gui(capsys):
@@ -190,14 +202,17 @@ def test_bundled_demo_project_loads_and_is_reproducible(tmp_path):
             assert x.sum() > 5000, f"frame {k}: the walker is missing"
             differ = int(np.count_nonzero(x != y))
             assert differ <= allowed, f"frame {k}: {differ} of {x.size} voxels differ (at most {allowed})"
-    np.testing.assert_allclose(load_truth_npz(bundled.resolve(bundled.truth)).positions,
-                               load_truth_npz(made.resolve(made.truth)).positions, rtol=0, atol=DEMO_ATOL)
+    np.testing.assert_allclose(
+        load_truth_npz(bundled.resolve(bundled.truth)).positions,
+        load_truth_npz(made.resolve(made.truth)).positions,
+        rtol=0,
+        atol=DEMO_ATOL,
+    )
     rig_a = load_rig(bundled.resolve(bundled.volumes) / SCENE_FILES["rig"])
     rig_b = load_rig(made.resolve(made.volumes) / SCENE_FILES["rig"])
     np.testing.assert_array_equal(rig_a.size, rig_b.size)
     for name in ("K", "R", "t"):
-        np.testing.assert_allclose(getattr(rig_a, name), getattr(rig_b, name), rtol=0, atol=DEMO_ATOL,
-                                   err_msg=name)
+        np.testing.assert_allclose(getattr(rig_a, name), getattr(rig_b, name), rtol=0, atol=DEMO_ATOL, err_msg=name)
 
 
 def test_system_errors_and_interrupts_are_one_line(tmp_path, capsys, monkeypatch):
@@ -210,8 +225,10 @@ def test_system_errors_and_interrupts_are_one_line(tmp_path, capsys, monkeypatch
         raise KeyboardInterrupt
 
     parser = cli.build_parser()
-    for fn, rc, text in ((refused, 1, f"wombat: {tmp_path / 'r.npz'}: Permission denied"),
-                         (interrupted, 130, "wombat: interrupted")):
+    for fn, rc, text in (
+        (refused, 1, f"wombat: {tmp_path / 'r.npz'}: Permission denied"),
+        (interrupted, 130, "wombat: interrupted"),
+    ):
         monkeypatch.setattr(cli, "build_parser", lambda fn=fn: _with_func(parser, fn))
         assert main(["bench"]) == rc
         assert capsys.readouterr().err.strip() == text
@@ -223,4 +240,5 @@ def _with_func(parser, fn):
             args = parser.parse_args(argv)
             args.func = fn
             return args
+
     return P()

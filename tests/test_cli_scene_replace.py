@@ -59,19 +59,46 @@ def test_force_replaces_the_whole_scene_and_drops_the_old_truth(scenes, tmp_path
 
 def test_force_with_truth_writes_the_new_truth(scenes, tmp_path):
     target = _copy(scenes / "old", tmp_path / "scene")
-    assert main(["scene", "import-npz", str(scenes / "new.npz"), "--truth", str(scenes / "new" / "truth.npz"),
-                 "--out", str(target), "--force"]) == 0
-    np.testing.assert_array_equal(load_truth_npz(target / "truth.npz").positions,
-                                  load_truth_npz(scenes / "new" / "truth.npz").positions)
-    assert not (target / "rig.yaml").exists()       # the old scene's cameras are not the new one's
+    assert (
+        main(
+            [
+                "scene",
+                "import-npz",
+                str(scenes / "new.npz"),
+                "--truth",
+                str(scenes / "new" / "truth.npz"),
+                "--out",
+                str(target),
+                "--force",
+            ]
+        )
+        == 0
+    )
+    np.testing.assert_array_equal(
+        load_truth_npz(target / "truth.npz").positions, load_truth_npz(scenes / "new" / "truth.npz").positions
+    )
+    assert not (target / "rig.yaml").exists()  # the old scene's cameras are not the new one's
 
 
 def test_a_failed_import_leaves_the_old_scene(scenes, tmp_path, capsys):
     target = _copy(scenes / "old", tmp_path / "scene")
     before = {p.name: p.read_bytes() for p in target.iterdir()}
     # the old truth has 6 frames, the new volumes 4: refused, after the volumes were imported
-    assert main(["scene", "import-npz", str(scenes / "new.npz"), "--truth", str(scenes / "old" / "truth.npz"),
-                 "--out", str(target), "--force"]) == 1
+    assert (
+        main(
+            [
+                "scene",
+                "import-npz",
+                str(scenes / "new.npz"),
+                "--truth",
+                str(scenes / "old" / "truth.npz"),
+                "--out",
+                str(target),
+                "--force",
+            ]
+        )
+        == 1
+    )
     assert "6 frames" in capsys.readouterr().err
     assert {p.name: p.read_bytes() for p in target.iterdir()} == before
 

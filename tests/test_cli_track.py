@@ -32,8 +32,25 @@ def scene(tmp_path_factory):
 def result(scene, tmp_path_factory):
     """A project-less run over frames 0:4."""
     out = tmp_path_factory.mktemp("cli-run") / "r.npz"
-    assert main(["track", "--volumes", str(scene), "--out", str(out), "--frames", "0:4", "--adapt", "none",
-                 "--seed", "2", *TINY]) == 0
+    assert (
+        main(
+            [
+                "track",
+                "--volumes",
+                str(scene),
+                "--out",
+                str(out),
+                "--frames",
+                "0:4",
+                "--adapt",
+                "none",
+                "--seed",
+                "2",
+                *TINY,
+            ]
+        )
+        == 0
+    )
     return out
 
 
@@ -56,8 +73,8 @@ def test_project_new_and_track(scene, tmp_path, capsys):
     r = TrackResult.load(proj.resolve(proj.runs[0]["file"]))
     np.testing.assert_array_equal(r.frames, [0, 1, 2])
     assert r.meta["init"]["kind"] == "truth" and r.meta["adapt"]["kind"] == "truth"
-    assert proj.parameters.partitioning.scheme == "hierarchical"      # the wombat preset
-    assert r.diagnostics.shape == (3, 6 + 5 * 3, 7)                    # the trunk's six layers, five limbs' three
+    assert proj.parameters.partitioning.scheme == "hierarchical"  # the wombat preset
+    assert r.diagnostics.shape == (3, 6 + 5 * 3, 7)  # the trunk's six layers, five limbs' three
 
     assert proj.runs[0]["status"] == "finished" and proj.runs[0]["frames"] == [0, 3]
     assert proj.runs[0]["tracked"] == 3 and proj.runs[0]["init"] == "truth"
@@ -67,11 +84,15 @@ def test_project_new_and_track(scene, tmp_path, capsys):
     proj = load_project(pfile)
     assert [r["name"] for r in proj.runs] == ["run-001", "run-002"]
     r2 = TrackResult.load(proj.resolve(proj.runs[1]["file"]))
-    assert len(r2) == 2 and r2.diagnostics.shape == (2, 6 + 3, 7)       # the trunk factor stays: 2 x 3 + 3
+    assert len(r2) == 2 and r2.diagnostics.shape == (2, 6 + 3, 7)  # the trunk factor stays: 2 x 3 + 3
     capsys.readouterr()
     before = pfile.read_bytes()
-    err = _fails(["track", str(pfile), "--frames", "0:4", "--scheme", "thesis", "--resume", *TINY], capsys,
-                 "no unfinished run to resume", "finished")
+    err = _fails(
+        ["track", str(pfile), "--frames", "0:4", "--scheme", "thesis", "--resume", *TINY],
+        capsys,
+        "no unfinished run to resume",
+        "finished",
+    )
     assert "leave out --resume" in err
     _fails(["track", str(pfile), "--resume", "--name", "run-002", *TINY], capsys, "run-002", "is finished")
     assert pfile.read_bytes() == before
@@ -98,14 +119,23 @@ def test_track_without_project(scene, result):
     assert r.meta["seed"] == 2 and r.meta["params"]["annealing"]["particles"] == 20
     assert r.meta["adapt"] == {"kind": "none"}
     assert r.meta["finished"] is True
-    assert r.meta["params"]["partitioning"]["scheme"] == "hierarchical"     # the wombat preset
+    assert r.meta["params"]["partitioning"]["scheme"] == "hierarchical"  # the wombat preset
 
 
 def test_eval_json(result, capsys):
     assert main(["eval", str(result), "--json"]) == 0
     tab = json.loads(capsys.readouterr().out)
-    for k in ("mean_cm", "median_cm", "p95_cm", "max_cm", "per_joint_cm", "per_frame_cm", "lost_frames",
-              "lost_joints", "frames"):
+    for k in (
+        "mean_cm",
+        "median_cm",
+        "p95_cm",
+        "max_cm",
+        "per_joint_cm",
+        "per_frame_cm",
+        "lost_frames",
+        "lost_joints",
+        "frames",
+    ):
         assert k in tab, k
     assert tab["frames"] == 4 and len(tab["per_frame_cm"]) == 4
     assert set(tab["per_joint_cm"]) == set(TrackResult.load(result).point_names)
@@ -157,32 +187,43 @@ def test_missing_project_file(tmp_path, capsys):
 
 
 def test_bad_frames(scene, tmp_path, capsys):
-    _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--frames", "garbage", *TINY],
-           capsys, "--frames", "garbage")
-    _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--frames", "5:2", *TINY],
-           capsys, "5:2")
+    _fails(
+        ["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--frames", "garbage", *TINY],
+        capsys,
+        "--frames",
+        "garbage",
+    )
+    _fails(
+        ["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--frames", "5:2", *TINY], capsys, "5:2"
+    )
     assert not (tmp_path / "r.npz").exists()
 
 
 def test_bad_parameters(scene, tmp_path, capsys):
-    _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--particles", "1"], capsys,
-           "particles")
-    _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--survival", "1.5", *TINY],
-           capsys, "survival")
+    _fails(
+        ["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--particles", "1"], capsys, "particles"
+    )
+    _fails(
+        ["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--survival", "1.5", *TINY],
+        capsys,
+        "survival",
+    )
 
 
 def test_track_needs_project_or_volumes(tmp_path, capsys):
     _fails(["track", *TINY], capsys, "--volumes")
-    _fails(["track", "--volumes", str(tmp_path / "none"), "--out", str(tmp_path / "r.npz"), *TINY], capsys,
-           str(tmp_path / "none"))
+    _fails(
+        ["track", "--volumes", str(tmp_path / "none"), "--out", str(tmp_path / "r.npz"), *TINY],
+        capsys,
+        str(tmp_path / "none"),
+    )
 
 
 def test_project_with_missing_volumes(scene, tmp_path, capsys):
     pfile = tmp_path / "p.wombat.json"
     pfile.write_text(json.dumps({"format": "wombat-project", "version": 1, "volumes": "gone"}))
     _fails(["track", str(pfile), *TINY], capsys, str(pfile), "volumes", "does not exist")
-    _fails(["project", "new", str(tmp_path / "q.wombat.json"), "--volumes", str(tmp_path / "gone")], capsys,
-           "gone")
+    _fails(["project", "new", str(tmp_path / "q.wombat.json"), "--volumes", str(tmp_path / "gone")], capsys, "gone")
 
 
 def test_eval_and_export_of_broken_results(tmp_path, capsys):
@@ -236,7 +277,7 @@ def test_export_gold_poses(tmp_path):
     assert main(["export-gold", str(proj.path), "--format", "npz", "--out", str(out)]) == 0
     joints = load_truth_npz(out).positions
     assert joints.shape == (2, 15, 3)
-    assert abs(joints - truth[[1, 3]]).max() < 0.005          # the IK poses reproduce the truth
+    assert abs(joints - truth[[1, 3]]).max() < 0.005  # the IK poses reproduce the truth
     csv_out = tmp_path / "gold.csv"
     assert main(["export-gold", str(proj.path), "--format", "csv", "--out", str(csv_out)]) == 0
     rows = list(_csv.DictReader(open(csv_out)))
@@ -274,11 +315,16 @@ def _interrupting(monkeypatch, after):
 
 def test_an_interrupted_project_run_is_registered_and_resumed(scene, tmp_path, capsys, monkeypatch):
     pfile = _project(scene, tmp_path)
-    assert main(["track", str(pfile), "--frames", "0:5", "--seed", "4", *TINY]) == 0       # run-001, finished
+    assert main(["track", str(pfile), "--frames", "0:5", "--seed", "4", *TINY]) == 0  # run-001, finished
     _interrupting(monkeypatch, 3)
     capsys.readouterr()
-    err = _fails(["track", str(pfile), "--frames", "1:7", "--seed", "4", *TINY], capsys, "interrupted",
-                 "run-002 keeps 3 frames", "--resume --name run-002")
+    err = _fails(
+        ["track", str(pfile), "--frames", "1:7", "--seed", "4", *TINY],
+        capsys,
+        "interrupted",
+        "run-002 keeps 3 frames",
+        "--resume --name run-002",
+    )
     assert "Traceback" not in err
     monkeypatch.undo()
     runs = load_project(pfile).runs
@@ -294,7 +340,7 @@ def test_an_interrupted_project_run_is_registered_and_resumed(scene, tmp_path, c
     np.testing.assert_array_equal(resumed.frames, np.arange(1, 7))
     assert main(["track", str(pfile), "--frames", "1:7", "--seed", "4", "--name", "whole", *TINY]) == 0
     whole = TrackResult.load(load_project(pfile).resolve(load_project(pfile).run_entry("whole")["file"]))
-    np.testing.assert_array_equal(resumed.states, whole.states)              # bit for bit
+    np.testing.assert_array_equal(resumed.states, whole.states)  # bit for bit
     np.testing.assert_array_equal(resumed.weights, whole.weights)
     assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == ["run-001.npz", "run-002.npz", "whole.npz"]
 
@@ -306,8 +352,12 @@ def test_resume_refuses_other_settings_and_names_what_differs(scene, tmp_path, c
     monkeypatch.undo()
     capsys.readouterr()
     before = pfile.read_bytes()
-    _fails(["track", str(pfile), "--resume", "--particles", "30", "--layers", "3"], capsys,
-           "cannot resume run 'run-001' with other parameters", "annealing.particles 30 (the run's: 20)")
+    _fails(
+        ["track", str(pfile), "--resume", "--particles", "30", "--layers", "3"],
+        capsys,
+        "cannot resume run 'run-001' with other parameters",
+        "annealing.particles 30 (the run's: 20)",
+    )
     _fails(["track", str(pfile), "--resume", "--frames", "0:4"], capsys, "tracks frames 0:3", "not 0:4")
     _fails(["track", str(pfile), "--resume", "--init", "truth"], capsys, "--init rest", "not truth")
     _fails(["track", str(pfile), "--resume", "--name", "nothing"], capsys, "no run named 'nothing'")
@@ -321,8 +371,9 @@ def test_a_run_killed_before_its_first_save_resumes_from_scratch(scene, tmp_path
     pfile = _project(scene, tmp_path)
     proj = load_project(pfile)
     name, out = proj.new_run_path()
-    proj.start_run(name, out, proj.parameters.with_annealing(particles=20, layers=3), 0, 2, init="truth",
-                   adapt="truth")                   # what a kill -9 right after the start leaves
+    proj.start_run(
+        name, out, proj.parameters.with_annealing(particles=20, layers=3), 0, 2, init="truth", adapt="truth"
+    )  # what a kill -9 right after the start leaves
     assert main(["track", str(pfile), "--resume"]) == 0
     assert "no frame was saved, starting it again" in capsys.readouterr().out
     (entry,) = load_project(pfile).runs
@@ -364,26 +415,37 @@ def test_a_linked_project_keeps_its_link(scene, tmp_path):
 def test_project_options_that_would_be_ignored_are_refused(scene, tmp_path, capsys):
     pfile = _project(scene, tmp_path)
     _fails(["track", str(pfile), "--out", str(tmp_path / "r.npz"), *TINY], capsys, "--out is for runs without")
-    _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--name", "x", *TINY], capsys,
-           "--name names a run of a project")
+    _fails(
+        ["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--name", "x", *TINY],
+        capsys,
+        "--name names a run of a project",
+    )
 
 
 def test_output_folders_are_created_or_refused_before_tracking(scene, tmp_path, capsys):
     out = tmp_path / "missing" / "dir" / "r.npz"
-    assert main(["track", "--volumes", str(scene), "--out", str(out), "--frames", "0:1", "--adapt", "none",
-                 *TINY]) == 0
+    assert main(["track", "--volumes", str(scene), "--out", str(out), "--frames", "0:1", "--adapt", "none", *TINY]) == 0
     assert len(TrackResult.load(out)) == 1
     capsys.readouterr()
     (tmp_path / "file").write_text("x")
-    err = _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "file" / "r.npz"), *TINY], capsys,
-                 "cannot create the folder", "in the way")
+    err = _fails(
+        ["track", "--volumes", str(scene), "--out", str(tmp_path / "file" / "r.npz"), *TINY],
+        capsys,
+        "cannot create the folder",
+        "in the way",
+    )
     assert "tracked" not in err
     _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "missing"), *TINY], capsys, "is a folder")
 
 
 def test_frames_past_the_end_are_refused(scene, tmp_path, capsys):
-    _fails(["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--frames", "5:1000", *TINY],
-           capsys, "5:1000", "past the end", "8 frames")
+    _fails(
+        ["track", "--volumes", str(scene), "--out", str(tmp_path / "r.npz"), "--frames", "5:1000", *TINY],
+        capsys,
+        "5:1000",
+        "past the end",
+        "8 frames",
+    )
     pfile = _project(scene, tmp_path)
     _fails(["track", str(pfile), "--frames", "5:1000", *TINY], capsys, "past the end", "8 frames")
     assert load_project(pfile).runs == [] and not (tmp_path / "r.npz").exists()
@@ -448,7 +510,7 @@ def test_filter_options_are_made_from_the_parameters_declarations():
         param, action = PARAMETERS[group][name], actions[name]
         assert action.option_strings == [f"--{name}"]
         assert action.help == (param.summary or None)
-        if param.choices:      # a custom partition scheme needs partitions, which no option gives
+        if param.choices:  # a custom partition scheme needs partitions, which no option gives
             assert action.choices == tuple(c for c in param.choices if c not in param.choice_needs)
         else:
             assert action.type is param.value_type

@@ -18,13 +18,14 @@ def test_a_regular_file_is_read_whole(tmp_path):
 
 @pytest.mark.parametrize("kind", ["fifo", "device", "folder", "missing"])
 def test_anything_but_a_regular_file_is_refused_naming_it(tmp_path, kind):
-    p = {"fifo": tmp_path / "pipe.xml", "device": "/dev/zero", "folder": tmp_path,
-         "missing": tmp_path / "none.xml"}[kind]
+    p = {"fifo": tmp_path / "pipe.xml", "device": "/dev/zero", "folder": tmp_path, "missing": tmp_path / "none.xml"}[
+        kind
+    ]
     if kind == "fifo":
         os.mkfifo(p)
     expected = {"fifo": "named pipe", "device": "a device", "folder": "is a folder", "missing": "no such"}[kind]
     with pytest.raises(ModelFileError, match=expected) as info:
-        read_regular_bytes(p, ModelFileError, "model file")     # never blocks on the FIFO
+        read_regular_bytes(p, ModelFileError, "model file")  # never blocks on the FIFO
     assert str(p) in str(info.value)
     with pytest.raises(ModelFileError):
         check_regular_file(p, ModelFileError, "model file")
@@ -33,8 +34,11 @@ def test_anything_but_a_regular_file_is_refused_naming_it(tmp_path, kind):
 def test_a_file_over_the_limit_is_refused_before_it_is_read(tmp_path, monkeypatch):
     p = tmp_path / "big.xml"
     p.write_bytes(b"x" * 5000)
-    with pytest.raises(ModelFileError, match=r"big.xml: the model file is 0.00477 MiB, over the limit of "
-                                             r"0.00381 MiB \(set WOMBAT_MAX_FILE_MB"):
+    with pytest.raises(
+        ModelFileError,
+        match=r"big.xml: the model file is 0.00477 MiB, over the limit of "
+        r"0.00381 MiB \(set WOMBAT_MAX_FILE_MB",
+    ):
         read_regular_bytes(p, ModelFileError, "model file", limit=4000)
     monkeypatch.setenv("WOMBAT_MAX_FILE_MB", "0.001")
     assert max_file_bytes() == 1048
@@ -59,5 +63,5 @@ def test_an_atomic_rewrite_keeps_the_file_mode(tmp_path):
     p = tmp_path / "p.wombat.json"
     atomic_write_text(p, "{}")
     os.chmod(p, 0o640)
-    atomic_write_text(p, "{\"a\": 1}")
-    assert p.read_text() == "{\"a\": 1}" and (os.stat(p).st_mode & 0o777) == 0o640
+    atomic_write_text(p, '{"a": 1}')
+    assert p.read_text() == '{"a": 1}' and (os.stat(p).st_mode & 0o777) == 0o640

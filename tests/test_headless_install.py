@@ -26,20 +26,23 @@ WOMBAT = "from wombat_gui.launcher import main; raise SystemExit(main())"
 @pytest.fixture(scope="module")
 def headless_env(tmp_path_factory):
     site = tmp_path_factory.mktemp("headless")
-    (site / "sitecustomize.py").write_text(
-        "import sys\n"
-        f"for name in {BLOCKED!r}:\n"
-        "    sys.modules[name] = None\n")
+    (site / "sitecustomize.py").write_text(f"import sys\nfor name in {BLOCKED!r}:\n    sys.modules[name] = None\n")
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(site), str(ROOT), env.get("PYTHONPATH", "")) if p)
-    env["QT_QPA_PLATFORM"] = "offscreen"         # a display would not help: the window is not installed
+    env["QT_QPA_PLATFORM"] = "offscreen"  # a display would not help: the window is not installed
     env.pop("WOMBAT_SETTINGS", None)
     return env
 
 
 def wombat(env, *args, timeout=300):
-    return subprocess.run([sys.executable, "-c", WOMBAT, *map(str, args)], cwd=ROOT, env=env,
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-c", WOMBAT, *map(str, args)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def test_the_gui_packages_are_an_extra():
@@ -48,17 +51,19 @@ def test_the_gui_packages_are_an_extra():
     assert not {d.split(">")[0].split("=")[0].strip() for d in project["dependencies"]} & names
     assert {d.split(">")[0].strip() for d in project["optional-dependencies"]["gui"]} == names
     assert project["scripts"]["wombat"] == "wombat_gui.launcher:main"
-    assert "WOMBAT_INSTALL_TARGET=\".[gui,test]\"" in (ROOT / "scripts" / "setup.sh").read_text()
+    assert 'WOMBAT_INSTALL_TARGET=".[gui,test]"' in (ROOT / "scripts" / "setup.sh").read_text()
 
 
 def test_the_blocking_holds(headless_env):
-    code = ("import importlib\n"
-            f"for name in {BLOCKED!r} + ('PySide6.QtWidgets', 'vtkmodules.vtkRenderingCore'):\n"
-            "    try:\n"
-            "        importlib.import_module(name)\n"
-            "    except ImportError:\n"
-            "        continue\n"
-            "    raise SystemExit(name + ' was imported')\n")
+    code = (
+        "import importlib\n"
+        f"for name in {BLOCKED!r} + ('PySide6.QtWidgets', 'vtkmodules.vtkRenderingCore'):\n"
+        "    try:\n"
+        "        importlib.import_module(name)\n"
+        "    except ImportError:\n"
+        "        continue\n"
+        "    raise SystemExit(name + ' was imported')\n"
+    )
     r = subprocess.run([sys.executable, "-c", code], env=headless_env, capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stdout + r.stderr
 
@@ -76,20 +81,35 @@ def test_help_version_and_model_check_run(headless_env):
 
 def test_track_runs(headless_env, tmp_path):
     out = tmp_path / "run.npz"
-    r = wombat(headless_env, "track", "--volumes", ROOT / "projects" / "demo" / "scene", "--out", out,
-               "--frames", "0:2", "--particles", "10", "--layers", "2")
+    r = wombat(
+        headless_env,
+        "track",
+        "--volumes",
+        ROOT / "projects" / "demo" / "scene",
+        "--out",
+        out,
+        "--frames",
+        "0:2",
+        "--particles",
+        "10",
+        "--layers",
+        "2",
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     assert out.is_file() and "Traceback" not in r.stderr
 
 
-@pytest.mark.parametrize("argv", [["gui"], [], ["gui", "projects/demo", "--frame", "3"],
-                                  ["model-editor"], ["bench", "--gui", "--sections", "pose"]],
-                         ids=["gui", "bare", "gui-project", "model-editor", "bench-gui"])
+@pytest.mark.parametrize(
+    "argv",
+    [["gui"], [], ["gui", "projects/demo", "--frame", "3"], ["model-editor"], ["bench", "--gui", "--sections", "pose"]],
+    ids=["gui", "bare", "gui-project", "model-editor", "bench-gui"],
+)
 def test_the_window_says_the_extra_is_missing(headless_env, argv):
     r = wombat(headless_env, *argv, timeout=120)
     assert r.returncode == 1 and r.stdout == ""
     lines = r.stderr.splitlines()
     assert len(lines) == 1, r.stderr
     assert "not installed" in lines[0] and "pip install 'wombat[gui]'" in lines[0]
-    assert lines[0].startswith("wombat " + (" ".join(argv[:2]) if argv[:1] == ["bench"] else argv[0] if argv
-                                            else "gui"))
+    assert lines[0].startswith(
+        "wombat " + (" ".join(argv[:2]) if argv[:1] == ["bench"] else argv[0] if argv else "gui")
+    )

@@ -50,8 +50,7 @@ def _scan(source: str, filename: str) -> list[str]:
         elif (
             isinstance(node, ast.Call)
             and isinstance(node.func, (ast.Name, ast.Attribute))
-            and getattr(node.func, "id", getattr(node.func, "attr", None))
-            in ("import_module", "__import__")
+            and getattr(node.func, "id", getattr(node.func, "attr", None)) in ("import_module", "__import__")
             and node.args
             and isinstance(node.args[0], ast.Constant)
             and isinstance(node.args[0].value, str)
@@ -80,9 +79,8 @@ def test_core_sources_import_no_gui_modules() -> None:
     files = sorted(CORE.rglob("*.py"))
     assert files, f"no Python files found under {CORE}"
     violations = [v for path in files for v in _forbidden_imports(path)]
-    assert not violations, (
-        "core/ must stay headless (no Qt, pyqtgraph, VTK or wombat_gui):\n  "
-        + "\n  ".join(violations)
+    assert not violations, "core/ must stay headless (no Qt, pyqtgraph, VTK or wombat_gui):\n  " + "\n  ".join(
+        violations
     )
 
 
@@ -102,23 +100,18 @@ def test_checker_catches_forbidden_imports() -> None:
         "import vtkless_lookalike\n"
     )
     found = _scan(code, "core/probe.py")
-    assert [line.split(": ", 1)[0] for line in found] == [
-        f"core/probe.py:{n}" for n in (2, 3, 4, 6, 7, 8)
-    ], found
+    assert [line.split(": ", 1)[0] for line in found] == [f"core/probe.py:{n}" for n in (2, 3, 4, 6, 7, 8)], found
 
 
 def test_import_linter_contract() -> None:
     exe = _lint_imports_executable()
     assert exe is not None, (
-        f"lint-imports not found next to {sys.executable} nor on PATH; "
-        "install the test extra: pip install -e '.[test]'"
+        f"lint-imports not found next to {sys.executable} nor on PATH; install the test extra: pip install -e '.[test]'"
     )
     env = dict(os.environ)
     # lint-imports must find `core` and `wombat_gui` even without an editable
     # install: run it from the repository root with the root on the path.
-    env["PYTHONPATH"] = os.pathsep.join(
-        p for p in (str(ROOT), env.get("PYTHONPATH", "")) if p
-    )
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH", "")) if p)
     result = subprocess.run(
         [exe, "--config", str(ROOT / "pyproject.toml")],
         cwd=ROOT,
@@ -127,7 +120,4 @@ def test_import_linter_contract() -> None:
         text=True,
         timeout=300,
     )
-    assert result.returncode == 0, (
-        f"lint-imports failed (exit {result.returncode}):\n"
-        f"{result.stdout}\n{result.stderr}"
-    )
+    assert result.returncode == 0, f"lint-imports failed (exit {result.returncode}):\n{result.stdout}\n{result.stderr}"

@@ -8,8 +8,17 @@ import pytest
 
 from core.errors import ProjectFileError
 from core.model.default import default_body
-from core.project.file import (FORMAT, MAX_DEPTH, VERSION, Project, check_run_name, find_project_file, load_project,
-                          new_project, run_status)
+from core.project.file import (
+    FORMAT,
+    MAX_DEPTH,
+    VERSION,
+    Project,
+    check_run_name,
+    find_project_file,
+    load_project,
+    new_project,
+    run_status,
+)
 from core.tracking.params import FilterParams
 
 
@@ -43,7 +52,7 @@ def test_new_and_load_round_trip(folder):
     params = FilterParams().with_annealing(particles=33, seed=9)
     proj = new_project(folder / "walk.wombat.json", folder / "scenes" / "walk", parameters=params)
     assert proj.volumes == "scenes/walk"
-    assert proj.truth == "scenes/walk/truth.npz"          # found beside the volumes
+    assert proj.truth == "scenes/walk/truth.npz"  # found beside the volumes
     assert proj.model is None
     d = json.loads((folder / "walk.wombat.json").read_text())
     assert d["format"] == FORMAT and d["version"] == VERSION
@@ -66,8 +75,9 @@ def test_new_project_with_model_and_truth(folder, tmp_path):
     other_truth = tmp_path / "elsewhere" / "t.npz"
     other_truth.parent.mkdir()
     other_truth.write_bytes(b"x")
-    proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk", model=folder / "models" / "small.xml",
-                       truth=other_truth)
+    proj = new_project(
+        folder / "p.wombat.json", folder / "scenes" / "walk", model=folder / "models" / "small.xml", truth=other_truth
+    )
     assert proj.model == "models/small.xml"
     assert proj.truth == "../elsewhere/t.npz"
     back = load_project(folder / "p.wombat.json")
@@ -142,7 +152,7 @@ def test_set_gold_saves_at_once(folder):
     states = back.gold_states()
     assert list(states) == [7]
     np.testing.assert_array_equal(states[7], q)
-    proj.set_gold(7, q * 0)             # replacing a pose saves too
+    proj.set_gold(7, q * 0)  # replacing a pose saves too
     np.testing.assert_array_equal(load_project(folder / "p.wombat.json").gold_states()[7], q * 0)
     assert [p.name for p in folder.iterdir() if p.name.startswith(".")] == [], "no temporary files left"
 
@@ -176,7 +186,7 @@ def test_runs(folder):
     back = load_project(folder / "p.wombat.json")
     assert back.runs[0]["name"] == "run-001" and back.runs[0]["note"] == "first"
     assert FilterParams.from_dict(back.runs[0]["parameters"]) == proj.parameters
-    proj.add_run(name, path, proj.parameters.with_annealing(seed=2))    # same name: replaced
+    proj.add_run(name, path, proj.parameters.with_annealing(seed=2))  # same name: replaced
     assert len(load_project(folder / "p.wombat.json").runs) == 1
 
 
@@ -202,27 +212,30 @@ def test_bad_json_names_line_and_column(tmp_path):
     _error(p, "not valid JSON", "line 3", "column")
 
 
-@pytest.mark.parametrize("change, words", [
-    ({"format": "something"}, ["format", "wombat-project"]),
-    ({"format": None}, ["format"]),
-    ({"version": 2}, ["version", "2"]),
-    ({"version": None}, ["version"]),
-    ({"volumes": None}, ["volumes"]),
-    ({"volumes": ""}, ["volumes"]),
-    ({"volumes": 3}, ["volumes"]),
-    ({"model": 5}, ["model"]),
-    ({"truth": ["a"]}, ["truth"]),
-    ({"parameters": {"annealing": {"particles": 1}}}, ["parameters", "particles"]),
-    ({"parameters": {"annealing": {"survival": "half"}}}, ["parameters", "survival"]),
-    ({"parameters": {"filter": {}}}, ["parameters", "filter"]),
-    ({"parameters": {"annealing": {"particle": 10}}}, ["parameters", "particle"]),
-    ({"gold": [1, 2]}, ["gold"]),
-    ({"gold": {"0": 1.0}}, ["gold"]),
-    ({"gold": {"zero": [0.0]}}, ["gold"]),
-    ({"gold": {"0": ["a", 1.0]}}, ["gold"]),
-    ({"runs": {"a": 1}}, ["runs"]),
-    ({"runs": [{"name": "x"}]}, ["runs"]),
-])
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        ({"format": "something"}, ["format", "wombat-project"]),
+        ({"format": None}, ["format"]),
+        ({"version": 2}, ["version", "2"]),
+        ({"version": None}, ["version"]),
+        ({"volumes": None}, ["volumes"]),
+        ({"volumes": ""}, ["volumes"]),
+        ({"volumes": 3}, ["volumes"]),
+        ({"model": 5}, ["model"]),
+        ({"truth": ["a"]}, ["truth"]),
+        ({"parameters": {"annealing": {"particles": 1}}}, ["parameters", "particles"]),
+        ({"parameters": {"annealing": {"survival": "half"}}}, ["parameters", "survival"]),
+        ({"parameters": {"filter": {}}}, ["parameters", "filter"]),
+        ({"parameters": {"annealing": {"particle": 10}}}, ["parameters", "particle"]),
+        ({"gold": [1, 2]}, ["gold"]),
+        ({"gold": {"0": 1.0}}, ["gold"]),
+        ({"gold": {"zero": [0.0]}}, ["gold"]),
+        ({"gold": {"0": ["a", 1.0]}}, ["gold"]),
+        ({"runs": {"a": 1}}, ["runs"]),
+        ({"runs": [{"name": "x"}]}, ["runs"]),
+    ],
+)
 def test_broken_fields(tmp_path, change, words):
     d = _good()
     d.update(change)
@@ -240,38 +253,41 @@ def test_minimal_file_loads(tmp_path):
     assert proj.check() == [f"volumes: {tmp_path / 'scenes' / 'walk'} does not exist"]
 
 
-@pytest.mark.parametrize("change, words", [
-    ({"version": True}, ["version"]),
-    ({"volumes": "a\u0000b"}, ["volumes", "NUL"]),
-    ({"parameters": [1]}, ["parameters"]),
-    ({"gold": {"-1": [0.0]}}, ["gold", "'-1'", "frame number"]),
-    ({"gold": {"+1": [0.0]}}, ["gold", "'+1'"]),
-    ({"gold": {" 1": [0.0]}}, ["gold"]),
-    ({"gold": {"\u0663": [0.0]}}, ["gold"]),                 # an Arabic-Indic digit: int() would take it
-    ({"gold": {"01": [0.0], "1": [1.0]}}, ["gold", "frame 1", "twice"]),
-    ({"gold": {"0": []}}, ["gold", "frame 0", "non-empty"]),
-    ({"gold": {"0": [True, 1.0]}}, ["gold", "frame 0", "true"]),
-    ({"gold": {"0": [1e400]}}, ["gold", "finite"]),
-    ({"gold": {"0": [None]}}, ["gold", "finite"]),
-    ({"runs": [{"file": 5}]}, ["runs[0]", "name"]),
-    ({"runs": [5]}, ["runs[0]"]),
-    ({"runs": [{"name": "x", "file": 5}]}, ["run 'x'", "file"]),
-    ({"runs": [{"name": 5, "file": "r.npz"}]}, ["runs[0]", "text"]),
-    ({"runs": [{"name": "../../outside/escaped", "file": "r.npz"}]}, ["runs[0]", "path separator"]),
-    ({"runs": [{"name": "..", "file": "r.npz"}]}, ["runs[0]", "'..' names a folder"]),
-    ({"runs": [{"name": "a\u0001", "file": "r.npz"}]}, ["runs[0]", "control"]),
-    ({"runs": [{"name": "", "file": "r.npz"}]}, ["runs[0]", "empty"]),
-    ({"runs": [{"name": "a", "file": "a.npz"}, {"name": "a", "file": "b.npz"}]}, ["run 'a'", "twice"]),
-    ({"runs": [{"name": "a", "file": ""}]}, ["run 'a'", "file"]),
-    ({"runs": [{"name": "a", "file": "a.npz", "status": "done"}]}, ["run 'a'", "status", "running"]),
-    ({"runs": [{"name": "a", "file": "a.npz", "frames": [5, 2]}]}, ["run 'a'", "frames"]),
-    ({"runs": [{"name": "a", "file": "a.npz", "frames": [-1, None]}]}, ["run 'a'", "frames"]),
-    ({"runs": [{"name": "a", "file": "a.npz", "parameters": 3}]}, ["run 'a'", "parameters"]),
-    ({"runs": [{"name": "a", "file": "a.npz", "note": 3}]}, ["run 'a'", "note"]),
-    ({"parameter_sets": []}, ["parameter_sets"]),
-    ({"parameter_sets": {"": {}}}, ["parameter set", "name"]),
-    ({"parameter_sets": {"x": 5}}, ["parameter set 'x'"]),
-])
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        ({"version": True}, ["version"]),
+        ({"volumes": "a\u0000b"}, ["volumes", "NUL"]),
+        ({"parameters": [1]}, ["parameters"]),
+        ({"gold": {"-1": [0.0]}}, ["gold", "'-1'", "frame number"]),
+        ({"gold": {"+1": [0.0]}}, ["gold", "'+1'"]),
+        ({"gold": {" 1": [0.0]}}, ["gold"]),
+        ({"gold": {"\u0663": [0.0]}}, ["gold"]),  # an Arabic-Indic digit: int() would take it
+        ({"gold": {"01": [0.0], "1": [1.0]}}, ["gold", "frame 1", "twice"]),
+        ({"gold": {"0": []}}, ["gold", "frame 0", "non-empty"]),
+        ({"gold": {"0": [True, 1.0]}}, ["gold", "frame 0", "true"]),
+        ({"gold": {"0": [1e400]}}, ["gold", "finite"]),
+        ({"gold": {"0": [None]}}, ["gold", "finite"]),
+        ({"runs": [{"file": 5}]}, ["runs[0]", "name"]),
+        ({"runs": [5]}, ["runs[0]"]),
+        ({"runs": [{"name": "x", "file": 5}]}, ["run 'x'", "file"]),
+        ({"runs": [{"name": 5, "file": "r.npz"}]}, ["runs[0]", "text"]),
+        ({"runs": [{"name": "../../outside/escaped", "file": "r.npz"}]}, ["runs[0]", "path separator"]),
+        ({"runs": [{"name": "..", "file": "r.npz"}]}, ["runs[0]", "'..' names a folder"]),
+        ({"runs": [{"name": "a\u0001", "file": "r.npz"}]}, ["runs[0]", "control"]),
+        ({"runs": [{"name": "", "file": "r.npz"}]}, ["runs[0]", "empty"]),
+        ({"runs": [{"name": "a", "file": "a.npz"}, {"name": "a", "file": "b.npz"}]}, ["run 'a'", "twice"]),
+        ({"runs": [{"name": "a", "file": ""}]}, ["run 'a'", "file"]),
+        ({"runs": [{"name": "a", "file": "a.npz", "status": "done"}]}, ["run 'a'", "status", "running"]),
+        ({"runs": [{"name": "a", "file": "a.npz", "frames": [5, 2]}]}, ["run 'a'", "frames"]),
+        ({"runs": [{"name": "a", "file": "a.npz", "frames": [-1, None]}]}, ["run 'a'", "frames"]),
+        ({"runs": [{"name": "a", "file": "a.npz", "parameters": 3}]}, ["run 'a'", "parameters"]),
+        ({"runs": [{"name": "a", "file": "a.npz", "note": 3}]}, ["run 'a'", "note"]),
+        ({"parameter_sets": []}, ["parameter_sets"]),
+        ({"parameter_sets": {"": {}}}, ["parameter set", "name"]),
+        ({"parameter_sets": {"x": 5}}, ["parameter set 'x'"]),
+    ],
+)
 def test_every_field_is_checked_with_its_type(tmp_path, change, words):
     d = _good()
     d.update(change)
@@ -279,7 +295,7 @@ def test_every_field_is_checked_with_its_type(tmp_path, change, words):
 
 
 def test_deeply_nested_json_is_refused(tmp_path):
-    for depth in (MAX_DEPTH + 1, 5000, 200_000):           # past the limit, and past Python's recursion limit
+    for depth in (MAX_DEPTH + 1, 5000, 200_000):  # past the limit, and past Python's recursion limit
         d = "[" * depth + "]" * depth
         text = json.dumps(_good())[:-1] + f', "extra": {d}}}'
         _error(_write(tmp_path / "p.wombat.json", text), "nests deeper")
@@ -304,8 +320,10 @@ def test_fifo_folder_and_device_are_refused_without_hanging(tmp_path):
 
 def test_old_runs_without_status_are_finished_and_unknown_keys_are_kept(tmp_path):
     d = _good()
-    d["runs"] = [{"name": "run-001", "file": "runs/run-001.npz", "parameters": {}},
-                 {"name": ".old name ", "file": "runs/.old name .npz"}]      # a name new runs may not take
+    d["runs"] = [
+        {"name": "run-001", "file": "runs/run-001.npz", "parameters": {}},
+        {"name": ".old name ", "file": "runs/.old name .npz"},
+    ]  # a name new runs may not take
     d["future"] = {"kept": [1, 2]}
     proj = load_project(_write(tmp_path / "p.wombat.json", d))
     assert run_status(proj.runs[0]) == "finished" and proj.unfinished_runs() == []
@@ -318,15 +336,15 @@ def test_a_run_is_registered_as_it_starts_and_marked_when_it_ends(folder):
     proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
     name, path = proj.new_run_path()
     proj.start_run(name, path, proj.parameters, 2, 9, init="truth", adapt="none")
-    entry = load_project(proj.path).runs[0]          # on disk at once
+    entry = load_project(proj.path).runs[0]  # on disk at once
     assert entry["status"] == "running" and entry["frames"] == [2, 9] and entry["file"] == "runs/run-001.npz"
     assert entry["init"] == "truth" and entry["adapt"] == "none" and entry["created"]
     assert FilterParams.from_dict(entry["parameters"]) == proj.parameters
     assert [r["name"] for r in load_project(proj.path).unfinished_runs()] == ["run-001"]
-    assert proj.new_run_path()[0] == "run-002"       # the registered run's name is taken
+    assert proj.new_run_path()[0] == "run-002"  # the registered run's name is taken
     proj.end_run(name, "stopped", tracked=4)
     assert load_project(proj.path).runs[0]["status"] == "stopped"
-    proj.start_run(name, path, proj.parameters, 2, 9)     # resumed: running again, created kept
+    proj.start_run(name, path, proj.parameters, 2, 9)  # resumed: running again, created kept
     proj.end_run(name, tracked=7)
     back = load_project(proj.path).runs
     assert len(back) == 1 and back[0]["status"] == "finished" and back[0]["tracked"] == 7
@@ -358,11 +376,13 @@ def test_runs_outside_the_project_are_read_but_never_written(folder, tmp_path):
 
     proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
     d = json.loads(proj.path.read_text())
-    d["runs"] = [{"name": "victim", "file": "../outside/victim.npz", "status": "running"},
-                 {"name": "abs", "file": str(tmp_path / "elsewhere.npz"), "status": "running"},
-                 {"name": "inside", "file": "runs/../runs/inside.npz", "status": "running"}]
+    d["runs"] = [
+        {"name": "victim", "file": "../outside/victim.npz", "status": "running"},
+        {"name": "abs", "file": str(tmp_path / "elsewhere.npz"), "status": "running"},
+        {"name": "inside", "file": "runs/../runs/inside.npz", "status": "running"},
+    ]
     _write(proj.path, d)
-    proj = load_project(proj.path)                    # loads: a project saved elsewhere reads the old runs
+    proj = load_project(proj.path)  # loads: a project saved elsewhere reads the old runs
     for entry in proj.runs[:2]:
         with pytest.raises(ProjectFileError, match="outside the project's folder") as e:
             proj.writable_run_file(entry)
@@ -444,8 +464,10 @@ def test_gold_beyond_the_sequence_is_refused_at_use(folder):
 
 def test_new_project_creates_its_folder_and_refuses_a_folder(folder, tmp_path):
     proj = new_project(tmp_path / "new" / "deeper" / "p.wombat.json", folder / "scenes" / "walk")
-    assert proj.path.is_file() and load_project(proj.path).resolve(proj.volumes).resolve() == \
-        (folder / "scenes" / "walk").resolve()
+    assert (
+        proj.path.is_file()
+        and load_project(proj.path).resolve(proj.volumes).resolve() == (folder / "scenes" / "walk").resolve()
+    )
     with pytest.raises(ProjectFileError, match="is a folder"):
         new_project(folder, folder / "scenes" / "walk")
     (tmp_path / "afile").write_text("x")
@@ -454,7 +476,7 @@ def test_new_project_creates_its_folder_and_refuses_a_folder(folder, tmp_path):
 
 
 def test_find_project_file(folder, tmp_path):
-    assert find_project_file(folder / "x.wombat.json") == folder / "x.wombat.json"     # not a folder: as given
+    assert find_project_file(folder / "x.wombat.json") == folder / "x.wombat.json"  # not a folder: as given
     with pytest.raises(ProjectFileError, match="without a project file"):
         find_project_file(folder)
     new_project(folder / "a.wombat.json", folder / "scenes" / "walk")

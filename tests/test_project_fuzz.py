@@ -19,37 +19,107 @@ from core.errors import ProjectFileError
 from core.project.file import FORMAT, VERSION, Project, load_project
 from core.tracking.params import FilterParams, preset
 
-FUZZ = settings(max_examples=200, derandomize=True, deadline=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                       HealthCheck.function_scoped_fixture])
+FUZZ = settings(
+    max_examples=200,
+    derandomize=True,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.function_scoped_fixture],
+)
 
-VALID = {   # (format and version last: the mutations' first choices, which hypothesis favours, go elsewhere)
-    "volumes": "scenes/walk", "model": "models/m.xml",
-    "truth": "scenes/walk/truth.npz", "gold": {"0": [0.0, 0.1, 1.0], "12": [1.5, -2.0, 3.25]},
+VALID = {  # (format and version last: the mutations' first choices, which hypothesis favours, go elsewhere)
+    "volumes": "scenes/walk",
+    "model": "models/m.xml",
+    "truth": "scenes/walk/truth.npz",
+    "gold": {"0": [0.0, 0.1, 1.0], "12": [1.5, -2.0, 3.25]},
     "parameters": preset("wombat").to_dict(),
     "parameter_sets": {"fast": FilterParams().with_annealing(particles=30).to_dict()},
-    "runs": [{"name": "run-001", "file": "runs/run-001.npz", "parameters": FilterParams().to_dict(),
-              "created": "2024-01-01T00:00:00", "note": "", "status": "finished", "frames": [0, None]},
-             {"name": "run-002", "file": "runs/run-002.npz", "parameters": {}, "status": "running",
-              "frames": [3, 9], "init": "truth", "adapt": "none"}],
-    "format": FORMAT, "version": VERSION,
+    "runs": [
+        {
+            "name": "run-001",
+            "file": "runs/run-001.npz",
+            "parameters": FilterParams().to_dict(),
+            "created": "2024-01-01T00:00:00",
+            "note": "",
+            "status": "finished",
+            "frames": [0, None],
+        },
+        {
+            "name": "run-002",
+            "file": "runs/run-002.npz",
+            "parameters": {},
+            "status": "running",
+            "frames": [3, 9],
+            "init": "truth",
+            "adapt": "none",
+        },
+    ],
+    "format": FORMAT,
+    "version": VERSION,
 }
 
 #: Values that probe types, ranges and paths.
-ODD = [None, True, False, 0, -1, 1.5, float("nan"), float("inf"), 10**30, "", " ", "-1", "+1", "01", "\x00",
-       "../outside/x.npz", "/abs/x", "a/b", "..", ".", "x" * 300, "\u0663", [], [None], [[]], {}, {"": {}},
-       {"0": []}, {"-1": [0.0]}, {"a": 1}, [{"file": 5}], [{"name": "x", "file": 5}], [{"name": "x"}],
-       ["run-001"], {"annealing": {"particles": "many"}}, {"annealing": {"particles": 1}}, {"annealing": []},
-       {"weighting": {"form": 3}}, {"partitioning": {"partitions": [[1, 2]]}}, {"partitioning": {"partitions": 5}},
-       {"transition": {"velocity": None}}]
+ODD = [
+    None,
+    True,
+    False,
+    0,
+    -1,
+    1.5,
+    float("nan"),
+    float("inf"),
+    10**30,
+    "",
+    " ",
+    "-1",
+    "+1",
+    "01",
+    "\x00",
+    "../outside/x.npz",
+    "/abs/x",
+    "a/b",
+    "..",
+    ".",
+    "x" * 300,
+    "\u0663",
+    [],
+    [None],
+    [[]],
+    {},
+    {"": {}},
+    {"0": []},
+    {"-1": [0.0]},
+    {"a": 1},
+    [{"file": 5}],
+    [{"name": "x", "file": 5}],
+    [{"name": "x"}],
+    ["run-001"],
+    {"annealing": {"particles": "many"}},
+    {"annealing": {"particles": 1}},
+    {"annealing": []},
+    {"weighting": {"form": 3}},
+    {"partitioning": {"partitions": [[1, 2]]}},
+    {"partitioning": {"partitions": 5}},
+    {"transition": {"velocity": None}},
+]
 
 json_values = st.recursive(
-    st.none() | st.booleans() | st.integers(-2**70, 2**70) | st.floats(allow_nan=True, allow_infinity=True)
-    | st.text(max_size=12) | st.sampled_from(ODD),
-    lambda children: st.lists(children, max_size=5) | st.dictionaries(
-        st.text(max_size=8) | st.sampled_from(list(VALID) + ["name", "file", "status", "frames", "0", "-1",
-                                                              "annealing", "particles"]), children, max_size=5),
-    max_leaves=30)
+    st.none()
+    | st.booleans()
+    | st.integers(-(2**70), 2**70)
+    | st.floats(allow_nan=True, allow_infinity=True)
+    | st.text(max_size=12)
+    | st.sampled_from(ODD),
+    lambda children: (
+        st.lists(children, max_size=5)
+        | st.dictionaries(
+            st.text(max_size=8)
+            | st.sampled_from(list(VALID) + ["name", "file", "status", "frames", "0", "-1", "annealing", "particles"]),
+            children,
+            max_size=5,
+        )
+    ),
+    max_leaves=30,
+)
 
 
 def _paths(obj, prefix=()):
@@ -92,8 +162,27 @@ def mutated_project(draw) -> dict:
     return d
 
 
-TOKENS = ["0", "-1", "1e400", "NaN", "Infinity", "null", "true", "\"\"", "[", "]", "{", "}", ",", ":", "\"",
-          "\\", "\x00", "\u2028", "9" * 40]
+TOKENS = [
+    "0",
+    "-1",
+    "1e400",
+    "NaN",
+    "Infinity",
+    "null",
+    "true",
+    '""',
+    "[",
+    "]",
+    "{",
+    "}",
+    ",",
+    ":",
+    '"',
+    "\\",
+    "\x00",
+    "\u2028",
+    "9" * 40,
+]
 
 
 @st.composite
@@ -106,11 +195,11 @@ def mutated_text(draw) -> bytes:
         if op == "truncate":
             text = text[:i]
         elif op == "char":
-            text = text[:i] + draw(st.characters()) + text[i + 1:]
+            text = text[:i] + draw(st.characters()) + text[i + 1 :]
         elif op == "token":
             text = text[:i] + draw(st.sampled_from(TOKENS)) + text[i:]
         else:
-            text = text[:i] + text[i + draw(st.integers(1, 40)):]
+            text = text[:i] + text[i + draw(st.integers(1, 40)) :]
     return text.encode(draw(st.sampled_from(["utf-8"] * 6 + ["latin-1", "utf-16"])), errors="replace")
 
 

@@ -28,7 +28,7 @@ def test_readme_has_one_python_example():
 def test_readme_python_example_runs(monkeypatch, capsys):
     ((line, code),) = readme_python_blocks()
     monkeypatch.chdir(ROOT)
-    source = "\n" * (line - 1) + code      # line numbers as in README.md
+    source = "\n" * (line - 1) + code  # line numbers as in README.md
     exec(compile(source, str(README), "exec"), {"__name__": "readme_example"})
     out = capsys.readouterr().out
     assert re.search(r"^5 frames, mean joint error \d+\.\d cm", out, flags=re.MULTILINE), out

@@ -1,6 +1,5 @@
 """The component studies: choices summarised over seeds, the table, the plots, and a tiny run end to end."""
 
-import numpy as np
 import pytest
 
 from core.batch.studies import STUDIES, grid_image, study, study_plot, study_table, summarise, verdict
@@ -8,10 +7,18 @@ from core.batch.studies import STUDIES, grid_image, study, study_plot, study_tab
 
 def _rows():
     # diffusion study rows as run_sweep returns them: two seeds, three strategies, one failed run
-    errs = {("constant", 0): 7.0, ("constant", 1): 8.0, ("variance", 0): 5.0, ("variance", 1): 6.5,
-            ("covariance", 0): 6.0, ("covariance", 1): 6.0}
-    rows = [{"id": f"{d}{s}", "seed": s, "annealing.diffusion": d, "mean_cm": e, "lost_frames": 0, "error": ""}
-            for (d, s), e in errs.items()]
+    errs = {
+        ("constant", 0): 7.0,
+        ("constant", 1): 8.0,
+        ("variance", 0): 5.0,
+        ("variance", 1): 6.5,
+        ("covariance", 0): 6.0,
+        ("covariance", 1): 6.0,
+    }
+    rows = [
+        {"id": f"{d}{s}", "seed": s, "annealing.diffusion": d, "mean_cm": e, "lost_frames": 0, "error": ""}
+        for (d, s), e in errs.items()
+    ]
     rows.append({"id": "x", "seed": 2, "annealing.diffusion": "constant", "error": "ValueError: boom"})
     return rows
 
@@ -21,7 +28,7 @@ def test_summarise_and_verdict():
     assert [c.label for c in choices] == ["constant", "variance", "covariance"]
     var = choices[1]
     assert var.mean == pytest.approx(5.75) and (var.low, var.high) == (5.0, 6.5)
-    assert [c.wins for c in choices] == [0, 1, 1]           # seed 0: variance, seed 1: covariance
+    assert [c.wins for c in choices] == [0, 1, 1]  # seed 0: variance, seed 1: covariance
     assert verdict(choices) == "variance, by 0.25 cm over covariance; best in 1 of 2 seeds"
     assert verdict([]) == "no finished runs"
 
@@ -49,8 +56,12 @@ def test_every_study_names_a_sweep_preset():
 
 def test_partition_labels():
     s = study("partitions")
-    r = {"partitioning.scheme": "hierarchical", "annealing.particles": 50, "annealing.layers": 7,
-         "partitioning.recovery": 0.55}
+    r = {
+        "partitioning.scheme": "hierarchical",
+        "annealing.particles": 50,
+        "annealing.layers": 7,
+        "partitioning.recovery": 0.55,
+    }
     assert s.label(r) == "hierarchical 50x7 + recovery"
     assert s.label({**r, "partitioning.recovery": 0.0}) == "hierarchical 50x7"
 
@@ -68,12 +79,29 @@ def test_studies_command_end_to_end(tmp_path, capsys):
     scene = tmp_path / "walk"
     scene_from_joints(J, 30.0, scene, SceneOptions(voxel_size=0.04, n_cameras=4, image_size=(160, 120)))
     out = tmp_path / "studies"
-    assert main(["benchmark", "studies", "--scene", str(scene), "--out", str(out), "--seeds", "0,1",
-                 "--frames", "0:1", "--only", "elites,overlap"]) == 0
+    assert (
+        main(
+            [
+                "benchmark",
+                "studies",
+                "--scene",
+                str(scene),
+                "--out",
+                str(out),
+                "--seeds",
+                "0,1",
+                "--frames",
+                "0:1",
+                "--only",
+                "elites,overlap",
+            ]
+        )
+        == 0
+    )
     md = (out / "studies.md").read_text()
     assert "elite transfer (5.4)" in md and "overlap detection (5.3)" in md
     assert (out / "studies.png").is_file() and (out / "study_elites.png").is_file()
-    assert len(list((out / "elites" / "runs").glob("*.npz"))) == 4      # 2 choices x 2 seeds
+    assert len(list((out / "elites" / "runs").glob("*.npz"))) == 4  # 2 choices x 2 seeds
 
 
 def test_studies_command_refuses_bad_input(tmp_path, capsys):
@@ -81,8 +109,12 @@ def test_studies_command_refuses_bad_input(tmp_path, capsys):
 
     assert main(["benchmark", "studies", "--scene", str(tmp_path / "gone"), "--out", str(tmp_path / "o")]) != 0
     assert "no such scene" in capsys.readouterr().err
-    assert not (tmp_path / "o").exists()                      # nothing written
+    assert not (tmp_path / "o").exists()  # nothing written
     (tmp_path / "scene").mkdir()
-    assert main(["benchmark", "studies", "--scene", str(tmp_path / "scene"), "--out", str(tmp_path / "o"),
-                 "--only", "nope"]) != 0
+    assert (
+        main(
+            ["benchmark", "studies", "--scene", str(tmp_path / "scene"), "--out", str(tmp_path / "o"), "--only", "nope"]
+        )
+        != 0
+    )
     assert "unknown study 'nope'" in capsys.readouterr().err

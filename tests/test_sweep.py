@@ -35,8 +35,8 @@ def test_sweep_runs_retries_and_resumes(tmp_path, demo):
     marker = tmp_path / "killed-once"
     sweep.tasks[1]["fault"] = f"exit-once:{marker}"
     rows = run_sweep(sweep, workers=2)
-    assert marker.exists()                                  # a worker really died ...
-    assert [r["error"] for r in rows] == [""] * 4           # ... and its run was retried
+    assert marker.exists()  # a worker really died ...
+    assert [r["error"] for r in rows] == [""] * 4  # ... and its run was retried
     assert all(r["frames"] == 4 and r["mean_cm"] is not None for r in rows)
     with open(sweep.out / "summary.csv") as fh:
         table = list(csv.DictReader(fh))
@@ -52,7 +52,7 @@ def test_sweep_runs_retries_and_resumes(tmp_path, demo):
 
 def test_failed_run_is_reported_and_others_finish(tmp_path, demo):
     spec = tmp_path / "spec.toml"
-    spec.write_text(f'''scenes = ["{demo}", "{tmp_path / 'missing-scene'}"]
+    spec.write_text(f'''scenes = ["{demo}", "{tmp_path / "missing-scene"}"]
 frames = "0:2"
 [base]
 annealing = {{particles = 10, layers = 2}}
@@ -82,7 +82,7 @@ def test_presets_and_bad_specs(tmp_path, demo):
     bad.write_text('scenes = ["x"]\ncolour = 3\n')
     with pytest.raises(SweepSpecError, match="unknown key"):
         load_spec(bad)
-    bad.write_text('scenes = [')
+    bad.write_text("scenes = [")
     with pytest.raises(SweepSpecError, match="bad.toml: not valid TOML"):
         load_spec(bad)
     with pytest.raises(SweepSpecError, match="unknown preset"):
@@ -97,18 +97,20 @@ def test_sweep_on_a_running_cluster_by_address(tmp_path, demo):
     """--scheduler ADDRESS: the runs go to an existing cluster, which is left running."""
     from dask.distributed import LocalCluster
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster:
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         rows = run_sweep(load_spec(_spec(tmp_path, demo)), scheduler=cluster.scheduler_address)
         assert [r["error"] for r in rows] == [""] * 4
         assert cluster.status.name == "running"
 
 
 def test_component_study_presets(demo):
-    for name, param, values in (("thesis-diffusion", "annealing.diffusion", ["constant", "variance", "covariance"]),
-                                ("thesis-overlap", "weighting.overlap_detection", [False, True]),
-                                ("thesis-elites", "annealing.elites", [0, 5]),
-                                ("thesis-partitions", "partitioning.scheme",
-                                 ["global", "thesis", "hierarchical", "hierarchical"])):
+    for name, param, values in (
+        ("thesis-diffusion", "annealing.diffusion", ["constant", "variance", "covariance"]),
+        ("thesis-overlap", "weighting.overlap_detection", [False, True]),
+        ("thesis-elites", "annealing.elites", [0, 5]),
+        ("thesis-partitions", "partitioning.scheme", ["global", "thesis", "hierarchical", "hierarchical"]),
+    ):
         s = load_spec(preset=name, overrides={"scenes": [str(demo)]})
         assert [label[param] for label, _ in s.sets] == values

@@ -17,7 +17,7 @@ from core.tracking.result import TrackResult
 
 TINY = ["--particles", "20", "--layers", "3", "--seed", "3"]
 FRAMES = 14
-STUCK_AT = 12           # the child stops (and is killed) after this many frames; it saved 10
+STUCK_AT = 12  # the child stops (and is killed) after this many frames; it saved 10
 
 
 @pytest.fixture(scope="module")
@@ -63,9 +63,12 @@ def test_kill_9_then_resume(project, tmp_path, capsys):
     # an older finished run with the same parameters: --resume must not pick it
     assert main(["track", str(project), "--frames", "0:2", *TINY]) == 0
     marker = tmp_path / "stuck"
-    child = subprocess.Popen([sys.executable, "-c", CHILD, str(marker), "track", str(project), *TINY],
-                             cwd=Path(__file__).resolve().parents[1], stdout=subprocess.DEVNULL,
-                             stderr=subprocess.PIPE)
+    child = subprocess.Popen(
+        [sys.executable, "-c", CHILD, str(marker), "track", str(project), *TINY],
+        cwd=Path(__file__).resolve().parents[1],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     try:
         t0 = time.monotonic()
         while not marker.exists():
@@ -73,13 +76,13 @@ def test_kill_9_then_resume(project, tmp_path, capsys):
             assert time.monotonic() - t0 < 300, "the child run did not get going"
             time.sleep(0.05)
     finally:
-        child.kill()                 # SIGKILL: no handler runs, nothing is saved on the way out
+        child.kill()  # SIGKILL: no handler runs, nothing is saved on the way out
         child.wait()
         child.stderr.close()
     proj = load_project(project)
     assert [(r["name"], r["status"]) for r in proj.runs] == [("run-001", "finished"), ("run-002", "running")]
     out = proj.resolve(proj.runs[1]["file"])
-    assert len(TrackResult.load(out)) == 10                      # the frames of its last save
+    assert len(TrackResult.load(out)) == 10  # the frames of its last save
     capsys.readouterr()
     assert main(["track", str(project), "--resume"]) == 0
     assert "resuming run run-002" in capsys.readouterr().out

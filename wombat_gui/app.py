@@ -52,7 +52,7 @@ def run_gui(project=None, frame=None, screenshot=None, settings=None, dialogs=No
     if screenshot is not None:
         from wombat_gui.dialogs import Dialogs, quiet
 
-        window.dialogs = quiet(Dialogs, errors)     # no modal boxes in a batch run: errors go to stderr
+        window.dialogs = quiet(Dialogs, errors)  # no modal boxes in a batch run: errors go to stderr
     target = project if project is not None else (window.last_project() if screenshot is None else None)
     ok = True
     if target is not None:

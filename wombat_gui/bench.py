@@ -87,14 +87,14 @@ def _show(widget, size) -> None:
     widget.resize(*size)
     widget.show()
     QTest.qWaitForWindowExposed(widget)
-    QTest.qWait(200)                          # the first drawing is done
+    QTest.qWait(200)  # the first drawing is done
 
 
 def bench_frame(window, passes: int = 1) -> dict:
     """Frame changes on the open project: ``set_frame`` (document + scene) and the render, per frame."""
     doc, view = window.doc, window.view
     counts = []
-    for k in range(doc.n_frames):             # first visits solve IK and warm up the pipelines
+    for k in range(doc.n_frames):  # first visits solve IK and warm up the pipelines
         doc.set_frame(k)
         counts.append(int(doc.grid.count))
     doc.set_frame(0)
@@ -103,7 +103,7 @@ def bench_frame(window, passes: int = 1) -> dict:
     for _ in range(passes):
         for k in range(1, doc.n_frames):
             t0 = time.perf_counter()
-            doc.set_frame(k)                  # the view takes in the frame (its redraw is deferred)
+            doc.set_frame(k)  # the view takes in the frame (its redraw is deferred)
             t1 = time.perf_counter()
             view.render_window.Render()
             t2 = time.perf_counter()
@@ -113,13 +113,20 @@ def bench_frame(window, passes: int = 1) -> dict:
         doc.set_frame(0)
     uncached = []
     doc._ik_cache.clear()
-    for k in range(1, doc.n_frames):          # pose not cached: warm-started IK each step
+    for k in range(1, doc.n_frames):  # pose not cached: warm-started IK each step
         t0 = time.perf_counter()
         doc.set_frame(k)
         uncached.append((time.perf_counter() - t0) * 1000)
-    return {"frames": doc.n_frames, "voxels_mean": round(statistics.fmean(counts)), "voxel_size_m": float(doc.grid.voxel_size),
-            "view_px": list(view.render_window.GetSize()), "frame_change": _stats(total),
-            "take_in": _stats(take), "render": _stats(render), "uncached_pose": _stats(uncached)}
+    return {
+        "frames": doc.n_frames,
+        "voxels_mean": round(statistics.fmean(counts)),
+        "voxel_size_m": float(doc.grid.voxel_size),
+        "view_px": list(view.render_window.GetSize()),
+        "frame_change": _stats(total),
+        "take_in": _stats(take),
+        "render": _stats(render),
+        "uncached_pose": _stats(uncached),
+    }
 
 
 def bench_pose(window, moves: int = 30) -> dict:
@@ -131,9 +138,9 @@ def bench_pose(window, moves: int = 30) -> dict:
     doc_part, render, total = [], [], []
     for k in range(moves):
         t0 = time.perf_counter()
-        panel.sliders[i].setValue(-200 - 20 * (k % 30))   # set_state -> weight -> widgets
+        panel.sliders[i].setValue(-200 - 20 * (k % 30))  # set_state -> weight -> widgets
         t1 = time.perf_counter()
-        view.render_now()                                 # the deferred redraw
+        view.render_now()  # the deferred redraw
         t2 = time.perf_counter()
         doc_part.append((t1 - t0) * 1000)
         render.append((t2 - t1) * 1000)
@@ -168,8 +175,10 @@ def _timed_run(app, window, first: int, last: int, follow: bool) -> dict:
     panel, view, doc, plots = window.filter_panel, window.view, window.doc, window.run_plots
     panel.follow_check.setChecked(follow)
     gaps, renders, steps, last_tick = [], [], [], [0.0]
-    patched = [(view, "render_now", renders)] + [(obj, name, steps) for obj, name in (
-        (doc, "follow_run"), (doc, "finish_run"), (plots, "refresh"), (plots, "refresh_frame"))]
+    patched = [(view, "render_now", renders)] + [
+        (obj, name, steps)
+        for obj, name in ((doc, "follow_run"), (doc, "finish_run"), (plots, "refresh"), (plots, "refresh_frame"))
+    ]
     for obj, name, into in patched:
         _timed(obj, name, into)
 
@@ -182,7 +191,7 @@ def _timed_run(app, window, first: int, last: int, follow: bool) -> dict:
     timer.setInterval(10)
     timer.timeout.connect(tick)
     panel.set_range(first, last)
-    QTest.qWait(300)                          # the project's drawing is done: measure the run alone
+    QTest.qWait(300)  # the project's drawing is done: measure the run alone
     timer.start()
     t0 = last_tick[0] = time.perf_counter()
     try:
@@ -199,8 +208,7 @@ def _timed_run(app, window, first: int, last: int, follow: bool) -> dict:
     n = last - first + 1
     out = {"frames": n, "seconds": round(wall, 2), "ticks": len(gaps), "longest_stall_ms": _longest(gaps)}
     if follow:
-        out |= {"longest_take_in_ms": _longest(steps), "slowest_render_ms": _longest(renders),
-                "renders": len(renders)}
+        out |= {"longest_take_in_ms": _longest(steps), "slowest_render_ms": _longest(renders), "renders": len(renders)}
     return out
 
 
@@ -216,9 +224,14 @@ def bench_run(app, window, first: int = 1, last: int = 4, adapt: bool | None = N
     followed = _timed_run(app, window, first, last, follow=True)
     window.doc.set_frame(0)
     not_followed = _timed_run(app, window, first, last, follow=False)
-    return {"particles": params.annealing.particles, "layers": params.annealing.layers,
-            "scheme": params.partitioning.scheme, "adapt": window.filter_panel.adapt_check.isChecked(),
-            "followed": followed, "not_followed": not_followed}
+    return {
+        "particles": params.annealing.particles,
+        "layers": params.annealing.layers,
+        "scheme": params.partitioning.scheme,
+        "adapt": window.filter_panel.adapt_check.isChecked(),
+        "followed": followed,
+        "not_followed": not_followed,
+    }
 
 
 def bench_editor(editor, moves: int = 20, edits: int = 10, voxel_moves: int = 5) -> dict:
@@ -232,7 +245,7 @@ def bench_editor(editor, moves: int = 20, edits: int = 10, voxel_moves: int = 5)
     lo, hi = pv.sliders[name].minimum(), pv.sliders[name].maximum()
 
     def step(k: int) -> None:
-        pv.sliders[name].setValue(lo + (hi - lo) * (k % 10 + 1) // 12)   # (rebuilt when the model changes)
+        pv.sliders[name].setValue(lo + (hi - lo) * (k % 10 + 1) // 12)  # (rebuilt when the model changes)
         pv.render_now()
 
     def timed(fn, n: int) -> list[float]:
@@ -260,13 +273,27 @@ def bench_editor(editor, moves: int = 20, edits: int = 10, voxel_moves: int = 5)
     voxels = int(pv.scene.n_voxels)
     pv.show_box.setCurrentText("model")
     editor.session.undo_stack.setClean()
-    return {"dof": name, "slider_step": _stats(slider_ms), "field": f"shank_r shape 1 {key}",
-            "field_edit": _stats(edit_ms), "voxels_at_2cm": voxels, "slider_step_with_voxels": _stats(voxel_ms)}
+    return {
+        "dof": name,
+        "slider_step": _stats(slider_ms),
+        "field": f"shank_r shape 1 {key}",
+        "field_edit": _stats(edit_ms),
+        "voxels_at_2cm": voxels,
+        "slider_step_with_voxels": _stats(voxel_ms),
+    }
 
 
-def run_gui_bench(sections=SECTIONS, project=None, frame_passes: int = 1, pose_moves: int = 30,
-                  run_frames=(1, 4), run_adapt: bool | None = None, editor_moves: int = 20,
-                  editor_edits: int = 10, editor_voxel_moves: int = 5) -> dict:
+def run_gui_bench(
+    sections=SECTIONS,
+    project=None,
+    frame_passes: int = 1,
+    pose_moves: int = 30,
+    run_frames=(1, 4),
+    run_adapt: bool | None = None,
+    editor_moves: int = 20,
+    editor_edits: int = 10,
+    editor_voxel_moves: int = 5,
+) -> dict:
     """Open the workbench (and the model editor) and time ``sections``: on a copy of the bundled demo
     project, or on ``project`` itself (the ``run`` section stores its runs in it)."""
     unknown = set(sections) - set(SECTIONS)
@@ -281,21 +308,46 @@ def run_gui_bench(sections=SECTIONS, project=None, frame_passes: int = 1, pose_m
     app = _app()
     previous_handler = _quiet_offscreen_warnings()
     try:
-        result, errors = _run_sections(app, sections, project, frame_passes, pose_moves, run_frames, run_adapt,
-                                       editor_moves, editor_edits, editor_voxel_moves)
+        result, errors = _run_sections(
+            app,
+            sections,
+            project,
+            frame_passes,
+            pose_moves,
+            run_frames,
+            run_adapt,
+            editor_moves,
+            editor_edits,
+            editor_voxel_moves,
+        )
     finally:
         qInstallMessageHandler(previous_handler)
     from numba import get_num_threads
 
-    result |= {"qt_platform": QGuiApplication.platformName(), "cpus": os.cpu_count(),
-               "threads": get_num_threads(), "machine": platform.machine(), "python": platform.python_version()}
+    result |= {
+        "qt_platform": QGuiApplication.platformName(),
+        "cpus": os.cpu_count(),
+        "threads": get_num_threads(),
+        "machine": platform.machine(),
+        "python": platform.python_version(),
+    }
     if errors:
         result["errors"] = errors
     return result
 
 
-def _run_sections(app, sections, project, frame_passes, pose_moves, run_frames, run_adapt, editor_moves,
-                  editor_edits, editor_voxel_moves) -> tuple[dict, list[str]]:
+def _run_sections(
+    app,
+    sections,
+    project,
+    frame_passes,
+    pose_moves,
+    run_frames,
+    run_adapt,
+    editor_moves,
+    editor_edits,
+    editor_voxel_moves,
+) -> tuple[dict, list[str]]:
     from PySide6.QtCore import QSettings
 
     from wombat_gui.dialogs import Dialogs, quiet
@@ -350,39 +402,50 @@ def _run_sections(app, sections, project, frame_passes, pose_moves, run_frames, 
 
 def format_result(r: dict) -> str:
     """The figures as lines of text."""
-    lines = [f"GUI responsiveness on {r.get('project', 'the model editor')} ({r['qt_platform']} Qt platform, {r.get('render_window', '?')}, "
-             f"{r['cpus']} CPUs), medians over the steps (max):"]
+    lines = [
+        f"GUI responsiveness on {r.get('project', 'the model editor')} "
+        f"({r['qt_platform']} Qt platform, {r.get('render_window', '?')}, "
+        f"{r['cpus']} CPUs), medians over the steps (max):"
+    ]
 
     def ms(s: dict) -> str:
         return f"{s['median_ms']:.1f} ms (max {s['max_ms']:.1f}, n={s['n']})"
 
     if "frame" in r:
         f = r["frame"]
-        lines += [f"  frame change, set_frame + render ({f['frames']} frames, {f['voxels_mean']} voxels a frame at "
-                  f"{f['voxel_size_m'] * 100:g} cm, {f['view_px'][0]}x{f['view_px'][1]} px): {ms(f['frame_change'])}",
-                  f"    of it taking in the frame {ms(f['take_in'])}, the render {ms(f['render'])}",
-                  f"  frame change, pose not cached (warm-started IK, no render): {ms(f['uncached_pose'])}"]
+        lines += [
+            f"  frame change, set_frame + render ({f['frames']} frames, {f['voxels_mean']} voxels a frame at "
+            f"{f['voxel_size_m'] * 100:g} cm, {f['view_px'][0]}x{f['view_px'][1]} px): {ms(f['frame_change'])}",
+            f"    of it taking in the frame {ms(f['take_in'])}, the render {ms(f['render'])}",
+            f"  frame change, pose not cached (warm-started IK, no render): {ms(f['uncached_pose'])}",
+        ]
     if "pose" in r:
         p = r["pose"]
-        lines += [f"  pose slider step, set_state + weight + render: {ms(p['slider_step'])}",
-                  f"    of it the document and widgets {ms(p['document'])}, the render {ms(p['render'])}"]
+        lines += [
+            f"  pose slider step, set_state + weight + render: {ms(p['slider_step'])}",
+            f"    of it the document and widgets {ms(p['document'])}, the render {ms(p['render'])}",
+        ]
     if "run" in r:
         u = r["run"]
         fo, nf = u["followed"], u["not_followed"]
-        lines += [f"  filter run from the panel, {fo['frames']} frames, {u['particles']} particles x "
-                  f"{u['layers']} layers ({u['scheme']}{', model adapted first' if u['adapt'] else ''}):",
-                  f"    followed: {fo['seconds']:.1f} s, {fo['ticks']} ticks of a 10 ms timer, longest stall "
-                  f"{fo['longest_stall_ms']:.0f} ms; longest step taking in a frame {fo['longest_take_in_ms']:.0f} ms; "
-                  f"slowest of {fo['renders']} renders {fo['slowest_render_ms']:.0f} ms",
-                  f"    not followed: {nf['seconds']:.1f} s, {nf['ticks']} ticks, longest stall "
-                  f"{nf['longest_stall_ms']:.0f} ms"]
+        lines += [
+            f"  filter run from the panel, {fo['frames']} frames, {u['particles']} particles x "
+            f"{u['layers']} layers ({u['scheme']}{', model adapted first' if u['adapt'] else ''}):",
+            f"    followed: {fo['seconds']:.1f} s, {fo['ticks']} ticks of a 10 ms timer, longest stall "
+            f"{fo['longest_stall_ms']:.0f} ms; longest step taking in a frame {fo['longest_take_in_ms']:.0f} ms; "
+            f"slowest of {fo['renders']} renders {fo['slowest_render_ms']:.0f} ms",
+            f"    not followed: {nf['seconds']:.1f} s, {nf['ticks']} ticks, longest stall "
+            f"{nf['longest_stall_ms']:.0f} ms",
+        ]
     if "editor" in r:
         e = r["editor"]
-        lines += [f"  model editor preview (default model): test-pose slider ({e['dof']}) with the redraw "
-                  f"{ms(e['slider_step'])}",
-                  f"    field edit ({e['field']}) with the redraw {ms(e['field_edit'])}",
-                  f"    slider with the voxels at 2 cm shown ({e['voxels_at_2cm']} voxels) "
-                  f"{ms(e['slider_step_with_voxels'])}"]
+        lines += [
+            f"  model editor preview (default model): test-pose slider ({e['dof']}) with the redraw "
+            f"{ms(e['slider_step'])}",
+            f"    field edit ({e['field']}) with the redraw {ms(e['field_edit'])}",
+            f"    slider with the voxels at 2 cm shown ({e['voxels_at_2cm']} voxels) "
+            f"{ms(e['slider_step_with_voxels'])}",
+        ]
     for err in r.get("errors", []):
         lines.append(f"  error shown: {err}")
     return "\n".join(lines)
@@ -390,13 +453,17 @@ def format_result(r: dict) -> str:
 
 def main(argv=None) -> int:
     """``wombat bench --gui [--json] [--sections frame,pose,run,editor] [--project FILE]``."""
-    parser = argparse.ArgumentParser(prog="wombat bench --gui",
-                                     description="time the workbench's interactive steps on the bundled demo")
+    parser = argparse.ArgumentParser(
+        prog="wombat bench --gui", description="time the workbench's interactive steps on the bundled demo"
+    )
     parser.add_argument("--json", action="store_true", help="print a JSON object")
-    parser.add_argument("--sections", default=",".join(SECTIONS),
-                        help=f"comma-separated, from {', '.join(SECTIONS)} (default: all)")
-    parser.add_argument("--project", help="time this project instead of a copy of the bundled demo "
-                                          "(the run section stores its runs in it)")
+    parser.add_argument(
+        "--sections", default=",".join(SECTIONS), help=f"comma-separated, from {', '.join(SECTIONS)} (default: all)"
+    )
+    parser.add_argument(
+        "--project",
+        help="time this project instead of a copy of the bundled demo (the run section stores its runs in it)",
+    )
     args = parser.parse_args(argv)
     sections = tuple(s.strip() for s in args.sections.split(",") if s.strip())
     try:

@@ -7,21 +7,35 @@ modal dialog ever blocks a headless run.
 
 from __future__ import annotations
 
-from PySide6.QtWidgets import (QDialog, QDialogButtonBox, QFileDialog, QFormLayout, QHBoxLayout, QLineEdit,
-                               QMessageBox, QPushButton, QWidget)
+from PySide6.QtWidgets import (
+    QDialog,
+    QDialogButtonBox,
+    QFileDialog,
+    QFormLayout,
+    QHBoxLayout,
+    QLineEdit,
+    QMessageBox,
+    QPushButton,
+    QWidget,
+)
 
 PROJECT_FILTER = "wombat projects (*.wombat.json *.json);;All files (*)"
 
 
 def ask_unsaved(parent, what: str) -> str:
     """Ask whether to save ``what`` ("The project x"): ``"save"``, ``"discard"`` or ``"cancel"``."""
-    box = QMessageBox(QMessageBox.Icon.Warning, "Unsaved changes", f"{what} has unsaved changes. Save them?",
-                      QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
-                      | QMessageBox.StandardButton.Cancel, parent)
+    box = QMessageBox(
+        QMessageBox.Icon.Warning,
+        "Unsaved changes",
+        f"{what} has unsaved changes. Save them?",
+        QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard | QMessageBox.StandardButton.Cancel,
+        parent,
+    )
     box.setDefaultButton(QMessageBox.StandardButton.Save)
     answer = box.exec()
-    return {QMessageBox.StandardButton.Save: "save",
-            QMessageBox.StandardButton.Discard: "discard"}.get(QMessageBox.StandardButton(answer), "cancel")
+    return {QMessageBox.StandardButton.Save: "save", QMessageBox.StandardButton.Discard: "discard"}.get(
+        QMessageBox.StandardButton(answer), "cancel"
+    )
 
 
 def quiet(dialogs_class, errors: list):
@@ -101,8 +115,12 @@ class NewProjectDialog(QDialog):
         self.setWindowTitle("New project")
         self.folder = folder
         form = QFormLayout(self)
-        self.volumes = self._row(form, "Volumes", "scene folder, .h5 or .npz (required)",
-                                 [("Folder…", self._pick_folder), ("File…", self._pick_volume_file)])
+        self.volumes = self._row(
+            form,
+            "Volumes",
+            "scene folder, .h5 or .npz (required)",
+            [("Folder…", self._pick_folder), ("File…", self._pick_volume_file)],
+        )
         self.model = self._row(form, "Model", "default model", [("File…", self._pick_model)])
         self.truth = self._row(form, "Truth joints", "the scene's truth.npz, if any", [("File…", self._pick_truth)])
         buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
@@ -131,8 +149,7 @@ class NewProjectDialog(QDialog):
             self.volumes.setText(p)
 
     def _pick_volume_file(self):
-        p, _ = QFileDialog.getOpenFileName(self, "Volume sequence", self.folder,
-                                           "Volumes (*.h5 *.npz);;All files (*)")
+        p, _ = QFileDialog.getOpenFileName(self, "Volume sequence", self.folder, "Volumes (*.h5 *.npz);;All files (*)")
         if p:
             self.volumes.setText(p)
 
@@ -154,5 +171,8 @@ class NewProjectDialog(QDialog):
         self.accept()
 
     def values(self) -> dict:
-        return {"volumes": self.volumes.text().strip(), "model": self.model.text().strip() or None,
-                "truth": self.truth.text().strip() or None}
+        return {
+            "volumes": self.volumes.text().strip(),
+            "model": self.model.text().strip() or None,
+            "truth": self.truth.text().strip() or None,
+        }

@@ -3,13 +3,30 @@
 from __future__ import annotations
 
 from PySide6.QtCore import Qt, QTimer
-from PySide6.QtWidgets import (QCheckBox, QComboBox, QGridLayout, QHBoxLayout, QLabel, QPushButton, QSlider,
-                               QSpinBox, QTreeWidget, QTreeWidgetItem, QWidget)
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QGridLayout,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QSlider,
+    QSpinBox,
+    QTreeWidget,
+    QTreeWidgetItem,
+    QWidget,
+)
 
 from core.app.document import LAYERS
 
-LAYER_LABELS = {"voxels": "Voxels", "model": "Model", "points": "Evaluation points", "truth": "Truth joints",
-                "cameras": "Cameras", "floor": "Floor"}
+LAYER_LABELS = {
+    "voxels": "Voxels",
+    "model": "Model",
+    "points": "Evaluation points",
+    "truth": "Truth joints",
+    "cameras": "Cameras",
+    "floor": "Floor",
+}
 
 
 class ProjectTree(QTreeWidget):
@@ -36,11 +53,18 @@ class ProjectTree(QTreeWidget):
             QTreeWidgetItem(self, ["(no project)", "File > Open or New"])
             return
         QTreeWidgetItem(self, ["Project", doc.title])
-        QTreeWidgetItem(self, ["Model", f"{p.model or 'default body'} ({doc.body.n_segments} parts, "
-                                        f"{doc.body.n_dofs} DOFs)"])
+        QTreeWidgetItem(
+            self, ["Model", f"{p.model or 'default body'} ({doc.body.n_segments} parts, {doc.body.n_dofs} DOFs)"]
+        )
         g = doc.grid
-        QTreeWidgetItem(self, ["Volumes", f"{p.volumes}: {doc.n_frames} frames at {doc.fps:g} fps, "
-                                          f"{'x'.join(map(str, g.shape))} voxels of {g.voxel_size * 100:g} cm"])
+        QTreeWidgetItem(
+            self,
+            [
+                "Volumes",
+                f"{p.volumes}: {doc.n_frames} frames at {doc.fps:g} fps, "
+                f"{'x'.join(map(str, g.shape))} voxels of {g.voxel_size * 100:g} cm",
+            ],
+        )
         QTreeWidgetItem(self, ["Truth", "none" if doc.truth is None else f"{p.truth}: {doc.truth.n_frames} frames"])
         gold = QTreeWidgetItem(self, ["Gold poses", str(len(p.gold))])
         for k in sorted(p.gold_states()):
@@ -113,8 +137,10 @@ class LayersPanel(QWidget):
     def refresh(self) -> None:
         for name in LAYERS:
             state = self.doc.layer(name)
-            for w, setter, value in ((self.checks[name], "setChecked", state.visible),
-                                     (self.sliders[name], "setValue", round(state.opacity * 100))):
+            for w, setter, value in (
+                (self.checks[name], "setChecked", state.visible),
+                (self.sliders[name], "setValue", round(state.opacity * 100)),
+            ):
                 w.blockSignals(True)
                 getattr(w, setter)(value)
                 w.blockSignals(False)

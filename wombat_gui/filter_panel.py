@@ -23,8 +23,21 @@ import os
 import sys
 
 from PySide6.QtCore import QThread, QTimer, Signal
-from PySide6.QtWidgets import (QCheckBox, QComboBox, QFrame, QGridLayout, QGroupBox, QHBoxLayout, QLabel,
-                               QProgressBar, QPushButton, QScrollArea, QSpinBox, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QFrame,
+    QGridLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QLabel,
+    QProgressBar,
+    QPushButton,
+    QScrollArea,
+    QSpinBox,
+    QVBoxLayout,
+    QWidget,
+)
 from pyqtgraph.parametertree import Parameter, ParameterTree
 
 from core.app.modes import by_priority
@@ -62,8 +75,13 @@ class RunWorker(QThread):
 
 
 def _tree_options(field) -> dict:
-    opts = {"name": field.name, "title": field.label, "type": PG_TYPES[field.kind], "value": field.value,
-            "tip": field.tip}
+    opts = {
+        "name": field.name,
+        "title": field.label,
+        "type": PG_TYPES[field.kind],
+        "value": field.value,
+        "tip": field.tip,
+    }
     if field.kind == "choice":
         opts["limits"] = list(field.choices)
     elif field.kind == "info":
@@ -78,7 +96,7 @@ class FilterPanel(QWidget):
     """Parameter tree, parameter sets, frame range, Run / Cancel and the run's progress."""
 
     run_started = Signal()
-    run_ended = Signal(str)        # the run's status: finished, cancelled, failed
+    run_ended = Signal(str)  # the run's status: finished, cancelled, failed
 
     def __init__(self, document, parent=None):
         super().__init__(parent)
@@ -86,7 +104,7 @@ class FilterPanel(QWidget):
         self.worker: RunWorker | None = None
         self._syncing = False
         self._project = None
-        self.last_job = None            # the last run that ended (for its figures)
+        self.last_job = None  # the last run that ended (for its figures)
         top = QVBoxLayout(self)
         top.setContentsMargins(0, 0, 0, 0)
         # everything scrolls, so the dock's minimum size (and the window's) stays small
@@ -149,11 +167,14 @@ class FilterPanel(QWidget):
         self.init_combo = QComboBox()
         for key, text in INIT_CHOICES:
             self.init_combo.addItem(text, key)
-        self.init_combo.setToolTip("the pose the run starts from at its first frame (auto: a gold pose there, "
-                                   "else the truth by inverse kinematics, else the rest pose)")
+        self.init_combo.setToolTip(
+            "the pose the run starts from at its first frame (auto: a gold pose there, "
+            "else the truth by inverse kinematics, else the rest pose)"
+        )
         self.adapt_check = QCheckBox("Adapt model")
-        self.adapt_check.setToolTip("adapt the model to the subject: scale the segment lengths to the truth "
-                                    "joints of the first frame")
+        self.adapt_check.setToolTip(
+            "adapt the model to the subject: scale the segment lengths to the truth joints of the first frame"
+        )
         self.follow_check = QCheckBox("Follow")
         self.follow_check.setChecked(True)
         self.follow_check.setToolTip("show each frame in the 3-D view as it is finished")
@@ -189,7 +210,7 @@ class FilterPanel(QWidget):
         self._follow.setSingleShot(True)
         self._follow.setInterval(1)
         self._follow.timeout.connect(self._take_frames)
-        self._clock = QTimer(self)          # the elapsed time and rate while a run is going
+        self._clock = QTimer(self)  # the elapsed time and rate while a run is going
         self._clock.setInterval(500)
         self._clock.timeout.connect(self._show_progress)
         self.params.sigTreeStateChanged.connect(self._on_tree_change)
@@ -208,8 +229,9 @@ class FilterPanel(QWidget):
             if doc.project is not None:
                 vs = None if doc.grid is None else doc.grid.voxel_size
                 for key, title, items in parameter_groups(doc.project.parameters, vs):
-                    self.params.addChild({"name": key, "title": title, "type": "group",
-                                          "children": [_tree_options(f) for f in items]})
+                    self.params.addChild(
+                        {"name": key, "title": title, "type": "group", "children": [_tree_options(f) for f in items]}
+                    )
         finally:
             self._syncing = False
         self._refresh_sets()
@@ -237,7 +259,7 @@ class FilterPanel(QWidget):
             except ValueError as exc:
                 self.message.setText(f"Refused: {exc}")
                 self.message.setToolTip(str(exc))
-                QTimer.singleShot(0, self, self._revert)   # not inside pyqtgraph's own change handling; never once gone
+                QTimer.singleShot(0, self, self._revert)  # not inside pyqtgraph's own change handling; never once gone
                 return
             self.message.setText("")
             if new != self.doc.project.parameters:
@@ -295,7 +317,7 @@ class FilterPanel(QWidget):
     # -- frame range -----------------------------------------------------------------------
     def _on_project(self) -> None:
         if self.doc.project is not None and self.doc.project is self._project:
-            return          # the same project (e.g. the shown run's model changed): nothing to rebuild
+            return  # the same project (e.g. the shown run's model changed): nothing to rebuild
         self._project = self.doc.project
         if not self.running:
             n = self.doc.n_frames
@@ -331,9 +353,13 @@ class FilterPanel(QWidget):
             self.doc.error.emit(f"The frame range {first} to {last} is empty.")
             return False
         init = self.init_combo.currentData()
-        job = self.doc.start_run(first, last + 1, init=None if init == "auto" else init,
-                                 adapt=self.adapt_check.isChecked() and self.doc.truth is not None,
-                                 threads=run_threads())
+        job = self.doc.start_run(
+            first,
+            last + 1,
+            init=None if init == "auto" else init,
+            adapt=self.adapt_check.isChecked() and self.doc.truth is not None,
+            threads=run_threads(),
+        )
         if job is None:
             return False
         self.worker = RunWorker(job, self)
@@ -413,8 +439,9 @@ class FilterPanel(QWidget):
         elif done == 0:
             self.status.setText(f"{job.name}: {job.status} before the first frame (nothing stored)")
         else:
-            self.status.setText(f"{job.name}: {job.status}, {done} of {job.total} frames, "
-                                f"{fps:.2f} frames/s — stored in the project")
+            self.status.setText(
+                f"{job.name}: {job.status}, {done} of {job.total} frames, {fps:.2f} frames/s — stored in the project"
+            )
         self._update_buttons()
         self.run_ended.emit(job.status)
 
@@ -423,8 +450,7 @@ class FilterPanel(QWidget):
         going = self.running
         self.run_button.setEnabled(has and not going)
         self.cancel_button.setEnabled(going and not self.worker.job.cancel_requested)
-        for w in (self.from_spin, self.to_spin, self.from_current_button, self.init_combo, self.adapt_check,
-                  self.tree):
+        for w in (self.from_spin, self.to_spin, self.from_current_button, self.init_combo, self.adapt_check, self.tree):
             w.setEnabled(has and not going)
         name = self.set_combo.currentText().strip() if has else ""
         self.save_set_button.setEnabled(has and not going)

@@ -33,8 +33,11 @@ GUI_INSTALL = "pip install 'wombat[gui]'"
 
 def has_display() -> bool:
     """Whether Qt can show a window here (an X or Wayland display, or a headless Qt platform)."""
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
-                or os.environ.get("QT_QPA_PLATFORM") in ("offscreen", "minimal", "vnc"))
+    return bool(
+        os.environ.get("DISPLAY")
+        or os.environ.get("WAYLAND_DISPLAY")
+        or os.environ.get("QT_QPA_PLATFORM") in ("offscreen", "minimal", "vnc")
+    )
 
 
 def missing_gui_packages() -> list[str]:
@@ -57,8 +60,11 @@ def _gui_missing(command: str) -> bool:
     """Whether the GUI extra is missing; if it is, say so in one line on stderr."""
     missing = missing_gui_packages()
     if missing:
-        print(f"wombat {command}: the GUI is not installed ({', '.join(missing)} missing); install the gui extra "
-              f"with {GUI_INSTALL} (`wombat --help` lists the commands that run without it)", file=sys.stderr)
+        print(
+            f"wombat {command}: the GUI is not installed ({', '.join(missing)} missing); install the gui extra "
+            f"with {GUI_INSTALL} (`wombat --help` lists the commands that run without it)",
+            file=sys.stderr,
+        )
     return bool(missing)
 
 
@@ -92,9 +98,12 @@ def gui(args) -> int:
 
         project = str(find_project_file(project))
     if not _window_possible(args.screenshot):
-        print("wombat: no display (DISPLAY is not set). Run it under a display, or `xvfb-run -a scripts/run`, "
-              "or write a picture with `scripts/run gui --screenshot out.png`. Running the headless demo "
-              "instead.", file=sys.stderr)
+        print(
+            "wombat: no display (DISPLAY is not set). Run it under a display, or `xvfb-run -a scripts/run`, "
+            "or write a picture with `scripts/run gui --screenshot out.png`. Running the headless demo "
+            "instead.",
+            file=sys.stderr,
+        )
         return cli.main(["demo"])
     from wombat_gui.app import make_settings, run_gui
 
@@ -110,9 +119,11 @@ def model_editor(args) -> int:
     if _gui_missing("model-editor"):
         return 1
     if not _window_possible(args.screenshot):
-        print("wombat model-editor: no display (DISPLAY is not set). Run it under a display, or "
-              "`xvfb-run -a scripts/run model-editor`, or write a picture with --screenshot out.png.",
-              file=sys.stderr)
+        print(
+            "wombat model-editor: no display (DISPLAY is not set). Run it under a display, or "
+            "`xvfb-run -a scripts/run model-editor`, or write a picture with --screenshot out.png.",
+            file=sys.stderr,
+        )
         return 2
     from wombat_gui.model_editor import run_model_editor
 

@@ -42,8 +42,9 @@ class MainWindow(QMainWindow):
         The questions asked of the user (tests pass a scripted stand-in).
     """
 
-    def __init__(self, document: Document | None = None, settings: QSettings | None = None,
-                 dialogs: Dialogs | None = None):
+    def __init__(
+        self, document: Document | None = None, settings: QSettings | None = None, dialogs: Dialogs | None = None
+    ):
         super().__init__()
         self.doc = document or Document()
         self.settings = settings if settings is not None else default_settings()
@@ -64,7 +65,7 @@ class MainWindow(QMainWindow):
         self.layers_dock = self._dock("Layers", self.layers, Qt.DockWidgetArea.LeftDockWidgetArea)
         self.pose_panel = PosePanel(self.doc)
         self.pose_dock = self._dock("Pose", self.pose_panel, Qt.DockWidgetArea.LeftDockWidgetArea)
-        self.tabifyDockWidget(self.project_dock, self.pose_dock)    # no extra width: a tab beside Project
+        self.tabifyDockWidget(self.project_dock, self.pose_dock)  # no extra width: a tab beside Project
         self.filter_panel = FilterPanel(self.doc)
         self.filter_dock = self._dock("Filter", self.filter_panel, Qt.DockWidgetArea.LeftDockWidgetArea)
         self.tabifyDockWidget(self.pose_dock, self.filter_dock)
@@ -93,7 +94,7 @@ class MainWindow(QMainWindow):
         self.resize(1400, 900)
         self.resizeDocks([self.project_dock, self.layers_dock], [340, 340], Qt.Orientation.Horizontal)
         self.resizeDocks([self.project_dock, self.layers_dock], [420, 260], Qt.Orientation.Vertical)
-        self.resizeDocks([self.plots_dock], [290], Qt.Orientation.Vertical)    # the 3-D view keeps the most
+        self.resizeDocks([self.plots_dock], [290], Qt.Orientation.Vertical)  # the 3-D view keeps the most
         self._restore()
         self._update_title()
         self._update_status()
@@ -132,10 +133,13 @@ class MainWindow(QMainWindow):
         self._action(f, "&Quit", self.close, QKeySequence.StandardKey.Quit)
         v = bar.addMenu("&View")
         self.act_reset = self._action(v, "&Reset view", self.view.reset_view, "R")
-        for axis, key in (("x", "1"), ("y", "2"), ("z", "3"), ("-x", "Shift+1"), ("-y", "Shift+2"),
-                          ("-z", "Shift+3")):
-            self._action(v, f"Look along {axis if axis.startswith('-') else '+' + axis}",
-                         lambda a=axis: self.view.reset_view(a), key)
+        for axis, key in (("x", "1"), ("y", "2"), ("z", "3"), ("-x", "Shift+1"), ("-y", "Shift+2"), ("-z", "Shift+3")):
+            self._action(
+                v,
+                f"Look along {axis if axis.startswith('-') else '+' + axis}",
+                lambda a=axis: self.view.reset_view(a),
+                key,
+            )
         v.addSeparator()
         v.addAction(self.project_dock.toggleViewAction())
         v.addAction(self.layers_dock.toggleViewAction())
@@ -195,7 +199,7 @@ class MainWindow(QMainWindow):
         return self.filter_panel.cancel()
 
     def _on_run_started(self) -> None:
-        self.view.render_delay_ms = 15      # let the event loop breathe between a followed frame and its draw
+        self.view.render_delay_ms = 15  # let the event loop breathe between a followed frame and its draw
         self.act_run.setEnabled(False)
         self.act_cancel.setEnabled(True)
         self.plots_dock.show()
@@ -212,7 +216,7 @@ class MainWindow(QMainWindow):
         self.view.render()
 
     def _on_runs_changed(self) -> None:
-        if not self.doc.run_going:          # while a run grows, the tree's run list has not changed
+        if not self.doc.run_going:  # while a run grows, the tree's run list has not changed
             self.project_tree.refresh()
 
     def select_part(self, s: int):
@@ -272,8 +276,9 @@ class MainWindow(QMainWindow):
         if not self.maybe_save():
             return False
         choice = self.dialogs.new_project(self, self._last_folder())
-        return choice is not None and self.doc.new_project(choice["volumes"], model=choice.get("model"),
-                                                           truth=choice.get("truth"))
+        return choice is not None and self.doc.new_project(
+            choice["volumes"], model=choice.get("model"), truth=choice.get("truth")
+        )
 
     def save(self) -> bool:
         if self.doc.project is None:
@@ -331,10 +336,10 @@ class MainWindow(QMainWindow):
             event.ignore()
             return
         editor = getattr(self, "model_editor", None)
-        if editor is not None and editor.isVisible() and not editor.close():   # its own unsaved-changes guard
+        if editor is not None and editor.isVisible() and not editor.close():  # its own unsaved-changes guard
             event.ignore()
             return
-        self.filter_panel.shutdown()        # a run going is cancelled, and what it finished stored
+        self.filter_panel.shutdown()  # a run going is cancelled, and what it finished stored
         if self.timeline.playing:
             self.timeline.toggle_play()
         self.settings.setValue("window/geometry", self.saveGeometry())

@@ -16,8 +16,17 @@ import math
 import numpy as np
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction, QKeySequence, QUndoCommand, QUndoStack
-from PySide6.QtWidgets import (QDoubleSpinBox, QGridLayout, QGroupBox, QLabel, QPushButton,
-                               QScrollArea, QSlider, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (
+    QDoubleSpinBox,
+    QGridLayout,
+    QGroupBox,
+    QLabel,
+    QPushButton,
+    QScrollArea,
+    QSlider,
+    QVBoxLayout,
+    QWidget,
+)
 
 #: slider steps per unit: 0.1 degree for rotations, 1 mm for translations
 ROT_STEPS, TRANS_STEPS = 10, 1000
@@ -87,8 +96,10 @@ class PosePanel(QWidget):
         self.truth_button.clicked.connect(self.from_truth)
         self._content.addLayout(buttons)
         self.scroll.setWidget(content)
-        for text, keys, slot in (("Undo pose edit", QKeySequence.StandardKey.Undo, self.undo_stack.undo),
-                                 ("Redo pose edit", QKeySequence.StandardKey.Redo, self.undo_stack.redo)):
+        for text, keys, slot in (
+            ("Undo pose edit", QKeySequence.StandardKey.Undo, self.undo_stack.undo),
+            ("Redo pose edit", QKeySequence.StandardKey.Redo, self.undo_stack.redo),
+        ):
             a = QAction(text, self)
             a.setShortcut(QKeySequence(keys))
             a.setShortcutContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
@@ -226,7 +237,7 @@ class PosePanel(QWidget):
         if not self.doc.pose_from_truth():
             return False
         new = self.doc.state
-        self.doc.set_state(old)             # keep the step undoable: replay it through the stack
+        self.doc.set_state(old)  # keep the step undoable: replay it through the stack
         self.apply_state(new, "pose from truth")
         return True
 
@@ -253,16 +264,18 @@ class PosePanel(QWidget):
             slider.blockSignals(False)
             spin.blockSignals(False)
         w = self.doc.weight
-        self.weight_label.setText("no pose" if state is None else
-                                  f"weight {'–' if math.isnan(w) else f'{w:.3f}'}  ({self.doc.pose_source})")
+        self.weight_label.setText(
+            "no pose" if state is None else f"weight {'–' if math.isnan(w) else f'{w:.3f}'}  ({self.doc.pose_source})"
+        )
 
     def _refresh_gold(self) -> None:
         doc = self.doc
         has = doc.project is not None
         frames = doc.gold_frames
         here = has and doc.frame in frames
-        self.gold_label.setText("" if not has else
-                                f"gold poses: {len(frames)}" + ("  (this frame has one)" if here else ""))
+        self.gold_label.setText(
+            "" if not has else f"gold poses: {len(frames)}" + ("  (this frame has one)" if here else "")
+        )
         self.save_button.setEnabled(has)
         self.prev_button.setEnabled(has and self.neighbour_gold(-1) is not None)
         self.next_button.setEnabled(has and self.neighbour_gold(+1) is not None)

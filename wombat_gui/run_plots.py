@@ -17,8 +17,17 @@ from __future__ import annotations
 
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer
-from PySide6.QtWidgets import (QComboBox, QHBoxLayout, QLabel, QSizePolicy, QTableWidget, QTableWidgetItem,
-                               QTabWidget, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (
+    QComboBox,
+    QHBoxLayout,
+    QLabel,
+    QSizePolicy,
+    QTableWidget,
+    QTableWidgetItem,
+    QTabWidget,
+    QVBoxLayout,
+    QWidget,
+)
 
 from core.app.runs import COMPARISON_COLUMNS, comparison_rows, layer_series, sequence_series
 
@@ -61,7 +70,7 @@ class RunPlots(QWidget):
             combo.setMinimumContentsLength(6)
         self.compare_combo.setToolTip("a second run, drawn dashed")
         self.info = QLabel()
-        self.info.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)   # may be cut, never widens
+        self.info.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)  # may be cut, never widens
         row.addWidget(QLabel("Run"))
         row.addWidget(self.run_combo)
         row.addWidget(QLabel("Compare with"))
@@ -125,17 +134,18 @@ class RunPlots(QWidget):
             axis = p.getAxis(ax)
             axis.setTextPen("#222")
             axis.setPen("#666")
-            axis.enableAutoSIPrefix(False)          # weights read 0.7, not 700 "(x0.001)"
+            axis.enableAutoSIPrefix(False)  # weights read 0.7, not 700 "(x0.001)"
         if legend is not None:
-            p.addLegend(offset=legend, labelTextColor="#222", labelTextSize="7pt",
-                        verSpacing=-6)             # no box: a box would hide the curves under it
+            p.addLegend(
+                offset=legend, labelTextColor="#222", labelTextSize="7pt", verSpacing=-6
+            )  # no box: a box would hide the curves under it
         return p
 
     def _make_plots(self) -> None:
         self.layer_plot = self._plot(0, "Weights per layer", "weight", "layer", legend=(-4, -4))
         self.beta_plot = self._plot(1, "β per layer", "β", "layer")
         self.alpha_plot = self._plot(2, "Survival rate per layer", "α achieved", "layer", legend=(-4, 4))
-        self.alpha_plot.setYRange(0.0, 1.0, padding=0.02)     # α is in (0, 1); the solve meets it closely
+        self.alpha_plot.setYRange(0.0, 1.0, padding=0.02)  # α is in (0, 1); the solve meets it closely
         self.alpha_plot.enableAutoRange(y=False)
         self.weight_plot = self._plot(3, "Weight per frame", "weight", "frame")
         self.error_plot = self._plot(4, "Joint error per frame", "mean error (cm)", "frame")
@@ -147,11 +157,13 @@ class RunPlots(QWidget):
         for item in (c["upper"], c["lower"], self.std_fill):
             self.layer_plot.addItem(item)
         c["mean"] = self.layer_plot.plot(pen=_pen(MAIN), name="mean ± std")
-        c["best"] = self.layer_plot.plot(pen=_pen("#0b2a55"), symbol="o", symbolSize=5, symbolBrush="#0b2a55",
-                                         symbolPen=None, name="best")
+        c["best"] = self.layer_plot.plot(
+            pen=_pen("#0b2a55"), symbol="o", symbolSize=5, symbolBrush="#0b2a55", symbolPen=None, name="best"
+        )
         c["beta"] = self.beta_plot.plot(pen=_pen(MAIN), symbol="o", symbolSize=5, symbolBrush=MAIN, symbolPen=None)
-        c["alpha"] = self.alpha_plot.plot(pen=_pen(MAIN), symbol="o", symbolSize=5, symbolBrush=MAIN,
-                                          symbolPen=None, name="achieved")
+        c["alpha"] = self.alpha_plot.plot(
+            pen=_pen(MAIN), symbol="o", symbolSize=5, symbolBrush=MAIN, symbolPen=None, name="achieved"
+        )
         self.alpha_target = pg.InfiniteLine(angle=0, pen=_pen("#888", dashed=True, width=1), movable=False)
         self.alpha_plot.addItem(self.alpha_target)
         self.alpha_plot.legend.addItem(pg.PlotDataItem(pen=_pen("#888", dashed=True, width=1)), "asked (α)")
@@ -204,8 +216,10 @@ class RunPlots(QWidget):
     def refresh(self) -> None:
         """The runs changed (or the project): combos, plots and the table."""
         names = list(self.doc.runs)
-        for combo, items, current in ((self.run_combo, names, self.doc.run_name or ""),
-                                      (self.compare_combo, [NONE] + names, self.compare_name or NONE)):
+        for combo, items, current in (
+            (self.run_combo, names, self.doc.run_name or ""),
+            (self.compare_combo, [NONE] + names, self.compare_name or NONE),
+        ):
             combo.blockSignals(True)
             if [combo.itemText(i) for i in range(combo.count())] != items:
                 combo.clear()
@@ -222,8 +236,9 @@ class RunPlots(QWidget):
     def refresh_plots(self) -> None:
         n = self.doc.n_frames
         truth = self.doc.truth is not None
-        self.error_plot.setTitle("Joint error per frame" if truth else "Joint error per frame (no truth)",
-                                 size="8pt", color="#222")
+        self.error_plot.setTitle(
+            "Joint error per frame" if truth else "Joint error per frame (no truth)", size="8pt", color="#222"
+        )
         for p in (self.weight_plot, self.error_plot):
             p.setXRange(0, max(1, n - 1), padding=0.02)
         for suffix, name in (("", self.doc.run_name), ("2", self.compare_name)):
@@ -270,13 +285,20 @@ class RunPlots(QWidget):
         self.std_fill.setVisible(a is not None)
         text = []
         if main is not None:
-            text.append(f"<span style='color:{MAIN}'>━ {self.doc.run_name}</span>: {len(main)} frames"
-                        + ("" if a is not None else f", none at {k}"))
+            text.append(
+                f"<span style='color:{MAIN}'>━ {self.doc.run_name}</span>: {len(main)} frames"
+                + ("" if a is not None else f", none at {k}")
+            )
         if other is not None:
-            text.append(f"<span style='color:{OTHER}'>╍ {self.compare_name}</span>: {len(other)} frames"
-                        + ("" if b is not None else f", none at {k}"))
-        self.info.setText("&nbsp;&nbsp;&nbsp;&nbsp;".join(text) if text else
-                          "no runs yet: run the filter from the Filter tab (Ctrl+R)")
+            text.append(
+                f"<span style='color:{OTHER}'>╍ {self.compare_name}</span>: {len(other)} frames"
+                + ("" if b is not None else f", none at {k}")
+            )
+        self.info.setText(
+            "&nbsp;&nbsp;&nbsp;&nbsp;".join(text)
+            if text
+            else "no runs yet: run the filter from the Filter tab (Ctrl+R)"
+        )
 
     # -- the comparison table ---------------------------------------------------------------------
     def _refresh_table_if_shown(self) -> None:
@@ -307,6 +329,10 @@ class RunPlots(QWidget):
         """The table's cells as ``{column key: value}`` per row (the values behind the text)."""
         out = []
         for i in range(self.table.rowCount()):
-            out.append({key: self.table.item(i, j).data(Qt.ItemDataRole.UserRole)
-                        for j, (key, _h) in enumerate(COMPARISON_COLUMNS)})
+            out.append(
+                {
+                    key: self.table.item(i, j).data(Qt.ItemDataRole.UserRole)
+                    for j, (key, _h) in enumerate(COMPARISON_COLUMNS)
+                }
+            )
         return out

@@ -37,8 +37,11 @@ FLOOR_COLOUR = (0.45, 0.45, 0.48)
 
 # part colours: trunk warm, left limbs red, right limbs blue (the subject's left/right)
 _PART_COLOURS = {
-    "pelvis": (0.85, 0.65, 0.25), "abdomen": (0.9, 0.75, 0.3), "thorax": (0.95, 0.8, 0.35),
-    "head": (0.95, 0.85, 0.7), "neck": (0.95, 0.85, 0.7),
+    "pelvis": (0.85, 0.65, 0.25),
+    "abdomen": (0.9, 0.75, 0.3),
+    "thorax": (0.95, 0.8, 0.35),
+    "head": (0.95, 0.85, 0.7),
+    "neck": (0.95, 0.85, 0.7),
 }
 _LEFT = [(0.9, 0.25, 0.25), (0.8, 0.2, 0.45), (0.95, 0.4, 0.3), (0.7, 0.15, 0.2)]
 _RIGHT = [(0.25, 0.45, 0.95), (0.2, 0.65, 0.85), (0.35, 0.35, 0.85), (0.15, 0.5, 0.7)]
@@ -107,8 +110,9 @@ class Scene3D:
         self.doc = document
         self.renderer = vtkRenderer()
         self.renderer.SetBackground(*BACKGROUND)
-        self.actors: dict[str, list[vtkActor]] = {name: [] for name in ("voxels", "model", "points", "truth",
-                                                                       "cameras", "floor")}
+        self.actors: dict[str, list[vtkActor]] = {
+            name: [] for name in ("voxels", "model", "points", "truth", "cameras", "floor")
+        }
         self._voxel_cubes = None
         self._voxel_surface = None
         self._part_actors: list[tuple[int, np.ndarray, vtkActor]] = []
@@ -269,16 +273,20 @@ class Scene3D:
         occ = self.doc.grid.occupancy
         if self.doc.voxel_style == "cubes":
             cells, _ = self._voxel_cubes
-            arr = numpy_support.numpy_to_vtk(np.ascontiguousarray(occ.ravel(order="F"), dtype=np.uint8), deep=1,
-                                             array_type=vtkUnsignedCharArray().GetDataType())
+            arr = numpy_support.numpy_to_vtk(
+                np.ascontiguousarray(occ.ravel(order="F"), dtype=np.uint8),
+                deep=1,
+                array_type=vtkUnsignedCharArray().GetDataType(),
+            )
             arr.SetName("occupancy")
             cells.GetCellData().SetScalars(arr)
             cells.Modified()
         else:
             pts, _, padded = self._voxel_surface
             padded[1:-1, 1:-1, 1:-1] = occ
-            arr = numpy_support.numpy_to_vtk(padded.ravel(order="F"), deep=1,
-                                             array_type=vtkUnsignedCharArray().GetDataType())
+            arr = numpy_support.numpy_to_vtk(
+                padded.ravel(order="F"), deep=1, array_type=vtkUnsignedCharArray().GetDataType()
+            )
             arr.SetName("occupancy")
             pts.GetPointData().SetScalars(arr)
             pts.Modified()
@@ -369,7 +377,7 @@ class Scene3D:
             sign = -1.0 if axis.startswith("-") else 1.0
             i = "xyz".index(axis[-1])
             direction = np.zeros(3)
-            direction[i] = -sign           # look along +axis: the camera sits on the minus side
+            direction[i] = -sign  # look along +axis: the camera sits on the minus side
             up = (0, 1, 0) if i == 2 else (0, 0, 1)
         cam.SetFocalPoint(*centre)
         cam.SetPosition(*(centre + direction))

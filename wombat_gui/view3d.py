@@ -62,7 +62,7 @@ class View3D(QWidget):
         self.render_window = self.vtk_widget.GetRenderWindow()
         self.render_window.AddRenderer(self.scene.renderer)
         style = vtkInteractorStyleTrackballCamera()
-        style.AddObserver("CharEvent", lambda *_: None)      # no VTK single-key commands
+        style.AddObserver("CharEvent", lambda *_: None)  # no VTK single-key commands
         style.AddObserver("LeftButtonPressEvent", self._on_press, 1.0)
         style.AddObserver("LeftButtonReleaseEvent", self._on_release, 1.0)
         self._press = None
@@ -117,7 +117,7 @@ class View3D(QWidget):
         """Ask for a redraw; the changes of one event-loop turn (frame, pose, layers) draw once."""
         if not self._render_pending:
             self._render_pending = True
-            QTimer.singleShot(self.render_delay_ms, self, self.render_now)   # no call once the view is gone
+            QTimer.singleShot(self.render_delay_ms, self, self.render_now)  # no call once the view is gone
 
     def render_now(self) -> None:
         self._render_pending = False

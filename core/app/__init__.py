@@ -16,13 +16,41 @@ a new way is one entry there, and the command line and the workbench offer it.
 """
 
 from core.app.execute import MemorySink, ResultFile, Sink, Tee, execute, rescue_path, run
-from core.app.modes import (ADAPTATIONS, DEFAULT_ADAPTATION, DEFAULT_START, START_MODES, Adaptation, StartMode,
-                            auto_start)
+from core.app.modes import (
+    ADAPTATIONS,
+    DEFAULT_ADAPTATION,
+    DEFAULT_START,
+    START_MODES,
+    Adaptation,
+    StartMode,
+    auto_start,
+)
 from core.app.prepare import Prepared, Volumes, default_truth_path, frame_range, open_volumes, prepare
 from core.app.results import gold_result, poses_result
 from core.app.spec import RunSpec
 
-__all__ = ["ADAPTATIONS", "Adaptation", "DEFAULT_ADAPTATION", "DEFAULT_START", "MemorySink", "Prepared",
-           "ResultFile", "RunSpec", "START_MODES", "Sink", "StartMode", "Tee", "Volumes", "auto_start",
-           "default_truth_path", "execute", "frame_range", "gold_result", "open_volumes", "poses_result",
-           "prepare", "rescue_path", "run"]
+__all__ = [
+    "ADAPTATIONS",
+    "Adaptation",
+    "DEFAULT_ADAPTATION",
+    "DEFAULT_START",
+    "MemorySink",
+    "Prepared",
+    "ResultFile",
+    "RunSpec",
+    "START_MODES",
+    "Sink",
+    "StartMode",
+    "Tee",
+    "Volumes",
+    "auto_start",
+    "default_truth_path",
+    "execute",
+    "frame_range",
+    "gold_result",
+    "open_volumes",
+    "poses_result",
+    "prepare",
+    "rescue_path",
+    "run",
+]

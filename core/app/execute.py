@@ -79,15 +79,19 @@ def rescue_path(out) -> Path:
 
 def _save_failed(result: TrackResult, out: Path, exc: ResultFileError, saved: int) -> _SaveFailed:
     """The error of a failed save, after writing ``result`` to a rescue file (if that can be written)."""
-    kept = (f"{out} keeps the {saved} frames of its last save" if saved else f"{out} was not written")
+    kept = f"{out} keeps the {saved} frames of its last save" if saved else f"{out} was not written"
     try:
         rescue = rescue_path(out)
         result.save(rescue)
     except (ResultFileError, OSError):
-        return _SaveFailed(f"cannot save the result ({exc.reason}); {kept}, and no rescue copy could be "
-                           f"written either", out)
-    return _SaveFailed(f"cannot save the result ({exc.reason}); the {len(result)} frames tracked so far were "
-                       f"written to {rescue} instead ({kept}): move it to {out.name} and resume the run", out)
+        return _SaveFailed(
+            f"cannot save the result ({exc.reason}); {kept}, and no rescue copy could be written either", out
+        )
+    return _SaveFailed(
+        f"cannot save the result ({exc.reason}); the {len(result)} frames tracked so far were "
+        f"written to {rescue} instead ({kept}): move it to {out.name} and resume the run",
+        out,
+    )
 
 
 class ResultFile(Sink):
@@ -101,7 +105,7 @@ class ResultFile(Sink):
     def __init__(self, path, save_every: int = 10):
         self.path = Path(path)
         self.save_every = int(save_every)
-        self.saved = 0                  # frames the file holds
+        self.saved = 0  # frames the file holds
         self._opened = False
         self._added = 0
 
@@ -126,7 +130,7 @@ class ResultFile(Sink):
             try:
                 result.save(out)
             except ResultFileError:
-                out.parent.mkdir(parents=True, exist_ok=True)     # the folder was removed: once more
+                out.parent.mkdir(parents=True, exist_ok=True)  # the folder was removed: once more
                 result.save(out)
         except (ResultFileError, OSError) as exc:
             if not isinstance(exc, ResultFileError):
@@ -150,7 +154,7 @@ class ResultFile(Sink):
         try:
             result.save(self.path)
         except (ResultFileError, OSError):
-            pass                # the error that ended the run is the one to report
+            pass  # the error that ended the run is the one to report
 
 
 class MemorySink(Sink):
@@ -223,8 +227,13 @@ class Tee(Sink):
             s.abort(result, exc)
 
 
-def execute(prepared: Prepared, sink: Sink | None = None, progress: Callable[[int, int], None] | None = None,
-            should_stop: Callable[[], bool] | None = None, on_frame=None) -> TrackResult:
+def execute(
+    prepared: Prepared,
+    sink: Sink | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    on_frame=None,
+) -> TrackResult:
     """Track the frames of ``prepared`` into ``sink`` (default: none; the result is returned either way).
 
     ``progress(done, total)`` and ``on_frame(k, frame_result)`` after each frame (after the sink
@@ -258,8 +267,14 @@ def execute(prepared: Prepared, sink: Sink | None = None, progress: Callable[[in
             on_frame(k, r)
 
     try:
-        tracker.run(frames, prepared.state, indices=prepared.todo, on_frame=keep, should_stop=should_stop,
-                    before=prepared.before)
+        tracker.run(
+            frames,
+            prepared.state,
+            indices=prepared.todo,
+            on_frame=keep,
+            should_stop=should_stop,
+            before=prepared.before,
+        )
     except BaseException as exc:
         sink.abort(result, exc)
         raise
@@ -268,8 +283,13 @@ def execute(prepared: Prepared, sink: Sink | None = None, progress: Callable[[in
     return result
 
 
-def run(spec: RunSpec, sink: Sink | None = None, progress: Callable[[int, int], None] | None = None,
-        should_stop: Callable[[], bool] | None = None, on_frame=None) -> TrackResult:
+def run(
+    spec: RunSpec,
+    sink: Sink | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    on_frame=None,
+) -> TrackResult:
     """The whole run of ``spec``: open the volumes, open the sink, prepare, execute.
 
     The sink defaults to the result file ``spec.out`` (:class:`ResultFile`, saved every

@@ -37,8 +37,8 @@ class Start:
 
     body: Body
     start: int
-    frames: object                      # core.volume.scene.Frames
-    params: object                      # core.tracking.params.FilterParams
+    frames: object  # core.volume.scene.Frames
+    params: object  # core.tracking.params.FilterParams
     joints: np.ndarray | None = None
     gold: Mapping | None = None
     ik: object | None = None
@@ -49,6 +49,7 @@ class Start:
 
 
 # -- start modes ------------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class StartMode:
@@ -114,7 +115,7 @@ def rest_on_volume(body: Body, grid) -> np.ndarray:
 
         _, P = forward_kinematics(body, q)
         shift = pts.mean(axis=0) - P.mean(axis=0)
-        for k, ax in enumerate(("tx", "ty")):
+        for k, _ax in enumerate(("tx", "ty")):
             i = body.dof_index[0, k]
             if i >= 0:
                 q[i] += shift[k]
@@ -126,15 +127,31 @@ def _place_at_rest(s: Start):
 
 
 #: The start modes by name, in the order the command line lists them.
-START_MODES = {m.name: m for m in (
-    StartMode("truth", "truth (IK)", needs_truth=True, priority=1, available=_truth_available,
-              place=_place_from_truth),
-    StartMode("gold", "gold pose", needs_truth=False, priority=0,
-              available=lambda start, truth, gold: gold is not None and start in gold,
-              place=_place_from_gold, check=_check_gold),
-    StartMode("rest", "rest pose", needs_truth=False, priority=2, available=lambda start, truth, gold: True,
-              place=_place_at_rest),
-)}
+START_MODES = {
+    m.name: m
+    for m in (
+        StartMode(
+            "truth", "truth (IK)", needs_truth=True, priority=1, available=_truth_available, place=_place_from_truth
+        ),
+        StartMode(
+            "gold",
+            "gold pose",
+            needs_truth=False,
+            priority=0,
+            available=lambda start, truth, gold: gold is not None and start in gold,
+            place=_place_from_gold,
+            check=_check_gold,
+        ),
+        StartMode(
+            "rest",
+            "rest pose",
+            needs_truth=False,
+            priority=2,
+            available=lambda start, truth, gold: True,
+            place=_place_at_rest,
+        ),
+    )
+}
 
 #: The start mode of a run that names none.
 DEFAULT_START = "truth"
@@ -155,6 +172,7 @@ def auto_start(start: int, truth=None, gold: Mapping | None = None) -> str:
 
 
 # -- adaptations ---------------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class Adaptation:
@@ -187,8 +205,9 @@ def _adapt_lengths(s: Start, info: dict) -> Start:
     from core.model.adapt import fit_to_joints
 
     fit = fit_to_joints(s.body, s.joints[s.start])
-    info.update(frame=s.start, max_error_m=float(np.nanmax(fit.errors)),
-                factors=[round(float(f), 4) for f in fit.factors])
+    info.update(
+        frame=s.start, max_error_m=float(np.nanmax(fit.errors)), factors=[round(float(f), 4) for f in fit.factors]
+    )
     return Start(fit.body, s.start, s.frames, s.params, s.joints, s.gold)
 
 
@@ -201,22 +220,34 @@ def _adapt_lengths_and_shapes(s: Start, info: dict) -> Start:
     s = _adapt_lengths(s, info)
     body = s.body
     trunk = np.unique(body.dof_segment[tree_partitions(body)[0][1]])
-    ik = solve_ik(body, s.joints[s.start])      # shapes do not move joints: the initial state too
+    ik = solve_ik(body, s.joints[s.start])  # shapes do not move joints: the initial state too
     weighting = s.params.weighting
-    sf = fit_shapes(body, ik.state, Observation.from_grid(s.grid(), weighting.roi_margin),
-                    [body.segment_names[i] for i in trunk], params=weighting)
+    sf = fit_shapes(
+        body,
+        ik.state,
+        Observation.from_grid(s.grid(), weighting.roi_margin),
+        [body.segment_names[i] for i in trunk],
+        params=weighting,
+    )
     info.update(shape_shifts_m=sf.shifts, shape_weight=[round(sf.weight_before, 4), round(sf.weight_after, 4)])
     return Start(sf.body, s.start, s.frames, s.params, s.joints, s.gold, ik=ik)
 
 
 #: The adaptations by name, in the order the command line lists them.
-ADAPTATIONS = {a.name: a for a in (
-    Adaptation("truth", "segment lengths", needs_truth=True, apply=_adapt_lengths),
-    Adaptation("truth+shapes", "segment lengths and the trunk's shapes", needs_truth=True,
-               apply=_adapt_lengths_and_shapes,
-               help="truth+shapes also moves the trunk's shapes to where the first frame's volume has them"),
-    Adaptation("none", "none", needs_truth=False, apply=lambda s, info: s),
-)}
+ADAPTATIONS = {
+    a.name: a
+    for a in (
+        Adaptation("truth", "segment lengths", needs_truth=True, apply=_adapt_lengths),
+        Adaptation(
+            "truth+shapes",
+            "segment lengths and the trunk's shapes",
+            needs_truth=True,
+            apply=_adapt_lengths_and_shapes,
+            help="truth+shapes also moves the trunk's shapes to where the first frame's volume has them",
+        ),
+        Adaptation("none", "none", needs_truth=False, apply=lambda s, info: s),
+    )
+}
 
 #: The adaptation of a run that names none.
 DEFAULT_ADAPTATION = "truth"

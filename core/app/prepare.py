@@ -39,8 +39,10 @@ def frame_range(start: int, stop: int | None, n: int, clamp: bool = True) -> tup
     """
     start = int(start)
     if stop is not None and int(stop) > n and not clamp and start < int(stop):
-        raise ValueError(f"frame range {start}:{stop} reaches past the end of the sequence, which has {n} "
-                         f"frames (0 to {n - 1}): give a range within it, e.g. {min(max(start, 0), n - 1)}:{n}")
+        raise ValueError(
+            f"frame range {start}:{stop} reaches past the end of the sequence, which has {n} "
+            f"frames (0 to {n - 1}): give a range within it, e.g. {min(max(start, 0), n - 1)}:{n}"
+        )
     stop = n if stop is None else min(int(stop), n)
     if not 0 <= start < stop:
         raise ValueError(f"frame range {start}:{stop} is empty or outside the sequence's {n} frames")
@@ -51,7 +53,7 @@ def frame_range(start: int, stop: int | None, n: int, clamp: bool = True) -> tup
 class Volumes:
     """A run's volume sequence, open, with its frame range checked against it (``start:stop``)."""
 
-    frames: object                      # core.volume.scene.Frames
+    frames: object  # core.volume.scene.Frames
     start: int
     stop: int
 
@@ -161,10 +163,11 @@ def prepare(spec: RunSpec, previous: TrackResult | None = None, volumes: Volumes
     """
     own = volumes is None
     volumes = open_volumes(spec) if own else volumes
-    if not own and frame_range(spec.start, spec.stop, len(volumes.frames), spec.clamp) != (volumes.start,
-                                                                                           volumes.stop):
-        raise ValueError(f"the volumes were opened for frames {volumes.start}:{volumes.stop}, not those of the "
-                         f"run ({spec.start}:{'' if spec.stop is None else spec.stop})")
+    if not own and frame_range(spec.start, spec.stop, len(volumes.frames), spec.clamp) != (volumes.start, volumes.stop):
+        raise ValueError(
+            f"the volumes were opened for frames {volumes.start}:{volumes.stop}, not those of the "
+            f"run ({spec.start}:{'' if spec.stop is None else spec.stop})"
+        )
     try:
         if previous is not None:
             _check_same_params(spec, previous)
@@ -181,7 +184,7 @@ def prepare(spec: RunSpec, previous: TrackResult | None = None, volumes: Volumes
 
 
 def _check_same_params(spec: RunSpec, previous: TrackResult) -> None:
-    try:   # runs saved before a field existed carry its default
+    try:  # runs saved before a field existed carry its default
         saved = FilterParams.from_dict(previous.meta.get("params") or {}).to_dict()
     except ValueError:
         saved = None
@@ -194,11 +197,17 @@ def _resumed(spec: RunSpec, previous: TrackResult, volumes: Volumes) -> Prepared
 
     body = loads_body(previous.meta["model_xml"].encode("utf-8"), str(spec.out))
     last = int(previous.frames[-1])
-    return Prepared(spec, volumes, body, previous.states[-1],
-                    previous.states[-2] if len(previous) >= 2 else None, previous,
-                    [k for k in range(volumes.start, volumes.stop) if k > last],
-                    rng_state=previous.meta["rng_state"],
-                    reference_shares=dict(previous.meta.get("recovery_reference", {})))
+    return Prepared(
+        spec,
+        volumes,
+        body,
+        previous.states[-1],
+        previous.states[-2] if len(previous) >= 2 else None,
+        previous,
+        [k for k in range(volumes.start, volumes.stop) if k > last],
+        rng_state=previous.meta["rng_state"],
+        reference_shares=dict(previous.meta.get("recovery_reference", {})),
+    )
 
 
 def load_truth_joints(spec: RunSpec, body: Body, stop: int, n: int):
@@ -210,14 +219,16 @@ def load_truth_joints(spec: RunSpec, body: Body, stop: int, n: int):
     if not spec.needs_truth:
         return path, None
     if path is None:
-        raise VolumeFileError("init/adapt from truth needs truth joints (--truth), and the "
-                              "volumes have none next to them", spec.volumes)
+        raise VolumeFileError(
+            "init/adapt from truth needs truth joints (--truth), and the volumes have none next to them", spec.volumes
+        )
     t = load_truth_npz(path)
     if t.n_frames < stop:
         raise VolumeFileError(f"the truth has {t.n_frames} frames, the volumes {n}", path)
     if tuple(t.names) != tuple(body.point_names):
-        raise VolumeFileError(f"the truth's joints {list(t.names)} are not the model's "
-                              f"evaluation points {list(body.point_names)}", path)
+        raise VolumeFileError(
+            f"the truth's joints {list(t.names)} are not the model's evaluation points {list(body.point_names)}", path
+        )
     return path, t.positions
 
 
@@ -235,13 +246,21 @@ def _fresh(spec: RunSpec, volumes: Volumes) -> Prepared:
     state, info_init = spec.start_mode.place(s)
     body, params = s.body, spec.params
     meta = {
-        "dof_names": list(body.dof_names), "point_names": list(body.point_names),
-        "fps": frames.fps, "voxel_size": frames.voxel_size, "params": params.to_dict(),
-        "seed": params.annealing.seed, "software": {"wombat": software_version()},
-        "model_xml": dumps_body(body).decode("utf-8"), "init": info_init, "adapt": info_adapt,
+        "dof_names": list(body.dof_names),
+        "point_names": list(body.point_names),
+        "fps": frames.fps,
+        "voxel_size": frames.voxel_size,
+        "params": params.to_dict(),
+        "seed": params.annealing.seed,
+        "software": {"wombat": software_version()},
+        "model_xml": dumps_body(body).decode("utf-8"),
+        "init": info_init,
+        "adapt": info_adapt,
         "volumes": str(Path(spec.volumes).resolve()),
         "truth": None if truth_path is None else str(Path(truth_path).resolve()),
-        "range": [start, stop], "created": time.strftime("%Y-%m-%dT%H:%M:%S"), "finished": False,
+        "range": [start, stop],
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        "finished": False,
     }
     result = TrackResult.empty(body.n_dofs, body.n_points, 0, meta)
     return Prepared(spec, volumes, body, state, None, result, list(range(start, stop)))

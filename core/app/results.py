@@ -20,10 +20,18 @@ def poses_result(body, frames, states, weights, meta: dict) -> TrackResult:
     states = np.asarray(states, dtype=float)
     _, points = forward_kinematics_batch(body, states)
     n = len(states)
-    return TrackResult(frames=np.asarray(frames, np.int64), states=states, points=points,
-                       weights=np.asarray(weights, dtype=float), diagnostics=np.zeros((n, 0, len(DIAGNOSTICS))),
-                       partition_of_layer=np.zeros(0, np.int64), evaluations=np.zeros(n, np.int64),
-                       seconds=np.zeros(n), recovered=np.zeros(n, np.int64), meta=meta)
+    return TrackResult(
+        frames=np.asarray(frames, np.int64),
+        states=states,
+        points=points,
+        weights=np.asarray(weights, dtype=float),
+        diagnostics=np.zeros((n, 0, len(DIAGNOSTICS))),
+        partition_of_layer=np.zeros(0, np.int64),
+        evaluations=np.zeros(n, np.int64),
+        seconds=np.zeros(n),
+        recovered=np.zeros(n, np.int64),
+        meta=meta,
+    )
 
 
 def gold_result(project) -> TrackResult:
@@ -41,9 +49,21 @@ def gold_result(project) -> TrackResult:
     with Frames(project.resolve(project.volumes)) as volumes:
         project.check_gold(len(volumes))
         scorer = Scorer(body, volumes.voxel_size, project.parameters.weighting)
-        weights = np.array([scorer.weigh(Observation.from_grid(volumes.frame(k)), s[None])[0]
-                            for k, s in zip(frames, states)])
+        weights = np.array(
+            [scorer.weigh(Observation.from_grid(volumes.frame(k)), s[None])[0] for k, s in zip(frames, states)]
+        )
         fps = volumes.fps
-    return poses_result(body, frames, states, weights, {
-        "kind": "gold poses", "dof_names": list(body.dof_names), "point_names": list(body.point_names),
-        "fps": fps, "project": str(project.path), "model_xml": dumps_body(body).decode("utf-8")})
+    return poses_result(
+        body,
+        frames,
+        states,
+        weights,
+        {
+            "kind": "gold poses",
+            "dof_names": list(body.dof_names),
+            "point_names": list(body.point_names),
+            "fps": fps,
+            "project": str(project.path),
+            "model_xml": dumps_body(body).decode("utf-8"),
+        },
+    )

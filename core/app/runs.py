@@ -46,8 +46,10 @@ from core.tracking.result import TrackResult
 #: The groups of the panel, in order: (key, title). ``rasterisation`` is not a field of
 #: :class:`FilterParams` (the model is rasterised at the observation's voxel size); the
 #: others are its fields, in the order the thesis's workbench shows them.
-GROUPS = (("rasterisation", "Rasterisation"),
-          *((g, GROUP_TITLES[g]) for g in ("weighting", "partitioning", "annealing", "transition")))
+GROUPS = (
+    ("rasterisation", "Rasterisation"),
+    *((g, GROUP_TITLES[g]) for g in ("weighting", "partitioning", "annealing", "transition")),
+)
 
 
 @dataclass(frozen=True)
@@ -113,10 +115,22 @@ def parameter_groups(params: FilterParams, voxel_size: float | None = None) -> l
     which is read only: the model is rasterised at the volumes' voxel size.
     """
     vs = "–" if voxel_size is None else f"{voxel_size * 100:g} cm"
-    groups = [("rasterisation", "Rasterisation",
-               [Field("rasterisation", "voxel_size", "voxel size", "info", vs,
-                      tip="The model's parts are rasterised at the volumes' voxel size (set when the scene "
-                          "was made).")])]
+    groups = [
+        (
+            "rasterisation",
+            "Rasterisation",
+            [
+                Field(
+                    "rasterisation",
+                    "voxel_size",
+                    "voxel size",
+                    "info",
+                    vs,
+                    tip="The model's parts are rasterised at the volumes' voxel size (set when the scene was made).",
+                )
+            ],
+        )
+    ]
     titles = dict(GROUPS)
     for f in fields(params):
         sub = getattr(params, f.name)
@@ -127,8 +141,17 @@ def parameter_groups(params: FilterParams, voxel_size: float | None = None) -> l
             kind = _kind(param, value)
             label = param.title(g.name) if param is not None else g.name.replace("_", " ")
             tip = param.help.replace("``", "") if param is not None else ""
-            items.append(Field(f.name, g.name, label, kind, field_text(value) if kind == "text" else value,
-                               param.choices if param is not None else (), tip))
+            items.append(
+                Field(
+                    f.name,
+                    g.name,
+                    label,
+                    kind,
+                    field_text(value) if kind == "text" else value,
+                    param.choices if param is not None else (),
+                    tip,
+                )
+            )
         groups.append((f.name, titles.get(f.name, f.name.capitalize()), items))
     order = [k for k, _ in GROUPS]
     groups.sort(key=lambda g: order.index(g[0]) if g[0] in order else len(order))
@@ -151,11 +174,12 @@ def with_value(params: FilterParams, group: str, name: str, value) -> FilterPara
         value = float(value)
     try:
         return replace(params, **{group: replace(sub, **{name: value})})
-    except TypeError as exc:       # e.g. a comparison of a str with a number inside a check
+    except TypeError as exc:  # e.g. a comparison of a str with a number inside a check
         raise ValueError(f"{name}: {exc}") from None
 
 
 # -- a run ------------------------------------------------------------------------------------
+
 
 def default_init(project, truth, start: int) -> str:
     """How a run from ``start`` starts by default (:func:`core.app.auto_start`): a gold pose there, else
@@ -193,18 +217,36 @@ class FilterRun:
         (default: numba's, all cores). The workbench leaves one core to the window.
     """
 
-    def __init__(self, project, params: FilterParams, start: int = 0, stop: int | None = None,
-                 init: str | None = None, adapt: bool | None = None, truth=None, name: str | None = None,
-                 threads: int | None = None):
+    def __init__(
+        self,
+        project,
+        params: FilterParams,
+        start: int = 0,
+        stop: int | None = None,
+        init: str | None = None,
+        adapt: bool | None = None,
+        truth=None,
+        name: str | None = None,
+        threads: int | None = None,
+    ):
         if project is None:
             raise ValueError("no project is open")
         self.project, self.truth = project, truth
         start = int(start)
         init = default_init(project, truth, start) if init is None else init
         self.adapt = (truth is not None) if adapt is None else bool(adapt)
-        spec = RunSpec(project.resolve(project.volumes), None, params, body=project.body(),
-                       truth=project.resolve(project.truth), init=init, adapt="truth" if self.adapt else "none",
-                       gold=project.gold_states(), start=start, stop=stop)
+        spec = RunSpec(
+            project.resolve(project.volumes),
+            None,
+            params,
+            body=project.body(),
+            truth=project.resolve(project.truth),
+            init=init,
+            adapt="truth" if self.adapt else "none",
+            gold=project.gold_states(),
+            start=start,
+            stop=stop,
+        )
         if spec.stop is not None and spec.stop <= spec.start:
             raise ValueError(f"the frame range {spec.start} to {spec.stop - 1} is empty")
         # the project's truth, not a scene's truth.npz beside the volumes, is what the workbench offers
@@ -215,12 +257,12 @@ class FilterRun:
         self.threads = None if threads is None else max(1, int(threads))
         self.name, self.path = project.new_run_path(name)
         self.spec = replace(spec, out=self.path)
-        self.status = "ready"               # ready, running, finished, cancelled, failed
+        self.status = "ready"  # ready, running, finished, cancelled, failed
         self.error: str | None = None
         self.result: TrackResult | None = None
-        self.started: float | None = None   # time.perf_counter() when execute() began
+        self.started: float | None = None  # time.perf_counter() when execute() began
         self.ended: float | None = None
-        self.registered = False             # entered in the project as it starts (register())
+        self.registered = False  # entered in the project as it starts (register())
         self._cancel = threading.Event()
         self._live = MemorySink({"live": True})
 
@@ -254,8 +296,9 @@ class FilterRun:
     def register(self) -> None:
         """Enter the run in the project as it starts (``"status": "running"``, saved at once), in the
         project's thread before :meth:`execute`; :meth:`finish` then marks it ended (or removes it)."""
-        self.project.start_run(self.name, self.path, self.params, self.start, self.stop, init=self.init,
-                               adapt=self.spec.adapt)
+        self.project.start_run(
+            self.name, self.path, self.params, self.start, self.stop, init=self.init, adapt=self.spec.adapt
+        )
         self.registered = True
 
     # -- from any thread -------------------------------------------------------------
@@ -301,7 +344,7 @@ class FilterRun:
             if self.threads is not None:
                 import numba
 
-                numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))   # this thread's
+                numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))  # this thread's
             sink = Tee(ResultFile(self.path, self.spec.save_every), self._live)
             frame_done = None if on_frame is None else (lambda k, r: on_frame(int(k)))
             self.result = run(self.spec, sink, on_frame=frame_done, should_stop=self._cancel.is_set)
@@ -334,8 +377,10 @@ class FilterRun:
                 self.project.remove_run(self.name)
             return None
         elapsed = (self.ended or time.perf_counter()) - (self.started or 0.0)
-        text = note or (f"{self.status}: frames {int(result.frames[0])}-{int(result.frames[-1])}, "
-                        f"{len(result)} of {self.total}, {elapsed:.1f} s")
+        text = note or (
+            f"{self.status}: frames {int(result.frames[0])}-{int(result.frames[-1])}, "
+            f"{len(result)} of {self.total}, {elapsed:.1f} s"
+        )
         if self.project.run_entry(self.name) is None:
             self.project.add_run(self.name, self.path, self.params, note=text)
         status = "finished" if self.status == "finished" and result.meta.get("finished", True) else "stopped"
@@ -346,10 +391,21 @@ class FilterRun:
 # -- comparison and plot data ---------------------------------------------------------------------
 
 #: Columns of :func:`comparison_rows`: (key, header).
-COMPARISON_COLUMNS = (("name", "run"), ("frames", "frames"), ("mean_cm", "mean (cm)"), ("p95_cm", "p95 (cm)"),
-                      ("max_cm", "max (cm)"), ("seconds", "time (s)"), ("fps", "frames/s"),
-                      ("particles", "particles"), ("layers", "layers"), ("survival", "α"),
-                      ("diffusion", "diffusion"), ("scheme", "partitions"), ("seed", "seed"))
+COMPARISON_COLUMNS = (
+    ("name", "run"),
+    ("frames", "frames"),
+    ("mean_cm", "mean (cm)"),
+    ("p95_cm", "p95 (cm)"),
+    ("max_cm", "max (cm)"),
+    ("seconds", "time (s)"),
+    ("fps", "frames/s"),
+    ("particles", "particles"),
+    ("layers", "layers"),
+    ("survival", "α"),
+    ("diffusion", "diffusion"),
+    ("scheme", "partitions"),
+    ("seed", "seed"),
+)
 
 
 def run_errors(result: TrackResult, truth) -> dict | None:
@@ -403,14 +459,23 @@ def comparison_rows(runs: dict, truth) -> list[dict]:
         seconds = float(np.sum(res.seconds)) if len(res) else 0.0
         p = _params_of(res)
         a = None if p is None else p.annealing
-        rows.append({"name": name, "frames": len(res),
-                     "mean_cm": None if table is None else table["mean_cm"],
-                     "p95_cm": None if table is None else table["p95_cm"],
-                     "max_cm": None if table is None else table["max_cm"],
-                     "seconds": round(seconds, 3), "fps": round(len(res) / seconds, 3) if seconds > 0 else None,
-                     "particles": None if a is None else a.particles, "layers": _layers(res, a),
-                     "survival": None if a is None else a.survival, "diffusion": None if a is None else a.diffusion,
-                     "scheme": None if p is None else p.partitioning.scheme, "seed": None if a is None else a.seed})
+        rows.append(
+            {
+                "name": name,
+                "frames": len(res),
+                "mean_cm": None if table is None else table["mean_cm"],
+                "p95_cm": None if table is None else table["p95_cm"],
+                "max_cm": None if table is None else table["max_cm"],
+                "seconds": round(seconds, 3),
+                "fps": round(len(res) / seconds, 3) if seconds > 0 else None,
+                "particles": None if a is None else a.particles,
+                "layers": _layers(res, a),
+                "survival": None if a is None else a.survival,
+                "diffusion": None if a is None else a.diffusion,
+                "scheme": None if p is None else p.partitioning.scheme,
+                "seed": None if a is None else a.seed,
+            }
+        )
     return rows
 
 
@@ -445,4 +510,3 @@ def sequence_series(result: TrackResult | None, truth=None) -> dict | None:
     if table is not None:
         err = np.array([np.nan if v is None else v for v in table["per_frame_cm"]], dtype=float)
     return {"frames": frames, "weights": np.asarray(result.weights, dtype=float), "error_cm": err}
-

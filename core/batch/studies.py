@@ -33,18 +33,29 @@ class Study:
     figure: str
     preset: str
     label: Callable[[dict], str]
-    frames: str = "study"          # "study" or "budget": which frame range it runs on
+    frames: str = "study"  # "study" or "budget": which frame range it runs on
 
 
 STUDIES = (
     Study("diffusion", "diffusion strategy", "5.2", "thesis-diffusion", lambda r: str(r["annealing.diffusion"])),
-    Study("overlap", "overlap detection", "5.3", "thesis-overlap",
-          lambda r: "on" if r["weighting.overlap_detection"] in (True, "True", "true") else "off"),
+    Study(
+        "overlap",
+        "overlap detection",
+        "5.3",
+        "thesis-overlap",
+        lambda r: "on" if r["weighting.overlap_detection"] in (True, "True", "true") else "off",
+    ),
     Study("elites", "elite transfer", "5.4", "thesis-elites", lambda r: f"{r['annealing.elites']} elites"),
     Study("partitions", "search-space partitioning", "5.5", "thesis-partitions", _partition_label),
     Study("survival", "survival rate alpha", "5.6", "thesis-survival", lambda r: f"{float(r['annealing.survival']):g}"),
-    Study("layers", "particles x layers at 10,000 evaluations", "5.7", "thesis-layers",
-          lambda r: f"{r['annealing.particles']}x{r['annealing.layers']}", frames="budget"),
+    Study(
+        "layers",
+        "particles x layers at 10,000 evaluations",
+        "5.7",
+        "thesis-layers",
+        lambda r: f"{r['annealing.particles']}x{r['annealing.layers']}",
+        frames="budget",
+    ),
 )
 
 
@@ -60,9 +71,9 @@ class Choice:
     """One choice of a study over its seeds."""
 
     label: str
-    errors: dict          # seed -> mean joint error (cm)
-    lost: dict            # seed -> frames with a lost joint
-    wins: int             # seeds in which this choice had the lowest error
+    errors: dict  # seed -> mean joint error (cm)
+    lost: dict  # seed -> frames with a lost joint
+    wins: int  # seeds in which this choice had the lowest error
 
     @property
     def mean(self) -> float:
@@ -104,15 +115,20 @@ def verdict(choices: list[Choice]) -> str:
     n = len(best.errors)
     if len(ranked) == 1:
         return f"{best.label} (only choice)"
-    return (f"{best.label}, by {ranked[1].mean - best.mean:.2f} cm over {ranked[1].label}; "
-            f"best in {best.wins} of {n} seeds")
+    return (
+        f"{best.label}, by {ranked[1].mean - best.mean:.2f} cm over {ranked[1].label}; best in {best.wins} of {n} seeds"
+    )
 
 
 def study_table(results: list[tuple[Study, list[Choice]]], scene: str, frames: dict) -> str:
     """Markdown: one row per study, every choice's mean (min-max) over seeds, and the winner."""
-    lines = [f"Scene `{scene}`; frames {frames['study']} ({frames['budget']} for the budget study); "
-             "mean joint error in cm, mean over seeds (min-max).", "",
-             "| study (thesis fig.) | choices | wins |", "|---|---|---|"]
+    lines = [
+        f"Scene `{scene}`; frames {frames['study']} ({frames['budget']} for the budget study); "
+        "mean joint error in cm, mean over seeds (min-max).",
+        "",
+        "| study (thesis fig.) | choices | wins |",
+        "|---|---|---|",
+    ]
     for s, choices in results:
         best = min(choices, key=lambda c: c.mean).label if choices else None
         cells = []
@@ -155,16 +171,19 @@ def study_plot(s: Study, choices: list[Choice], size=(460, 300)) -> np.ndarray:
         cx = int(x0 + slot * (i + 0.5))
         colour = PALETTE[i % len(PALETTE)][::-1]
         half = int(slot * 0.3)
-        cv2.rectangle(img, (cx - half, ypix(c.mean)), (cx + half, y1), tuple(int(v * 0.35 + 255 * 0.65) for v in colour), -1)
+        cv2.rectangle(
+            img, (cx - half, ypix(c.mean)), (cx + half, y1), tuple(int(v * 0.35 + 255 * 0.65) for v in colour), -1
+        )
         cv2.line(img, (cx - half, ypix(c.mean)), (cx + half, ypix(c.mean)), colour, 2)
-        for j, (seed, e) in enumerate(sorted(c.errors.items())):
+        for j, (_seed, e) in enumerate(sorted(c.errors.items())):
             dx = int((j - (len(c.errors) - 1) / 2) * 7)
             cv2.circle(img, (cx + dx, ypix(e)), 3, colour, -1, cv2.LINE_AA)
         cv2.putText(img, f"{c.mean:.2f}", (cx - 14, ypix(c.mean) - 6), font, 0.36, (0, 0, 0), 1, cv2.LINE_AA)
         lab = c.label if c is not best else c.label + " *"
         for li, part in enumerate(_wrap(lab, max(6, int(slot / 7)))):
-            cv2.putText(img, part, (cx - int(len(part) * 3.3), y1 + 16 + 13 * li), font, 0.36, (0, 0, 0), 1,
-                        cv2.LINE_AA)
+            cv2.putText(
+                img, part, (cx - int(len(part) * 3.3), y1 + 16 + 13 * li), font, 0.36, (0, 0, 0), 1, cv2.LINE_AA
+            )
     cv2.line(img, (x0, y1), (x1, y1), (0, 0, 0), 1)
     return img
 
@@ -189,5 +208,5 @@ def grid_image(images: list[np.ndarray], columns: int = 3) -> np.ndarray:
     out = np.full((rows * h, columns * w, 3), 255, np.uint8)
     for i, im in enumerate(images):
         r, c = divmod(i, columns)
-        out[r * h:(r + 1) * h, c * w:(c + 1) * w] = im
+        out[r * h : (r + 1) * h, c * w : (c + 1) * w] = im
     return out

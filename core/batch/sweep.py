@@ -53,10 +53,16 @@ PRESETS = {
     "thesis-overlap": {"grid": {"weighting.overlap_detection": [False, True]}},
     "thesis-elites": {"grid": {"annealing.elites": [0, 5]}},
     # hierarchical at about the global search's evaluations: 6 partitions x 50 x 7 (+ recoveries) vs 100 x 20
-    "thesis-partitions": {"grid": {
-        "partitioning.scheme,annealing.particles,annealing.layers,partitioning.recovery": [
-            ["global", 100, 20, 0.0], ["thesis", 100, 20, 0.0], ["hierarchical", 50, 7, 0.0],
-            ["hierarchical", 50, 7, 0.55]]}},
+    "thesis-partitions": {
+        "grid": {
+            "partitioning.scheme,annealing.particles,annealing.layers,partitioning.recovery": [
+                ["global", 100, 20, 0.0],
+                ["thesis", 100, 20, 0.0],
+                ["hierarchical", 50, 7, 0.0],
+                ["hierarchical", 50, 7, 0.55],
+            ]
+        }
+    },
 }
 
 
@@ -73,7 +79,7 @@ class Sweep:
     scenes: list
     frames: tuple
     seeds: list
-    sets: list            # list of (label dict of swept values, FilterParams dict)
+    sets: list  # list of (label dict of swept values, FilterParams dict)
     spec_path: Path | None = None
     tasks: list = field(default_factory=list)
 
@@ -145,7 +151,9 @@ def load_spec(path=None, preset: str | None = None, overrides: dict | None = Non
     known = {"name", "out", "scenes", "frames", "seeds", "base", "grid", "sets"}
     unknown = set(spec) - known
     if unknown:
-        raise SweepSpecError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}; expected {', '.join(sorted(known))}")
+        raise SweepSpecError(
+            f"{where}: unknown key(s) {', '.join(sorted(unknown))}; expected {', '.join(sorted(known))}"
+        )
     scenes = spec.get("scenes")
     if not scenes or not isinstance(scenes, list):
         raise SweepSpecError(f"{where}: 'scenes' must list at least one scene folder, volume file or project")
@@ -194,12 +202,21 @@ def _tasks(sweep: Sweep) -> list[dict]:
             for seed in sweep.seeds:
                 p = copy.deepcopy(params)
                 p.setdefault("annealing", {})["seed"] = seed
-                key = json.dumps({"scene": str(Path(scene).resolve()), "frames": sweep.frames, "params": p},
-                                 sort_keys=True)
+                key = json.dumps(
+                    {"scene": str(Path(scene).resolve()), "frames": sweep.frames, "params": p}, sort_keys=True
+                )
                 rid = hashlib.sha1(key.encode()).hexdigest()[:12]
-                tasks.append({"id": rid, "scene": scene, "frames": list(sweep.frames), "params": p,
-                              "label": label, "seed": seed,
-                              "out": str(sweep.out / "runs" / f"{rid}.npz")})
+                tasks.append(
+                    {
+                        "id": rid,
+                        "scene": scene,
+                        "frames": list(sweep.frames),
+                        "params": p,
+                        "label": label,
+                        "seed": seed,
+                        "out": str(sweep.out / "runs" / f"{rid}.npz"),
+                    }
+                )
     return tasks
 
 
@@ -247,21 +264,36 @@ def run_one(task: dict, threads: int | None = None) -> dict:
         if result is None or not result.meta.get("finished"):
             volumes, truth, body = _scene_inputs(task["scene"])
             start, stop = task["frames"]
-            result = run(RunSpec(volumes, out, params, body=body, truth=truth, start=start, stop=stop,
-                                 resume=out.is_file()))
-        row = {"id": task["id"], "scene": task["scene"], "seed": task["seed"], **task["label"],
-               "frames": len(result), "evaluations": int(result.evaluations.sum()),
-               "seconds": round(float(result.seconds.sum()), 3), "error": ""}
+            result = run(
+                RunSpec(volumes, out, params, body=body, truth=truth, start=start, stop=stop, resume=out.is_file())
+            )
+        row = {
+            "id": task["id"],
+            "scene": task["scene"],
+            "seed": task["seed"],
+            **task["label"],
+            "frames": len(result),
+            "evaluations": int(result.evaluations.sum()),
+            "seconds": round(float(result.seconds.sum()), 3),
+            "error": "",
+        }
         if result.meta.get("truth"):
             t = load_truth_npz(result.meta["truth"])
             tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames)
-            row.update(mean_cm=tab["mean_cm"], p95_cm=tab["p95_cm"], max_cm=tab["max_cm"],
-                       lost_frames=len(tab["lost_frames"]))
+            row.update(
+                mean_cm=tab["mean_cm"], p95_cm=tab["p95_cm"], max_cm=tab["max_cm"], lost_frames=len(tab["lost_frames"])
+            )
         return row
     except Exception as exc:  # reported per run; the sweep goes on
-        return {"id": task["id"], "scene": task["scene"], "seed": task["seed"], **task["label"],
-                "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc(limit=5),
-                "seconds": round(time.perf_counter() - t0, 3)}
+        return {
+            "id": task["id"],
+            "scene": task["scene"],
+            "seed": task["seed"],
+            **task["label"],
+            "error": f"{type(exc).__name__}: {exc}",
+            "traceback": traceback.format_exc(limit=5),
+            "seconds": round(time.perf_counter() - t0, 3),
+        }
 
 
 def done(task: dict) -> bool:
@@ -277,8 +309,14 @@ def done(task: dict) -> bool:
         return False
 
 
-def run_sweep(sweep: Sweep, scheduler: str | None = None, workers: int = 1, progress=None,
-              retries: int = 2, threads: int | None = None) -> list[dict]:
+def run_sweep(
+    sweep: Sweep,
+    scheduler: str | None = None,
+    workers: int = 1,
+    progress=None,
+    retries: int = 2,
+    threads: int | None = None,
+) -> list[dict]:
     """Run every task of the sweep on Dask; returns one row per run (finished earlier or now).
 
     ``threads``: numba threads per run (default: all of a remote worker's; the
@@ -291,23 +329,33 @@ def run_sweep(sweep: Sweep, scheduler: str | None = None, workers: int = 1, prog
     if scheduler:
         client, cluster = Client(scheduler), None
     else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address=None)
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        )
         client = Client(cluster)
         import os
 
         threads = threads or max(1, (os.cpu_count() or 1) // workers)
     rows = []
     try:
-        futures = {client.submit(run_one, t, threads, key=f"run-{t['id']}", retries=retries, pure=False): t
-                   for t in sweep.tasks}
+        futures = {
+            client.submit(run_one, t, threads, key=f"run-{t['id']}", retries=retries, pure=False): t
+            for t in sweep.tasks
+        }
         for k, fut in enumerate(as_completed(futures), 1):
             task = futures[fut]
             try:
                 rows.append(fut.result())
             except Exception as exc:  # the worker died more often than the retries allow
-                rows.append({"id": task["id"], "scene": task["scene"], "seed": task["seed"], **task["label"],
-                             "error": f"{type(exc).__name__}: {exc}"})
+                rows.append(
+                    {
+                        "id": task["id"],
+                        "scene": task["scene"],
+                        "seed": task["seed"],
+                        **task["label"],
+                        "error": f"{type(exc).__name__}: {exc}",
+                    }
+                )
             if progress is not None:
                 progress(k, len(futures))
     finally:
@@ -355,8 +403,9 @@ def _plots(sweep: Sweep, rows, swept) -> None:
             ys = [np.mean([r[stat] for r in ok if r.get(p) == v]) for v in values]
             series[stat.replace("_cm", " (cm)")] = (x, np.array(ys))
         xlabel = p if numeric else f"{p}: " + ", ".join(f"{i} = {v}" for i, v in enumerate(values))
-        img = line_plot(series, title=f"{sweep.name}: joint error against {p} (mean over scenes and seeds)",
-                        xlabel=xlabel)
+        img = line_plot(
+            series, title=f"{sweep.name}: joint error against {p} (mean over scenes and seeds)", xlabel=xlabel
+        )
         save_png(sweep.out / f"errors_{p.replace('.', '_')}.png", img)
 
 
@@ -364,8 +413,17 @@ def format_rows(rows: list[dict], swept) -> str:
     head = ["scene", "seed", *swept, "mean cm", "p95 cm", "max cm", "lost", "evals", "s", "error"]
     lines = ["  ".join(f"{h:>10}" for h in head)]
     for r in rows:
-        vals = [Path(str(r.get("scene", ""))).name[:10], r.get("seed", ""), *[r.get(p, "") for p in swept],
-                r.get("mean_cm", ""), r.get("p95_cm", ""), r.get("max_cm", ""), r.get("lost_frames", ""),
-                r.get("evaluations", ""), r.get("seconds", ""), (r.get("error") or "")[:40]]
+        vals = [
+            Path(str(r.get("scene", ""))).name[:10],
+            r.get("seed", ""),
+            *[r.get(p, "") for p in swept],
+            r.get("mean_cm", ""),
+            r.get("p95_cm", ""),
+            r.get("max_cm", ""),
+            r.get("lost_frames", ""),
+            r.get("evaluations", ""),
+            r.get("seconds", ""),
+            (r.get("error") or "")[:40],
+        ]
         lines.append("  ".join(f"{v:>10}" if not isinstance(v, float) else f"{v:10.2f}" for v in vals))
     return "\n".join(lines)

@@ -113,8 +113,10 @@ def _cmd_bench(args) -> int:
     from core.cli.bench import run_bench
 
     if args.sections is not None or args.project is not None:
-        print("wombat bench: error: --sections and --project time the workbench window: they go with --gui",
-              file=sys.stderr)
+        print(
+            "wombat bench: error: --sections and --project time the workbench window: they go with --gui",
+            file=sys.stderr,
+        )
         return 2
     result = run_bench(scene=args.scene)
     if args.json:
@@ -136,8 +138,10 @@ def _cmd_demo(args) -> int:
 
     t0 = time.perf_counter()
     body = default_body()
-    print(f"wombat demo — model {DEFAULT_MODEL_PATH.name}: {body.n_segments} segments, {body.n_dofs} DOFs, "
-          f"{body.n_points} evaluation points, {body_height(body):.2f} m tall")
+    print(
+        f"wombat demo — model {DEFAULT_MODEL_PATH.name}: {body.n_segments} segments, {body.n_dofs} DOFs, "
+        f"{body.n_points} evaluation points, {body_height(body):.2f} m tall"
+    )
     n = args.frames
     Q = synthetic_walk(body, n, fps=30.0)
     T, P = forward_kinematics_batch(body, Q)
@@ -148,23 +152,29 @@ def _cmd_demo(args) -> int:
     for k in range(n):
         world = raster.posed(T[k])
         counts.append(len(np.unique(np.floor(world / voxel).astype(np.int64), axis=0)))
-    print(f"rasterised at {voxel * 100:.0f} cm: {len(raster.points)} model points, "
-          f"{min(counts)}–{max(counts)} occupied voxels per frame")
+    print(
+        f"rasterised at {voxel * 100:.0f} cm: {len(raster.points)} model points, "
+        f"{min(counts)}–{max(counts)} occupied voxels per frame"
+    )
     errors = []
     t_ik = time.perf_counter()
     for k in range(0, n, max(1, n // 10)):
         r = solve_ik(body, P[k])
         errors.append(r.max_error)
     t_ik = (time.perf_counter() - t_ik) / len(errors)
-    print(f"inverse kinematics on {len(errors)} frames: worst joint off by {max(errors) * 1000:.2f} mm "
-          f"({t_ik * 1000:.0f} ms per frame)")
+    print(
+        f"inverse kinematics on {len(errors)} frames: worst joint off by {max(errors) * 1000:.2f} mm "
+        f"({t_ik * 1000:.0f} ms per frame)"
+    )
     subject = scale_to_height(body, 1.62)
     _, Ps = forward_kinematics_batch(subject, synthetic_walk(subject, 1))
     fit = fit_to_joints(body, Ps[0], height=1.62)
-    print(f"adaptation to a 1.62 m subject from its height and one frame of joints: height {body_height(fit.body):.3f} m, "
-          f"worst joint off by {np.nanmax(fit.errors) * 1000:.2f} mm")
-    print(f"done in {time.perf_counter() - t0:.1f} s. Next: `wombat model check {DEFAULT_MODEL_PATH}`, "
-          "`wombat bench`.")
+    print(
+        f"adaptation to a 1.62 m subject from its height and one frame of joints: "
+        f"height {body_height(fit.body):.3f} m, "
+        f"worst joint off by {np.nanmax(fit.errors) * 1000:.2f} mm"
+    )
+    print(f"done in {time.perf_counter() - t0:.1f} s. Next: `wombat model check {DEFAULT_MODEL_PATH}`, `wombat bench`.")
     return 0
 
 
@@ -185,9 +195,12 @@ def make_demo_project(folder, frames: int = 60) -> Path:
     folder = Path(folder)
     body = default_body()
     _, joints = forward_kinematics_batch(body, synthetic_walk(body, frames, fps=30.0))
-    scene_from_joints(joints, 30.0, folder / "scene",
-                      description={"source": {"kind": "synthetic walk", "frames": frames,
-                                              "made_by": "wombat demo make-project"}})
+    scene_from_joints(
+        joints,
+        30.0,
+        folder / "scene",
+        description={"source": {"kind": "synthetic walk", "frames": frames, "made_by": "wombat demo make-project"}},
+    )
     return new_project(folder / "demo.wombat.json", folder / "scene").path
 
 
@@ -202,8 +215,11 @@ def _cmd_make_demo(args) -> int:
 FRONT_END_COMMANDS = ("gui", "model-editor", "bench --gui")
 
 #: What each front-end command does, for the line that says the ``wombat`` command runs it.
-_FRONT_END_DOES = {"gui": "opens the workbench window", "model-editor": "opens the body model editor",
-                   "bench --gui": "times the workbench window"}
+_FRONT_END_DOES = {
+    "gui": "opens the workbench window",
+    "model-editor": "opens the body model editor",
+    "bench --gui": "times the workbench window",
+}
 
 
 def front_end_command(args: argparse.Namespace) -> str | None:
@@ -257,26 +273,37 @@ class _VersionAction(argparse.Action):
 
 def _add_front_end_parsers(sub) -> None:
     """``gui`` and ``model-editor``: declared here, carried out by the front end (:func:`main`)."""
-    gui = sub.add_parser("gui", help="the workbench window (`wombat` alone opens it too)",
-                         description="the workbench window: a project's volumes, the model's pose, the filter "
-                                     "and its runs")
-    gui.add_argument("project", nargs="?", help="project file (.wombat.json), or a folder holding one "
-                                                "(default: the last one, else the bundled demo)")
+    gui = sub.add_parser(
+        "gui",
+        help="the workbench window (`wombat` alone opens it too)",
+        description="the workbench window: a project's volumes, the model's pose, the filter and its runs",
+    )
+    gui.add_argument(
+        "project",
+        nargs="?",
+        help="project file (.wombat.json), or a folder holding one (default: the last one, else the bundled demo)",
+    )
     gui.add_argument("--frame", type=int, help="frame to show")
     gui.add_argument("--screenshot", metavar="FILE.png", help="render the window at --frame into this PNG and exit")
     gui.add_argument("--settings", metavar="FILE.ini", help="keep the window's settings in this file")
-    editor = sub.add_parser("model-editor", help="the body model editor",
-                            description="the body model editor: build a model's scene graph, save it as XML")
+    editor = sub.add_parser(
+        "model-editor",
+        help="the body model editor",
+        description="the body model editor: build a model's scene graph, save it as XML",
+    )
     editor.add_argument("model", nargs="?", help="body model file (.xml) to open (default: a new, empty model)")
     editor.add_argument("--screenshot", metavar="FILE.png", help="draw the window into this PNG and exit")
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="wombat", description="working environment for model-based tracking",
-        epilog="`wombat` alone opens the workbench window (wombat gui); each command has its own --help.")
-    parser.add_argument("--version", action=_VersionAction,
-                        help="print wombat's version (and Python's, numpy's, numba's) and exit")
+        prog="wombat",
+        description="working environment for model-based tracking",
+        epilog="`wombat` alone opens the workbench window (wombat gui); each command has its own --help.",
+    )
+    parser.add_argument(
+        "--version", action=_VersionAction, help="print wombat's version (and Python's, numpy's, numba's) and exit"
+    )
     sub = parser.add_subparsers(dest="command")
     _add_front_end_parsers(sub)
 
@@ -310,13 +337,18 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="print a JSON object")
     which = bench.add_mutually_exclusive_group()
     which.add_argument("--scene", help="scene folder to time tracking on (default: the project's own walk)")
-    which.add_argument("--gui", action="store_true",
-                       help="time the workbench window instead (frame change, pose slider, a filter run, the "
-                            "model editor) on a copy of the bundled demo")
-    bench.add_argument("--sections", help="with --gui: comma-separated, from frame, pose, run, editor "
-                                          "(default: all)")
-    bench.add_argument("--project", help="with --gui: time this project instead of a copy of the bundled demo "
-                                         "(the run section stores its runs in it)")
+    which.add_argument(
+        "--gui",
+        action="store_true",
+        help="time the workbench window instead (frame change, pose slider, a filter run, the "
+        "model editor) on a copy of the bundled demo",
+    )
+    bench.add_argument("--sections", help="with --gui: comma-separated, from frame, pose, run, editor (default: all)")
+    bench.add_argument(
+        "--project",
+        help="with --gui: time this project instead of a copy of the bundled demo "
+        "(the run section stores its runs in it)",
+    )
     bench.set_defaults(func=_cmd_bench)
     return parser
 
@@ -326,9 +358,12 @@ FrontEnd = Mapping[str, Callable[[argparse.Namespace], int]]
 
 def _no_front_end(name: str) -> Callable[[argparse.Namespace], int]:
     def refuse(args) -> int:
-        print(f"wombat {name} {_FRONT_END_DOES[name]}: run it as the `wombat` command (scripts/run {name})",
-              file=sys.stderr)
+        print(
+            f"wombat {name} {_FRONT_END_DOES[name]}: run it as the `wombat` command (scripts/run {name})",
+            file=sys.stderr,
+        )
         return 2
+
     return refuse
 
 
@@ -360,4 +395,3 @@ def main(argv=None, front_end: FrontEnd | None = None) -> int:
     except KeyboardInterrupt:
         print("wombat: interrupted", file=sys.stderr)
         return 130
-

@@ -87,8 +87,12 @@ def bench_carve(repeats: int = 5) -> dict:
     carve(sil, rig, spec, out=out)  # warm-up
     rate = _best_rate(lambda: carve(sil, rig, spec, out=out), 1, repeats)
     render = _best_rate(lambda: render_silhouettes(rig, caps), 1, repeats)
-    return {"carve_frames_per_s": round(rate, 1), "carve_grid": list(spec.shape),
-            "carve_occupied_voxels": int(out.sum()), "render_frames_per_s": round(render, 1)}
+    return {
+        "carve_frames_per_s": round(rate, 1),
+        "carve_grid": list(spec.shape),
+        "carve_occupied_voxels": int(out.sum()),
+        "render_frames_per_s": round(render, 1),
+    }
 
 
 def _walk_scene(frames: int):
@@ -108,8 +112,14 @@ def _walk_scene(frames: int):
     _, J = forward_kinematics_batch(body, Q)
     spec = GridSpec.from_bounds(*scene_bounds(J, 0.02, 0.3), 0.02)
     rig = ring_rig(*spec.bounds())
-    grids = [VoxelGrid(carve(render_silhouettes(rig, capsules_from_joints(j)), rig, spec).astype(bool),
-                       spec.origin, spec.voxel_size) for j in J]
+    grids = [
+        VoxelGrid(
+            carve(render_silhouettes(rig, capsules_from_joints(j)), rig, spec).astype(bool),
+            spec.origin,
+            spec.voxel_size,
+        )
+        for j in J
+    ]
     return body, Q, grids
 
 
@@ -158,5 +168,9 @@ def bench_tracking(repeats: int = 3, frames: int = 20, scene=None) -> dict:
         t0 = time.perf_counter()
         tracker.run(Frames(), init)
         best_fps = max(best_fps, len(grids) / (time.perf_counter() - t0))
-    return {"evals_per_s": round(evals), "track_fps": round(best_fps, 2), "track_frames": len(grids),
-            "track_scene": source}
+    return {
+        "evals_per_s": round(evals),
+        "track_fps": round(best_fps, 2),
+        "track_frames": len(grids),
+        "track_scene": source,
+    }

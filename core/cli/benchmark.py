@@ -18,14 +18,22 @@ from core.cli.progress import ProgressBar
 
 
 def markdown_table(tab: dict, names, title: str) -> str:
-    rows = [f"**{title}**", "", "| joint | mean cm | median cm | p95 cm | max cm | lost frames |",
-            "|---|---:|---:|---:|---:|---:|"]
+    rows = [
+        f"**{title}**",
+        "",
+        "| joint | mean cm | median cm | p95 cm | max cm | lost frames |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
     for n in names:
         s = tab["per_joint_cm"][n]
-        rows.append(f"| {n} | {s['mean']:.1f} | {s['median']:.1f} | {s['p95']:.1f} | {s['max']:.1f} | "
-                    f"{tab['lost_joints'].get(n, 0)} |")
-    rows.append(f"| **all** | **{tab['mean_cm']:.1f}** | {tab['median_cm']:.1f} | {tab['p95_cm']:.1f} | "
-                f"{tab['max_cm']:.1f} | {len(tab['lost_frames'])} |")
+        rows.append(
+            f"| {n} | {s['mean']:.1f} | {s['median']:.1f} | {s['p95']:.1f} | {s['max']:.1f} | "
+            f"{tab['lost_joints'].get(n, 0)} |"
+        )
+    rows.append(
+        f"| **all** | **{tab['mean_cm']:.1f}** | {tab['median_cm']:.1f} | {tab['p95_cm']:.1f} | "
+        f"{tab['max_cm']:.1f} | {len(tab['lost_frames'])} |"
+    )
     return "\n".join(rows) + "\n"
 
 
@@ -71,11 +79,13 @@ def cmd_accuracy(args) -> int:
     tab["source"] = str(Path(args.file).resolve())
     (out / "errors.json").write_text(json.dumps(tab, indent=2) + "\n")
     rec = f", recovery {params.partitioning.recovery:g}" if params.partitioning.recovery else ""
-    layers = np.bincount(np.asarray(result.partition_of_layer, np.int64))    # as the run searched
+    layers = np.bincount(np.asarray(result.partition_of_layer, np.int64))  # as the run searched
     first = "the trunk" if params.partitioning.scheme == "hierarchical" else "the first partition"
     trunk = f" ({layers[0]} for {first})" if len(layers) > 1 and layers[0] != layers[-1] else ""
-    title = (f"{Path(args.file).name}, {len(result)} frames, {params.annealing.particles} particles x "
-             f"{params.annealing.layers} layers{trunk}, {params.partitioning.scheme} search{rec}, {fps:.1f} frames/s")
+    title = (
+        f"{Path(args.file).name}, {len(result)} frames, {params.annealing.particles} particles x "
+        f"{params.annealing.layers} layers{trunk}, {params.partitioning.scheme} search{rec}, {fps:.1f} frames/s"
+    )
     (out / "table.md").write_text(markdown_table(tab, names, title))
     save_png(out / "errors.png", error_plot(result, truth, f"joint error (cm) over frames: {Path(args.file).name}"))
     print(open(out / "table.md").read())
@@ -101,8 +111,9 @@ def cmd_studies(args) -> int:
     if scheduler is None:  # one local cluster for all the studies
         from dask.distributed import LocalCluster
 
-        cluster = LocalCluster(n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address=None)
+        cluster = LocalCluster(
+            n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        )
         scheduler = cluster.scheduler_address
         threads = max(1, (os.cpu_count() or 1) // args.workers)
     try:
@@ -128,8 +139,10 @@ def _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, 
 
     failed = 0
     for s in chosen:
-        sweep = load_spec(preset=s.preset, overrides={"scenes": [args.scene], "seeds": seeds,
-                                                       "frames": frames[s.frames], "out": str(out / s.key)})
+        sweep = load_spec(
+            preset=s.preset,
+            overrides={"scenes": [args.scene], "seeds": seeds, "frames": frames[s.frames], "out": str(out / s.key)},
+        )
         print(f"study {s.key} (thesis fig. {s.figure}): {len(sweep.tasks)} runs -> {sweep.out}")
         bar = ProgressBar(len(sweep.tasks), s.key, unit="runs")
         rows = run_sweep(sweep, scheduler=scheduler, progress=bar, threads=threads)
@@ -162,8 +175,11 @@ def add_parser(sub) -> None:
     st.add_argument("--out", required=True, help="folder for the studies' runs, table and plots")
     st.add_argument("--seeds", default="0,1,2", help="comma-separated seeds (default 0,1,2)")
     st.add_argument("--frames", default="0:90", help="frame range of the studies (default 0:90)")
-    st.add_argument("--budget-frames", default="0:30",
-                    help="frame range of the particles x layers study at 10,000 evaluations (default 0:30)")
+    st.add_argument(
+        "--budget-frames",
+        default="0:30",
+        help="frame range of the particles x layers study at 10,000 evaluations (default 0:30)",
+    )
     st.add_argument("--only", help="comma-separated studies: diffusion,overlap,elites,partitions,survival,layers")
     st.add_argument("--workers", type=int, default=1, help="Dask workers of the local cluster (default 1)")
     st.add_argument("--scheduler", help="address of a running Dask scheduler")

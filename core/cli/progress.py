@@ -33,8 +33,10 @@ class ProgressBar:
             self.total = int(total)
         now = time.perf_counter()
         frac = done / self.total if self.total else 1.0
-        text = (f"{self.label} {done}/{self.total} {self.unit} ({100 * frac:5.1f} %, "
-                f"{self.rate(done):.1f} {self.unit}/s){' ' + extra if extra else ''}")
+        text = (
+            f"{self.label} {done}/{self.total} {self.unit} ({100 * frac:5.1f} %, "
+            f"{self.rate(done):.1f} {self.unit}/s){' ' + extra if extra else ''}"
+        )
         if self._tty:
             if now - self._last < 0.1 and done < self.total:
                 return

@@ -35,12 +35,19 @@ def _print_summary(desc: dict, out) -> None:
 def cmd_from_mocap(args) -> int:
     from core.volume.scene import SceneOptions, scene_from_mocap
 
-    opts = SceneOptions(voxel_size=args.voxel, n_cameras=args.cameras, noise=args.noise,
-                        drop_camera=args.drop_camera, calibration_error_deg=args.calibration_error,
-                        min_views=args.min_views, seed=args.seed)
+    opts = SceneOptions(
+        voxel_size=args.voxel,
+        n_cameras=args.cameras,
+        noise=args.noise,
+        drop_camera=args.drop_camera,
+        calibration_error_deg=args.calibration_error,
+        min_views=args.min_views,
+        seed=args.seed,
+    )
     bar = ProgressBar(0, "scene")
-    desc = scene_from_mocap(args.file, args.out, fps=args.fps, start=args.start, frames=args.frames,
-                            options=opts, progress=bar)
+    desc = scene_from_mocap(
+        args.file, args.out, fps=args.fps, start=args.start, frames=args.frames, options=opts, progress=bar
+    )
     bar.close()
     _print_summary(desc, args.out)
     return 0
@@ -70,8 +77,11 @@ def write_scene(out, force: bool, build):
         return build(out)
     if not force:
         shown = ", ".join(held[:5]) + (", ..." if len(held) > 5 else "")
-        raise VolumeFileError(f"the folder holds files already ({shown}): give --force to replace the scene in it "
-                              "(its volumes, truth, rig and description), or another --out", out)
+        raise VolumeFileError(
+            f"the folder holds files already ({shown}): give --force to replace the scene in it "
+            "(its volumes, truth, rig and description), or another --out",
+            out,
+        )
     try:
         tmp = Path(tempfile.mkdtemp(prefix=".new-scene-", dir=out))
     except OSError as exc:
@@ -80,7 +90,7 @@ def write_scene(out, force: bool, build):
         desc = build(tmp)
         names = list(SCENE_FILES.values())
         description = SCENE_FILES["description"]
-        for name in names:       # the old scene's description first: a half-replaced folder is no scene
+        for name in names:  # the old scene's description first: a half-replaced folder is no scene
             if name not in {description} and not (tmp / name).exists() and os.path.lexists(out / name):
                 (out / name).unlink()
         if os.path.lexists(out / description):
@@ -100,10 +110,23 @@ def cmd_from_video(args) -> int:
     from core.volume.scene import scene_from_footage
 
     bar = ProgressBar(0, "carving")
-    desc = write_scene(args.out, args.force, lambda folder: scene_from_footage(
-        args.rig, args.camera, folder, args.bounds, voxel_size=args.voxel, fps=args.fps,
-        background_paths=args.background or None, method=args.method, threshold=args.threshold,
-        min_views=args.min_views, progress=bar))
+    desc = write_scene(
+        args.out,
+        args.force,
+        lambda folder: scene_from_footage(
+            args.rig,
+            args.camera,
+            folder,
+            args.bounds,
+            voxel_size=args.voxel,
+            fps=args.fps,
+            background_paths=args.background or None,
+            method=args.method,
+            threshold=args.threshold,
+            min_views=args.min_views,
+            progress=bar,
+        ),
+    )
     bar.close()
     _print_summary(desc, args.out)
     return 0
@@ -127,8 +150,10 @@ def cmd_import_npz(args) -> int:
     from core.volume.scene import scene_from_npz
 
     desc = write_scene(args.out, args.force, lambda folder: scene_from_npz(args.file, folder, args.truth))
-    print(f"wrote scene {args.out}: {desc['frames']} frames at {desc['fps']:g} fps, grid {desc['grid']['shape']}"
-          + (", with truth" if "truth" in desc["files"] else ""))
+    print(
+        f"wrote scene {args.out}: {desc['frames']} frames at {desc['fps']:g} fps, grid {desc['grid']['shape']}"
+        + (", with truth" if "truth" in desc["files"] else "")
+    )
     return 0
 
 
@@ -154,15 +179,16 @@ def cmd_snapshot(args) -> int:
     joints = load_truth_npz(truth).positions[args.frame] if truth.is_file() else None
     src = desc.get("source", {}).get("file", "")
     title = f"{Path(src).name or Path(args.scene).name}  frame {args.frame}  {int(grid.occupancy.sum())} voxels"
-    save_png(args.out, snapshot(grid.occupancy, grid.origin, grid.voxel_size, joints, scale=args.scale,
-                                title=title))
+    save_png(args.out, snapshot(grid.occupancy, grid.origin, grid.voxel_size, joints, scale=args.scale, title=title))
     print(f"wrote {args.out}")
     return 0
 
 
-FORCE_HELP = ("write into a folder that holds files already: the scene in it (volumes, truth, rig, description) "
-              "is replaced as a whole, and an old truth or rig the new scene lacks is removed; without it such "
-              "a folder is refused")
+FORCE_HELP = (
+    "write into a folder that holds files already: the scene in it (volumes, truth, rig, description) "
+    "is replaced as a whole, and an old truth or rig the new scene lacks is removed; without it such "
+    "a folder is refused"
+)
 
 
 def add_parser(sub) -> None:
@@ -179,18 +205,29 @@ def add_parser(sub) -> None:
     m.add_argument("--cameras", type=int, default=8, help="cameras on the ring (default 8)")
     m.add_argument("--noise", type=float, default=0.0, help="silhouette noise level 0..1 (default 0)")
     m.add_argument("--drop-camera", type=int, help="index of a camera left out of the carving")
-    m.add_argument("--calibration-error", type=float, default=0.0,
-                   help="std. dev. of each camera's rotation error in degrees (also moves it that many cm)")
+    m.add_argument(
+        "--calibration-error",
+        type=float,
+        default=0.0,
+        help="std. dev. of each camera's rotation error in degrees (also moves it that many cm)",
+    )
     m.add_argument("--min-views", type=int, help="cameras that must see a voxel (default: all used)")
     m.add_argument("--seed", type=int, default=0, help="seed of noise and calibration error")
     m.set_defaults(func=cmd_from_mocap)
 
     v = ssub.add_parser("from-video", help="carve real footage into a scene")
     v.add_argument("--rig", required=True, help="rig file (.yaml or .npz), cameras in --camera order")
-    v.add_argument("--camera", action="append", required=True,
-                   help="one per camera, in rig order: a folder of images or a video file")
-    v.add_argument("--background", action="append",
-                   help="per camera, footage of the empty scene (default: median over the recording)")
+    v.add_argument(
+        "--camera",
+        action="append",
+        required=True,
+        help="one per camera, in rig order: a folder of images or a video file",
+    )
+    v.add_argument(
+        "--background",
+        action="append",
+        help="per camera, footage of the empty scene (default: median over the recording)",
+    )
     v.add_argument("--bounds", type=_bounds, required=True, help="capture volume 'x0 y0 z0 x1 y1 z1' in metres")
     v.add_argument("--out", required=True)
     v.add_argument("--voxel", type=float, default=0.02)
@@ -223,5 +260,3 @@ def add_parser(sub) -> None:
     info = ssub.add_parser("info", help="print a scene's description")
     info.add_argument("scene")
     info.set_defaults(func=cmd_info)
-
-

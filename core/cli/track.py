@@ -17,9 +17,18 @@ PRESET_NAMES = PRESETS
 #: The filter parameters the command line sets, ``group.name`` each (the option ``--name``), in the
 #: order ``--help`` lists them. Their type, choices and help are their declarations',
 #: :data:`core.tracking.params.PARAMETERS`.
-FILTER_OPTIONS = ("annealing.particles", "annealing.layers", "annealing.survival", "annealing.seed",
-                  "annealing.diffusion", "annealing.resampling", "annealing.elites", "annealing.estimate",
-                  "partitioning.scheme", "partitioning.recovery")
+FILTER_OPTIONS = (
+    "annealing.particles",
+    "annealing.layers",
+    "annealing.survival",
+    "annealing.seed",
+    "annealing.diffusion",
+    "annealing.resampling",
+    "annealing.elites",
+    "annealing.estimate",
+    "partitioning.scheme",
+    "partitioning.recovery",
+)
 
 
 def _frame_range(text: str | None):
@@ -57,8 +66,10 @@ def cmd_track(args) -> int:
     if args.project:
         for option in ("out", "volumes", "truth"):
             if getattr(args, option) is not None:
-                raise ValueError(f"--{option} is for runs without a project: a project names its volumes and "
-                                 "truth, and keeps its runs in its runs/ folder")
+                raise ValueError(
+                    f"--{option} is for runs without a project: a project names its volumes and "
+                    "truth, and keeps its runs in its runs/ folder"
+                )
         result, out = _track_project(args, start, stop, bar)
     else:
         if not args.volumes or not args.out:
@@ -69,9 +80,18 @@ def cmd_track(args) -> int:
         out = Path(args.out)
         if args.resume and not out.is_file():
             print(f"no result at {out} yet: starting the run")
-        spec = RunSpec(args.volumes, out, params, truth=args.truth, init=args.init or DEFAULT_START,
-                       adapt=args.adapt or DEFAULT_ADAPTATION, start=start, stop=stop, resume=args.resume,
-                       clamp=False)
+        spec = RunSpec(
+            args.volumes,
+            out,
+            params,
+            truth=args.truth,
+            init=args.init or DEFAULT_START,
+            adapt=args.adapt or DEFAULT_ADAPTATION,
+            start=start,
+            stop=stop,
+            resume=args.resume,
+            clamp=False,
+        )
         result = run(spec, progress=bar)
     bar.close()
     _report(result, out)
@@ -88,8 +108,10 @@ def _report(result, out) -> None:
 
         t = load_truth_npz(truth)
         tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames)
-        print(f"mean joint error {tab['mean_cm']:.2f} cm, p95 {tab['p95_cm']:.2f} cm, max {tab['max_cm']:.1f} cm, "
-              f"{len(tab['lost_frames'])} frames with a lost joint")
+        print(
+            f"mean joint error {tab['mean_cm']:.2f} cm, p95 {tab['p95_cm']:.2f} cm, max {tab['max_cm']:.1f} cm, "
+            f"{len(tab['lost_frames'])} frames with a lost joint"
+        )
 
 
 def _differences(run: dict, asked: dict, prefix: str = "") -> list[str]:
@@ -113,15 +135,19 @@ def _run_to_resume(proj, name):
         entry = proj.run_entry(name)
         if entry is None:
             names = ", ".join(r["name"] for r in proj.runs) or "none"
-            raise ValueError(f"{proj.path}: there is no run named {name!r} to resume (the project's runs: {names}); "
-                             "leave out --resume to start it")
+            raise ValueError(
+                f"{proj.path}: there is no run named {name!r} to resume (the project's runs: {names}); "
+                "leave out --resume to start it"
+            )
         if run_status(entry) == "finished":
-            raise ValueError(f"{proj.path}: run {name!r} is finished: there is nothing to resume (a finished run "
-                             "is never continued); leave out --resume to start a new run")
+            raise ValueError(
+                f"{proj.path}: run {name!r} is finished: there is nothing to resume (a finished run "
+                "is never continued); leave out --resume to start a new run"
+            )
         return entry
     unfinished = proj.unfinished_runs()
     if not unfinished:
-        held = (f"the project's {len(proj.runs)} runs are all finished" if proj.runs else "the project has no runs")
+        held = f"the project's {len(proj.runs)} runs are all finished" if proj.runs else "the project has no runs"
         raise ValueError(f"{proj.path}: no unfinished run to resume ({held}); leave out --resume to start a new run")
     return unfinished[-1]
 
@@ -140,21 +166,29 @@ def _resume_settings(proj, entry, args, start, stop):
     params = _params(preset(args.preset) if args.preset else stored, args)
     diff = _differences(stored.to_dict(), params.to_dict())
     if diff:
-        raise ValueError(f"{proj.path}: cannot resume run {name!r} with other parameters: " + "; ".join(diff[:6])
-                         + ("; ..." if len(diff) > 6 else "") + ". Leave the options out to go on with the run's "
-                         "own, or leave out --resume for a new run")
+        raise ValueError(
+            f"{proj.path}: cannot resume run {name!r} with other parameters: "
+            + "; ".join(diff[:6])
+            + ("; ..." if len(diff) > 6 else "")
+            + ". Leave the options out to go on with the run's "
+            "own, or leave out --resume for a new run"
+        )
     frames = entry.get("frames")
     if frames is not None:
         if args.frames is not None and [start, stop] != list(frames):
-            raise ValueError(f"{proj.path}: run {name!r} tracks frames {_range_text(frames)}: resume it without "
-                             f"--frames (or with the same), not {args.frames}")
+            raise ValueError(
+                f"{proj.path}: run {name!r} tracks frames {_range_text(frames)}: resume it without "
+                f"--frames (or with the same), not {args.frames}"
+            )
         start, stop = frames
     settings = {}
     for key, default in (("init", DEFAULT_START), ("adapt", DEFAULT_ADAPTATION)):
         given, recorded = getattr(args, key), entry.get(key)
         if given is not None and recorded is not None and given != recorded:
-            raise ValueError(f"{proj.path}: run {name!r} was started with --{key} {recorded}: resume it with the "
-                             f"same (or without --{key}), not {given}")
+            raise ValueError(
+                f"{proj.path}: run {name!r} was started with --{key} {recorded}: resume it with the "
+                f"same (or without --{key}), not {given}"
+            )
         settings[key] = given or recorded or default
     return params, start, stop, settings["init"], settings["adapt"]
 
@@ -189,8 +223,10 @@ def _track_project(args, start, stop, bar):
         if out.is_file():
             saved = len(TrackResult.load(out))
         todo = frame_range(start, stop, n)[1] - start
-        print(f"resuming run {name} ({proj.relative(out)}, frames {_range_text([start, stop])}): "
-              + (f"{saved} of {todo} frames saved" if saved else "no frame was saved, starting it again"))
+        print(
+            f"resuming run {name} ({proj.relative(out)}, frames {_range_text([start, stop])}): "
+            + (f"{saved} of {todo} frames saved" if saved else "no frame was saved, starting it again")
+        )
     else:
         frame_range(start, stop, n, clamp=False)
         params = _params(proj.parameters if args.preset is None else preset(args.preset), args)
@@ -201,25 +237,46 @@ def _track_project(args, start, stop, bar):
             print(f"starting run {name}; unfinished: {', '.join(unfinished)} (--resume --name NAME continues one)")
     if init == "gold":
         proj.check_gold(n)
-    proj.start_run(name, out, params, start, stop, init=init, adapt=adapt,
-                   note=f"resumed after {saved} frames" if args.resume else "")
+    proj.start_run(
+        name,
+        out,
+        params,
+        start,
+        stop,
+        init=init,
+        adapt=adapt,
+        note=f"resumed after {saved} frames" if args.resume else "",
+    )
     try:
-        spec = RunSpec(volumes, out, params, body=proj.body(), truth=proj.resolve(proj.truth), init=init,
-                       adapt=adapt, gold=proj.gold_states(), start=start, stop=stop, resume=args.resume,
-                       clamp=False)
+        spec = RunSpec(
+            volumes,
+            out,
+            params,
+            body=proj.body(),
+            truth=proj.resolve(proj.truth),
+            init=init,
+            adapt=adapt,
+            gold=proj.gold_states(),
+            start=start,
+            stop=stop,
+            resume=args.resume,
+            clamp=False,
+        )
         result = run(spec, progress=bar)
     except BaseException as exc:
         bar.close()
         kept = _record_stop(proj, name, out, exc, new=not args.resume)
         if isinstance(exc, KeyboardInterrupt):
-            raise WombatError(f"interrupted: run {name} keeps {kept} frames in {out}; `wombat track "
-                              f"{args.project} --resume --name {name}` continues it") from None
+            raise WombatError(
+                f"interrupted: run {name} keeps {kept} frames in {out}; `wombat track "
+                f"{args.project} --resume --name {name}` continues it"
+            ) from None
         raise
     status = "finished" if result.meta.get("finished") else "stopped"
     if saved and saved == len(result):
         print(f"run {name} was complete already ({saved} frames): marked finished")
     proj.reload()
-    if proj.run_entry(name) is None:        # removed while it ran: recorded again
+    if proj.run_entry(name) is None:  # removed while it ran: recorded again
         proj.add_run(name, out, params)
     proj.end_run(name, status, tracked=len(result))
     return result, out
@@ -265,8 +322,9 @@ def cmd_eval(args) -> int:
         raise ValueError("the result names no truth; give --truth T.npz")
     t = load_truth_npz(truth_path)
     if int(result.frames.max(initial=-1)) >= t.n_frames:
-        raise ValueError(f"{truth_path}: the truth has {t.n_frames} frames, the result reaches frame "
-                         f"{int(result.frames.max())}")
+        raise ValueError(
+            f"{truth_path}: the truth has {t.n_frames} frames, the result reaches frame {int(result.frames.max())}"
+        )
     tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames)
     if gold is not None:
         tab["gold"] = gold
@@ -338,8 +396,10 @@ def cmd_project_new(args) -> int:
     from core.errors import ProjectFileError
 
     if Path(args.file).is_file() and not args.force:
-        raise ProjectFileError("exists already (its gold poses and runs would be lost): give --force to replace "
-                               "it, or another file name", args.file)
+        raise ProjectFileError(
+            "exists already (its gold poses and runs would be lost): give --force to replace it, or another file name",
+            args.file,
+        )
     proj = new_project(args.file, args.volumes, model=args.model, truth=args.truth, parameters=preset(args.preset))
     print(f"wrote project {proj.path}: volumes {proj.volumes}" + (f", truth {proj.truth}" if proj.truth else ""))
     return 0
@@ -353,8 +413,10 @@ def cmd_sweep(args) -> int:
         overrides["seeds"] = [int(s) for s in args.seeds.split(",")]
     sweep = load_spec(args.spec, preset=args.preset, overrides=overrides)
     todo = len(sweep.tasks)
-    print(f"sweep {sweep.name!r}: {todo} runs ({len(sweep.scenes)} scenes x {len(sweep.sets)} parameter sets x "
-          f"{len(sweep.seeds)} seeds) -> {sweep.out}")
+    print(
+        f"sweep {sweep.name!r}: {todo} runs ({len(sweep.scenes)} scenes x {len(sweep.sets)} parameter sets x "
+        f"{len(sweep.seeds)} seeds) -> {sweep.out}"
+    )
     bar = ProgressBar(todo, "runs", unit="runs")
     t0 = time.perf_counter()
     rows = run_sweep(sweep, scheduler=args.scheduler, workers=args.workers, progress=bar)
@@ -362,17 +424,22 @@ def cmd_sweep(args) -> int:
     swept = list(dict.fromkeys(k for label, _ in sweep.sets for k in label))
     print(format_rows(rows, swept))
     failed = [r for r in rows if r.get("error")]
-    print(f"{len(rows) - len(failed)} runs finished, {len(failed)} failed, {time.perf_counter() - t0:.1f} s; "
-          f"summary: {sweep.out / 'summary.csv'}")
+    print(
+        f"{len(rows) - len(failed)} runs finished, {len(failed)} failed, {time.perf_counter() - t0:.1f} s; "
+        f"summary: {sweep.out / 'summary.csv'}"
+    )
     return 1 if failed else 0
 
 
 def add_filter_options(parser) -> None:
     """The filter parameters a command line may override (read back by :func:`_params`)."""
-    parser.add_argument("--preset", choices=PRESET_NAMES,
-                        help="parameter set to start from: wombat (hierarchical search; the default without a "
-                             "project) or thesis (the thesis's global search, 100 x 20); a project's own parameters "
-                             "otherwise; the options below change it")
+    parser.add_argument(
+        "--preset",
+        choices=PRESET_NAMES,
+        help="parameter set to start from: wombat (hierarchical search; the default without a "
+        "project) or thesis (the thesis's global search, 100 x 20); a project's own parameters "
+        "otherwise; the options below change it",
+    )
     for option in FILTER_OPTIONS:
         _add_parameter_option(parser, *option.split("."))
 
@@ -384,7 +451,7 @@ def _add_parameter_option(parser, group: str, name: str) -> None:
     param = PARAMETERS[group][name]
     given = {o.split(".")[1] for o in FILTER_OPTIONS if o.startswith(f"{group}.")}
     kwargs = {"help": param.summary or None}
-    if param.choices:        # less those that need a field the command line does not set
+    if param.choices:  # less those that need a field the command line does not set
         kwargs["choices"] = tuple(c for c in param.choices if param.choice_needs.get(c, name) in given)
     elif param.value_type in (int, float):
         kwargs["type"] = param.value_type
@@ -413,34 +480,48 @@ def add_parsers(sub) -> None:
     sw.set_defaults(func=cmd_sweep)
 
     t = sub.add_parser(
-        "track", help="track a project or a volume sequence with the annealed particle filter",
+        "track",
+        help="track a project or a volume sequence with the annealed particle filter",
         description="Track a project's volumes (a new run, registered in the project as it starts, stored in its "
-                    "runs/ folder) or a volume sequence without a project (--volumes, --out). The result is saved "
-                    "every 10 frames and when the run is interrupted (Ctrl-C); a killed run keeps the frames of "
-                    "its last save, and --resume continues it bit for bit. The output folder is created and "
-                    "checked writable before any work. If a save fails during the run, the run stops: the "
-                    "frames tracked so far are written to a rescue file in the temporary folder, named in the "
-                    "message, and the result file keeps what its last save wrote.")
+        "runs/ folder) or a volume sequence without a project (--volumes, --out). The result is saved "
+        "every 10 frames and when the run is interrupted (Ctrl-C); a killed run keeps the frames of "
+        "its last save, and --resume continues it bit for bit. The output folder is created and "
+        "checked writable before any work. If a save fails during the run, the run stops: the "
+        "frames tracked so far are written to a rescue file in the temporary folder, named in the "
+        "message, and the result file keeps what its last save wrote.",
+    )
     t.add_argument("project", nargs="?", help="project file (or use --volumes/--out)")
     t.add_argument("--volumes", help="scene folder, .h5 sequence or plain .npz (project-less)")
     t.add_argument("--truth", help="truth joints .npz (project-less; default: the scene's)")
     t.add_argument("--out", help="result file .npz (project-less); missing folders are created")
-    t.add_argument("--frames", help="frame range a:b, b exclusive (default: all); a range past the sequence's "
-                                    "end is refused")
-    t.add_argument("--init", choices=tuple(START_MODES),
-                   help=_with_entries(f"the first frame's pose (default {DEFAULT_START})", START_MODES))
-    t.add_argument("--adapt", choices=tuple(ADAPTATIONS),
-                   help=_with_entries("adapt segment lengths to the truth at the first frame (the default)",
-                                      ADAPTATIONS))
+    t.add_argument(
+        "--frames", help="frame range a:b, b exclusive (default: all); a range past the sequence's end is refused"
+    )
+    t.add_argument(
+        "--init",
+        choices=tuple(START_MODES),
+        help=_with_entries(f"the first frame's pose (default {DEFAULT_START})", START_MODES),
+    )
+    t.add_argument(
+        "--adapt",
+        choices=tuple(ADAPTATIONS),
+        help=_with_entries("adapt segment lengths to the truth at the first frame (the default)", ADAPTATIONS),
+    )
     add_filter_options(t)
-    t.add_argument("--name", help="name of a project's run: a plain name (no folders), not one the project has "
-                                  "(default: the next run-NNN); with --resume, the run to continue")
-    t.add_argument("--resume", action="store_true",
-                   help="continue an interrupted run. With a project: the run --name names, else the newest "
-                        "unfinished one; a finished run is never continued. The run goes on with its own "
-                        "parameters, frames, --init and --adapt: options that differ are refused. Without a "
-                        "project: the --out file, started afresh if it does not exist yet; it must have been "
-                        "made with the same parameters")
+    t.add_argument(
+        "--name",
+        help="name of a project's run: a plain name (no folders), not one the project has "
+        "(default: the next run-NNN); with --resume, the run to continue",
+    )
+    t.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue an interrupted run. With a project: the run --name names, else the newest "
+        "unfinished one; a finished run is never continued. The run goes on with its own "
+        "parameters, frames, --init and --adapt: options that differ are refused. Without a "
+        "project: the --out file, started afresh if it does not exist yet; it must have been "
+        "made with the same parameters",
+    )
     t.set_defaults(func=cmd_track)
 
     e = sub.add_parser("eval", help="joint errors of a tracking result against truth")
@@ -465,13 +546,10 @@ def add_parsers(sub) -> None:
     pr = sub.add_parser("project", help="projects")
     psub = pr.add_subparsers(dest="project_command", required=True)
     n = psub.add_parser("new", help="create a project file")
-    n.add_argument("file", help="the project file to write (e.g. study/walk.wombat.json); missing folders are "
-                                "created")
+    n.add_argument("file", help="the project file to write (e.g. study/walk.wombat.json); missing folders are created")
     n.add_argument("--volumes", required=True)
     n.add_argument("--model")
     n.add_argument("--truth")
     n.add_argument("--preset", choices=PRESET_NAMES, default="wombat", help="filter parameters (default: wombat)")
     n.add_argument("--force", action="store_true", help="replace an existing project file")
     n.set_defaults(func=cmd_project_new)
-
-

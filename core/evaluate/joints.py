@@ -11,8 +11,8 @@ import warnings
 
 import numpy as np
 
-LOST_THRESHOLD = 0.15   # metres
-LOST_MIN_FRAMES = 10    # more than this many frames in a row
+LOST_THRESHOLD = 0.15  # metres
+LOST_MIN_FRAMES = 10  # more than this many frames in a row
 
 
 def joint_errors(estimate, truth) -> np.ndarray:
@@ -50,8 +50,12 @@ def _stats_cm(x) -> dict:
     x = x[np.isfinite(x)] * 100.0
     if x.size == 0:
         return {"mean": None, "median": None, "p95": None, "max": None}
-    return {"mean": round(float(x.mean()), 3), "median": round(float(np.median(x)), 3),
-            "p95": round(float(np.percentile(x, 95)), 3), "max": round(float(x.max()), 3)}
+    return {
+        "mean": round(float(x.mean()), 3),
+        "median": round(float(np.median(x)), 3),
+        "p95": round(float(np.percentile(x, 95)), 3),
+        "max": round(float(x.max()), 3),
+    }
 
 
 def error_table(estimate, truth, names, frames=None) -> dict:
@@ -70,7 +74,9 @@ def error_table(estimate, truth, names, frames=None) -> dict:
         warnings.simplefilter("ignore", RuntimeWarning)
         per_frame = np.nanmean(err, axis=1) * 100.0
     return {
-        "mean_cm": overall["mean"], "median_cm": overall["median"], "p95_cm": overall["p95"],
+        "mean_cm": overall["mean"],
+        "median_cm": overall["median"],
+        "p95_cm": overall["p95"],
         "max_cm": overall["max"],
         "per_joint_cm": {str(n): _stats_cm(err[:, j]) for j, n in enumerate(names)},
         "per_frame_cm": [None if not np.isfinite(v) else round(float(v), 3) for v in per_frame],
@@ -87,8 +93,7 @@ def gold_comparison(scorer, observation, state, gold_state) -> dict:
     frame: 1 means as good a fit as the gold standard, above 1 a better one.
     """
     w = scorer.weigh(observation, np.stack([np.asarray(state, float), np.asarray(gold_state, float)]))
-    return {"weight": float(w[0]), "gold_weight": float(w[1]),
-            "relative": float(w[0] / w[1]) if w[1] > 0 else None}
+    return {"weight": float(w[0]), "gold_weight": float(w[1]), "relative": float(w[0] / w[1]) if w[1] > 0 else None}
 
 
 def format_table(table: dict, names) -> str:
@@ -100,9 +105,12 @@ def format_table(table: dict, names) -> str:
             lines.append(f"{n:<12}{'-':>8}")
             continue
         lines.append(f"{n:<12}{s['mean']:8.2f}{s['median']:8.2f}{s['p95']:8.2f}{s['max']:8.2f}")
-    lines.append(f"{'all':<12}{table['mean_cm']:8.2f}{table['median_cm']:8.2f}{table['p95_cm']:8.2f}"
-                 f"{table['max_cm']:8.2f}")
+    lines.append(
+        f"{'all':<12}{table['mean_cm']:8.2f}{table['median_cm']:8.2f}{table['p95_cm']:8.2f}{table['max_cm']:8.2f}"
+    )
     lost = table["lost_frames"]
-    lines.append(f"lost: {len(lost)} of {table['frames']} frames" +
-                 (f" ({', '.join(f'{k} {v}' for k, v in table['lost_joints'].items())})" if lost else ""))
+    lines.append(
+        f"lost: {len(lost)} of {table['frames']} frames"
+        + (f" ({', '.join(f'{k} {v}' for k, v in table['lost_joints'].items())})" if lost else "")
+    )
     return "\n".join(lines)

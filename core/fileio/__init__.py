@@ -14,9 +14,23 @@ from pathlib import Path
 
 #: What zipfile, zlib and numpy's .npy header parser (a literal parser) raise on a damaged .npz;
 #: readers catch these and raise their own typed error naming the file.
-NPZ_ERRORS = (OSError, EOFError, ValueError, TypeError, KeyError, SyntaxError, RuntimeError, NotImplementedError,
-              OverflowError, MemoryError, zipfile.BadZipFile, zlib.error, lzma.LZMAError, struct.error,
-              tokenize.TokenError)
+NPZ_ERRORS = (
+    OSError,
+    EOFError,
+    ValueError,
+    TypeError,
+    KeyError,
+    SyntaxError,
+    RuntimeError,
+    NotImplementedError,
+    OverflowError,
+    MemoryError,
+    zipfile.BadZipFile,
+    zlib.error,
+    lzma.LZMAError,
+    struct.error,
+    tokenize.TokenError,
+)
 
 
 #: Default cap on the bytes read from one text or XML input file (model, mocap, project, rig): 256 MiB.
@@ -34,8 +48,7 @@ def max_file_bytes() -> int:
     except ValueError:
         mb = float("nan")
     if not (mb > 0 and mb < float("inf")):
-        raise ValueError(f"the environment variable WOMBAT_MAX_FILE_MB must be a positive number of MiB, "
-                         f"got {text!r}")
+        raise ValueError(f"the environment variable WOMBAT_MAX_FILE_MB must be a positive number of MiB, got {text!r}")
     return int(mb * 2**20)
 
 
@@ -55,9 +68,15 @@ def check_regular_file(path, error=OSError, what: str = "file") -> os.stat_resul
     if stat.S_ISDIR(st.st_mode):
         raise error(f"is a folder, expected a {what}", path)
     if not stat.S_ISREG(st.st_mode):
-        kind = ("a named pipe (FIFO)" if stat.S_ISFIFO(st.st_mode) else
-                "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else
-                "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+        kind = (
+            "a named pipe (FIFO)"
+            if stat.S_ISFIFO(st.st_mode)
+            else "a device"
+            if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode)
+            else "a socket"
+            if stat.S_ISSOCK(st.st_mode)
+            else "not a regular file"
+        )
         raise error(f"is {kind}, expected a regular {what}", path)
     return st
 
@@ -77,8 +96,10 @@ def read_regular_bytes(path, error=OSError, what: str = "file", limit: int | Non
     limit = max_file_bytes() if limit is None else int(limit)
     st = check_regular_file(path, error, what)
     if st.st_size > limit:
-        raise error(f"the {what} is {_mib(st.st_size)}, over the limit of {_mib(limit)} "
-                    f"(set WOMBAT_MAX_FILE_MB to raise it)", path)
+        raise error(
+            f"the {what} is {_mib(st.st_size)}, over the limit of {_mib(limit)} (set WOMBAT_MAX_FILE_MB to raise it)",
+            path,
+        )
     try:
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0))
     except OSError as exc:
@@ -93,8 +114,7 @@ def read_regular_bytes(path, error=OSError, what: str = "file", limit: int | Non
     finally:
         os.close(fd)
     if len(data) > limit:
-        raise error(f"the {what} is over the limit of {_mib(limit)} (set WOMBAT_MAX_FILE_MB to "
-                    f"raise it)", path)
+        raise error(f"the {what} is over the limit of {_mib(limit)} (set WOMBAT_MAX_FILE_MB to raise it)", path)
     return data
 
 
@@ -114,7 +134,7 @@ def atomic_write_bytes(path, data: bytes) -> None:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        try:    # a file written again keeps its permissions; a new one gets what open() would give it
+        try:  # a file written again keeps its permissions; a new one gets what open() would give it
             mode = os.stat(path).st_mode & 0o7777
         except OSError:
             mode = default_file_mode()

@@ -14,8 +14,9 @@ MAX_MARK = 1023
 
 
 @njit(parallel=True, cache=True, nogil=True)
-def count_batch(T, points, offsets, occ, shape, scratch, marks, origin, inv_voxel,
-                hits_first, hits_any, model, overlap):
+def count_batch(
+    T, points, offsets, occ, shape, scratch, marks, origin, inv_voxel, hits_first, hits_any, model, overlap
+):
     """Per particle and part: counts of the posed model's points against the grid.
 
     T (N, S, 4, 4) segment world transforms; points (P, 3) float32 in segment

@@ -162,8 +162,9 @@ class Scorer:
     >>> w = scorer.weigh(Observation.from_grid(frame), states)      # doctest: +SKIP
     """
 
-    def __init__(self, body: Body, voxel_size: float, params: WeightParams = WeightParams(),
-                 workers: int | None = None):
+    def __init__(
+        self, body: Body, voxel_size: float, params: WeightParams = WeightParams(), workers: int | None = None
+    ):
         if body.n_segments > _kernels.MAX_PARTS:
             raise ValueError(f"the weighting kernel supports at most {_kernels.MAX_PARTS} segments")
         from numba import get_num_threads
@@ -177,7 +178,7 @@ class Scorer:
         self.workers = int(workers or get_num_threads())
         self._scratch_grid = np.zeros((self.workers, 0), np.uint16)
         self._marks = np.zeros(self.workers, np.int64)
-        self._scratch_for = None      # the Observation the scratch grids hold
+        self._scratch_for = None  # the Observation the scratch grids hold
         self.evaluations = 0
 
     @property
@@ -204,9 +205,18 @@ class Scorer:
         N, S = T.shape[0], self.body.n_segments
         out = [np.empty((N, S), np.int32) for _ in range(4)]
         self._scratch(obs)
-        _kernels.count_batch(T, self.points, self.offsets, obs.occupancy.reshape(-1),
-                             np.array(obs.occupancy.shape, np.int64), self._scratch_grid, self._marks,
-                             obs.origin, 1.0 / self.voxel_size, *out)
+        _kernels.count_batch(
+            T,
+            self.points,
+            self.offsets,
+            obs.occupancy.reshape(-1),
+            np.array(obs.occupancy.shape, np.int64),
+            self._scratch_grid,
+            self._marks,
+            obs.origin,
+            1.0 / self.voxel_size,
+            *out,
+        )
         self.evaluations += N
         return PartCounts(*out, n_points=np.diff(self.offsets), n_occupied=obs.n_occupied)
 
@@ -241,7 +251,7 @@ def count_numpy(T, raster: RasterisedBody, obs: Observation) -> PartCounts:
         flat = np.ravel_multi_index(tuple(idx[pi].T), tuple(shape))
         o = obs.occupancy.reshape(-1)[flat].astype(np.int64)
         np.add.at(hits_any[n], seg[pi], o)
-        _, first = np.unique(flat, return_index=True)       # first visit in point (segment) order
+        _, first = np.unique(flat, return_index=True)  # first visit in point (segment) order
         is_first = np.zeros(len(pi), bool)
         is_first[first] = True
         np.add.at(model[n], seg[pi[is_first]], 1)

@@ -4,8 +4,9 @@ Every reader returns a :class:`MotionData` (metres, wombat's right-handed z-up
 world) and raises :class:`~core.errors.MocapFileError` for a file it cannot
 read: one that is not a regular file (a FIFO, a device, a folder) or is over
 the size limit (:func:`core.fileio.max_file_bytes`), or whose values no person
-can have (the bounds of :mod:`core.mocap._common`), naming the file and the line.  :func:`load_eval_joints` goes from any supported file to the evaluation
-joints of DESIGN.md in one call.
+can have (the bounds of :mod:`core.mocap._common`), naming the file and the line.
+:func:`load_eval_joints` goes from any supported file to the evaluation joints of
+DESIGN.md in one call.
 """
 
 from core.mocap.asfamc import AsfBone, AsfSkeleton, read_amc, read_asf
@@ -16,6 +17,20 @@ from core.mocap.mapping import EVAL_JOINTS, detect_family, to_eval_joints
 from core.mocap.motion import MotionData
 from core.mocap.truth import load_truth_npz, save_truth_npz
 
-__all__ = ["EVAL_JOINTS", "AsfBone", "AsfSkeleton", "MotionData", "detect_family", "find_asf", "load_eval_joints",
-           "load_motion", "load_truth_npz", "read_amc", "read_asf", "read_bvh", "read_c3d", "save_truth_npz",
-           "to_eval_joints"]
+__all__ = [
+    "EVAL_JOINTS",
+    "AsfBone",
+    "AsfSkeleton",
+    "MotionData",
+    "detect_family",
+    "find_asf",
+    "load_eval_joints",
+    "load_motion",
+    "load_truth_npz",
+    "read_amc",
+    "read_asf",
+    "read_bvh",
+    "read_c3d",
+    "save_truth_npz",
+    "to_eval_joints",
+]

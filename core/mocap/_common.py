@@ -54,8 +54,9 @@ def max_motion_bytes() -> int:
     except ValueError:
         mb = float("nan")
     if not (math.isfinite(mb) and mb > 0):
-        raise ValueError(f"the environment variable WOMBAT_MAX_MOTION_MB must be a positive number of MiB, "
-                         f"got {text!r}")
+        raise ValueError(
+            f"the environment variable WOMBAT_MAX_MOTION_MB must be a positive number of MiB, got {text!r}"
+        )
     return int(mb * 2**20)
 
 
@@ -68,16 +69,22 @@ def check_motion_size(n_frames: int, n_points: int, path, values_per_frame: int 
     need = int(n_frames) * (3 * int(n_points) + int(values_per_frame)) * 8
     limit = max_motion_bytes()
     if need > limit:
-        raise MocapFileError(f"{n_frames} frames of {n_points} points would take {need / 2**20:.0f} MiB, over "
-                             f"the limit of {limit / 2**20:.0f} MiB (set WOMBAT_MAX_MOTION_MB to raise it)", path)
+        raise MocapFileError(
+            f"{n_frames} frames of {n_points} points would take {need / 2**20:.0f} MiB, over "
+            f"the limit of {limit / 2**20:.0f} MiB (set WOMBAT_MAX_MOTION_MB to raise it)",
+            path,
+        )
 
 
 def check_frame_time(frame_time: float, path, line: int | None = None, what: str = "frame time") -> None:
     """Refuse a frame time outside :data:`MIN_FRAME_TIME` .. :data:`MAX_FRAME_TIME` seconds."""
     if not MIN_FRAME_TIME <= frame_time <= MAX_FRAME_TIME:
         where = f"line {line}: " if line is not None else ""
-        raise MocapFileError(f"{where}{what} {frame_time:g} s is outside {MIN_FRAME_TIME:g} to {MAX_FRAME_TIME:g} s "
-                             f"({1 / MAX_FRAME_TIME:g} to {1 / MIN_FRAME_TIME:g} frames per second)", path)
+        raise MocapFileError(
+            f"{where}{what} {frame_time:g} s is outside {MIN_FRAME_TIME:g} to {MAX_FRAME_TIME:g} s "
+            f"({1 / MAX_FRAME_TIME:g} to {1 / MIN_FRAME_TIME:g} frames per second)",
+            path,
+        )
 
 
 def read_text_string(path: Path, encoding: str, what: str = "file") -> str:
@@ -125,9 +132,10 @@ def read_text(path: Path, encoding: str, what: str = "file") -> list[str]:
     """
     text = read_text_string(path, encoding, what)
     lines = text.count("\n") + 1
-    if lines > MAX_LINES:   # a list of lines costs ~50 bytes a line beyond the text: bounded here
-        raise MocapFileError(f"the {what} has {lines:,} lines, more than the {MAX_LINES:,} a motion file is read "
-                             f"with", path)
+    if lines > MAX_LINES:  # a list of lines costs ~50 bytes a line beyond the text: bounded here
+        raise MocapFileError(
+            f"the {what} has {lines:,} lines, more than the {MAX_LINES:,} a motion file is read with", path
+        )
     return text.split("\n")
 
 

@@ -41,9 +41,23 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import MocapFileError
-from core.mocap._common import (INCH, MAX_FRAME_TIME, MAX_JOINTS, MAX_OFFSET, MAX_POSITION, MIN_FRAME_TIME,
-                                Y_UP_TO_Z_UP, check_finite_positions, check_motion_size, compose_rotations,
-                                frame_chunks, is_count, read_text, to_float, to_floats)
+from core.mocap._common import (
+    INCH,
+    MAX_FRAME_TIME,
+    MAX_JOINTS,
+    MAX_OFFSET,
+    MAX_POSITION,
+    MIN_FRAME_TIME,
+    Y_UP_TO_Z_UP,
+    check_finite_positions,
+    check_motion_size,
+    compose_rotations,
+    frame_chunks,
+    is_count,
+    read_text,
+    to_float,
+    to_floats,
+)
 from core.mocap.motion import MotionData
 
 #: Rotational degrees of freedom a bone may list; translations and ``l`` are not supported.
@@ -245,8 +259,11 @@ class _AsfParser:
         if not (0 <= length < math.inf):
             raise self.error(line, f"length of {name} is negative or too large")
         if length > MAX_OFFSET:
-            raise self.error(line, f"length of {name} is {length:.3g} m (at {length_unit:g} m per file unit); "
-                                   f"at most {MAX_OFFSET:g} m is allowed")
+            raise self.error(
+                line,
+                f"length of {name} is {length:.3g} m (at {length_unit:g} m per file unit); "
+                f"at most {MAX_OFFSET:g} m is allowed",
+            )
         line, words = block["axis"]
         if len(words) != 4 or not _is_axis_order(words[3]):
             raise self.error(line, f"axis of {name}: expected three angles and an order such as XYZ")
@@ -256,16 +273,18 @@ class _AsfParser:
             line, words = block["dof"]
             dofs = tuple(w.lower() for w in words)
             if any(d not in BONE_DOFS for d in dofs) or len(set(dofs)) != len(dofs):
-                raise self.error(line, f"dof of {name}: expected some of {' '.join(BONE_DOFS)} once each "
-                                       f"(translation and length dofs are not supported)")
+                raise self.error(
+                    line,
+                    f"dof of {name}: expected some of {' '.join(BONE_DOFS)} once each "
+                    f"(translation and length dofs are not supported)",
+                )
         fields = {"direction": direction / norm, "length": length, "axis": axis, "dofs": dofs}
         return name, (block["name"][0], fields)
 
     def hierarchy(self, bones: dict[str, tuple[int, dict]]) -> list[tuple[str, str]]:
         """(bone, parent) pairs, parents first, depth first in the order listed."""
         children: dict[str, list[str]] = {}
-        lines = [(line, words) for line, words in self.section("hierarchy")
-                 if words[0].lower() not in ("begin", "end")]
+        lines = [(line, words) for line, words in self.section("hierarchy") if words[0].lower() not in ("begin", "end")]
         for line, words in lines:
             parent = words[0]
             if parent != "root" and parent not in bones:
@@ -286,8 +305,9 @@ class _AsfParser:
             stack.extend((bone, c) for c in reversed(children.get(bone, [])))
         missing = sorted(set(bones) - {b for b, _ in order})
         if missing:
-            raise MocapFileError(f":hierarchy does not connect these bones to the root: {', '.join(missing)}",
-                                 self.path)
+            raise MocapFileError(
+                f":hierarchy does not connect these bones to the root: {', '.join(missing)}", self.path
+            )
         return order
 
 
@@ -318,8 +338,12 @@ def read_asf(path: str | Path) -> AsfSkeleton:
     order = parser.hierarchy(bones)
     return AsfSkeleton(
         bones=tuple(AsfBone(name, parent, **bones[name][1]) for name, parent in order),
-        root_order=root_order, root_axis=root_axis, length_unit=length_unit, angle_unit=angle_unit,
-        source=str(path))
+        root_order=root_order,
+        root_axis=root_axis,
+        length_unit=length_unit,
+        angle_unit=angle_unit,
+        source=str(path),
+    )
 
 
 def _is_frame_number(words: list[str]) -> bool:
@@ -383,9 +407,12 @@ def _parse_amc(lines: list[str], skeleton: AsfSkeleton, path: Path) -> tuple[dic
             far = [k for k in translated if not abs(row[k]) <= limit]
             if far:
                 k = far[0]
-                raise MocapFileError(f"line {i}: root {skeleton.root_order[k]} is "
-                                     f"{row[k] * skeleton.length_unit:.3g} m (at {skeleton.length_unit:g} m per "
-                                     f"file unit); at most {MAX_POSITION:g} m is allowed", path)
+                raise MocapFileError(
+                    f"line {i}: root {skeleton.root_order[k]} is "
+                    f"{row[k] * skeleton.length_unit:.3g} m (at {skeleton.length_unit:g} m per "
+                    f"file unit); at most {MAX_POSITION:g} m is allowed",
+                    path,
+                )
         values[name][frame] = row
     if frame < 0:
         raise MocapFileError("no frames", path)
@@ -451,8 +478,9 @@ def read_amc(path: str | Path, skeleton: AsfSkeleton, fps: float = 120.0) -> Mot
             translation = np.zeros((part.shape[0], 3))
             translation[:, ["xyz".index(order[k][1]) for k in translated]] = part[:, translated] * skeleton.length_unit
             c = skeleton.root_axis
-            rotations = {"root": c @ _dof_rotations(tuple(order[k] for k in rotated), part[:, rotated],
-                                                    angle_unit) @ c.T}
+            rotations = {
+                "root": c @ _dof_rotations(tuple(order[k] for k in rotated), part[:, rotated], angle_unit) @ c.T
+            }
             positions = {"root": translation}
             for bone in skeleton.bones:
                 c = bone.axis

@@ -52,15 +52,31 @@ from typing import Iterator
 import numpy as np
 
 from core.errors import MocapFileError
-from core.mocap._common import (INCH, MAX_JOINTS, MAX_OFFSET, MAX_POSITION, Y_UP_TO_Z_UP, check_finite_positions,
-                                check_frame_time, check_motion_size, compose_rotations, frame_chunks, is_count,
-                                read_text_string, to_float)
+from core.mocap._common import (
+    INCH,
+    MAX_JOINTS,
+    MAX_OFFSET,
+    MAX_POSITION,
+    Y_UP_TO_Z_UP,
+    check_finite_positions,
+    check_frame_time,
+    check_motion_size,
+    compose_rotations,
+    frame_chunks,
+    is_count,
+    read_text_string,
+    to_float,
+)
 from core.mocap.motion import MotionData
 
 #: Channel name -> ("p", component) for a position channel, ("r", axis) for a rotation.
 CHANNELS = {
-    "Xposition": ("p", 0), "Yposition": ("p", 1), "Zposition": ("p", 2),
-    "Xrotation": ("r", "x"), "Yrotation": ("r", "y"), "Zrotation": ("r", "z"),
+    "Xposition": ("p", 0),
+    "Yposition": ("p", 1),
+    "Zposition": ("p", 2),
+    "Xrotation": ("r", "x"),
+    "Yrotation": ("r", "y"),
+    "Zrotation": ("r", "z"),
 }
 
 #: Length units :func:`guess_unit` chooses from: name -> metres per unit.
@@ -190,8 +206,9 @@ def _parse_hierarchy(tokens: _Tokens) -> list[_Point]:
                 if channel not in CHANNELS or channel in point.channels:
                     tokens.pos -= 1
                     problem = "listed twice" if channel in point.channels else "unknown"
-                    raise tokens.error(f"channel '{channel}' of {name} is {problem}; expected some of "
-                                       f"{', '.join(CHANNELS)}, once each")
+                    raise tokens.error(
+                        f"channel '{channel}' of {name} is {problem}; expected some of {', '.join(CHANNELS)}, once each"
+                    )
                 point.channels += (channel,)
             n_columns += len(point.channels)
         add(point)
@@ -243,7 +260,7 @@ def _header_value(text: str, start: int, line: int, label: str, path: Path) -> t
         start, line = end + 1, line + 1
     if not content.startswith(label):
         raise MocapFileError(f"line {line}: expected '{label}' in the MOTION header", path)
-    words = content[len(label):].split()
+    words = content[len(label) :].split()
     if len(words) != 1:
         raise MocapFileError(f"line {line}: expected one number after '{label}'", path)
     return words[0], line, end + 1
@@ -264,7 +281,7 @@ def _frame_rate(word: str, line: int, path: Path) -> float:
     n = round(fps)
     if n >= 1 and "." in word and "e" not in word.lower():
         decimals = len(word.split(".")[1])
-        if abs(1.0 / n - frame_time) <= 0.5 * 10.0 ** -decimals * (1 + 1e-9):
+        if abs(1.0 / n - frame_time) <= 0.5 * 10.0**-decimals * (1 + 1e-9):
             return float(n)
     return fps
 
@@ -299,8 +316,9 @@ class _FrameBlock:
         if rows < n_frames:
             raise MocapFileError(f"truncated: 'Frames: {n_frames}' but only {rows} frame lines", self.path)
         if rows > n_frames:
-            raise MocapFileError(f"line {self.line_of(n_frames)}: more frame lines than 'Frames: {n_frames}'",
-                                 self.path)
+            raise MocapFileError(
+                f"line {self.line_of(n_frames)}: more frame lines than 'Frames: {n_frames}'", self.path
+            )
 
     def values(self, n_frames: int, n_columns: int) -> np.ndarray:
         """The channel values, ``(n_frames, n_columns)``, finite; MocapFileError with the line otherwise.
@@ -320,8 +338,9 @@ class _FrameBlock:
         for k, (line, text) in enumerate(self.rows()):
             words = text.split()
             if len(words) != n_columns:
-                raise MocapFileError(f"line {line}: frame {k} has {len(words)} values, the hierarchy has "
-                                     f"{n_columns} channels", self.path)
+                raise MocapFileError(
+                    f"line {line}: frame {k} has {len(words)} values, the hierarchy has {n_columns} channels", self.path
+                )
             values[k] = [to_float(w, self.path, line, f"frame {k}") for w in words]
         return values
 
@@ -369,8 +388,11 @@ def _check_ranges(points: list[_Point], values: np.ndarray, unit: float, block: 
         limit, what = (MAX_POSITION, "from the origin") if point.parent < 0 else (MAX_OFFSET, "long")
         size = float(np.abs(point.offset).max()) if point.parent < 0 else math.hypot(*point.offset)
         if not size * unit <= limit:
-            raise MocapFileError(f"line {point.line}: OFFSET of {point.name} is {size * unit:.3g} m {what} "
-                                 f"(at {unit:g} m per file unit); at most {limit:g} m is allowed", path)
+            raise MocapFileError(
+                f"line {point.line}: OFFSET of {point.name} is {size * unit:.3g} m {what} "
+                f"(at {unit:g} m per file unit); at most {limit:g} m is allowed",
+                path,
+            )
     for point in points:
         limit = MAX_POSITION if point.parent < 0 else MAX_OFFSET
         for k, channel in enumerate(point.channels):
@@ -380,9 +402,12 @@ def _check_ranges(points: list[_Point], values: np.ndarray, unit: float, block: 
             bad = np.flatnonzero(~(np.abs(column) * unit <= limit))
             if len(bad):
                 frame = int(bad[0])
-                raise MocapFileError(f"line {block.line_of(frame)}: frame {frame}: {channel} of {point.name} is "
-                                     f"{column[frame] * unit:.3g} m (at {unit:g} m per file unit); at most "
-                                     f"{limit:g} m is allowed", path)
+                raise MocapFileError(
+                    f"line {block.line_of(frame)}: frame {frame}: {channel} of {point.name} is "
+                    f"{column[frame] * unit:.3g} m (at {unit:g} m per file unit); at most "
+                    f"{limit:g} m is allowed",
+                    path,
+                )
 
 
 def guess_unit(positions: np.ndarray, parents: np.ndarray) -> tuple[str, float]:
@@ -447,7 +472,7 @@ def read_bvh(path: str | Path, unit: float | None = None) -> MotionData:
     motion = _MOTION.search(text)
     if motion is None:
         raise MocapFileError("no MOTION section (truncated file, or not a BVH file)", path)
-    tokens = _Tokens(text[:motion.start()], path)
+    tokens = _Tokens(text[: motion.start()], path)
     points = _parse_hierarchy(tokens)
     motion_line = text.count("\n", 0, motion.start()) + 1
     after = text.find("\n", motion.end())

@@ -96,8 +96,11 @@ def _read(path: Path) -> tuple[np.ndarray, list[str], str | None, float, int]:
     if n_points < 1 or n_frames < 1:
         raise MocapFileError(f"no marker data ({n_points} markers, {n_frames} frames)", path)
     if n_frames * frame_bytes > available:  # checked first: a damaged count must not make the reader loop
-        raise MocapFileError(f"truncated: {n_frames} frames of {n_points} markers need {n_frames * frame_bytes} "
-                             f"bytes of data, the file has {max(available, 0)}", path)
+        raise MocapFileError(
+            f"truncated: {n_frames} frames of {n_points} markers need {n_frames * frame_bytes} "
+            f"bytes of data, the file has {max(available, 0)}",
+            path,
+        )
     check_motion_size(n_frames, n_points, path, values_per_frame=4 * n_points)
     raw = np.empty((n_frames, n_points, 4))
     held = 0
@@ -141,8 +144,11 @@ def read_c3d(path: str | Path) -> MotionData:
     if unit_name not in UNITS:
         raise MocapFileError(f"POINT:UNITS is {units!r}; expected one of {', '.join(UNITS)}", path)
     if not (math.isfinite(rate) and 1.0 / MAX_FRAME_TIME <= rate <= 1.0 / MIN_FRAME_TIME):
-        raise MocapFileError(f"frame rate in the header is {rate:g}, expected {1.0 / MAX_FRAME_TIME:g} to "
-                             f"{1.0 / MIN_FRAME_TIME:g} frames per second", path)
+        raise MocapFileError(
+            f"frame rate in the header is {rate:g}, expected {1.0 / MAX_FRAME_TIME:g} to "
+            f"{1.0 / MIN_FRAME_TIME:g} frames per second",
+            path,
+        )
     with np.errstate(all="ignore"):
         positions = raw[:, :, :3] * UNITS[unit_name]
     missing = (raw[:, :, 3] < 0) | np.all(raw[:, :, :3] == 0, axis=2) | ~np.isfinite(positions).all(axis=2)
@@ -152,7 +158,10 @@ def read_c3d(path: str | Path) -> MotionData:
         far = np.argwhere(np.abs(positions) > MAX_POSITION)
     if len(far):
         frame, marker, axis = (int(v) for v in far[0])
-        raise MocapFileError(f"frame {frame}: marker {names[marker]} is at {'xyz'[axis]} = "
-                             f"{positions[frame, marker, axis]:.3g} m; at most {MAX_POSITION:g} m from the origin "
-                             f"is allowed", path)
+        raise MocapFileError(
+            f"frame {frame}: marker {names[marker]} is at {'xyz'[axis]} = "
+            f"{positions[frame, marker, axis]:.3g} m; at most {MAX_POSITION:g} m from the origin "
+            f"is allowed",
+            path,
+        )
     return MotionData(positions, names, rate, None, str(path), "markers")

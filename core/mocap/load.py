@@ -34,8 +34,7 @@ def find_asf(amc: str | Path) -> Path:
     try:
         candidates = sorted(p for p in amc.parent.iterdir() if p.suffix.lower() == ".asf")
     except OSError as exc:
-        raise MocapFileError(f"cannot list the folder to find its ASF skeleton ({exc.strerror or exc})",
-                             amc) from exc
+        raise MocapFileError(f"cannot list the folder to find its ASF skeleton ({exc.strerror or exc})", amc) from exc
     stem = amc.stem.lower()
     prefixes = [p for p in candidates if stem.startswith(p.stem.lower())]
     if prefixes:
@@ -43,8 +42,11 @@ def find_asf(amc: str | Path) -> Path:
     if len(candidates) == 1:
         return candidates[0]
     found = ", ".join(p.name for p in candidates) or "none"
-    raise MocapFileError(f"cannot tell which .asf skeleton belongs to this AMC (found: {found}); "
-                         f"name it like the AMC or pass it explicitly", amc)
+    raise MocapFileError(
+        f"cannot tell which .asf skeleton belongs to this AMC (found: {found}); "
+        f"name it like the AMC or pass it explicitly",
+        amc,
+    )
 
 
 def load_motion(path: str | Path, *, asf: str | Path | None = None, amc_fps: float = 120.0) -> MotionData:
@@ -80,8 +82,9 @@ def load_motion(path: str | Path, *, asf: str | Path | None = None, amc_fps: flo
     raise MocapFileError(f"unknown kind of file '{path.suffix}'; expected one of {', '.join(SUFFIXES)}", path)
 
 
-def load_eval_joints(path: str | Path, fps: float | None = None, start: int = 0,
-                     frames: int | None = None) -> tuple[np.ndarray, tuple[str, ...], float]:
+def load_eval_joints(
+    path: str | Path, fps: float | None = None, start: int = 0, frames: int | None = None
+) -> tuple[np.ndarray, tuple[str, ...], float]:
     """The 15 evaluation joints of a motion-capture file.
 
     Parameters

@@ -92,8 +92,23 @@ from core.errors import MocapFileError
 from core.mocap.motion import MotionData
 
 #: The evaluation joints, in the order of DESIGN.md.
-EVAL_JOINTS = ("pelvis", "thorax", "head", "shoulder_l", "elbow_l", "wrist_l", "shoulder_r", "elbow_r",
-               "wrist_r", "hip_l", "knee_l", "ankle_l", "hip_r", "knee_r", "ankle_r")
+EVAL_JOINTS = (
+    "pelvis",
+    "thorax",
+    "head",
+    "shoulder_l",
+    "elbow_l",
+    "wrist_l",
+    "shoulder_r",
+    "elbow_r",
+    "wrist_r",
+    "hip_l",
+    "knee_l",
+    "ankle_l",
+    "hip_r",
+    "knee_r",
+    "ankle_r",
+)
 
 #: Acclaim (CMU, HDM05) head: head centre in front of the head bone's end, metres.
 ACCLAIM_HEAD_FORWARD = 0.065
@@ -118,18 +133,54 @@ _Points = Callable[[str], np.ndarray]
 
 #: Skeleton families: evaluation joint -> point name (head: computed, see _HEAD).
 _SKELETONS = {
-    "acclaim": {"pelvis": "root", "thorax": "lowerneck", "shoulder_l": "lclavicle", "elbow_l": "lhumerus",
-                "wrist_l": "lwrist", "shoulder_r": "rclavicle", "elbow_r": "rhumerus", "wrist_r": "rwrist",
-                "hip_l": "lhipjoint", "knee_l": "lfemur", "ankle_l": "ltibia", "hip_r": "rhipjoint",
-                "knee_r": "rfemur", "ankle_r": "rtibia"},
-    "cmu_bvh": {"pelvis": "Hips", "thorax": "Neck", "shoulder_l": "LeftShoulder", "elbow_l": "LeftElbow",
-                "wrist_l": "LeftWrist", "shoulder_r": "RightShoulder", "elbow_r": "RightElbow",
-                "wrist_r": "RightWrist", "hip_l": "LeftHip", "knee_l": "LeftKnee", "ankle_l": "LeftAnkle",
-                "hip_r": "RightHip", "knee_r": "RightKnee", "ankle_r": "RightAnkle"},
-    "bandai_bvh": {"pelvis": "Hips", "thorax": "Neck", "shoulder_l": "UpperArm_L", "elbow_l": "LowerArm_L",
-                   "wrist_l": "Hand_L", "shoulder_r": "UpperArm_R", "elbow_r": "LowerArm_R", "wrist_r": "Hand_R",
-                   "hip_l": "UpperLeg_L", "knee_l": "LowerLeg_L", "ankle_l": "Foot_L", "hip_r": "UpperLeg_R",
-                   "knee_r": "LowerLeg_R", "ankle_r": "Foot_R"},
+    "acclaim": {
+        "pelvis": "root",
+        "thorax": "lowerneck",
+        "shoulder_l": "lclavicle",
+        "elbow_l": "lhumerus",
+        "wrist_l": "lwrist",
+        "shoulder_r": "rclavicle",
+        "elbow_r": "rhumerus",
+        "wrist_r": "rwrist",
+        "hip_l": "lhipjoint",
+        "knee_l": "lfemur",
+        "ankle_l": "ltibia",
+        "hip_r": "rhipjoint",
+        "knee_r": "rfemur",
+        "ankle_r": "rtibia",
+    },
+    "cmu_bvh": {
+        "pelvis": "Hips",
+        "thorax": "Neck",
+        "shoulder_l": "LeftShoulder",
+        "elbow_l": "LeftElbow",
+        "wrist_l": "LeftWrist",
+        "shoulder_r": "RightShoulder",
+        "elbow_r": "RightElbow",
+        "wrist_r": "RightWrist",
+        "hip_l": "LeftHip",
+        "knee_l": "LeftKnee",
+        "ankle_l": "LeftAnkle",
+        "hip_r": "RightHip",
+        "knee_r": "RightKnee",
+        "ankle_r": "RightAnkle",
+    },
+    "bandai_bvh": {
+        "pelvis": "Hips",
+        "thorax": "Neck",
+        "shoulder_l": "UpperArm_L",
+        "elbow_l": "LowerArm_L",
+        "wrist_l": "Hand_L",
+        "shoulder_r": "UpperArm_R",
+        "elbow_r": "LowerArm_R",
+        "wrist_r": "Hand_R",
+        "hip_l": "UpperLeg_L",
+        "knee_l": "LowerLeg_L",
+        "ankle_l": "Foot_L",
+        "hip_r": "UpperLeg_R",
+        "knee_r": "LowerLeg_R",
+        "ankle_r": "Foot_R",
+    },
 }
 
 #: Head rule and points per skeleton family: (rule, head start, head end or top of the neck).
@@ -140,8 +191,32 @@ _HEAD = {
 }
 
 #: Markers of the Vicon / CMU set that :func:`to_eval_joints` uses.
-MARKERS = ("LFHD", "RFHD", "LBHD", "RBHD", "C7", "T10", "CLAV", "STRN", "LSHO", "LELB", "LWRA", "LWRB",
-           "RSHO", "RELB", "RWRA", "RWRB", "LFWT", "RFWT", "LBWT", "RBWT", "LKNE", "LANK", "RKNE", "RANK")
+MARKERS = (
+    "LFHD",
+    "RFHD",
+    "LBHD",
+    "RBHD",
+    "C7",
+    "T10",
+    "CLAV",
+    "STRN",
+    "LSHO",
+    "LELB",
+    "LWRA",
+    "LWRB",
+    "RSHO",
+    "RELB",
+    "RWRA",
+    "RWRB",
+    "LFWT",
+    "RFWT",
+    "LBWT",
+    "RBWT",
+    "LKNE",
+    "LANK",
+    "RKNE",
+    "RANK",
+)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -208,8 +283,9 @@ def _marker_joints(p: _Points) -> dict[str, np.ndarray]:
         medial = -sign * pelvis[..., 1]
         joints[f"knee_{side}"] = p(f"{s}KNE") + KNEE_WIDTH_HALF * medial
         joints[f"ankle_{side}"] = p(f"{s}ANK") + ANKLE_WIDTH_HALF * medial
-        joints[f"shoulder_{side}"] = (p(f"{s}SHO") - SHOULDER_DOWN * thorax[..., 2]
-                                      + SHOULDER_OUT * sign * thorax[..., 1])
+        joints[f"shoulder_{side}"] = (
+            p(f"{s}SHO") - SHOULDER_DOWN * thorax[..., 2] + SHOULDER_OUT * sign * thorax[..., 1]
+        )
         wrist_bar = mid(f"{s}WRA", f"{s}WRB")
         along = _unit(wrist_bar - p(f"{s}ELB"))
         palmar = sign * _unit(np.cross(along, p(f"{s}WRA") - p(f"{s}WRB")))
@@ -246,9 +322,11 @@ def detect_family(motion: MotionData) -> str:
         if kind == motion.kind and names.issuperset(required):
             return name
     expected = "; ".join(f"{name} ({kind}): {' '.join(required)}" for name, (kind, required) in FAMILIES.items())
-    raise MocapFileError(f"unknown {motion.kind} ({len(names)} points: {' '.join(motion.names[:40])}"
-                         f"{' ...' if len(names) > 40 else ''}); expected the names of one of: {expected}",
-                         motion.source or None)
+    raise MocapFileError(
+        f"unknown {motion.kind} ({len(names)} points: {' '.join(motion.names[:40])}"
+        f"{' ...' if len(names) > 40 else ''}); expected the names of one of: {expected}",
+        motion.source or None,
+    )
 
 
 def to_eval_joints(motion: MotionData) -> MotionData:

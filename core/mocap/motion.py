@@ -54,8 +54,7 @@ class MotionData:
     def __post_init__(self):
         positions = np.array(self.positions, dtype=np.float64)
         names = tuple(str(n) for n in self.names)
-        if (positions.ndim != 3 or positions.shape[0] < 1 or positions.shape[2] != 3
-                or positions.shape[1] != len(names)):
+        if positions.ndim != 3 or positions.shape[0] < 1 or positions.shape[2] != 3 or positions.shape[1] != len(names):
             raise ValueError(f"positions must have shape (T >= 1, {len(names)}, 3), got {positions.shape}")
         if len(set(names)) != len(names):
             raise ValueError(f"names are not unique: {names}")
@@ -98,8 +97,9 @@ class MotionData:
         try:
             return self.names.index(name)
         except ValueError:
-            raise KeyError(f"no joint or marker {name!r} in {self.source or 'this motion'}; "
-                           f"there are: {', '.join(self.names)}") from None
+            raise KeyError(
+                f"no joint or marker {name!r} in {self.source or 'this motion'}; there are: {', '.join(self.names)}"
+            ) from None
 
     def joint(self, name: str) -> np.ndarray:
         """Positions of one joint or marker, shape (T, 3), read-only."""
@@ -126,8 +126,10 @@ class MotionData:
         """
         stop = self.n_frames if n_frames is None else start + n_frames
         if not (0 <= start < stop <= self.n_frames):
-            raise ValueError(f"frames {start} to {stop - 1} are not inside the {self.n_frames} frames "
-                             f"of {self.source or 'this motion'}")
+            raise ValueError(
+                f"frames {start} to {stop - 1} are not inside the {self.n_frames} frames "
+                f"of {self.source or 'this motion'}"
+            )
         return self._replace_positions(self.positions[start:stop], self.fps)
 
     def resample(self, fps: float) -> MotionData:
@@ -162,10 +164,12 @@ class MotionData:
         span = (self.n_frames - 1) * fps / self.fps + 1e-9
         limit = max_motion_bytes()
         if not (span + 1) * len(self.names) * 3 * 8 <= limit:
-            raise MocapFileError(f"resampling {self.n_frames} frames from {self.fps:g} to {fps:g} fps would make "
-                                 f"{span + 1:.3g} frames of {len(self.names)} points, over the limit of "
-                                 f"{limit / 2**20:.0f} MiB (set WOMBAT_MAX_MOTION_MB to raise it)",
-                                 self.source or None)
+            raise MocapFileError(
+                f"resampling {self.n_frames} frames from {self.fps:g} to {fps:g} fps would make "
+                f"{span + 1:.3g} frames of {len(self.names)} points, over the limit of "
+                f"{limit / 2**20:.0f} MiB (set WOMBAT_MAX_MOTION_MB to raise it)",
+                self.source or None,
+            )
         count = math.floor(span) + 1
         s = np.arange(count) * self.fps / fps
         nearest = np.rint(s)

@@ -37,8 +37,19 @@ KEYS = ("joints", "names", "fps")
 _HEADER_READERS = {(1, 0): npy_format.read_array_header_1_0, (2, 0): npy_format.read_array_header_2_0}
 
 #: What numpy and zipfile raise on damaged archives (numpy parses a .npy header as a Python literal).
-_ARCHIVE_ERRORS = (OSError, EOFError, ValueError, TypeError, SyntaxError, RuntimeError, NotImplementedError,
-                   zipfile.BadZipFile, zlib.error, struct.error, tokenize.TokenError)
+_ARCHIVE_ERRORS = (
+    OSError,
+    EOFError,
+    ValueError,
+    TypeError,
+    SyntaxError,
+    RuntimeError,
+    NotImplementedError,
+    zipfile.BadZipFile,
+    zlib.error,
+    struct.error,
+    tokenize.TokenError,
+)
 
 
 def save_truth_npz(path: str | Path, joints: np.ndarray, names, fps: float) -> None:
@@ -94,8 +105,10 @@ def _check(joints: np.ndarray, names: np.ndarray, fps: float, error) -> None:
         far = np.argwhere(np.abs(joints) > MAX_POSITION)
     if len(far):
         frame, joint, axis = (int(v) for v in far[0])
-        raise error(f"joints: frame {frame}, joint {joint} is at {'xyz'[axis]} = {joints[frame, joint, axis]:.3g} m; "
-                    f"at most {MAX_POSITION:g} m from the origin is allowed")
+        raise error(
+            f"joints: frame {frame}, joint {joint} is at {'xyz'[axis]} = {joints[frame, joint, axis]:.3g} m; "
+            f"at most {MAX_POSITION:g} m from the origin is allowed"
+        )
 
 
 def _read_member(archive: zipfile.ZipFile, key: str, path: Path) -> np.ndarray:
@@ -106,8 +119,11 @@ def _read_member(archive: zipfile.ZipFile, key: str, path: Path) -> np.ndarray:
         raise MocapFileError(f"no '{key}' array (a truth file holds {', '.join(KEYS)})", path) from None
     limit = max_file_bytes()
     if info.file_size > limit:  # declared by the archive: refused before anything is unpacked
-        raise MocapFileError(f"'{key}' would unpack to {info.file_size / 2**20:.1f} MiB, over the limit of "
-                             f"{limit / 2**20:.0f} MiB (set WOMBAT_MAX_FILE_MB to raise it)", path)
+        raise MocapFileError(
+            f"'{key}' would unpack to {info.file_size / 2**20:.1f} MiB, over the limit of "
+            f"{limit / 2**20:.0f} MiB (set WOMBAT_MAX_FILE_MB to raise it)",
+            path,
+        )
     with archive.open(info) as member:
         version = npy_format.read_magic(member)
         if version not in _HEADER_READERS:

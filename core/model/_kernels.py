@@ -77,8 +77,7 @@ def _fk_row(n, q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segme
 
 
 @njit(parallel=True, cache=True, nogil=True)
-def fk_batch(q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local,
-             out_T, out_P):
+def fk_batch(q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local, out_T, out_P):
     """Batched forward kinematics, parallel over the rows.
 
     q (N, D); writes segment world transforms out_T (N, S, 4, 4) and
@@ -89,8 +88,7 @@ def fk_batch(q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment
 
 
 @njit(cache=True, nogil=True)
-def fk_serial(q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local,
-              out_T, out_P):
+def fk_serial(q, parents, anchor_R, anchor_t, dof_index, dof_fixed, point_segment, point_local, out_T, out_P):
     """:func:`fk_batch` on the calling thread: for small batches (inverse kinematics' Jacobians),
     where waking the worker threads costs more than the work, above all on a busy machine."""
     for n in range(q.shape[0]):

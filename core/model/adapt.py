@@ -46,12 +46,14 @@ def scale_segments(body: Body, factors) -> Body:
             if isinstance(sh, EllipticCylinder):
                 sh = replace(sh, h=sh.h * k[i])
             shapes.append(sh)
-        segs.append(replace(
-            s,
-            anchor=s.anchor if s.parent is None else _scale_placement(s.anchor, kp),
-            shapes=tuple(shapes),
-            points=tuple(EvalPoint(p.name, tuple(k[i] * x for x in p.position)) for p in s.points),
-        ))
+        segs.append(
+            replace(
+                s,
+                anchor=s.anchor if s.parent is None else _scale_placement(s.anchor, kp),
+                shapes=tuple(shapes),
+                points=tuple(EvalPoint(p.name, tuple(k[i] * x for x in p.position)) for p in s.points),
+            )
+        )
     return Body(segs, name=body.name)
 
 
@@ -66,12 +68,14 @@ def scale_body(body: Body, factor: float) -> Body:
         for sh in s.shapes:
             dims = {f: getattr(sh, f) * factor for f in sh.__dataclass_fields__ if f != "placement"}
             shapes.append(replace(sh, placement=_scale_placement(sh.placement, factor), **dims))
-        segs.append(replace(
-            s,
-            anchor=_scale_placement(s.anchor, factor),
-            shapes=tuple(shapes),
-            points=tuple(EvalPoint(p.name, tuple(factor * x for x in p.position)) for p in s.points),
-        ))
+        segs.append(
+            replace(
+                s,
+                anchor=_scale_placement(s.anchor, factor),
+                shapes=tuple(shapes),
+                points=tuple(EvalPoint(p.name, tuple(factor * x for x in p.position)) for p in s.points),
+            )
+        )
     return Body(segs, name=body.name)
 
 
@@ -162,9 +166,17 @@ def with_point_positions(body: Body, positions) -> Body:
     return Body(segs, name=body.name)
 
 
-def fit_to_joints(body: Body, joints, symmetric: bool = True, prior: float = 0.01,
-                  max_factor: float = 2.5, seed: int = 0, height: float | None = None,
-                  free_points=CONVENTION_POINTS, point_prior: float = 0.05) -> AdaptResult:
+def fit_to_joints(
+    body: Body,
+    joints,
+    symmetric: bool = True,
+    prior: float = 0.01,
+    max_factor: float = 2.5,
+    seed: int = 0,
+    height: float | None = None,
+    free_points=CONVENTION_POINTS,
+    point_prior: float = 0.05,
+) -> AdaptResult:
     """Fit segment lengths and the pose to the joint positions of one frame.
 
     Parameters
@@ -216,7 +228,7 @@ def fit_to_joints(body: Body, joints, symmetric: bool = True, prior: float = 0.0
     h = 1e-6
 
     def fun(x):
-        q, logk, off = x[:D], x[D:D + G], x[D + G:]
+        q, logk, off = x[:D], x[D : D + G], x[D + G :]
         at, pl = arrays(logk, off)
         Q = np.repeat(q[None], D + 1, axis=0)
         Q[np.arange(1, D + 1), np.arange(D)] += h
@@ -232,9 +244,8 @@ def fit_to_joints(body: Body, joints, symmetric: bool = True, prior: float = 0.0
             at_g, pl_g = arrays(lk, of)
             _, Pg = forward_kinematics_batch(body, q[None], anchor_t=at_g, point_local=pl_g)
             cols.append((((Pg[0] - tgt) * w[:, None]).ravel() - R[0])[None] / h)
-        Jp = np.concatenate(cols, axis=0).T                               # (3J, D + G + F)
-        Jprior = np.hstack([np.zeros((G + F, D)),
-                            np.diag(np.r_[np.full(G, prior), np.full(F, point_prior)])])
+        Jp = np.concatenate(cols, axis=0).T  # (3J, D + G + F)
+        Jprior = np.hstack([np.zeros((G + F, D)), np.diag(np.r_[np.full(G, prior), np.full(F, point_prior)])])
         r_prior = np.r_[prior * logk, point_prior * off]
         return np.concatenate([R[0], r_prior]), np.vstack([Jp, Jprior])
 
@@ -244,10 +255,10 @@ def fit_to_joints(body: Body, joints, symmetric: bool = True, prior: float = 0.0
     lo = np.concatenate([lo_q, np.full(G, -lim), np.full(F, -0.3)])
     hi = np.concatenate([hi_q, np.full(G, lim), np.full(F, 0.3)])
     x = least_squares_bounded(fun, np.concatenate([q0, np.zeros(G + F)]), lo, hi, max_iter=200)
-    factors = np.exp(x[D:D + G])[groups]
+    factors = np.exp(x[D : D + G])[groups]
     adapted = scale_segments(body, factors)
     if free:
-        _, pl = arrays(x[D:D + G], x[D + G:])
+        _, pl = arrays(x[D : D + G], x[D + G :])
         adapted = with_point_positions(adapted, pl)
     # polish the pose on the adapted body (the factors are fixed now)
     state = solve_ik(adapted, joints, x0=body.clip(x[:D]), seed=seed).state

@@ -76,8 +76,10 @@ def check_offset(v: Vec3, what: str, limit: float = MAX_OFFSET) -> Vec3:
     """``v`` if it lies within ``limit`` metres of the origin, else :class:`ModelError` saying so."""
     distance = math.hypot(*v)
     if not distance <= limit:
-        raise ModelError(f"{what} ({', '.join(f'{x:g}' for x in v)}) is {distance:g} m from its frame's origin; "
-                         f"at most {limit:g} m is allowed")
+        raise ModelError(
+            f"{what} ({', '.join(f'{x:g}' for x in v)}) is {distance:g} m from its frame's origin; "
+            f"at most {limit:g} m is allowed"
+        )
     return v
 
 
@@ -290,16 +292,17 @@ class JointAxis:
         object.__setattr__(self, "circular", bool(self.circular))
         if self.lower > self.upper:
             raise ModelError(
-                f"axis {self.axis}: lower limit {self._show(self.lower)} is above upper limit "
-                f"{self._show(self.upper)}"
+                f"axis {self.axis}: lower limit {self._show(self.lower)} is above upper limit {self._show(self.upper)}"
             )
         if self.circular and self.axis in TRANSLATION_AXES:
             raise ModelError(f"axis {self.axis}: a translation cannot be circular")
         if self.axis in TRANSLATION_AXES:
             for name in ("lower", "upper", "value"):
                 if abs(getattr(self, name)) > MAX_ROOT_DISTANCE:
-                    raise ModelError(f"axis {self.axis}: {name} {getattr(self, name):g} m is more than "
-                                     f"{MAX_ROOT_DISTANCE:g} m from the origin")
+                    raise ModelError(
+                        f"axis {self.axis}: {name} {getattr(self, name):g} m is more than "
+                        f"{MAX_ROOT_DISTANCE:g} m from the origin"
+                    )
 
     def _show(self, v: float) -> str:
         return f"{v:g} m" if self.axis in TRANSLATION_AXES else f"{math.degrees(v):g} deg"
@@ -491,9 +494,20 @@ class Body:
         self.point_segment = np.array(point_seg, dtype=np.int64)
         self.point_local = np.array(point_local, dtype=float).reshape(-1, 3)
         self._index = index
-        for a in (self.parents, self.anchor_R, self.anchor_t, self.dof_index, self.dof_fixed, self.lower,
-                  self.upper, self.circular, self.dof_segment, self.dof_axis, self.point_segment,
-                  self.point_local):
+        for a in (
+            self.parents,
+            self.anchor_R,
+            self.anchor_t,
+            self.dof_index,
+            self.dof_fixed,
+            self.lower,
+            self.upper,
+            self.circular,
+            self.dof_segment,
+            self.dof_axis,
+            self.point_segment,
+            self.point_local,
+        ):
             a.setflags(write=False)
 
     # -- sizes and lookup -----------------------------------------------------
@@ -594,8 +608,9 @@ class Body:
         )
         return d
 
-    def random_states(self, rng: np.random.Generator, n: int, translation_spread: float | None = None,
-                      centre=None) -> np.ndarray:
+    def random_states(
+        self, rng: np.random.Generator, n: int, translation_spread: float | None = None, centre=None
+    ) -> np.ndarray:
         """``(n, D)`` states uniform within the joint limits.
 
         Root translations are drawn within ``translation_spread`` metres of

@@ -48,14 +48,28 @@ from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
 
-from core.model.body import (Body, Box, EllipticCylinder, Ellipsoid, EvalPoint, JointAxis, Placement,
-                             Segment)
+from core.model.body import Body, Box, EllipticCylinder, Ellipsoid, EvalPoint, JointAxis, Placement, Segment
 
 DEFAULT_MODEL_PATH = Path(__file__).resolve().parents[2] / "resources" / "models" / "human39.xml"
 
 #: the evaluation joints of the default model, in DESIGN.md order
-EVAL_JOINTS = ("pelvis", "thorax", "head", "shoulder_l", "elbow_l", "wrist_l", "shoulder_r", "elbow_r",
-               "wrist_r", "hip_l", "knee_l", "ankle_l", "hip_r", "knee_r", "ankle_r")
+EVAL_JOINTS = (
+    "pelvis",
+    "thorax",
+    "head",
+    "shoulder_l",
+    "elbow_l",
+    "wrist_l",
+    "shoulder_r",
+    "elbow_r",
+    "wrist_r",
+    "hip_l",
+    "knee_l",
+    "ankle_l",
+    "hip_r",
+    "knee_r",
+    "ankle_r",
+)
 
 _DOWN = (math.pi, 0.0, 0.0)  # shape placement: the shape's +z points down
 
@@ -76,8 +90,9 @@ def _side(name: str, side: str, parent: str, joint: str, anchor, axes, shapes, p
     def mirror_placement(t, r=(0.0, 0.0, 0.0)):
         return Placement((s * t[0], t[1], t[2]), (r[0], s * r[1], s * r[2]))
 
-    mirrored_shapes = [replace(sh, placement=mirror_placement(sh.placement.translation, sh.placement.rotation))
-                       for sh in shapes]
+    mirrored_shapes = [
+        replace(sh, placement=mirror_placement(sh.placement.translation, sh.placement.rotation)) for sh in shapes
+    ]
     return Segment(
         name=f"{name}_{side}",
         parent=parent if parent in ("pelvis", "thorax") else f"{parent}_{side}",
@@ -93,58 +108,123 @@ def build_default_body() -> Body:
     """Build the default 39-DOF human (the generator of ``resources/models/human39.xml``)."""
     segs = [
         Segment(
-            "pelvis", None, "root", Placement((0.0, 0.0, 0.92)),
-            axes=(JointAxis("tx", -10.0, 10.0), JointAxis("ty", -10.0, 10.0), JointAxis("tz", -2.0, 3.0),
-                  _deg(-180, 180, "rx", circular=True), _deg(-90, 90, "ry"),
-                  _deg(-180, 180, "rz", circular=True)),
+            "pelvis",
+            None,
+            "root",
+            Placement((0.0, 0.0, 0.92)),
+            axes=(
+                JointAxis("tx", -10.0, 10.0),
+                JointAxis("ty", -10.0, 10.0),
+                JointAxis("tz", -2.0, 3.0),
+                _deg(-180, 180, "rx", circular=True),
+                _deg(-90, 90, "ry"),
+                _deg(-180, 180, "rz", circular=True),
+            ),
             shapes=(EllipticCylinder(0.155, 0.105, 0.20, Placement((0.0, 0.0, -0.08))),),
             points=(EvalPoint("pelvis"),),
         ),
         Segment(
-            "abdomen", "pelvis", "lumbar", Placement((0.0, 0.0, 0.10)),
+            "abdomen",
+            "pelvis",
+            "lumbar",
+            Placement((0.0, 0.0, 0.10)),
             axes=(_deg(-60, 30, "rx"), _deg(-35, 35, "ry")),
             shapes=(EllipticCylinder(0.14, 0.10, 0.20),),
         ),
         Segment(
-            "thorax", "abdomen", "thoracic", Placement((0.0, 0.0, 0.20)),
+            "thorax",
+            "abdomen",
+            "thoracic",
+            Placement((0.0, 0.0, 0.20)),
             axes=(_deg(-45, 45, "rz"),),
             shapes=(EllipticCylinder(0.155, 0.11, 0.26),),
             points=(EvalPoint("thorax", (0.0, 0.0, 0.26)),),
         ),
         Segment(
-            "head", "thorax", "neck", Placement((0.0, 0.0, 0.28)),
+            "head",
+            "thorax",
+            "neck",
+            Placement((0.0, 0.0, 0.28)),
             axes=(_deg(-60, 50, "rx"), _deg(-80, 80, "rz")),
-            shapes=(EllipticCylinder(0.055, 0.055, 0.08),
-                    Ellipsoid(0.08, 0.095, 0.115, Placement((0.0, 0.01, 0.135)))),
+            shapes=(EllipticCylinder(0.055, 0.055, 0.08), Ellipsoid(0.08, 0.095, 0.115, Placement((0.0, 0.01, 0.135)))),
             points=(EvalPoint("head", (0.0, 0.0, 0.135)),),
         ),
     ]
     for side in ("l", "r"):
         segs += [
-            _side("clavicle", side, "thorax", "clavicle", (0.03, 0.0, 0.21),
-                  [("ry", -30, 10), ("rz", -20, 20)],
-                  [EllipticCylinder(0.03, 0.03, 0.14, Placement(rotation=(0.0, math.pi / 2, 0.0)))], None),
-            _side("upperarm", side, "clavicle", "shoulder", (0.16, 0.0, 0.0),
-                  [("rx", -45, 110), ("ry", -110, 20), ("rz", -45, 45)],
-                  [EllipticCylinder(0.05, 0.05, 0.28, Placement(rotation=_DOWN))], "shoulder"),
-            _side("forearm", side, "upperarm", "elbow", (0.0, 0.0, -0.30),
-                  [("rx", -5, 155)],
-                  [EllipticCylinder(0.04, 0.04, 0.24, Placement(rotation=_DOWN))], "elbow"),
-            _side("hand", side, "forearm", "wrist", (0.0, 0.0, -0.26),
-                  [("rx", -30, 20), ("ry", -60, 60)],
-                  [Box(0.03, 0.08, 0.18, Placement((0.0, 0.0, -0.09)))], "wrist"),
+            _side(
+                "clavicle",
+                side,
+                "thorax",
+                "clavicle",
+                (0.03, 0.0, 0.21),
+                [("ry", -30, 10), ("rz", -20, 20)],
+                [EllipticCylinder(0.03, 0.03, 0.14, Placement(rotation=(0.0, math.pi / 2, 0.0)))],
+                None,
+            ),
+            _side(
+                "upperarm",
+                side,
+                "clavicle",
+                "shoulder",
+                (0.16, 0.0, 0.0),
+                [("rx", -45, 110), ("ry", -110, 20), ("rz", -45, 45)],
+                [EllipticCylinder(0.05, 0.05, 0.28, Placement(rotation=_DOWN))],
+                "shoulder",
+            ),
+            _side(
+                "forearm",
+                side,
+                "upperarm",
+                "elbow",
+                (0.0, 0.0, -0.30),
+                [("rx", -5, 155)],
+                [EllipticCylinder(0.04, 0.04, 0.24, Placement(rotation=_DOWN))],
+                "elbow",
+            ),
+            _side(
+                "hand",
+                side,
+                "forearm",
+                "wrist",
+                (0.0, 0.0, -0.26),
+                [("rx", -30, 20), ("ry", -60, 60)],
+                [Box(0.03, 0.08, 0.18, Placement((0.0, 0.0, -0.09)))],
+                "wrist",
+            ),
         ]
     for side in ("l", "r"):
         segs += [
-            _side("thigh", side, "pelvis", "hip", (0.085, 0.0, 0.0),
-                  [("rx", -20, 125), ("ry", -45, 25), ("rz", -40, 45)],
-                  [EllipticCylinder(0.075, 0.08, 0.40, Placement(rotation=_DOWN))], "hip"),
-            _side("shank", side, "thigh", "knee", (0.0, 0.0, -0.42),
-                  [("rx", -125, 5)],
-                  [EllipticCylinder(0.05, 0.055, 0.40, Placement(rotation=_DOWN))], "knee"),
-            _side("foot", side, "shank", "ankle", (0.0, 0.0, -0.42),
-                  [("rx", -45, 25), ("ry", -25, 20)],
-                  [Box(0.09, 0.25, 0.07, Placement((0.0, 0.06, -0.045)))], "ankle"),
+            _side(
+                "thigh",
+                side,
+                "pelvis",
+                "hip",
+                (0.085, 0.0, 0.0),
+                [("rx", -20, 125), ("ry", -45, 25), ("rz", -40, 45)],
+                [EllipticCylinder(0.075, 0.08, 0.40, Placement(rotation=_DOWN))],
+                "hip",
+            ),
+            _side(
+                "shank",
+                side,
+                "thigh",
+                "knee",
+                (0.0, 0.0, -0.42),
+                [("rx", -125, 5)],
+                [EllipticCylinder(0.05, 0.055, 0.40, Placement(rotation=_DOWN))],
+                "knee",
+            ),
+            _side(
+                "foot",
+                side,
+                "shank",
+                "ankle",
+                (0.0, 0.0, -0.42),
+                [("rx", -45, 25), ("ry", -25, 20)],
+                [Box(0.09, 0.25, 0.07, Placement((0.0, 0.06, -0.045)))],
+                "ankle",
+            ),
         ]
     body = Body(segs, name="human39")
     # points are enumerated segment by segment; the segment order above yields DESIGN.md's order

@@ -40,25 +40,54 @@ from dataclasses import dataclass, replace
 from typing import Iterable
 
 from core.errors import ModelError
-from core.model.body import (AXES, ROTATION_AXES, SHAPE_FIELDS, SHAPE_TYPES, TRANSLATION_AXES, Body, EllipticCylinder,
-                             EvalPoint, JointAxis, Placement, Segment, Shape)
+from core.model.body import (
+    AXES,
+    ROTATION_AXES,
+    SHAPE_FIELDS,
+    SHAPE_TYPES,
+    TRANSLATION_AXES,
+    Body,
+    EllipticCylinder,
+    EvalPoint,
+    JointAxis,
+    Placement,
+    Segment,
+    Shape,
+)
 
 __all__ = ["Draft", "mirror_name", "mirror_segment", "check_name", "default_shape", "ROOT_AXES", "CHILD_AXES"]
 
 #: the axes a new root gets: free translations and rotations (yaw and roll wrap, as in the default model)
-ROOT_AXES = (JointAxis("tx", -10.0, 10.0), JointAxis("ty", -10.0, 10.0), JointAxis("tz", -2.0, 3.0),
-             JointAxis("rx", -math.pi, math.pi, circular=True), JointAxis("ry", -math.pi / 2, math.pi / 2),
-             JointAxis("rz", -math.pi, math.pi, circular=True))
+ROOT_AXES = (
+    JointAxis("tx", -10.0, 10.0),
+    JointAxis("ty", -10.0, 10.0),
+    JointAxis("tz", -2.0, 3.0),
+    JointAxis("rx", -math.pi, math.pi, circular=True),
+    JointAxis("ry", -math.pi / 2, math.pi / 2),
+    JointAxis("rz", -math.pi, math.pi, circular=True),
+)
 #: the axes a new child segment gets: three free rotations of +-90 degrees
 CHILD_AXES = tuple(JointAxis(a, -math.pi / 2, math.pi / 2) for a in ROTATION_AXES)
 
 # side markers, tried in order; each keeps the rest of the name
-_SIDE_SUFFIX = re.compile(r"^(.*[_.\-])([lLrR])$")                  # thigh_l, Thigh.R, arm-l
-_SIDE_PREFIX = re.compile(r"^([lLrR])([_.\-].*)$")                  # l_thigh, R.arm
-_SIDE_WORD = re.compile(r"(?:^|(?<=[_.\-]))(left|right|LEFT|RIGHT)(?=$|[_.\-])"  # upperarm_left
-                        r"|(Left|Right)(?=$|[A-Z0-9_.\-])")                 # LeftArm, HandRight
-_SWAP = {"l": "r", "r": "l", "L": "R", "R": "L", "left": "right", "right": "left", "Left": "Right",
-         "Right": "Left", "LEFT": "RIGHT", "RIGHT": "LEFT"}
+_SIDE_SUFFIX = re.compile(r"^(.*[_.\-])([lLrR])$")  # thigh_l, Thigh.R, arm-l
+_SIDE_PREFIX = re.compile(r"^([lLrR])([_.\-].*)$")  # l_thigh, R.arm
+_SIDE_WORD = re.compile(
+    r"(?:^|(?<=[_.\-]))(left|right|LEFT|RIGHT)(?=$|[_.\-])"  # upperarm_left
+    r"|(Left|Right)(?=$|[A-Z0-9_.\-])"
+)  # LeftArm, HandRight
+_SWAP = {
+    "l": "r",
+    "r": "l",
+    "L": "R",
+    "R": "L",
+    "left": "right",
+    "right": "left",
+    "Left": "Right",
+    "Right": "Left",
+    "LEFT": "RIGHT",
+    "RIGHT": "LEFT",
+}
 
 
 def mirror_name(name: str) -> str | None:
@@ -76,7 +105,7 @@ def mirror_name(name: str) -> str | None:
     m = _SIDE_WORD.search(name)
     if m:
         word = m.group(0)
-        return name[:m.start()] + _SWAP[word] + name[m.end():]
+        return name[: m.start()] + _SWAP[word] + name[m.end() :]
     return None
 
 
@@ -102,8 +131,12 @@ def default_shape(kind: str = "elliptic_cylinder", like: Shape | None = None) ->
         lo, hi = like.bounds()
         ext = [float(h - l) for l, h in zip(lo, hi)]
         size, length = max(min(ext) / 2, 1e-3), max(ext)
-    dims = {"elliptic_cylinder": (size, size, length), "ellipsoid": (size, size, length / 2),
-            "box": (2 * size, 2 * size, length), "sphere": (size,)}[kind]
+    dims = {
+        "elliptic_cylinder": (size, size, length),
+        "ellipsoid": (size, size, length / 2),
+        "box": (2 * size, 2 * size, length),
+        "sphere": (size,),
+    }[kind]
     return SHAPE_TYPES[kind](*dims, placement=placement)
 
 
@@ -127,8 +160,9 @@ def mirror_segment(seg: Segment, names: dict[str, str]) -> Segment:
         anchor=_mirror_placement(seg.anchor),
         axes=tuple(_mirror_axis(a) for a in seg.axes),
         shapes=tuple(replace(s, placement=_mirror_placement(s.placement)) for s in seg.shapes),
-        points=tuple(EvalPoint(names.get(p.name, p.name), (-p.position[0], p.position[1], p.position[2]))
-                     for p in seg.points),
+        points=tuple(
+            EvalPoint(names.get(p.name, p.name), (-p.position[0], p.position[1], p.position[2])) for p in seg.points
+        ),
     )
 
 
@@ -227,8 +261,15 @@ class Draft:
         return Draft(check_name(name, "model name"), self.segments)
 
     # -- the tree ----------------------------------------------------------------
-    def add_child(self, parent: str | None, name: str | None = None, *, anchor: Placement | None = None,
-                  axes: tuple[JointAxis, ...] | None = None, shapes: tuple[Shape, ...] | None = None) -> "Draft":
+    def add_child(
+        self,
+        parent: str | None,
+        name: str | None = None,
+        *,
+        anchor: Placement | None = None,
+        axes: tuple[JointAxis, ...] | None = None,
+        shapes: tuple[Shape, ...] | None = None,
+    ) -> "Draft":
         """Add a segment under ``parent`` (``None``: the root of an empty model).
 
         A new root gets free translations and rotations (:data:`ROOT_AXES`), a
@@ -327,18 +368,26 @@ class Draft:
                 names[s.joint] = fresh(s.joint)
             for p in s.points:
                 names[p.name] = fresh(p.name)
-        copies = [replace(s, name=names[s.name], parent=names.get(s.parent, s.parent),
-                          joint=names.get(s.joint, names[s.name] if s.joint == s.name else s.joint),
-                          points=tuple(EvalPoint(names[p.name], p.position) for p in s.points))
-                  for s in limb]
+        copies = [
+            replace(
+                s,
+                name=names[s.name],
+                parent=names.get(s.parent, s.parent),
+                joint=names.get(s.joint, names[s.name] if s.joint == s.name else s.joint),
+                points=tuple(EvalPoint(names[p.name], p.position) for p in s.points),
+            )
+            for s in limb
+        ]
         return self._insert_after(name, copies)
 
     def mirrored_name(self, name: str) -> str:
         """The name the mirror image of segment ``name`` gets (ModelError when it has no side marker)."""
         new = mirror_name(self.segment(name).name)
         if new is None:
-            raise ModelError(f"{name!r} has no side marker (_l/_r, left/right) in its name; rename it first "
-                             "so that the mirror image can be named")
+            raise ModelError(
+                f"{name!r} has no side marker (_l/_r, left/right) in its name; rename it first "
+                "so that the mirror image can be named"
+            )
         return new
 
     def duplicate_mirrored(self, name: str) -> "Draft":
@@ -359,8 +408,10 @@ class Draft:
             for what, n in own:
                 m = mirror_name(n)
                 if m is None:
-                    raise ModelError(f"the {what} {n!r} has no side marker (_l/_r, left/right) in its name; "
-                                     "rename it first so that its mirror image can be named")
+                    raise ModelError(
+                        f"the {what} {n!r} has no side marker (_l/_r, left/right) in its name; "
+                        "rename it first so that its mirror image can be named"
+                    )
                 if m in taken:
                     raise ModelError(f"mirroring {name!r} would create the {what} {m!r}, which exists already")
                 names[n] = m
@@ -440,8 +491,10 @@ class Draft:
         allowed = set(SHAPE_FIELDS[shape.kind]) | {"placement"}
         unknown = set(changes) - allowed
         if unknown:
-            raise ModelError(f"a {shape.kind} has no field(s) {', '.join(sorted(unknown))} "
-                             f"(it has {', '.join(SHAPE_FIELDS[shape.kind])}, placement)")
+            raise ModelError(
+                f"a {shape.kind} has no field(s) {', '.join(sorted(unknown))} "
+                f"(it has {', '.join(SHAPE_FIELDS[shape.kind])}, placement)"
+            )
         return self.set_shape(name, index, replace(shape, **changes))
 
     def set_shape_kind(self, name: str, index: int, kind: str) -> "Draft":
@@ -455,7 +508,7 @@ class Draft:
     def remove_shape(self, name: str, index: int) -> "Draft":
         seg = self.segment(name)
         self._shape_index(seg, index)
-        return self._replace(name, shapes=seg.shapes[:index] + seg.shapes[index + 1:])
+        return self._replace(name, shapes=seg.shapes[:index] + seg.shapes[index + 1 :])
 
     def add_point(self, name: str, point: EvalPoint | None = None) -> "Draft":
         seg = self.segment(name)
@@ -484,4 +537,4 @@ class Draft:
     def remove_point(self, name: str, index: int) -> "Draft":
         seg = self.segment(name)
         self._point_index(seg, index)
-        return self._replace(name, points=seg.points[:index] + seg.points[index + 1:])
+        return self._replace(name, points=seg.points[:index] + seg.points[index + 1 :])

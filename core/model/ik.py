@@ -80,8 +80,9 @@ def root_from_points(body: Body, state, targets, valid) -> np.ndarray:
     q = np.array(state, dtype=float)
     root = body.dof_segment == 0
     _, P = forward_kinematics_batch(body, q[None])
-    trunk = np.array([0 <= (d := deepest_segment(body, j)) and _depth(body, d) <= 3
-                      for j in range(body.n_points)]) & valid
+    trunk = (
+        np.array([0 <= (d := deepest_segment(body, j)) and _depth(body, d) <= 3 for j in range(body.n_points)]) & valid
+    )
     if trunk.sum() >= 3:
         valid = trunk
     if valid.sum() < 3:
@@ -234,8 +235,17 @@ class _Problem:
         return q, float(r @ r)
 
 
-def solve_ik(body: Body, targets, weights=None, x0=None, tol: float = 1e-3, restarts: int = 10,
-             seed: int = 0, active=None, stage_starts: int = 3) -> IKResult:
+def solve_ik(
+    body: Body,
+    targets,
+    weights=None,
+    x0=None,
+    tol: float = 1e-3,
+    restarts: int = 10,
+    seed: int = 0,
+    active=None,
+    stage_starts: int = 3,
+) -> IKResult:
     """Fit a state to target positions of the evaluation points.
 
     The fit runs hierarchically down the tree (:func:`ik_stages`), then over

@@ -25,8 +25,9 @@ def _out(arr, shape, what):
     if arr is None:
         return np.empty(shape)
     if arr.shape != shape or arr.dtype != np.float64 or not arr.flags.c_contiguous or not arr.flags.writeable:
-        raise StateError(f"{what} must be a writeable C-contiguous float64 array of shape {shape}, "
-                         f"got {arr.dtype} {arr.shape}")
+        raise StateError(
+            f"{what} must be a writeable C-contiguous float64 array of shape {shape}, got {arr.dtype} {arr.shape}"
+        )
     return arr
 
 
@@ -34,8 +35,7 @@ def _out(arr, shape, what):
 SERIAL_BELOW = 64
 
 
-def forward_kinematics_batch(body: Body, states, out_T=None, out_P=None, *, anchor_t=None,
-                             point_local=None):
+def forward_kinematics_batch(body: Body, states, out_T=None, out_P=None, *, anchor_t=None, point_local=None):
     """Pose a batch of states.
 
     Parameters
@@ -91,7 +91,7 @@ def forward_kinematics_numpy(body: Body, states, anchor_t=None, point_local=None
     free = body.dof_index >= 0
     seg, ax = np.nonzero(free)
     values[:, seg, ax] = q[:, body.dof_index[seg, ax]]
-    Rj = euler_zyx_batch(values[..., 3:])                                # (N, S, 3, 3)
+    Rj = euler_zyx_batch(values[..., 3:])  # (N, S, 3, 3)
     Rl = np.einsum("sij,nsjk->nsik", body.anchor_R, Rj)
     tl = at[None] + np.einsum("sij,nsj->nsi", body.anchor_R, values[..., :3])
     T = np.zeros((N, S, 4, 4))
@@ -104,6 +104,6 @@ def forward_kinematics_numpy(body: Body, states, anchor_t=None, point_local=None
         else:
             T[:, s, :3, :3] = T[:, p, :3, :3] @ Rl[:, s]
             T[:, s, :3, 3] = np.einsum("nij,nj->ni", T[:, p, :3, :3], tl[:, s]) + T[:, p, :3, 3]
-    Ts = T[:, body.point_segment]                                         # (N, J, 4, 4)
+    Ts = T[:, body.point_segment]  # (N, J, 4, 4)
     P = np.einsum("njik,jk->nji", Ts[..., :3, :3], pl) + Ts[..., :3, 3]
     return T, P

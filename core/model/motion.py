@@ -12,17 +12,24 @@ from core.model.body import Body
 
 #: (dof name, amplitude in degrees, phase in cycles, offset in degrees)
 _WALK = (
-    ("hip_l.rx", 25.0, 0.0, 5.0), ("hip_r.rx", 25.0, 0.5, 5.0),
-    ("knee_l.rx", 30.0, 0.2, -32.0), ("knee_r.rx", 30.0, 0.7, -32.0),
-    ("ankle_l.rx", 10.0, 0.1, 0.0), ("ankle_r.rx", 10.0, 0.6, 0.0),
-    ("shoulder_l.rx", 20.0, 0.5, 0.0), ("shoulder_r.rx", 20.0, 0.0, 0.0),
-    ("elbow_l.rx", 10.0, 0.5, 20.0), ("elbow_r.rx", 10.0, 0.0, 20.0),
-    ("thoracic.rz", 5.0, 0.0, 0.0), ("lumbar.ry", 3.0, 0.25, 0.0),
+    ("hip_l.rx", 25.0, 0.0, 5.0),
+    ("hip_r.rx", 25.0, 0.5, 5.0),
+    ("knee_l.rx", 30.0, 0.2, -32.0),
+    ("knee_r.rx", 30.0, 0.7, -32.0),
+    ("ankle_l.rx", 10.0, 0.1, 0.0),
+    ("ankle_r.rx", 10.0, 0.6, 0.0),
+    ("shoulder_l.rx", 20.0, 0.5, 0.0),
+    ("shoulder_r.rx", 20.0, 0.0, 0.0),
+    ("elbow_l.rx", 10.0, 0.5, 20.0),
+    ("elbow_r.rx", 10.0, 0.0, 20.0),
+    ("thoracic.rz", 5.0, 0.0, 0.0),
+    ("lumbar.ry", 3.0, 0.25, 0.0),
 )
 
 
-def synthetic_walk(body: Body, n_frames: int, fps: float = 30.0, speed: float = 1.2,
-                   cadence: float = 0.9) -> np.ndarray:
+def synthetic_walk(
+    body: Body, n_frames: int, fps: float = 30.0, speed: float = 1.2, cadence: float = 0.9
+) -> np.ndarray:
     """States ``(n_frames, D)`` of a walk along +y at ``speed`` m/s, ``cadence`` strides/s.
 
     DOFs the walk names but the body lacks are skipped; every state is

@@ -38,8 +38,12 @@ def _count_positions(lo: float, hi: float, v: float) -> np.ndarray:
 
 #: the axes of each shape kind whose lattice may be shifted by half a voxel: those its surface curves
 #: along; along the others (a box's three, a cylinder's height) it has ``round(extent / v)`` points
-CURVED_AXES: dict[str, tuple[int, ...]] = {"elliptic_cylinder": (0, 1), "ellipsoid": (0, 1, 2),
-                                           "box": (), "sphere": (0, 1, 2)}
+CURVED_AXES: dict[str, tuple[int, ...]] = {
+    "elliptic_cylinder": (0, 1),
+    "ellipsoid": (0, 1, 2),
+    "box": (),
+    "sphere": (0, 1, 2),
+}
 
 
 def rasterise_shape_local(shape: Shape, voxel_size: float) -> np.ndarray:
@@ -51,10 +55,14 @@ def rasterise_shape_local(shape: Shape, voxel_size: float) -> np.ndarray:
     curved = CURVED_AXES[shape.kind]
     best = None
     for phases in itertools.product((0.0, 0.5), repeat=len(curved)):
-        axes = [_axis_positions(lo[k], hi[k], v, phases[curved.index(k)]) if k in curved
-                else _count_positions(lo[k], hi[k], v) for k in range(3)]
+        axes = [
+            _axis_positions(lo[k], hi[k], v, phases[curved.index(k)])
+            if k in curved
+            else _count_positions(lo[k], hi[k], v)
+            for k in range(3)
+        ]
         pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        pts = pts[shape.contains(pts)]     # (the count positions are all inside: the centre, or v/4 in)
+        pts = pts[shape.contains(pts)]  # (the count positions are all inside: the centre, or v/4 in)
         # an empty point set is never preferred to a non-empty one: a shape thinner than a voxel
         # (a 3 mm disc at 1 cm) would otherwise vanish because "no points" is nearer its volume
         err = (len(pts) == 0, abs(len(pts) * v**3 - shape.volume))

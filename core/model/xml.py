@@ -59,8 +59,20 @@ from lxml import etree
 
 from core.errors import ModelError, ModelFileError
 from core.fileio import read_regular_bytes
-from core.model.body import (ROTATION_AXES, SHAPE_FIELDS, SHAPE_TYPES, TRANSLATION_AXES, Body, EvalPoint,
-                             JointAxis, Placement, Segment, Shape, check_anchor, check_offset)
+from core.model.body import (
+    ROTATION_AXES,
+    SHAPE_FIELDS,
+    SHAPE_TYPES,
+    TRANSLATION_AXES,
+    Body,
+    EvalPoint,
+    JointAxis,
+    Placement,
+    Segment,
+    Shape,
+    check_anchor,
+    check_offset,
+)
 
 __all__ = ["FORMAT", "VERSION", "SCHEMA_PATH", "load_body", "loads_body", "save_body", "dumps_body"]
 
@@ -164,8 +176,9 @@ def _parse(data: bytes | str, path: str) -> etree._Element:
         if doctype >= 0:
             line = raw.count("\n".encode(encoding_guess), 0, doctype) + 1
             raise ModelFileError("DOCTYPE and entities are not allowed", path, line)
-    parser = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False,
-                             encoding=encoding)
+    parser = etree.XMLParser(
+        resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False, encoding=encoding
+    )
     try:
         root = etree.fromstring(raw, parser)
     except etree.XMLSyntaxError as exc:
@@ -213,10 +226,14 @@ def _readable(message: str) -> str:
     attribute = re.search(r"attribute '(\w+)'", message)
     expected = _EXPECTED.get(attribute.group(1)) if attribute else None
     if expected:
-        message = re.sub(r"The value ('.*') is not accepted by the pattern '.*'", rf"The value \1 is not {expected}",
-                         message)
-        message = re.sub(r"^(.*: )('.*') is not a valid value of the atomic type '[\w:]+'",
-                         rf"\1The value \2 is not {expected}", message)
+        message = re.sub(
+            r"The value ('.*') is not accepted by the pattern '.*'", rf"The value \1 is not {expected}", message
+        )
+        message = re.sub(
+            r"^(.*: )('.*') is not a valid value of the atomic type '[\w:]+'",
+            rf"\1The value \2 is not {expected}",
+            message,
+        )
     return message
 
 
@@ -267,8 +284,11 @@ class _Reader:
     def number(self, element: etree._Element, attribute: str, degrees: bool = False) -> float:
         value = float(element.get(attribute))
         if not math.isfinite(value):
-            self.fail(element, f"Element {element.tag!r}, attribute {attribute!r}: The value "
-                               f"{element.get(attribute)!r} is out of range.")
+            self.fail(
+                element,
+                f"Element {element.tag!r}, attribute {attribute!r}: The value "
+                f"{element.get(attribute)!r} is out of range.",
+            )
         return math.radians(value) if degrees else value
 
     def vector(self, element: etree._Element, attribute: str, degrees: bool = False) -> tuple[float, ...]:
@@ -304,8 +324,10 @@ class _Reader:
         fields = SHAPE_FIELDS[kind]
         for attribute in _SHAPE_ATTRIBUTES:
             if attribute not in fields and element.get(attribute) is not None:
-                self.fail(element, f"attribute {attribute!r} does not belong to shape type {kind!r} "
-                                   f"(it takes {', '.join(fields)})")
+                self.fail(
+                    element,
+                    f"attribute {attribute!r} does not belong to shape type {kind!r} (it takes {', '.join(fields)})",
+                )
         missing = [f for f in fields if element.get(f) is None]
         if missing:
             self.fail(element, f"shape type {kind!r} needs the attribute(s) {', '.join(missing)}")
@@ -344,8 +366,15 @@ class _Reader:
         shapes = [self.shape(e) for e in element.iterchildren("shape")]
         points = [self.point(e) for e in element.iterchildren("point")]
         with _located(self.path, element):
-            return Segment(name, parent=parent, joint=element.get("joint") or "", anchor=anchor, axes=tuple(axes),
-                           shapes=tuple(shapes), points=tuple(points))
+            return Segment(
+                name,
+                parent=parent,
+                joint=element.get("joint") or "",
+                anchor=anchor,
+                axes=tuple(axes),
+                shapes=tuple(shapes),
+                points=tuple(points),
+            )
 
     def body(self, root: etree._Element) -> Body:
         elements = list(root.iterchildren("segment"))
@@ -364,15 +393,21 @@ class _Reader:
             first[seg.name] = element
         for seg, element in zip(segments, elements):
             if seg.joint in joints:
-                self.fail(element, f"segment {seg.name!r}: joint name {seg.joint!r} is already used on line "
-                                   f"{joints[seg.joint].sourceline}")
+                self.fail(
+                    element,
+                    f"segment {seg.name!r}: joint name {seg.joint!r} is already used on line "
+                    f"{joints[seg.joint].sourceline}",
+                )
             joints[seg.joint] = element
             if seg.parent is not None and seg.parent not in first:
                 self.fail(element, f"segment {seg.name!r}: parent {seg.parent!r} does not exist")
         roots = [(s, e) for s, e in zip(segments, elements) if s.parent is None]
         if len(roots) > 1:
-            self.fail(roots[1][1], f"segment {roots[1][0].name!r} is a second root (the first is "
-                                   f"{roots[0][0].name!r}); every segment but one needs a parent")
+            self.fail(
+                roots[1][1],
+                f"segment {roots[1][0].name!r} is a second root (the first is "
+                f"{roots[0][0].name!r}); every segment but one needs a parent",
+            )
         # linear: walk down from the root through a children map (a file may hold tens of thousands of
         # segments in any order)
         by_name = {s.name: s for s in segments}
@@ -387,7 +422,7 @@ class _Reader:
                 if child not in reachable:
                     reachable.add(child)
                     stack.append(child)
-        for seg, element in zip(segments, elements):
+        for seg, _element in zip(segments, elements):
             if seg.name in reachable:
                 continue
             chain = [seg.name]  # follow the parents until a name repeats: that is the cycle
@@ -395,7 +430,7 @@ class _Reader:
             while by_name[chain[-1]].parent not in position:
                 position[by_name[chain[-1]].parent] = len(chain)
                 chain.append(by_name[chain[-1]].parent)
-            cycle = chain[position[by_name[chain[-1]].parent]:]
+            cycle = chain[position[by_name[chain[-1]].parent] :]
             start = min(cycle, key=lambda n: first[n].sourceline)
             if len(cycle) == 1:
                 self.fail(first[start], f"segment {start!r} is its own parent")
@@ -403,8 +438,10 @@ class _Reader:
             loop = cycle[at:] + cycle[:at] + [start]
             if len(loop) > 12:
                 loop = loop[:5] + [f"... {len(cycle) - 9} more ..."] + loop[-5:]
-            self.fail(first[start], f"segment {start!r} is part of a parent cycle ({' -> '.join(loop)}); "
-                                    "the body needs a single root")
+            self.fail(
+                first[start],
+                f"segment {start!r} is part of a parent cycle ({' -> '.join(loop)}); the body needs a single root",
+            )
 
 
 # ----------------------------------------------------------------------------- writing

@@ -79,8 +79,9 @@ def check_run_name(name, new: bool = True) -> str:
     if not name.strip():
         raise ValueError("a run name must not be empty")
     if "/" in name or "\\" in name:
-        raise ValueError(f"run name {name!r} must not contain a path separator (runs are stored in the "
-                         "project's runs/ folder)")
+        raise ValueError(
+            f"run name {name!r} must not contain a path separator (runs are stored in the project's runs/ folder)"
+        )
     if name in (".", ".."):
         raise ValueError(f"run name {name!r} names a folder, not a run")
     if any(ord(c) < 32 or ord(c) == 127 for c in name):
@@ -110,8 +111,8 @@ class Project:
     gold: dict = field(default_factory=dict)
     parameters: FilterParams = field(default_factory=FilterParams)
     runs: list = field(default_factory=list)
-    parameter_sets: dict = field(default_factory=dict)   # name -> FilterParams
-    extra: dict = field(default_factory=dict)            # top-level keys of a newer version, written back
+    parameter_sets: dict = field(default_factory=dict)  # name -> FilterParams
+    extra: dict = field(default_factory=dict)  # top-level keys of a newer version, written back
 
     def resolve(self, rel: str | None) -> Path | None:
         if rel is None:
@@ -138,7 +139,7 @@ class Project:
         target = os.path.realpath(p)
         try:
             return os.path.commonpath([root, target]) == root
-        except ValueError:      # different drives
+        except ValueError:  # different drives
             return False
 
     def body(self):
@@ -157,9 +158,11 @@ class Project:
         beyond = sorted(k for k in self.gold_states() if k >= int(n_frames))
         if beyond:
             frames = ", ".join(str(k) for k in beyond[:5]) + (", ..." if len(beyond) > 5 else "")
-            raise ProjectFileError(f"gold pose at frame {frames}: the volume sequence has {int(n_frames)} frames "
-                                   f"(0 to {int(n_frames) - 1}); the gold poses belong to other volumes",
-                                   self.path)
+            raise ProjectFileError(
+                f"gold pose at frame {frames}: the volume sequence has {int(n_frames)} frames "
+                f"(0 to {int(n_frames) - 1}); the gold poses belong to other volumes",
+                self.path,
+            )
 
     def set_gold(self, frame: int, state) -> None:
         """Store a gold pose and save the project at once (a crash loses nothing)."""
@@ -207,11 +210,13 @@ class Project:
         try:
             runs.mkdir(exist_ok=True)
         except OSError as exc:
-            raise ProjectFileError(f"cannot create the runs folder {runs} ({exc.strerror or exc})",
-                                   self.path) from None
+            raise ProjectFileError(f"cannot create the runs folder {runs} ({exc.strerror or exc})", self.path) from None
         if not self.inside(runs):
-            raise ProjectFileError(f"the runs folder {runs} leads to {os.path.realpath(runs)}, outside the "
-                                   f"project's folder: runs are written only inside it", self.path)
+            raise ProjectFileError(
+                f"the runs folder {runs} leads to {os.path.realpath(runs)}, outside the "
+                f"project's folder: runs are written only inside it",
+                self.path,
+            )
         return runs
 
     def new_run_path(self, name: str | None = None) -> tuple[str, Path]:
@@ -222,12 +227,15 @@ class Project:
         if name is not None:
             entry = self.run_entry(name)
             if entry is not None:
-                raise ValueError(f"{self.path}: a run named {name!r} exists already ({run_status(entry)}); "
-                                 "give another name" + ("" if run_status(entry) == "finished"
-                                                        else ", or resume it"))
+                raise ValueError(
+                    f"{self.path}: a run named {name!r} exists already ({run_status(entry)}); "
+                    "give another name" + ("" if run_status(entry) == "finished" else ", or resume it")
+                )
             if os.path.lexists(runs / f"{name}.npz"):
-                raise ValueError(f"{runs / f'{name}.npz'} exists already (not a run of the project): give the "
-                                 "run another name, or move that file away")
+                raise ValueError(
+                    f"{runs / f'{name}.npz'} exists already (not a run of the project): give the "
+                    "run another name, or move that file away"
+                )
             return name, runs / f"{name}.npz"
         k = len(self.runs) + 1
         name = f"run-{k:03d}"
@@ -241,13 +249,25 @@ class Project:
         :class:`ProjectFileError` (e.g. ``"file": "../elsewhere/x.npz"``: such runs are read, never written)."""
         p = self.resolve(entry["file"])
         if not self.inside(p):
-            raise ProjectFileError(f"run {entry['name']!r}: its file {entry['file']} lies outside the project's "
-                                   f"folder ({os.path.realpath(p)}); wombat writes runs only inside "
-                                   f"{self.folder}, so it does not continue this one", self.path)
+            raise ProjectFileError(
+                f"run {entry['name']!r}: its file {entry['file']} lies outside the project's "
+                f"folder ({os.path.realpath(p)}); wombat writes runs only inside "
+                f"{self.folder}, so it does not continue this one",
+                self.path,
+            )
         return p
 
-    def start_run(self, name: str, file, params: FilterParams, start: int = 0, stop: int | None = None,
-                  init: str | None = None, adapt: str | None = None, note: str = "") -> dict:
+    def start_run(
+        self,
+        name: str,
+        file,
+        params: FilterParams,
+        start: int = 0,
+        stop: int | None = None,
+        init: str | None = None,
+        adapt: str | None = None,
+        note: str = "",
+    ) -> dict:
         """Register a run as it starts (``"status": "running"``) and save the project at once.
 
         If the process dies, the project still knows the run (its name, file, parameters and
@@ -258,10 +278,15 @@ class Project:
         if not self.inside(file):
             raise ProjectFileError(f"run {name!r}: its file {file} lies outside the project's folder", self.path)
         old = self.run_entry(name)
-        entry = {"name": name, "file": self.relative(file), "parameters": params.to_dict(),
-                 "created": (old or {}).get("created") or time.strftime("%Y-%m-%dT%H:%M:%S"),
-                 "status": "running", "frames": [int(start), None if stop is None else int(stop)],
-                 "note": note or (old or {}).get("note", "")}
+        entry = {
+            "name": name,
+            "file": self.relative(file),
+            "parameters": params.to_dict(),
+            "created": (old or {}).get("created") or time.strftime("%Y-%m-%dT%H:%M:%S"),
+            "status": "running",
+            "frames": [int(start), None if stop is None else int(stop)],
+            "note": note or (old or {}).get("note", ""),
+        }
         if init is not None:
             entry["init"] = init
         if adapt is not None:
@@ -298,9 +323,15 @@ class Project:
     def add_run(self, name: str, file, params: FilterParams, note: str = "") -> None:
         """Record a finished run (a registered entry of that name is marked finished, keeping its fields)."""
         old = self.run_entry(name) or {}
-        entry = {**old, "name": name, "file": self.relative(file), "parameters": params.to_dict(),
-                 "created": old.get("created") or time.strftime("%Y-%m-%dT%H:%M:%S"), "note": note,
-                 "status": "finished"}
+        entry = {
+            **old,
+            "name": name,
+            "file": self.relative(file),
+            "parameters": params.to_dict(),
+            "created": old.get("created") or time.strftime("%Y-%m-%dT%H:%M:%S"),
+            "note": note,
+            "status": "finished",
+        }
         self.runs = [r for r in self.runs if r["name"] != name] + [entry]
         self.save()
 
@@ -312,15 +343,21 @@ class Project:
 
     # -- the file --------------------------------------------------------------------------
     def to_dict(self) -> dict:
-        d = {**self.extra, "format": FORMAT, "version": VERSION, "volumes": self.volumes,
-             "parameters": self.parameters.to_dict(), "runs": self.runs}
+        d = {
+            **self.extra,
+            "format": FORMAT,
+            "version": VERSION,
+            "volumes": self.volumes,
+            "parameters": self.parameters.to_dict(),
+            "runs": self.runs,
+        }
         if self.model is not None:
             d["model"] = self.model
         if self.truth is not None:
             d["truth"] = self.truth
         if self.gold:
             d["gold"] = self.gold
-        if self.parameter_sets:     # only when there are some: files without sets stay as they were
+        if self.parameter_sets:  # only when there are some: files without sets stay as they were
             d["parameter_sets"] = {name: p.to_dict() for name, p in self.parameter_sets.items()}
         return d
 
@@ -369,7 +406,7 @@ class Project:
 def _exists(p: Path, file: bool = False) -> bool:
     try:
         return p.is_file() if file else p.exists()
-    except (OSError, ValueError):       # a name too long for the system, ...
+    except (OSError, ValueError):  # a name too long for the system, ...
         return False
 
 
@@ -389,8 +426,7 @@ def find_project_file(path) -> Path:
     if len(found) == 1:
         return found[0]
     if not found:
-        raise ProjectFileError("is a folder without a project file (*.wombat.json) in it; name the project "
-                               "file", path)
+        raise ProjectFileError("is a folder without a project file (*.wombat.json) in it; name the project file", path)
     names = ", ".join(p.name for p in found)
     raise ProjectFileError(f"is a folder with {len(found)} project files ({names}); name the one to open", path)
 
@@ -399,8 +435,9 @@ def new_project(path, volumes, model=None, truth=None, parameters: FilterParams 
     """Create and save a project at ``path`` naming existing files (the folder of ``path`` is created)."""
     path = Path(path)
     if path.is_dir():
-        raise ProjectFileError("is a folder, expected the project file to write (e.g. "
-                               f"{path / 'study.wombat.json'})", path)
+        raise ProjectFileError(
+            f"is a folder, expected the project file to write (e.g. {path / 'study.wombat.json'})", path
+        )
     for attr, value in (("volumes", volumes), ("model", model), ("truth", truth)):
         if value is not None and not Path(value).exists():
             raise ProjectFileError(f"{attr} {value} does not exist", path)
@@ -421,6 +458,7 @@ def new_project(path, volumes, model=None, truth=None, parameters: FilterParams 
 
 # -- reading and checking -----------------------------------------------------------------
 
+
 def _too_deep(obj, limit: int) -> bool:
     """Whether ``obj`` (parsed JSON) nests containers deeper than ``limit`` (iteratively: no recursion)."""
     stack = [(obj, 1)]
@@ -439,9 +477,9 @@ def _path_field(d: dict, key: str, path, required: bool = False) -> str | None:
         return None
     what = "the volume sequence (scene folder, .h5 or .npz)" if key == "volumes" else "a file"
     if not isinstance(v, str) or not v.strip():
-        raise ProjectFileError(f"\"{key}\" must be a path naming {what}, got {_show(v)}", path)
+        raise ProjectFileError(f'"{key}" must be a path naming {what}, got {_show(v)}', path)
     if "\x00" in v:
-        raise ProjectFileError(f"\"{key}\" must be a path, it holds a NUL character", path)
+        raise ProjectFileError(f'"{key}" must be a path, it holds a NUL character', path)
     return v
 
 
@@ -465,21 +503,21 @@ def _gold(d: dict, path) -> dict:
     if gold is None:
         return {}
     if not isinstance(gold, dict):
-        raise ProjectFileError(f"\"gold\" must map frame numbers to state lists, got {_show(gold)}", path)
+        raise ProjectFileError(f'"gold" must map frame numbers to state lists, got {_show(gold)}', path)
     out = {}
     for k, v in gold.items():
         if not (k.isascii() and k.isdigit()):
-            raise ProjectFileError(f"gold: {k!r} is not a frame number (a whole number >= 0, e.g. \"12\")", path)
+            raise ProjectFileError(f'gold: {k!r} is not a frame number (a whole number >= 0, e.g. "12")', path)
         frame = str(int(k))
         if frame in out:
             raise ProjectFileError(f"gold: frame {frame} is given twice", path)
         if not isinstance(v, list) or not v:
-            raise ProjectFileError(f"gold: frame {frame} must be a non-empty list of numbers (the state), "
-                                   f"got {_show(v)}", path)
+            raise ProjectFileError(
+                f"gold: frame {frame} must be a non-empty list of numbers (the state), got {_show(v)}", path
+            )
         bad = next((x for x in v if not _number(x) or not math.isfinite(float(x))), _OK)
         if bad is not _OK:
-            raise ProjectFileError(f"gold: frame {frame} must be a list of finite numbers, it holds {_show(bad)}",
-                                   path)
+            raise ProjectFileError(f"gold: frame {frame} must be a list of finite numbers, it holds {_show(bad)}", path)
         out[frame] = [float(x) for x in v]
     return out
 
@@ -501,16 +539,17 @@ def _runs(d: dict, path) -> list:
     if runs is None:
         return []
     if not isinstance(runs, list):
-        raise ProjectFileError(f"\"runs\" must be a list of {{\"name\", \"file\", ...}}, got {_show(runs)}", path)
+        raise ProjectFileError(f'"runs" must be a list of {{"name", "file", ...}}, got {_show(runs)}', path)
     seen = set()
     for i, r in enumerate(runs):
         where = f"runs[{i}]"
         if not isinstance(r, dict):
-            raise ProjectFileError(f"{where} must be an object {{\"name\", \"file\", ...}}, got {_show(r)}", path)
+            raise ProjectFileError(f'{where} must be an object {{"name", "file", ...}}, got {_show(r)}', path)
         for key in ("name", "file"):
             if key not in r:
-                raise ProjectFileError(f"{where} has no \"{key}\": \"runs\" must be a list of "
-                                       "{\"name\", \"file\", ...}", path)
+                raise ProjectFileError(
+                    f'{where} has no "{key}": "runs" must be a list of {{"name", "file", ...}}', path
+                )
         try:
             check_run_name(r["name"], new=False)
         except ValueError as exc:
@@ -521,24 +560,34 @@ def _runs(d: dict, path) -> list:
         seen.add(r["name"])
         f = r["file"]
         if not isinstance(f, str) or not f.strip() or "\x00" in f:
-            raise ProjectFileError(f"{where}: \"file\" must be the path of its result (.npz), got {_show(f)}", path)
+            raise ProjectFileError(f'{where}: "file" must be the path of its result (.npz), got {_show(f)}', path)
         if "parameters" in r and not isinstance(r["parameters"], dict):
-            raise ProjectFileError(f"{where}: \"parameters\" must map parameter groups to values, got "
-                                   f"{_show(r['parameters'])}", path)
+            raise ProjectFileError(
+                f'{where}: "parameters" must map parameter groups to values, got {_show(r["parameters"])}', path
+            )
         if "status" in r and r["status"] not in RUN_STATUSES:
-            raise ProjectFileError(f"{where}: \"status\" must be one of {', '.join(RUN_STATUSES)}, got "
-                                   f"{_show(r['status'])}", path)
+            raise ProjectFileError(
+                f'{where}: "status" must be one of {", ".join(RUN_STATUSES)}, got {_show(r["status"])}', path
+            )
         if "frames" in r:
             fr = r["frames"]
-            ok = (isinstance(fr, list) and len(fr) == 2 and isinstance(fr[0], int) and not isinstance(fr[0], bool)
-                  and fr[0] >= 0 and (fr[1] is None or (isinstance(fr[1], int) and not isinstance(fr[1], bool)
-                                                         and fr[1] > fr[0])))
+            ok = (
+                isinstance(fr, list)
+                and len(fr) == 2
+                and isinstance(fr[0], int)
+                and not isinstance(fr[0], bool)
+                and fr[0] >= 0
+                and (fr[1] is None or (isinstance(fr[1], int) and not isinstance(fr[1], bool) and fr[1] > fr[0]))
+            )
             if not ok:
-                raise ProjectFileError(f"{where}: \"frames\" must be [first, stop] (whole numbers, stop after "
-                                       f"first, or null for the end), got {_show(fr)}", path)
+                raise ProjectFileError(
+                    f'{where}: "frames" must be [first, stop] (whole numbers, stop after '
+                    f"first, or null for the end), got {_show(fr)}",
+                    path,
+                )
         for key in ("created", "note", "init", "adapt"):
             if key in r and not isinstance(r[key], str):
-                raise ProjectFileError(f"{where}: \"{key}\" must be text, got {_show(r[key])}", path)
+                raise ProjectFileError(f'{where}: "{key}" must be text, got {_show(r[key])}', path)
     return runs
 
 
@@ -554,21 +603,21 @@ def load_project(path) -> Project:
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise ProjectFileError(f"cannot read the project (not UTF-8 text: {exc.reason} at byte {exc.start})",
-                               path) from None
+        raise ProjectFileError(
+            f"cannot read the project (not UTF-8 text: {exc.reason} at byte {exc.start})", path
+        ) from None
     try:
         d = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ProjectFileError(f"not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})", path) from None
     except RecursionError:
-        raise ProjectFileError(f"not a wombat project: the JSON nests deeper than {MAX_DEPTH} levels", path) \
-            from None
-    except ValueError as exc:       # e.g. an integer of more digits than Python converts
+        raise ProjectFileError(f"not a wombat project: the JSON nests deeper than {MAX_DEPTH} levels", path) from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
         raise ProjectFileError(f"not valid JSON ({exc})", path) from None
     if _too_deep(d, MAX_DEPTH):
         raise ProjectFileError(f"not a wombat project: the JSON nests deeper than {MAX_DEPTH} levels", path)
     if not isinstance(d, dict) or d.get("format") != FORMAT:
-        raise ProjectFileError(f"not a wombat project (\"format\" should be {FORMAT!r})", path)
+        raise ProjectFileError(f'not a wombat project ("format" should be {FORMAT!r})', path)
     version = d.get("version")
     if type(version) is not int or version != VERSION:
         raise ProjectFileError(f"project version {_show(version)} is not supported (expected {VERSION})", path)
@@ -582,7 +631,7 @@ def load_project(path) -> Project:
     if sets is None:
         sets = {}
     if not isinstance(sets, dict):
-        raise ProjectFileError(f"\"parameter_sets\" must map names to parameter groups, got {_show(sets)}", path)
+        raise ProjectFileError(f'"parameter_sets" must map names to parameter groups, got {_show(sets)}', path)
     parameter_sets = {}
     for name, values in sets.items():
         if not name.strip():

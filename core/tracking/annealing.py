@@ -68,7 +68,7 @@ def choose_beta(logw, alpha: float, beta_max: float = 1e6) -> float:
     for _ in range(2):
         grid = np.linspace(lo, hi, 64)
         s = _survival_many(logw, np.exp(grid))
-        above = np.flatnonzero(s > alpha)   # survival still above alpha: beta too small
+        above = np.flatnonzero(s > alpha)  # survival still above alpha: beta too small
         if len(above) == 0:
             return float(np.exp(grid[0]))
         i = above[-1]

@@ -54,8 +54,15 @@ class SearchResult:
     diagnostics: np.ndarray
 
 
-def anneal(weigh: Callable[[np.ndarray], np.ndarray], particles, space: SearchSpace, sigma,
-           params: AnnealingParams, rng: np.random.Generator, beta_rule: str = "survival") -> SearchResult:
+def anneal(
+    weigh: Callable[[np.ndarray], np.ndarray],
+    particles,
+    space: SearchSpace,
+    sigma,
+    params: AnnealingParams,
+    rng: np.random.Generator,
+    beta_rule: str = "survival",
+) -> SearchResult:
     """Run ``params.layers`` annealing layers from an initial set ``particles (N, D)``.
 
     ``sigma (D,)`` is the first layer's spread (constant strategy) and the
@@ -77,8 +84,7 @@ def anneal(weigh: Callable[[np.ndarray], np.ndarray], particles, space: SearchSp
         logw = log_weights(w)
         beta = choose_beta(logw, params.survival)
         pi = normalised(logw, beta)
-        diags.append((w.max(), w.mean(), w.std(), beta, survival(logw, beta), evals,
-                      time.perf_counter() - t0))
+        diags.append((w.max(), w.mean(), w.std(), beta, survival(logw, beta), evals, time.perf_counter() - t0))
         if layer == params.layers - 1:
             break
         t0 = time.perf_counter()

@@ -35,20 +35,17 @@ class FrameResult:
     state: np.ndarray
     points: np.ndarray
     weight: float
-    diagnostics: np.ndarray          # (L, 7), all partitions' layers in order
-    partition_of_layer: np.ndarray   # (L,) partition index of each layer
+    diagnostics: np.ndarray  # (L, 7), all partitions' layers in order
+    partition_of_layer: np.ndarray  # (L,) partition index of each layer
     evaluations: int
     seconds: float
-    recovered: int = 0                # limbs recovered by a wide search in this frame
+    recovered: int = 0  # limbs recovered by a wide search in this frame
 
 
 class Refinement(Protocol):
-    """A step run after each partition's search (e.g. :class:`core.tracking.recovery.LimbRecovery`).
-
-    After each partition's, not once after all of them: a limb is refined before the next
-    partition is searched from the estimate.
-    Both methods get the filter itself (its ``scorer``, ``space``, ``sigma``,
-    ``rng``, :meth:`~AnnealedParticleFilter.seed_particles` and
+    """A step run after each partition's search, before the next partition is searched from the
+    estimate (e.g. :class:`core.tracking.recovery.LimbRecovery`). Both methods get the filter itself
+    (its ``scorer``, ``space``, ``sigma``, ``rng``, :meth:`~AnnealedParticleFilter.seed_particles` and
     :meth:`~AnnealedParticleFilter.search`) and the frame's observation.
     """
 
@@ -80,8 +77,16 @@ class AnnealedParticleFilter:
         ``state -> (J, 3)`` evaluation points recorded per frame (default none).
     """
 
-    def __init__(self, space: SearchSpace, scorer, partitions: Sequence, sigma, params: FilterParams,
-                 refinements: Sequence[Refinement] = (), points: Callable[[np.ndarray], np.ndarray] | None = None):
+    def __init__(
+        self,
+        space: SearchSpace,
+        scorer,
+        partitions: Sequence,
+        sigma,
+        params: FilterParams,
+        refinements: Sequence[Refinement] = (),
+        points: Callable[[np.ndarray], np.ndarray] | None = None,
+    ):
         self.space = space
         self.scorer = scorer
         self.partitions = list(partitions)
@@ -102,7 +107,7 @@ class AnnealedParticleFilter:
         sigma = np.where(active, self.sigma, 0.0)
         n_wide = int(round(t.wide_fraction * N))
         scale = np.ones((N, 1))
-        scale[N - n_wide:] = t.wide_factor
+        scale[N - n_wide :] = t.wide_factor
         S = centre + self.rng.normal(size=(N, self.space.n_dofs)) * sigma * scale
         S[0] = centre  # the last estimate itself competes too
         if last is not None and N > 1:
@@ -116,8 +121,9 @@ class AnnealedParticleFilter:
             return state
         return self.space.clip(self.space.wrap(state + v * self.space.difference(state, before)))
 
-    def search(self, weigh, particles: np.ndarray, active: np.ndarray, sigma,
-               annealing: AnnealingParams) -> SearchResult:
+    def search(
+        self, weigh, particles: np.ndarray, active: np.ndarray, sigma, annealing: AnnealingParams
+    ) -> SearchResult:
         """One annealing search of the ``active`` DOFs from ``particles`` (:func:`~core.tracking.apf.anneal`)."""
         return anneal(weigh, particles, self.space.only(active), sigma, annealing, self.rng)
 
@@ -135,8 +141,13 @@ class AnnealedParticleFilter:
         diags, owner, recovered = [], [], 0
         for k, part in enumerate(self.partitions):
             S = self.seed_particles(estimate, part.dofs, last)
-            result = self.search(lambda X, parts=part.parts: self.scorer.weigh(obs, X, parts), S, part.dofs,
-                                 self.sigma, part.annealing(self.params.annealing))
+            result = self.search(
+                lambda X, parts=part.parts: self.scorer.weigh(obs, X, parts),
+                S,
+                part.dofs,
+                self.sigma,
+                part.annealing(self.params.annealing),
+            )
             estimate = np.where(part.dofs, result.estimate, estimate)
             diags.append(result.diagnostics)
             owner += [k] * len(result.diagnostics)
@@ -144,16 +155,23 @@ class AnnealedParticleFilter:
                 estimate, n = step.refine(self, obs, estimate, part)
                 recovered += n
         weight = float(self.scorer.weigh(obs, estimate[None])[0])
-        return FrameResult(estimate, self.points(estimate), weight, np.concatenate(diags), np.array(owner),
-                           self.scorer.evaluations - evals0, time.perf_counter() - t0, recovered)
+        points, diagnostics, owner = self.points(estimate), np.concatenate(diags), np.array(owner)
+        evaluations, seconds = self.scorer.evaluations - evals0, time.perf_counter() - t0
+        return FrameResult(estimate, points, weight, diagnostics, owner, evaluations, seconds, recovered)
 
     def observe(self, frame):
         """The observation the scorer weighs against, from one of the frames :meth:`run` is given."""
         return frame
 
-    def run(self, frames, initial_state, indices: Sequence[int] | None = None,
-            on_frame: Callable[[int, FrameResult], None] | None = None,
-            should_stop: Callable[[], bool] | None = None, before=None) -> list[FrameResult]:
+    def run(
+        self,
+        frames,
+        initial_state,
+        indices: Sequence[int] | None = None,
+        on_frame: Callable[[int, FrameResult], None] | None = None,
+        should_stop: Callable[[], bool] | None = None,
+        before=None,
+    ) -> list[FrameResult]:
         """Track ``frames`` (anything with ``frame(k)`` and ``len``) from ``initial_state``.
 
         ``on_frame(k, result)`` is called after each frame (for progress and

@@ -76,12 +76,12 @@ class _Real:
     """A finite number in the interval ``lo .. hi`` (each end open or closed)."""
 
     lo: float
-    hi: float | None            # None: no upper end
+    hi: float | None  # None: no upper end
     lo_open: bool = False
     hi_open: bool = False
     unit: str = ""
-    label: str = ""             # how a range message calls the field, after ``group.field:``
-    note: str = ""              # said after the interval
+    label: str = ""  # how a range message calls the field, after ``group.field:``
+    note: str = ""  # said after the interval
 
     def interval(self) -> str:
         hi = "inf)" if self.hi is None else f"{self.hi:g}{')' if self.hi_open else ']'}"
@@ -94,8 +94,11 @@ class _Real:
             x = float(v)
         except (OverflowError, ValueError, TypeError):
             x = math.inf
-        ok = (math.isfinite(x) and (x > self.lo if self.lo_open else x >= self.lo)
-              and (self.hi is None or (x < self.hi if self.hi_open else x <= self.hi)))
+        ok = (
+            math.isfinite(x)
+            and (x > self.lo if self.lo_open else x >= self.lo)
+            and (self.hi is None or (x < self.hi if self.hi_open else x <= self.hi))
+        )
         if not ok:
             name = f"{where}: {self.label}" if self.label else where
             note = f" {self.note}" if self.note else ""
@@ -227,81 +230,111 @@ PARAMETERS = {
         "form": Param(_Choice(FORMS)),
         "overlap_detection": Param(_bool, help="Count each observed voxel once, for the part that claims it first."),
         "self_overlap_penalty": Param(
-            _Real(0.0, 100.0, label="self-overlap penalty"), label="self-overlap penalty λ",
-            help="``λ >= 0``: weight lost per unit share of points on which parts overlap."),
+            _Real(0.0, 100.0, label="self-overlap penalty"),
+            label="self-overlap penalty λ",
+            help="``λ >= 0``: weight lost per unit share of points on which parts overlap.",
+        ),
         "part_weights": Param(
-            _part_weights, type="tuple of float, optional",
+            _part_weights,
+            type="tuple of float, optional",
             help="The thesis form's per-part mask, one value per segment (normalised to sum 1); default: "
-                 "proportional to each part's number of points."),
-        "roi_margin": Param(_Real(0.0, 10.0, unit="m"), label="ROI margin",
-                            help="Metres of empty space kept around the observed voxels (see module doc)."),
+            "proportional to each part's number of points.",
+        ),
+        "roi_margin": Param(
+            _Real(0.0, 10.0, unit="m"),
+            label="ROI margin",
+            help="Metres of empty space kept around the observed voxels (see module doc).",
+        ),
         "part_volumes": Param(
-            _bool, label="count the parts' own volumes",
+            _bool,
+            label="count the parts' own volumes",
             help="Dice form: the model's volume ``|M|`` is the sum of the parts' own volumes (their points) "
-                 "instead of the volume they cover together, so a part hidden inside another costs its volume "
-                 "instead of nothing."),
+            "instead of the volume they cover together, so a part hidden inside another costs its volume "
+            "instead of nothing.",
+        ),
     },
     "partitioning": {
         "scheme": Param(
-            _Choice(SCHEMES), summary="search-space partitioning", choice_needs={"custom": "partitions"},
+            _Choice(SCHEMES),
+            summary="search-space partitioning",
+            choice_needs={"custom": "partitions"},
             help="``global``: all DOFs at once; ``thesis``: fig. 4.8, the torso with upper arms and thighs "
-                 "first, then the rest; ``hierarchical``: down the tree, the trunk first, then each limb (and "
-                 "the head) on its own parts (thesis outlook 6.2); ``custom``: ``partitions``. Particles and "
-                 "layers apply to each partition (the trunk's layers: ``trunk_factor``)."),
+            "first, then the rest; ``hierarchical``: down the tree, the trunk first, then each limb (and "
+            "the head) on its own parts (thesis outlook 6.2); ``custom``: ``partitions``. Particles and "
+            "layers apply to each partition (the trunk's layers: ``trunk_factor``).",
+        ),
         "partitions": Param(
-            _partitions, type="tuple of tuple of str",
-            help="DOF names (or joint names, meaning all their DOFs) per partition, searched in order."),
+            _partitions,
+            type="tuple of tuple of str",
+            help="DOF names (or joint names, meaning all their DOFs) per partition, searched in order.",
+        ),
         "recovery": Param(
-            _Real(0.0, 1.0, hi_open=True, note="(0 = off)"), label="limb recovery",
+            _Real(0.0, 1.0, hi_open=True, note="(0 = off)"),
+            label="limb recovery",
             summary="limb recovery threshold in [0, 1): re-search a limb whose share of explained points (or "
-                    "that of one step of its chain) is below this fraction of its share in the initial pose",
+            "that of one step of its chain) is below this fraction of its share in the initial pose",
             help="Limb recovery (0 = off): after a limb's search, when the share of the limb's points on "
-                 "observed voxels — or that of one step of its chain (a forearm with its hand) — is below this "
-                 "fraction of the share it had in the run's initial pose, the limb is searched again over the "
-                 "whole joint range from the first collapsed step down its chain while the rest holds, and the "
-                 "candidate is kept if the whole body weighs more with it. Only partitions without the root's "
-                 "DOFs (limbs) are recovered."),
+            "observed voxels — or that of one step of its chain (a forearm with its hand) — is below this "
+            "fraction of the share it had in the run's initial pose, the limb is searched again over the "
+            "whole joint range from the first collapsed step down its chain while the rest holds, and the "
+            "candidate is kept if the whole body weighs more with it. Only partitions without the root's "
+            "DOFs (limbs) are recovered.",
+        ),
         "trunk_factor": Param(
-            _Real(0.0, 10.0, lo_open=True), label="trunk layers", unit="× layers",
+            _Real(0.0, 10.0, lo_open=True),
+            label="trunk layers",
+            unit="× layers",
             help="The first partition holding root DOFs (the trunk; with the ``thesis`` scheme the torso with "
-                 "upper arms and thighs) anneals this many times ``annealing.layers`` (rounded half up; at least "
-                 "one layer) when the search is partitioned, in (0, 10]. The trunk carries every limb: budget "
-                 "spent there is spent where a mistake costs most (the body's orientation in a fast spin)."),
+            "upper arms and thighs) anneals this many times ``annealing.layers`` (rounded half up; at least "
+            "one layer) when the search is partitioned, in (0, 10]. The trunk carries every limb: budget "
+            "spent there is spent where a mistake costs most (the body's orientation in a fast spin).",
+        ),
     },
     "annealing": {
         "particles": Param(_Int(2, 1_000_000), help="Particles per layer, ``N >= 2``."),
         "layers": Param(_Int(1, 10_000), help="Annealing layers per search, ``M >= 1`` (each one weighing)."),
         "survival": Param(
-            _Real(0.0, 1.0, lo_open=True, hi_open=True, label="survival rate alpha"), label="survival rate α",
+            _Real(0.0, 1.0, lo_open=True, hi_open=True, label="survival rate alpha"),
+            label="survival rate α",
             summary="survival rate alpha in (0, 1)",
-            help="Survival rate ``α`` in (0, 1): each layer's β keeps ``D = α·N`` (eq. 4.9)."),
+            help="Survival rate ``α`` in (0, 1): each layer's β keeps ``D = α·N`` (eq. 4.9).",
+        ),
         "resampling": Param(_Choice(tuple(RESAMPLERS))),
         "diffusion": Param(_Choice(STRATEGIES), label="diffusion strategy"),
-        "diffusion_scale": Param(_Real(0.0, 10.0, lo_open=True),
-                                 help="Multiplier of the particle set's spread (variance/covariance strategies)."),
+        "diffusion_scale": Param(
+            _Real(0.0, 10.0, lo_open=True),
+            help="Multiplier of the particle set's spread (variance/covariance strategies).",
+        ),
         "decay": Param(_Real(0.0, 1.0, lo_open=True), help="Per-layer factor of the constant strategy, in (0, 1]."),
-        "elites": Param(_Int(0, "particles"), label="elites (carried over)",
-                        help="Best particles carried into the next layer unchanged (thesis 5.1.3), ``< N``."),
-        "estimate": Param(_Choice(ESTIMATES),
-                          help="Weighted mean of the last layer (eq. 4.5) or its best particle."),
+        "elites": Param(
+            _Int(0, "particles"),
+            label="elites (carried over)",
+            help="Best particles carried into the next layer unchanged (thesis 5.1.3), ``< N``.",
+        ),
+        "estimate": Param(_Choice(ESTIMATES), help="Weighted mean of the last layer (eq. 4.5) or its best particle."),
         "seed": Param(_Int(0, 2**63 - 1)),
     },
     "transition": {
-        "angular_speed": Param(_Real(0.0, 100.0, lo_open=True, unit="rad/s"),
-                               help="Typical joint angular speed, rad/s."),
+        "angular_speed": Param(
+            _Real(0.0, 100.0, lo_open=True, unit="rad/s"), help="Typical joint angular speed, rad/s."
+        ),
         "root_angular_speed": Param(
-            _Real(0.0, 100.0, lo_open=True, unit="rad/s"), label="body turning speed",
+            _Real(0.0, 100.0, lo_open=True, unit="rad/s"),
+            label="body turning speed",
             help="Typical angular speed of the whole body's orientation (the root's rotations), rad/s: a spin "
-                 "turns the body faster than a joint bends."),
+            "turns the body faster than a joint bends.",
+        ),
         "linear_speed": Param(_Real(0.0, 50.0, lo_open=True, unit="m/s"), help="Typical root speed, m/s."),
-        "wide_fraction": Param(_Real(0.0, 1.0, hi_open=True),
-                               help="Share of particles seeded with a wider spread, in [0, 1)."),
+        "wide_fraction": Param(
+            _Real(0.0, 1.0, hi_open=True), help="Share of particles seeded with a wider spread, in [0, 1)."
+        ),
         "wide_factor": Param(_Real(1.0, 100.0), help="How much wider, >= 1."),
         "velocity": Param(
             _Real(0.0, 1.0, label="velocity (motion prior)"),
             help="Motion prior, in [0, 1]: the particles are seeded around the last estimate moved on by this "
-                 "share of its change since the frame before (0: around the last estimate, as in the thesis); "
-                 "the last estimate itself still competes."),
+            "share of its change since the frame before (0: around the last estimate, as in the thesis); "
+            "the last estimate itself still competes.",
+        ),
     },
 }
 
@@ -309,8 +342,12 @@ PARAMETERS = {
 SCHEMA = {group: {name: p.check for name, p in params.items()} for group, params in PARAMETERS.items()}
 
 #: How views title the groups.
-GROUP_TITLES = {"weighting": "Weighting", "partitioning": "Partitioning", "annealing": "Annealing",
-                "transition": "Transition between frames"}
+GROUP_TITLES = {
+    "weighting": "Weighting",
+    "partitioning": "Partitioning",
+    "annealing": "Annealing",
+    "transition": "Transition between frames",
+}
 
 
 def _document(klass, group: str) -> None:
@@ -461,8 +498,10 @@ class FilterParams:
             raise ValueError(f"filter parameters must be a mapping of groups, got {_show(d)}")
         unknown = [k for k in d if k not in GROUPS]
         if unknown:
-            raise ValueError(f"unknown parameter group(s): {', '.join(sorted(map(str, unknown)))}; "
-                             f"the groups are {', '.join(GROUPS)}")
+            raise ValueError(
+                f"unknown parameter group(s): {', '.join(sorted(map(str, unknown)))}; "
+                f"the groups are {', '.join(GROUPS)}"
+            )
         kwargs = {}
         for name, klass in GROUPS.items():
             values = d.get(name)
@@ -471,8 +510,10 @@ class FilterParams:
                 raise ValueError(f"parameter group {name!r} must be a mapping of fields, got {_show(values)}")
             bad = [k for k in values if k not in _DEFAULTS[name]]
             if bad:
-                raise ValueError(f"unknown {name} parameter(s): {', '.join(sorted(map(str, bad)))}; "
-                                 f"the {name} parameters are {', '.join(_DEFAULTS[name])}")
+                raise ValueError(
+                    f"unknown {name} parameter(s): {', '.join(sorted(map(str, bad)))}; "
+                    f"the {name} parameters are {', '.join(_DEFAULTS[name])}"
+                )
             kwargs[name] = klass(**check_group(name, {**_DEFAULTS[name], **values}))
         return cls(**kwargs)
 
@@ -481,8 +522,12 @@ class FilterParams:
 
 
 #: The groups of :class:`FilterParams`, by name, and their dataclasses.
-GROUPS = {"weighting": WeightParams, "partitioning": PartitionParams,
-          "annealing": AnnealingParams, "transition": TransitionParams}
+GROUPS = {
+    "weighting": WeightParams,
+    "partitioning": PartitionParams,
+    "annealing": AnnealingParams,
+    "transition": TransitionParams,
+}
 
 
 def _defaults(klass) -> dict:
@@ -519,5 +564,6 @@ def preset(name: str = "wombat") -> FilterParams:
         return FilterParams(
             partitioning=PartitionParams(scheme="hierarchical", recovery=0.65, trunk_factor=2.0),
             annealing=AnnealingParams(particles=100, layers=7),
-            transition=TransitionParams(velocity=0.7, root_angular_speed=10.0))
+            transition=TransitionParams(velocity=0.7, root_angular_speed=10.0),
+        )
     raise ValueError(f"unknown parameter preset {name!r}; presets: {', '.join(PRESETS)}")

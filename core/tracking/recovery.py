@@ -105,8 +105,13 @@ class LimbRecovery:
         of ``params.partitioning.recovery``; ``n_points (S,)`` per segment sizes the chain steps."""
         root = body.dof_segment == 0
         limbs = [p for p in partitions if p.parts is not None and not p.dofs[root].any()]
-        return cls(limbs, {p.name: limb_steps(body, p, n_points) for p in limbs}, params.partitioning.recovery,
-                   params.transition.wide_factor, params.annealing)
+        return cls(
+            limbs,
+            {p.name: limb_steps(body, p, n_points) for p in limbs},
+            params.partitioning.recovery,
+            params.transition.wide_factor,
+            params.annealing,
+        )
 
     # -- the refinement protocol -------------------------------------------------------------
     def prepare(self, flt, obs, state: np.ndarray) -> None:

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 class UnknownName(ValueError, KeyError):
     """A name a registry does not hold; the message lists those it does."""
 
-    def __str__(self) -> str:      # KeyError would quote the message
+    def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0])
 
 

@@ -50,5 +50,4 @@ def residual(W, M: int, rng: np.random.Generator) -> np.ndarray:
 
 
 #: every resampling scheme by name: ``indices = RESAMPLERS[name](W, M, rng)``
-RESAMPLERS = Registry("resampling scheme",
-                      {"multinomial": multinomial, "systematic": systematic, "residual": residual})
+RESAMPLERS = Registry("resampling scheme", {"multinomial": multinomial, "systematic": systematic, "residual": residual})

@@ -31,8 +31,17 @@ from core.fileio import NPZ_ERRORS, atomic_write_bytes, atomic_write_text
 
 FORMAT = "wombat-result"
 VERSION = 1
-ARRAYS = ("frames", "states", "points", "weights", "diagnostics", "partition_of_layer", "evaluations", "seconds",
-          "recovered")
+ARRAYS = (
+    "frames",
+    "states",
+    "points",
+    "weights",
+    "diagnostics",
+    "partition_of_layer",
+    "evaluations",
+    "seconds",
+    "recovered",
+)
 
 
 def prepare_output(path, what: str = "result file") -> Path:
@@ -102,9 +111,18 @@ class TrackResult:
 
     @classmethod
     def empty(cls, n_dofs: int, n_points: int, n_layers: int, meta: dict) -> "TrackResult":
-        return cls(np.zeros(0, np.int64), np.zeros((0, n_dofs)), np.zeros((0, n_points, 3)), np.zeros(0),
-                   np.zeros((0, n_layers, 7)), np.zeros(n_layers, np.int64), np.zeros(0, np.int64), np.zeros(0),
-                   np.zeros(0, np.int64), meta)
+        return cls(
+            np.zeros(0, np.int64),
+            np.zeros((0, n_dofs)),
+            np.zeros((0, n_points, 3)),
+            np.zeros(0),
+            np.zeros((0, n_layers, 7)),
+            np.zeros(n_layers, np.int64),
+            np.zeros(0, np.int64),
+            np.zeros(0),
+            np.zeros(0, np.int64),
+            meta,
+        )
 
     def __len__(self) -> int:
         return int(len(self.frames))
@@ -164,26 +182,35 @@ class TrackResult:
         except ResultFileError:
             raise
         except NPZ_ERRORS as exc:  # (json.JSONDecodeError is a ValueError)
-            text = "holds pickled objects, which are not allowed" if "pickle" in str(exc).lower() \
+            text = (
+                "holds pickled objects, which are not allowed"
+                if "pickle" in str(exc).lower()
                 else f"not a readable result file ({exc})"
+            )
             raise ResultFileError(text, path) from None
         if not isinstance(meta, dict) or meta.get("format") != FORMAT:
             raise ResultFileError(f"not a wombat result (format should be {FORMAT!r})", path)
         if meta.get("version") != VERSION:
-            raise ResultFileError(f"result version {meta.get('version')!r} is not supported (expected {VERSION})",
-                                  path)
+            raise ResultFileError(f"result version {meta.get('version')!r} is not supported (expected {VERSION})", path)
         frames = arrays["frames"]
         if frames.ndim != 1 or frames.dtype.kind not in "iu":
-            raise ResultFileError(f"frames has shape {frames.shape} / dtype {frames.dtype}, expected frame "
-                                  "numbers (T,)", path)
+            raise ResultFileError(
+                f"frames has shape {frames.shape} / dtype {frames.dtype}, expected frame numbers (T,)", path
+            )
         T = len(frames)
-        shapes = {"states": 2, "points": 3, "weights": 1, "diagnostics": 3, "evaluations": 1, "seconds": 1,
-                  "recovered": 1}
+        shapes = {
+            "states": 2,
+            "points": 3,
+            "weights": 1,
+            "diagnostics": 3,
+            "evaluations": 1,
+            "seconds": 1,
+            "recovered": 1,
+        }
         for k, nd in shapes.items():
             a = arrays[k]
             if a.ndim != nd or a.shape[0] != T or a.dtype.kind not in "fiu":
-                raise ResultFileError(f"{k} has shape {a.shape} / dtype {a.dtype}, inconsistent with {T} frames",
-                                      path)
+                raise ResultFileError(f"{k} has shape {a.shape} / dtype {a.dtype}, inconsistent with {T} frames", path)
         return cls(**arrays, meta=meta)
 
     # -- exports ----------------------------------------------------------------------
@@ -204,12 +231,24 @@ class TrackResult:
             from scipy.io import savemat
 
             buf = io.BytesIO()
-            savemat(buf, {"frames": self.frames, "states": self.states, "points": self.points,
-                          "weights": self.weights, "diagnostics": self.diagnostics,
-                          "evaluations": self.evaluations, "seconds": self.seconds, "recovered": self.recovered,
-                          "dof_names": np.array(self.dof_names, dtype=object),
-                          "point_names": np.array(self.point_names, dtype=object),
-                          "fps": self.fps, "meta_json": json.dumps(self.meta)}, do_compression=True)
+            savemat(
+                buf,
+                {
+                    "frames": self.frames,
+                    "states": self.states,
+                    "points": self.points,
+                    "weights": self.weights,
+                    "diagnostics": self.diagnostics,
+                    "evaluations": self.evaluations,
+                    "seconds": self.seconds,
+                    "recovered": self.recovered,
+                    "dof_names": np.array(self.dof_names, dtype=object),
+                    "point_names": np.array(self.point_names, dtype=object),
+                    "fps": self.fps,
+                    "meta_json": json.dumps(self.meta),
+                },
+                do_compression=True,
+            )
             atomic_write_bytes(path, buf.getvalue())
         elif fmt == "csv":
             rot = np.array([n.split(".")[-1].startswith("r") for n in self.dof_names], bool)
@@ -223,12 +262,18 @@ class TrackResult:
                 lines.append(",".join(row))
             atomic_write_text(path, "\n".join(lines) + "\n")
         elif fmt == "json":
-            obj = {"meta": self.meta, "frames": self.frames.tolist(), "states": self.states.tolist(),
-                   "points": self.points.tolist(), "weights": self.weights.tolist(),
-                   "evaluations": self.evaluations.tolist(), "seconds": self.seconds.tolist(),
-                   "recovered": self.recovered.tolist(),
-                   "diagnostics_columns": ["best", "mean", "std", "beta", "alpha", "evaluations", "seconds"],
-                   "diagnostics": self.diagnostics.tolist()}
+            obj = {
+                "meta": self.meta,
+                "frames": self.frames.tolist(),
+                "states": self.states.tolist(),
+                "points": self.points.tolist(),
+                "weights": self.weights.tolist(),
+                "evaluations": self.evaluations.tolist(),
+                "seconds": self.seconds.tolist(),
+                "recovered": self.recovered.tolist(),
+                "diagnostics_columns": ["best", "mean", "std", "beta", "alpha", "evaluations", "seconds"],
+                "diagnostics": self.diagnostics.tolist(),
+            }
             atomic_write_text(path, json.dumps(obj) + "\n")
         elif fmt == "npz":
             from core.mocap import save_truth_npz

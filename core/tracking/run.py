@@ -24,11 +24,24 @@ INITS = tuple(START_MODES)
 ADAPTS = tuple(ADAPTATIONS)
 
 
-def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None = None, truth=None,
-          init: str = "truth", adapt: str = "truth", gold: dict | None = None, start: int = 0,
-          stop: int | None = None, resume: bool = False, save_every: int = 10,
-          progress: Callable[[int, int], None] | None = None,
-          should_stop: Callable[[], bool] | None = None, on_frame=None, clamp: bool = True) -> TrackResult:
+def track(
+    volumes,
+    out,
+    params: FilterParams = FilterParams(),
+    body: Body | None = None,
+    truth=None,
+    init: str = "truth",
+    adapt: str = "truth",
+    gold: dict | None = None,
+    start: int = 0,
+    stop: int | None = None,
+    resume: bool = False,
+    save_every: int = 10,
+    progress: Callable[[int, int], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+    on_frame=None,
+    clamp: bool = True,
+) -> TrackResult:
     """Track frames ``start:stop`` of ``volumes`` and save the result to ``out`` as it goes.
 
     The arguments are those of :class:`core.app.RunSpec` (``out`` the result file; with
@@ -36,6 +49,19 @@ def track(volumes, out, params: FilterParams = FilterParams(), body: Body | None
     :func:`core.app.execute`: ``progress(done, total)``, ``should_stop()``,
     ``on_frame(k, frame_result)``.
     """
-    spec = RunSpec(volumes, out, params, body=body, truth=truth, init=init, adapt=adapt, gold=gold, start=start,
-                   stop=stop, resume=resume, save_every=save_every, clamp=clamp)
+    spec = RunSpec(
+        volumes,
+        out,
+        params,
+        body=body,
+        truth=truth,
+        init=init,
+        adapt=adapt,
+        gold=gold,
+        start=start,
+        stop=stop,
+        resume=resume,
+        save_every=save_every,
+        clamp=clamp,
+    )
     return run(spec, progress=progress, should_stop=should_stop, on_frame=on_frame)

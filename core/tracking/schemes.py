@@ -175,8 +175,10 @@ class CustomScheme(Scheme):
 
 
 #: every partition scheme by name (``partitioning.scheme``): ``SCHEMES[name].from_params(p)``
-SCHEMES = Registry("partition scheme", {"global": GlobalScheme, "thesis": ThesisScheme,
-                                        "hierarchical": HierarchicalScheme, "custom": CustomScheme})
+SCHEMES = Registry(
+    "partition scheme",
+    {"global": GlobalScheme, "thesis": ThesisScheme, "hierarchical": HierarchicalScheme, "custom": CustomScheme},
+)
 
 
 def scheme_of(p: PartitionParams) -> Scheme:

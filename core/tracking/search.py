@@ -58,8 +58,10 @@ class SearchSpace:
         circular = np.asarray(self.circular, bool)
         active = np.ones(lower.shape, bool) if self.active is None else np.asarray(self.active, bool)
         if lower.ndim != 1 or not lower.shape == upper.shape == circular.shape == active.shape:
-            raise ValueError(f"lower, upper, circular and active must be (D,) arrays of one length, got shapes "
-                             f"{lower.shape}, {upper.shape}, {circular.shape}, {active.shape}")
+            raise ValueError(
+                f"lower, upper, circular and active must be (D,) arrays of one length, got shapes "
+                f"{lower.shape}, {upper.shape}, {circular.shape}, {active.shape}"
+            )
         for name, value in (("lower", lower), ("upper", upper), ("circular", circular), ("active", active)):
             object.__setattr__(self, name, value)
 

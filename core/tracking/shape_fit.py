@@ -39,15 +39,30 @@ def shift_shapes(body: Body, shifts: dict) -> Body:
     for s in body.segments:
         d = shifts.get(s.name)
         if d is not None and np.any(np.asarray(d) != 0):
-            s = replace(s, shapes=tuple(
-                replace(sh, placement=Placement(tuple(np.add(sh.placement.translation, d).tolist()),
-                                                sh.placement.rotation)) for sh in s.shapes))
+            s = replace(
+                s,
+                shapes=tuple(
+                    replace(
+                        sh,
+                        placement=Placement(tuple(np.add(sh.placement.translation, d).tolist()), sh.placement.rotation),
+                    )
+                    for sh in s.shapes
+                ),
+            )
         segs.append(s)
     return Body(segs, body.name)
 
 
-def fit_shapes(body: Body, state, obs: Observation, segments, reach: float = 0.06, step: float = 0.01,
-               rounds: int = 2, params: WeightParams = WeightParams()) -> ShapeFit:
+def fit_shapes(
+    body: Body,
+    state,
+    obs: Observation,
+    segments,
+    reach: float = 0.06,
+    step: float = 0.01,
+    rounds: int = 2,
+    params: WeightParams = WeightParams(),
+) -> ShapeFit:
     """Shift the shapes of ``segments`` (names) so that ``body`` in ``state`` weighs most on ``obs``.
 
     A shift moves a segment's rasterised points in its own frame, so each
@@ -70,7 +85,7 @@ def fit_shapes(body: Body, state, obs: Observation, segments, reach: float = 0.0
         pts = base.copy()
         for n, d in shifts.items():
             s = body.segment_index(n)
-            pts[offsets[s]:offsets[s + 1]] += np.asarray(d, np.float32)
+            pts[offsets[s] : offsets[s + 1]] += np.asarray(d, np.float32)
         scorer.points = pts
         return float(scorer.weigh(obs, state[None])[0])
 

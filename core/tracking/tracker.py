@@ -51,13 +51,21 @@ class Tracker(AnnealedParticleFilter):
         scorer = Scorer(body, voxel_size, params.weighting)
         partitions = resolve_partitions(body, params)
         #: limb recovery, when on (``None`` when off)
-        self.recovery = None if params.partitioning.recovery <= 0 else LimbRecovery.for_body(
-            body, partitions, np.diff(scorer.offsets), params)
+        self.recovery = (
+            None
+            if params.partitioning.recovery <= 0
+            else LimbRecovery.for_body(body, partitions, np.diff(scorer.offsets), params)
+        )
         self._reference: dict[str, float] = {}
-        super().__init__(SearchSpace(body.lower, body.upper, body.circular), scorer, partitions,
-                         transition_sigma(body, params, fps), params,
-                         refinements=[] if self.recovery is None else [self.recovery],
-                         points=lambda state: forward_kinematics(body, state)[1])
+        super().__init__(
+            SearchSpace(body.lower, body.upper, body.circular),
+            scorer,
+            partitions,
+            transition_sigma(body, params, fps),
+            params,
+            refinements=[] if self.recovery is None else [self.recovery],
+            points=lambda state: forward_kinematics(body, state)[1],
+        )
 
     def observe(self, grid) -> Observation:
         """A frame's voxel grid as the scorer's observation (its region of interest)."""
@@ -76,5 +84,13 @@ class Tracker(AnnealedParticleFilter):
             self.recovery.reference = dict(value)
 
 
-__all__ = ["DIAGNOSTICS", "FrameResult", "Partition", "Tracker", "parts_of", "resolve_partitions",
-           "transition_sigma", "tree_partitions"]
+__all__ = [
+    "DIAGNOSTICS",
+    "FrameResult",
+    "Partition",
+    "Tracker",
+    "parts_of",
+    "resolve_partitions",
+    "transition_sigma",
+    "tree_partitions",
+]

@@ -16,7 +16,7 @@ def _ray_capsule(dx, dy, dz, ax, ay, az, ex, ey, ez):
     """
     B = dx * ex + dy * ey + dz * ez
     C = ex * ex + ey * ey + ez * ez
-    Da = dx * ax + dy * ay + dz * az          # ray parameter closest to a
+    Da = dx * ax + dy * ay + dz * az  # ray parameter closest to a
     Ea = ex * ax + ey * ay + ez * az
     if C < 1e-18:
         s = max(Da, 0.0)

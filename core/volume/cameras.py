@@ -56,12 +56,13 @@ def _camera_problem(K: np.ndarray, R: np.ndarray, t: np.ndarray) -> str | None:
         if not np.all(np.isfinite(a)):
             return f"{what} contains NaN or infinite values"
     if np.any(np.abs(K[2] - (0.0, 0.0, 1.0)) > ROTATION_TOLERANCE) or abs(K[1, 0]) > ROTATION_TOLERANCE:
-        return (f"K must be a camera matrix [[fx, s, cx], [0, fy, cy], [0, 0, 1]], got "
-                f"{np.array2string(K, precision=6, separator=', ')}")
+        return (
+            f"K must be a camera matrix [[fx, s, cx], [0, fy, cy], [0, 0, 1]], got "
+            f"{np.array2string(K, precision=6, separator=', ')}"
+        )
     fx, fy = float(K[0, 0]), float(K[1, 1])
     if not (MIN_FOCAL_PX <= fx <= MAX_FOCAL_PX and MIN_FOCAL_PX <= fy <= MAX_FOCAL_PX):
-        return (f"focal lengths must be from {MIN_FOCAL_PX:g} to {MAX_FOCAL_PX:g} pixels, got fx={fx:g}, "
-                f"fy={fy:g}")
+        return f"focal lengths must be from {MIN_FOCAL_PX:g} to {MAX_FOCAL_PX:g} pixels, got fx={fx:g}, fy={fy:g}"
     if not np.allclose(R @ R.T, np.eye(3), rtol=0, atol=ROTATION_TOLERANCE):
         return "R must be a rotation (orthonormal)"
     det = float(np.linalg.det(R))
@@ -104,10 +105,17 @@ class CameraRig:
             raise ValueError(f"camera rig needs K (C,3,3), R (C,3,3), t (C,3); got {K.shape}, {R.shape}, {t.shape}")
         if C > MAX_CAMERAS:
             raise ValueError(f"a rig has at most {MAX_CAMERAS} cameras, got {C}")
-        if (size.shape != (2,) or not np.all(np.isfinite(size)) or np.any(size != np.round(size))
-                or np.any(size < 1) or np.any(size > MAX_IMAGE_SIDE)):
-            raise ValueError(f"image size must be (width, height), whole numbers from 1 to {MAX_IMAGE_SIDE} "
-                             f"pixels, got {self.size!r}")
+        if (
+            size.shape != (2,)
+            or not np.all(np.isfinite(size))
+            or np.any(size != np.round(size))
+            or np.any(size < 1)
+            or np.any(size > MAX_IMAGE_SIDE)
+        ):
+            raise ValueError(
+                f"image size must be (width, height), whole numbers from 1 to {MAX_IMAGE_SIDE} "
+                f"pixels, got {self.size!r}"
+            )
         size = size.astype(int)
         names = tuple(self.names) if len(self.names) else tuple(f"cam{i}" for i in range(C))
         if len(names) != C:
@@ -164,9 +172,14 @@ class CameraRig:
     def __eq__(self, other):
         if not isinstance(other, CameraRig):
             return NotImplemented
-        return (self.names == other.names and np.array_equal(self.size, other.size)
-                and all(np.allclose(a, b, rtol=0, atol=1e-12) for a, b in
-                        ((self.K, other.K), (self.R, other.R), (self.t, other.t))))
+        return (
+            self.names == other.names
+            and np.array_equal(self.size, other.size)
+            and all(
+                np.allclose(a, b, rtol=0, atol=1e-12)
+                for a, b in ((self.K, other.K), (self.R, other.R), (self.t, other.t))
+            )
+        )
 
     # -- files ---------------------------------------------------------------
     def save(self, path) -> None:
@@ -202,7 +215,7 @@ def load_rig(path) -> CameraRig:
         if not path.exists():
             raise RigFileError("no such file", path)
         raise RigFileError("unknown rig file type; expected .npz, .yaml, .yml or .xml", path)
-    data = read_regular_bytes(path, RigFileError, "file")   # regular files only, bounded
+    data = read_regular_bytes(path, RigFileError, "file")  # regular files only, bounded
     try:
         if ext == ".npz":
             return _load_npz(data, path)
@@ -214,8 +227,7 @@ def load_rig(path) -> CameraRig:
 
 
 #: The most values each array of a rig ``.npz`` may declare (checked on its header before it is read).
-_NPZ_MAX_VALUES = {"K": 9 * MAX_CAMERAS, "R": 9 * MAX_CAMERAS, "t": 3 * MAX_CAMERAS, "size": 2,
-                   "names": MAX_CAMERAS}
+_NPZ_MAX_VALUES = {"K": 9 * MAX_CAMERAS, "R": 9 * MAX_CAMERAS, "t": 3 * MAX_CAMERAS, "size": 2, "names": MAX_CAMERAS}
 
 
 def _check_npz_headers(data: bytes, path: Path) -> None:
@@ -237,8 +249,11 @@ def _check_npz_headers(data: bytes, path: Path) -> None:
                 raise RigFileError("holds pickled objects, which are not allowed", path)
             n = math.prod(shape)
             if n > _NPZ_MAX_VALUES[key] or dtype.itemsize > 4 * 256:
-                raise RigFileError(f"{key} declares shape {shape} of {dtype}: more than a rig of at most "
-                                   f"{MAX_CAMERAS} cameras can hold", path)
+                raise RigFileError(
+                    f"{key} declares shape {shape} of {dtype}: more than a rig of at most "
+                    f"{MAX_CAMERAS} cameras can hold",
+                    path,
+                )
 
 
 def _load_npz(raw: bytes, path: Path) -> CameraRig:
@@ -273,7 +288,7 @@ def _parse_opencv_yaml(text: str, path: Path) -> dict:
         raise RigFileError("not an OpenCV YAML file (the first line should be %YAML:1.0)", path)
     out, i = {}, 1
     while i < len(lines):
-        line = lines[i].split("#", 1)[0].rstrip() if not lines[i].lstrip().startswith(("\"", "'")) else lines[i]
+        line = lines[i].split("#", 1)[0].rstrip() if not lines[i].lstrip().startswith(('"', "'")) else lines[i]
         i += 1
         if not line.strip() or line.strip() == "---":
             continue
@@ -307,11 +322,10 @@ def _parse_opencv_yaml(text: str, path: Path) -> dict:
             except (KeyError, ValueError):
                 raise RigFileError(f"matrix {key!r} needs whole-number rows and cols", path) from None
             if data is None or rows < 0 or cols < 0 or data.size != rows * cols:
-                raise RigFileError(f"matrix {key!r}: {0 if data is None else data.size} values for "
-                                   f"{rows}x{cols}", path)
+                raise RigFileError(f"matrix {key!r}: {0 if data is None else data.size} values for {rows}x{cols}", path)
             out[key] = data.reshape(rows, cols)
         else:
-            if value.startswith(("\"", "'")) and len(value) >= 2 and value[-1] == value[0]:
+            if value.startswith(('"', "'")) and len(value) >= 2 and value[-1] == value[0]:
                 out[key] = value[1:-1]
                 continue
             try:
@@ -420,8 +434,9 @@ def look_at(centre, target, up=(0.0, 0.0, 1.0)) -> tuple[np.ndarray, np.ndarray]
     return R, -R @ c
 
 
-def ring_rig(lo, hi, n_cameras: int = 8, size=(640, 480), distance: float = 2.5,
-             heights=(0.9, 2.4), margin: float = 0.97) -> CameraRig:
+def ring_rig(
+    lo, hi, n_cameras: int = 8, size=(640, 480), distance: float = 2.5, heights=(0.9, 2.4), margin: float = 0.97
+) -> CameraRig:
     """A virtual rig: ``n_cameras`` on a ring around the box ``lo..hi`` (metres), at alternating heights.
 
     The ring's radius is the box's half diagonal in xy plus ``distance``; all
@@ -450,7 +465,8 @@ def ring_rig(lo, hi, n_cameras: int = 8, size=(640, 480), distance: float = 2.5,
     if np.any(cam[..., 2] <= 0.1):
         raise ValueError("the capture box reaches behind a camera; increase the distance")
     w, h = size
-    f = margin * min((w / 2) / np.max(np.abs(cam[..., 0] / cam[..., 2])),
-                     (h / 2) / np.max(np.abs(cam[..., 1] / cam[..., 2])))
+    f = margin * min(
+        (w / 2) / np.max(np.abs(cam[..., 0] / cam[..., 2])), (h / 2) / np.max(np.abs(cam[..., 1] / cam[..., 2]))
+    )
     K = np.array([[f, 0.0, (w - 1) / 2.0], [0.0, f, (h - 1) / 2.0], [0.0, 0.0, 1.0]])
     return CameraRig(np.repeat(K[None], n_cameras, axis=0), R, t, np.array(size))

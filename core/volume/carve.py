@@ -24,15 +24,16 @@ def projection_matrices(rig: CameraRig) -> np.ndarray:
 
 
 def _check(silhouettes, rig, spec, min_views):
-    if not isinstance(rig, CameraRig):      # a CameraRig has validated every camera (K, R, t, size)
+    if not isinstance(rig, CameraRig):  # a CameraRig has validated every camera (K, R, t, size)
         raise TypeError(f"rig must be a CameraRig, got {type(rig).__name__}")
     problem = voxel_limit_message(spec.shape, max_voxels())
     if problem:
         raise ValueError(f"the grid has {problem}")
     sil = np.ascontiguousarray(silhouettes, dtype=np.uint8)
     if sil.shape != (rig.n_cameras, rig.height, rig.width):
-        raise ValueError(f"silhouettes have shape {sil.shape}, expected "
-                         f"({rig.n_cameras}, {rig.height}, {rig.width}) for this rig")
+        raise ValueError(
+            f"silhouettes have shape {sil.shape}, expected ({rig.n_cameras}, {rig.height}, {rig.width}) for this rig"
+        )
     k = rig.n_cameras if min_views is None else int(min_views)
     if not 1 <= k <= rig.n_cameras:
         raise ValueError(f"min_views must be from 1 to {rig.n_cameras}, got {min_views}")
@@ -51,8 +52,7 @@ def fill_cavities(occ: np.ndarray) -> np.ndarray:
     return occ
 
 
-def carve(silhouettes, rig: CameraRig, spec, min_views: int | None = None, out=None,
-          fill: bool = True) -> np.ndarray:
+def carve(silhouettes, rig: CameraRig, spec, min_views: int | None = None, out=None, fill: bool = True) -> np.ndarray:
     """Carve silhouettes ``(C, H, W)`` into an occupancy grid ``spec.shape`` (uint8 0/1).
 
     ``spec`` has ``shape (X, Y, Z)``, ``origin`` (centre of voxel 0, metres) and
@@ -69,8 +69,7 @@ def carve(silhouettes, rig: CameraRig, spec, min_views: int | None = None, out=N
     return fill_cavities(out) if fill else out
 
 
-def carve_numpy(silhouettes, rig: CameraRig, spec, min_views: int | None = None,
-                fill: bool = True) -> np.ndarray:
+def carve_numpy(silhouettes, rig: CameraRig, spec, min_views: int | None = None, fill: bool = True) -> np.ndarray:
     """Plain-numpy twin of :func:`carve`."""
     sil, k = _check(silhouettes, rig, spec, min_views)
     shape = tuple(int(n) for n in spec.shape)

@@ -42,8 +42,9 @@ def textured_backgrounds(rng: np.random.Generator, n_cameras: int, width: int, h
     return out
 
 
-def render_footage(labels: np.ndarray, backgrounds: np.ndarray, colours: np.ndarray,
-                   rng: np.random.Generator, noise: float = 3.0) -> np.ndarray:
+def render_footage(
+    labels: np.ndarray, backgrounds: np.ndarray, colours: np.ndarray, rng: np.random.Generator, noise: float = 3.0
+) -> np.ndarray:
     """Camera images ``(C, H, W, 3)`` uint8: ``backgrounds`` with the body painted over.
 
     ``labels (C, H, W)`` are the capsule indices of :func:`core.volume.render.render_labels`
@@ -124,8 +125,9 @@ class BackgroundModel:
             if self.method == "median":
                 self._models.append(median_background(frames))
             else:
-                mog = cv2.createBackgroundSubtractorMOG2(history=max(len(frames), 10),
-                                                         varThreshold=self.threshold, detectShadows=False)
+                mog = cv2.createBackgroundSubtractorMOG2(
+                    history=max(len(frames), 10), varThreshold=self.threshold, detectShadows=False
+                )
                 for f in frames:
                     mog.apply(f, learningRate=-1)
                 self._models.append(mog)

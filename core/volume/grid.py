@@ -59,7 +59,7 @@ def max_voxels(value=None) -> int:
         if not text:
             return DEFAULT_MAX_VOXELS
         try:
-            number = float(text)            # "200000000", "200_000_000" and "2e8" alike
+            number = float(text)  # "200000000", "200_000_000" and "2e8" alike
         except ValueError:
             number = math.nan
         if not (math.isfinite(number) and number >= 1 and number == int(number)):
@@ -75,8 +75,10 @@ def voxel_limit_message(shape, limit: int) -> str | None:
     n = math.prod(int(s) for s in shape)
     if n <= limit:
         return None
-    return (f"frames of {' x '.join(str(int(s)) for s in shape)} = {n:,} voxels, over the limit of "
-            f"{limit:,} voxels a frame (set the environment variable WOMBAT_MAX_VOXELS to raise it)")
+    return (
+        f"frames of {' x '.join(str(int(s)) for s in shape)} = {n:,} voxels, over the limit of "
+        f"{limit:,} voxels a frame (set the environment variable WOMBAT_MAX_VOXELS to raise it)"
+    )
 
 
 def _number(value) -> float | None:
@@ -99,8 +101,9 @@ def sane_voxel_size(value, what: str = "voxel size") -> str | None:
     if v <= 0:
         return f"{what} must be positive (metres), got {v:g}"
     if not MIN_VOXEL_SIZE <= v <= MAX_VOXEL_SIZE:
-        return (f"{what} of {v:g} m is outside {MIN_VOXEL_SIZE:g} .. {MAX_VOXEL_SIZE:g} m "
-                f"(metres expected; a wrong unit?)")
+        return (
+            f"{what} of {v:g} m is outside {MIN_VOXEL_SIZE:g} .. {MAX_VOXEL_SIZE:g} m (metres expected; a wrong unit?)"
+        )
     return None
 
 
@@ -428,5 +431,7 @@ class VoxelGrid:
     __hash__ = None  # mutable occupancy
 
     def __repr__(self):
-        return (f"VoxelGrid(shape={self.shape}, origin={self.spec.origin}, voxel_size={self.voxel_size}, "
-                f"count={self.count})")
+        return (
+            f"VoxelGrid(shape={self.shape}, origin={self.spec.origin}, voxel_size={self.voxel_size}, "
+            f"count={self.count})"
+        )

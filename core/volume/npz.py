@@ -60,8 +60,17 @@ import numpy as np
 
 from core.errors import VolumeFileError
 from core.fileio import check_regular_file
-from core.volume.grid import (GridError, GridSpec, VoxelGrid, frame_occupancy, max_voxels, positive_float,
-                              sane_fps, sane_voxel_size, voxel_limit_message)
+from core.volume.grid import (
+    GridError,
+    GridSpec,
+    VoxelGrid,
+    frame_occupancy,
+    max_voxels,
+    positive_float,
+    sane_fps,
+    sane_voxel_size,
+    voxel_limit_message,
+)
 from core.volume.sequence import AtomicReplace, VolumeSequence, VolumeSequenceWriter
 
 REQUIRED_KEYS = ("occupancy", "origin", "voxel_size", "fps")
@@ -70,8 +79,20 @@ REQUIRED_KEYS = ("occupancy", "origin", "voxel_size", "fps")
 DEFAULT_MAX_TOTAL_VOXELS = 2**30
 
 #: What zipfile, zlib and numpy's header parser raise on damaged archives.
-_ZIP_ERRORS = (OSError, EOFError, zipfile.BadZipFile, zlib.error, lzma.LZMAError, NotImplementedError,
-               RuntimeError, struct.error, ValueError, OverflowError, KeyError, MemoryError)
+_ZIP_ERRORS = (
+    OSError,
+    EOFError,
+    zipfile.BadZipFile,
+    zlib.error,
+    lzma.LZMAError,
+    NotImplementedError,
+    RuntimeError,
+    struct.error,
+    ValueError,
+    OverflowError,
+    KeyError,
+    MemoryError,
+)
 
 
 @contextmanager
@@ -121,7 +142,7 @@ class _NpzReader:
     def __init__(self, path, max_voxels: int | None = None):
         self.path = Path(path)
         self.max_voxels = _limit(max_voxels)
-        check_regular_file(self.path, VolumeFileError, "file")   # a FIFO would block the zip reader
+        check_regular_file(self.path, VolumeFileError, "file")  # a FIFO would block the zip reader
         with _damage(self.path, "not a readable .npz file (a zip archive of .npy arrays)"):
             self._zip = zipfile.ZipFile(self.path)
         try:
@@ -141,8 +162,10 @@ class _NpzReader:
             self._members[key] = info
         missing = [k for k in REQUIRED_KEYS if k not in self._members]
         if missing:
-            raise VolumeFileError(f"missing key(s) {', '.join(repr(k) for k in missing)}; a volume .npz needs "
-                                  f"{', '.join(REQUIRED_KEYS)}", self.path)
+            raise VolumeFileError(
+                f"missing key(s) {', '.join(repr(k) for k in missing)}; a volume .npz needs {', '.join(REQUIRED_KEYS)}",
+                self.path,
+            )
         origin = self._numbers("origin", 3)
         if origin.shape != (3,):
             raise VolumeFileError(f"'origin' must have shape (3,), got {origin.shape}", self.path)
@@ -167,7 +190,9 @@ class _NpzReader:
             raise VolumeFileError(
                 f"'occupancy' is stored in Fortran order, so its {self.n_frames} frames must be read whole: "
                 f"{self.n_frames * self.spec.n_voxels:,} voxels, over the limit of {self.max_voxels:,} "
-                f"(save it in C order, e.g. np.ascontiguousarray, or set WOMBAT_MAX_VOXELS)", self.path)
+                f"(save it in C order, e.g. np.ascontiguousarray, or set WOMBAT_MAX_VOXELS)",
+                self.path,
+            )
 
     def _open(self, key: str):
         """Open member ``key`` after its header: ``(stream, shape, fortran_order, dtype)``."""
@@ -187,8 +212,11 @@ class _NpzReader:
                 raise VolumeFileError(f"'{key}' has a negative dimension in its shape {shape}", self.path)
             nbytes = math.prod(shape) * dtype.itemsize
             if nbytes > info.file_size:
-                raise VolumeFileError(f"'{key}' is truncated: shape {shape} of {dtype} needs {nbytes} bytes, "
-                                      f"the archive holds {info.file_size}", self.path)
+                raise VolumeFileError(
+                    f"'{key}' is truncated: shape {shape} of {dtype} needs {nbytes} bytes, "
+                    f"the archive holds {info.file_size}",
+                    self.path,
+                )
         except BaseException:
             fh.close()
             raise
@@ -217,8 +245,10 @@ class _NpzReader:
                 raise VolumeFileError(f"'{key}' must be real numbers, got {dtype}", self.path)
             count = math.prod(shape)
             if count != size:
-                raise VolumeFileError(f"'{key}' must {'be a single number' if size == 1 else f'have shape ({size},)'}, "
-                                      f"got shape {shape}", self.path)
+                raise VolumeFileError(
+                    f"'{key}' must {'be a single number' if size == 1 else f'have shape ({size},)'}, got shape {shape}",
+                    self.path,
+                )
             data = self._read_exactly(fh, count * dtype.itemsize, key)
             self._finish(fh, key)
         a = np.frombuffer(data, dtype=dtype, count=count).reshape(shape, order="F" if fortran else "C")
@@ -319,7 +349,7 @@ class NpzFrames:
 
     def first_occupied(self, start: int = 0, stop: int | None = None) -> int | None:
         """The first frame in ``start .. stop - 1`` with an occupied voxel, or None when all are empty."""
-        hit = np.flatnonzero(self.counts[max(0, int(start)):stop])
+        hit = np.flatnonzero(self.counts[max(0, int(start)) : stop])
         return None if len(hit) == 0 else int(hit[0]) + max(0, int(start))
 
     def close(self) -> None:
@@ -335,8 +365,9 @@ class NpzFrames:
         return f"NpzFrames({str(self.path)!r}, frames={len(self)}, spec={self.spec}, fps={self.fps})"
 
 
-def load_npz_volumes(path, max_voxels: int | None = None,
-                     max_total_voxels: int = DEFAULT_MAX_TOTAL_VOXELS) -> NpzVolumes:
+def load_npz_volumes(
+    path, max_voxels: int | None = None, max_total_voxels: int = DEFAULT_MAX_TOTAL_VOXELS
+) -> NpzVolumes:
     """Load and validate a plain volume ``.npz``, all its frames in one array.
 
     Parameters
@@ -365,9 +396,12 @@ def load_npz_volumes(path, max_voxels: int | None = None,
     with _NpzReader(path, max_voxels) as src:
         total = src.n_frames * src.spec.n_voxels
         if total > max_total_voxels:
-            raise VolumeFileError(f"'occupancy' declares {src.n_frames} frames of {src.spec.n_voxels:,} voxels, "
-                                  f"{total:,} in all, over the limit of {max_total_voxels:,} voxels held at once "
-                                  f"(pass max_total_voxels= to raise it, or read it with NpzFrames)", src.path)
+            raise VolumeFileError(
+                f"'occupancy' declares {src.n_frames} frames of {src.spec.n_voxels:,} voxels, "
+                f"{total:,} in all, over the limit of {max_total_voxels:,} voxels held at once "
+                f"(pass max_total_voxels= to raise it, or read it with NpzFrames)",
+                src.path,
+            )
         occ = np.empty((src.n_frames, *src.spec.shape), dtype=bool)
         for k, frame in enumerate(src.frames()):
             occ[k] = frame
@@ -413,7 +447,8 @@ def save_npz_volumes(path, frames, spec: GridSpec, fps: float, max_voxels: int |
     with AtomicReplace(path) as tmp, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED, allowZip64=True) as zf:
         with zf.open("occupancy.npy", "w", force_zip64=True) as fh:
             np.lib.format.write_array_header_1_0(
-                fh, {"descr": "|u1", "fortran_order": False, "shape": (n, *spec.shape)})
+                fh, {"descr": "|u1", "fortran_order": False, "shape": (n, *spec.shape)}
+            )
             written = 0
             for frame in frames:
                 if written == n:
@@ -422,8 +457,11 @@ def save_npz_volumes(path, frames, spec: GridSpec, fps: float, max_voxels: int |
                 written += 1
             if written != n:
                 raise ValueError(f"frames yielded {written} frames, but its len() is {n}")
-        for key, value in (("origin", np.asarray(spec.origin, dtype=np.float64)),
-                           ("voxel_size", np.float64(spec.voxel_size)), ("fps", np.float64(fps))):
+        for key, value in (
+            ("origin", np.asarray(spec.origin, dtype=np.float64)),
+            ("voxel_size", np.float64(spec.voxel_size)),
+            ("fps", np.float64(fps)),
+        ):
             with zf.open(f"{key}.npy", "w") as fh:
                 np.lib.format.write_array(fh, np.asarray(value), allow_pickle=False)
 
@@ -448,8 +486,10 @@ def import_npz_to_sequence(npz_path, seq_path, metadata: dict | None = None, max
     int
         The number of frames written.
     """
-    with _NpzReader(npz_path, max_voxels) as src, \
-            VolumeSequenceWriter(seq_path, src.spec, src.fps, metadata, max_voxels=max_voxels) as dst:
+    with (
+        _NpzReader(npz_path, max_voxels) as src,
+        VolumeSequenceWriter(seq_path, src.spec, src.fps, metadata, max_voxels=max_voxels) as dst,
+    ):
         dst.extend(src.frames())
         return len(dst)
 

@@ -108,8 +108,8 @@ def scene_bounds(joints: np.ndarray, voxel_size: float, margin: float) -> tuple[
     J = J[np.all(np.isfinite(J), axis=1)]
     lo = J.min(axis=0) - margin
     hi = J.max(axis=0) + margin
-    lo[2] = min(J[:, 2].min() - 0.15, 0.0)        # feet reach below the ankles
-    hi[2] = J[:, 2].max() + 0.25                   # the head reaches above its centre
+    lo[2] = min(J[:, 2].min() - 0.15, 0.0)  # feet reach below the ankles
+    hi[2] = J[:, 2].max() + 0.25  # the head reaches above its centre
     lo = np.floor(lo / voxel_size) * voxel_size
     hi = np.ceil(hi / voxel_size) * voxel_size
     return lo, hi
@@ -128,8 +128,10 @@ def _check_grid(spec: GridSpec, fps: float) -> None:
 def _no_voxels(T: int, counts) -> str | None:
     """Why a carved scene is useless (not one occupied voxel in any frame), or None."""
     if T and int(np.max(counts)) == 0:
-        return (f"carving gave not one occupied voxel in any of the {T} frames: the cameras do not see the "
-                f"capture volume (check the rig's K, R and t against the bounds) or the silhouettes are empty")
+        return (
+            f"carving gave not one occupied voxel in any of the {T} frames: the cameras do not see the "
+            f"capture volume (check the rig's K, R and t against the bounds) or the silhouettes are empty"
+        )
     return None
 
 
@@ -145,9 +147,14 @@ def _prepare_folder(out: Path) -> Path:
     return out
 
 
-def scene_from_joints(joints, fps: float, out, options: SceneOptions = SceneOptions(),
-                      description: dict | None = None,
-                      progress: Callable[[int, int], None] | None = None) -> dict:
+def scene_from_joints(
+    joints,
+    fps: float,
+    out,
+    options: SceneOptions = SceneOptions(),
+    description: dict | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict:
     """Synthesise a scene folder from truth joints ``(T, 15, 3)`` (metres, z up).
 
     Frames are rendered, carved and written one at a time (memory stays flat
@@ -194,7 +201,7 @@ def scene_from_joints(joints, fps: float, out, options: SceneOptions = SceneOpti
             if progress is not None:
                 progress(k + 1, T)
         problem = _no_voxels(T, counts)
-        if problem:   # raised inside the with block: no volumes.h5 is left behind
+        if problem:  # raised inside the with block: no volumes.h5 is left behind
             raise VolumeFileError(problem, out / SCENE_FILES["volumes"])
     elapsed = time.perf_counter() - t0
     save_truth_npz(out / SCENE_FILES["truth"], joints, list(EVAL_JOINTS), fps)
@@ -204,8 +211,11 @@ def scene_from_joints(joints, fps: float, out, options: SceneOptions = SceneOpti
         **meta,
         "frames": T,
         "fps": float(fps),
-        "grid": {"shape": list(spec.shape), "origin": list(map(float, spec.origin)),
-                 "voxel_size": float(spec.voxel_size)},
+        "grid": {
+            "shape": list(spec.shape),
+            "origin": list(map(float, spec.origin)),
+            "voxel_size": float(spec.voxel_size),
+        },
         "files": SCENE_FILES,
         "stats": {
             "occupied_voxels_mean": float(counts.mean()),
@@ -237,8 +247,15 @@ def _body_voxels(joints: np.ndarray, spec: GridSpec, every: int) -> float:
     return float(np.mean(n)) if n else 0.0
 
 
-def scene_from_mocap(path, out, fps: float = 30.0, start: int = 0, frames: int | None = None,
-                     options: SceneOptions = SceneOptions(), progress=None) -> dict:
+def scene_from_mocap(
+    path,
+    out,
+    fps: float = 30.0,
+    start: int = 0,
+    frames: int | None = None,
+    options: SceneOptions = SceneOptions(),
+    progress=None,
+) -> dict:
     """Make a scene folder from a motion-capture file (BVH, ASF/AMC, C3D or truth .npz).
 
     ``start`` and ``frames`` count frames at the scene's ``fps`` (after resampling).
@@ -250,10 +267,16 @@ def scene_from_mocap(path, out, fps: float = 30.0, start: int = 0, frames: int |
         raise ValueError(f"start frame {start} is outside the {len(joints)} frames at {fps:g} fps")
     if frames is not None and frames < 1:
         raise ValueError(f"frames must be >= 1, got {frames}")
-    joints = joints[start: None if frames is None else start + frames]
-    description = {"source": {"file": str(Path(path).resolve()), "start": int(start),
-                              "frames": int(len(joints)), "fps": float(fps)},
-                   "command": " ".join(sys.argv)}
+    joints = joints[start : None if frames is None else start + frames]
+    description = {
+        "source": {
+            "file": str(Path(path).resolve()),
+            "start": int(start),
+            "frames": int(len(joints)),
+            "fps": float(fps),
+        },
+        "command": " ".join(sys.argv),
+    }
     return scene_from_joints(joints, fps, out, options, description, progress)
 
 
@@ -276,10 +299,20 @@ def load_scene(folder) -> dict:
     return desc
 
 
-def scene_from_footage(rig_path, camera_paths: Sequence, out, bounds, voxel_size: float = 0.02,
-                       fps: float = 30.0, background_paths: Sequence | None = None,
-                       method: str = "median", threshold: float = 30.0, min_views: int | None = None,
-                       background_samples: int = 50, progress=None) -> dict:
+def scene_from_footage(
+    rig_path,
+    camera_paths: Sequence,
+    out,
+    bounds,
+    voxel_size: float = 0.02,
+    fps: float = 30.0,
+    background_paths: Sequence | None = None,
+    method: str = "median",
+    threshold: float = 30.0,
+    min_views: int | None = None,
+    background_samples: int = 50,
+    progress=None,
+) -> dict:
     """Carve real footage into a scene folder (no truth).
 
     Parameters
@@ -320,14 +353,22 @@ def scene_from_footage(rig_path, camera_paths: Sequence, out, bounds, voxel_size
     model = BackgroundModel(method, threshold).fit(plates)
     for c, p in enumerate(plates):
         if p.shape[1:3] != (rig.height, rig.width):
-            raise VolumeFileError(f"images are {p.shape[2]}x{p.shape[1]}, the rig says "
-                                  f"{rig.width}x{rig.height}", camera_paths[c])
+            raise VolumeFileError(
+                f"images are {p.shape[2]}x{p.shape[1]}, the rig says {rig.width}x{rig.height}", camera_paths[c]
+            )
     out = _prepare_folder(out)
-    meta = {"kind": "footage", "cameras": {"n": rig.n_cameras, "file": SCENE_FILES["rig"]},
-            "source": {"cameras": [str(Path(p).resolve()) for p in camera_paths],
-                       "background": [str(Path(p).resolve()) for p in background_paths or []],
-                       "method": method, "threshold": threshold},
-            "software": {"wombat": software_version()}, "command": " ".join(sys.argv)}
+    meta = {
+        "kind": "footage",
+        "cameras": {"n": rig.n_cameras, "file": SCENE_FILES["rig"]},
+        "source": {
+            "cameras": [str(Path(p).resolve()) for p in camera_paths],
+            "background": [str(Path(p).resolve()) for p in background_paths or []],
+            "method": method,
+            "threshold": threshold,
+        },
+        "software": {"wombat": software_version()},
+        "command": " ".join(sys.argv),
+    }
     counts = []
     occ = np.empty(spec.shape, dtype=np.uint8)
     streams = [s.frames() for s in sources]
@@ -340,13 +381,21 @@ def scene_from_footage(rig_path, camera_paths: Sequence, out, bounds, voxel_size
             if progress is not None:
                 progress(k + 1, T)
         problem = _no_voxels(T, counts)
-        if problem:   # raised inside the with block: no volumes.h5 is left behind
+        if problem:  # raised inside the with block: no volumes.h5 is left behind
             raise VolumeFileError(problem, out / SCENE_FILES["volumes"])
     rig.save(out / SCENE_FILES["rig"])
-    desc = {**meta, "frames": T, "fps": float(fps), "files": {k: v for k, v in SCENE_FILES.items() if k != "truth"},
-            "grid": {"shape": list(spec.shape), "origin": list(map(float, spec.origin)),
-                     "voxel_size": float(spec.voxel_size)},
-            "stats": {"occupied_voxels_mean": float(np.mean(counts))}}
+    desc = {
+        **meta,
+        "frames": T,
+        "fps": float(fps),
+        "files": {k: v for k, v in SCENE_FILES.items() if k != "truth"},
+        "grid": {
+            "shape": list(spec.shape),
+            "origin": list(map(float, spec.origin)),
+            "voxel_size": float(spec.voxel_size),
+        },
+        "stats": {"occupied_voxels_mean": float(np.mean(counts))},
+    }
     _write_json_atomic(out / SCENE_FILES["description"], desc)
     return desc
 
@@ -357,9 +406,15 @@ def scene_from_npz(npz_path, out, truth_path=None) -> dict:
 
     truth = load_truth_npz(truth_path) if truth_path is not None else None
     out = _prepare_folder(out)
-    meta = {"kind": "imported", "source": {"volumes": str(Path(npz_path).resolve()),
-                                            "truth": None if truth_path is None else str(Path(truth_path).resolve())},
-            "software": {"wombat": software_version()}, "command": " ".join(sys.argv)}
+    meta = {
+        "kind": "imported",
+        "source": {
+            "volumes": str(Path(npz_path).resolve()),
+            "truth": None if truth_path is None else str(Path(truth_path).resolve()),
+        },
+        "software": {"wombat": software_version()},
+        "command": " ".join(sys.argv),
+    }
     n = import_npz_to_sequence(npz_path, out / SCENE_FILES["volumes"], meta)
     with VolumeSequence(out / SCENE_FILES["volumes"]) as seq:
         spec, fps = seq.spec, seq.fps
@@ -369,8 +424,13 @@ def scene_from_npz(npz_path, out, truth_path=None) -> dict:
             raise VolumeFileError(f"the truth has {truth.n_frames} frames, the volumes {n}", truth_path)
         save_truth_npz(out / SCENE_FILES["truth"], truth.positions, list(truth.names), truth.fps)
         files["truth"] = SCENE_FILES["truth"]
-    desc = {**meta, "frames": n, "fps": float(fps), "files": files,
-            "grid": {"shape": list(spec.shape), "origin": list(spec.origin), "voxel_size": spec.voxel_size}}
+    desc = {
+        **meta,
+        "frames": n,
+        "fps": float(fps),
+        "files": files,
+        "grid": {"shape": list(spec.shape), "origin": list(spec.origin), "voxel_size": spec.voxel_size},
+    }
     _write_json_atomic(out / SCENE_FILES["description"], desc)
     return desc
 
@@ -422,10 +482,13 @@ class Frames:
         start = max(0, int(start))
         if start >= stop or self.first_occupied(start, stop) is not None:
             return
-        which = (f"all {n} frames" if (start, stop) == (0, n) else f"frames {start} to {stop - 1} (of {n})")
-        raise VolumeFileError(f"{which} are empty: not one occupied voxel in a grid of "
-                              f"{' x '.join(map(str, self.spec.shape))}; nothing to track (was the scene "
-                              f"carved with cameras that see the capture volume?)", self.path)
+        which = f"all {n} frames" if (start, stop) == (0, n) else f"frames {start} to {stop - 1} (of {n})"
+        raise VolumeFileError(
+            f"{which} are empty: not one occupied voxel in a grid of "
+            f"{' x '.join(map(str, self.spec.shape))}; nothing to track (was the scene "
+            f"carved with cameras that see the capture volume?)",
+            self.path,
+        )
 
     def close(self) -> None:
         self._src.close()

@@ -83,8 +83,17 @@ import numpy as np
 
 from core.errors import VolumeFileError
 from core.fileio import check_regular_file
-from core.volume.grid import (GridError, GridSpec, VoxelGrid, frame_occupancy, max_voxels, positive_float,
-                              sane_fps, sane_voxel_size, voxel_limit_message)
+from core.volume.grid import (
+    GridError,
+    GridSpec,
+    VoxelGrid,
+    frame_occupancy,
+    max_voxels,
+    positive_float,
+    sane_fps,
+    sane_voxel_size,
+    voxel_limit_message,
+)
 
 FORMAT_NAME = "wombat-volume-sequence"
 FORMAT_VERSION = 1
@@ -212,12 +221,14 @@ class VolumeSequenceWriter:
     Only the frame being written is held in memory.
     """
 
-    def __init__(self, path, spec: GridSpec, fps: float, metadata: dict | None = None,
-                 max_voxels: int | None = None):
+    def __init__(self, path, spec: GridSpec, fps: float, metadata: dict | None = None, max_voxels: int | None = None):
         if not isinstance(spec, GridSpec):
             raise GridError(f"spec must be a GridSpec, got {type(spec).__name__}")
-        problem = (sane_voxel_size(spec.voxel_size) or voxel_limit_message(spec.shape, _limit(max_voxels))
-                   or sane_fps(positive_float(fps, "fps")))
+        problem = (
+            sane_voxel_size(spec.voxel_size)
+            or voxel_limit_message(spec.shape, _limit(max_voxels))
+            or sane_fps(positive_float(fps, "fps"))
+        )
         if problem:
             raise GridError(problem)
         metadata = {} if metadata is None else metadata
@@ -249,9 +260,16 @@ class VolumeSequenceWriter:
             _set_text(a, "metadata", self._metadata_json)
             X, Y, Z = self.spec.shape
             self._ds = self._file.create_dataset(
-                "occupancy", shape=(0, X, Y, Z), maxshape=(None, X, Y, Z), dtype=np.uint8,
-                chunks=chunk_shape(self.spec.shape), compression=COMPRESSION,
-                compression_opts=COMPRESSION_LEVEL, fletcher32=True, track_times=False)
+                "occupancy",
+                shape=(0, X, Y, Z),
+                maxshape=(None, X, Y, Z),
+                dtype=np.uint8,
+                chunks=chunk_shape(self.spec.shape),
+                compression=COMPRESSION,
+                compression_opts=COMPRESSION_LEVEL,
+                fletcher32=True,
+                track_times=False,
+            )
         except BaseException as e:
             self._close_file()
             self._target.discard()
@@ -337,8 +355,7 @@ def _attr(attrs, name: str, path: Path):
     if name not in attrs:
         raise VolumeFileError(f"missing attribute '{name}'; not a {FORMAT_NAME} file?", path)
     if attrs.get_id(name).dtype.hasobject:
-        raise VolumeFileError(f"attribute '{name}' has a variable-length type; expected a fixed-length value",
-                              path)
+        raise VolumeFileError(f"attribute '{name}' has a variable-length type; expected a fixed-length value", path)
     return attrs[name]
 
 
@@ -357,8 +374,11 @@ def _number_attr(attrs, name: str, path: Path, shape=()) -> np.ndarray:
     """Attribute ``name`` as finite float64 values of ``shape``."""
     value = np.asarray(_attr(attrs, name, path))
     if value.dtype.kind not in "iuf" or value.shape != shape:
-        raise VolumeFileError(f"attribute '{name}' must be {'a number' if shape == () else f'{shape[0]} numbers'}, "
-                              f"got {value.dtype} of shape {value.shape}", path)
+        raise VolumeFileError(
+            f"attribute '{name}' must be {'a number' if shape == () else f'{shape[0]} numbers'}, "
+            f"got {value.dtype} of shape {value.shape}",
+            path,
+        )
     if not np.all(np.isfinite(value)):
         raise VolumeFileError(f"attribute '{name}' must be finite, got {value.tolist()}", path)
     return value.astype(np.float64)
@@ -378,21 +398,29 @@ def _check_stored(ds, path: Path, limit: int) -> None:
         chunks = tuple(int(n) for n in ds.chunks)
         chunk_bytes = math.prod(chunks) * ds.dtype.itemsize
         if chunk_bytes > limit:
-            raise VolumeFileError(f"'occupancy' is stored in chunks {chunks} of {chunk_bytes:,} bytes, over the "
-                                  f"limit of {limit:,} (set the environment variable WOMBAT_MAX_VOXELS to raise it)",
-                                  path)
+            raise VolumeFileError(
+                f"'occupancy' is stored in chunks {chunks} of {chunk_bytes:,} bytes, over the "
+                f"limit of {limit:,} (set the environment variable WOMBAT_MAX_VOXELS to raise it)",
+                path,
+            )
         expected = math.prod(-(-n // c) for n, c in zip(shape, chunks))
         stored = int(ds.id.get_num_chunks())
         if stored < expected:
-            raise VolumeFileError(f"'occupancy' declares {shape[0]} frames of {' x '.join(map(str, shape[1:]))} "
-                                  f"voxels but stores only {stored} of its {expected} chunks (frames that were "
-                                  f"never written would read as empty); refused", path)
+            raise VolumeFileError(
+                f"'occupancy' declares {shape[0]} frames of {' x '.join(map(str, shape[1:]))} "
+                f"voxels but stores only {stored} of its {expected} chunks (frames that were "
+                f"never written would read as empty); refused",
+                path,
+            )
     else:
         needed = math.prod(shape) * ds.dtype.itemsize
         stored = int(ds.id.get_storage_size())
         if stored < needed:
-            raise VolumeFileError(f"'occupancy' declares {shape[0]} frames of {' x '.join(map(str, shape[1:]))} "
-                                  f"voxels ({needed:,} bytes) but stores {stored:,} bytes; refused", path)
+            raise VolumeFileError(
+                f"'occupancy' declares {shape[0]} frames of {' x '.join(map(str, shape[1:]))} "
+                f"voxels ({needed:,} bytes) but stores {stored:,} bytes; refused",
+                path,
+            )
 
 
 def _read_header(f: h5py.File, path: Path, limit: int):
@@ -405,8 +433,9 @@ def _read_header(f: h5py.File, path: Path, limit: int):
     if version.shape != () or version.dtype.kind not in "iu":
         raise VolumeFileError(f"attribute 'version' must be an integer, got {version.dtype} {version.shape}", path)
     if int(version) != FORMAT_VERSION:
-        raise VolumeFileError(f"format version {int(version)} is not supported (this wombat reads version "
-                              f"{FORMAT_VERSION})", path)
+        raise VolumeFileError(
+            f"format version {int(version)} is not supported (this wombat reads version {FORMAT_VERSION})", path
+        )
     origin = _number_attr(attrs, "origin", path, shape=(3,))
     voxel_size = float(_number_attr(attrs, "voxel_size", path))
     problem = sane_voxel_size(voxel_size, "attribute 'voxel_size'")
@@ -441,8 +470,11 @@ def _read_header(f: h5py.File, path: Path, limit: int):
     for i in range(plist.get_nfilters()):
         code, _flags, _values, name = plist.get_filter(i)
         if code not in _SAFE_FILTERS:
-            raise VolumeFileError(f"'occupancy' uses HDF5 filter {code} ({name.decode(errors='replace')}), "
-                                  "which would need a plugin; refused", path)
+            raise VolumeFileError(
+                f"'occupancy' uses HDF5 filter {code} ({name.decode(errors='replace')}), "
+                "which would need a plugin; refused",
+                path,
+            )
     try:
         spec = GridSpec(ds.shape[1:], origin, voxel_size)
     except GridError as e:
@@ -534,8 +566,9 @@ class VolumeSequence:
         try:
             raw = self._ds[k]
         except _H5_ERRORS as e:
-            raise VolumeFileError(f"frame {k} cannot be read, the data is damaged ({type(e).__name__}: {e})",
-                                  self.path) from None
+            raise VolumeFileError(
+                f"frame {k} cannot be read, the data is damaged ({type(e).__name__}: {e})", self.path
+            ) from None
         occ = raw.view(np.uint8)
         np.minimum(occ, 1, out=occ)  # any non-zero value is occupied; in place, no second frame
         return occ.view(np.bool_)

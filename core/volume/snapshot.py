@@ -13,8 +13,22 @@ import numpy as np
 from core.fileio import atomic_write_bytes
 
 #: bones between the 15 evaluation joints (DESIGN.md order) for drawing
-BONES = ((0, 1), (1, 2), (1, 3), (3, 4), (4, 5), (1, 6), (6, 7), (7, 8), (0, 9), (9, 10), (10, 11),
-         (0, 12), (12, 13), (13, 14))
+BONES = (
+    (0, 1),
+    (1, 2),
+    (1, 3),
+    (3, 4),
+    (4, 5),
+    (1, 6),
+    (6, 7),
+    (7, 8),
+    (0, 9),
+    (9, 10),
+    (10, 11),
+    (0, 12),
+    (12, 13),
+    (13, 14),
+)
 
 
 def _panel(occ, axis_h, axis_depth, origin, v, scale, joints, colours, flip_depth):
@@ -27,8 +41,8 @@ def _panel(occ, axis_h, axis_depth, origin, v, scale, joints, colours, flip_dept
     any_ = o.any(axis=1)
     first = np.argmax(o, axis=1)
     depth = np.where(any_, first / max(o.shape[1] - 1, 1), 1.0)
-    shade = np.where(any_, 230 - 150 * depth, 255).astype(np.uint8)   # near: light, far: dark
-    img = shade.T[::-1]                                              # rows: z from the top
+    shade = np.where(any_, 230 - 150 * depth, 255).astype(np.uint8)  # near: light, far: dark
+    img = shade.T[::-1]  # rows: z from the top
     img = cv2.resize(img, (img.shape[1] * scale, img.shape[0] * scale), interpolation=cv2.INTER_NEAREST)
     img = cv2.cvtColor(img, cv2.COLOR_GRAY2BGR)
     img[np.all(img == 255, axis=-1)] = (250, 250, 250)
@@ -67,12 +81,11 @@ def _crop(occ, origin, v, groups, margin: int = 8):
             continue
         lo.append(max(0, min(cand) - margin))
         hi.append(min(occ.shape[k] - 1, max(cand) + margin))
-    occ = occ[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1]
+    occ = occ[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1]
     return occ, origin + v * np.array([lo[0], lo[1], 0])
 
 
-def snapshot(occupancy, origin, voxel_size, joints=None, estimate=None, scale: int = 3,
-             title: str = "") -> np.ndarray:
+def snapshot(occupancy, origin, voxel_size, joints=None, estimate=None, scale: int = 3, title: str = "") -> np.ndarray:
     """BGR image ``(H, W, 3)`` of one frame: front and side views, truth in red, estimate in blue."""
     import cv2
 

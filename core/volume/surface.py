@@ -18,15 +18,38 @@ from dataclasses import dataclass
 
 import numpy as np
 
-EVAL_JOINTS = ("pelvis", "thorax", "head", "shoulder_l", "elbow_l", "wrist_l", "shoulder_r", "elbow_r",
-               "wrist_r", "hip_l", "knee_l", "ankle_l", "hip_r", "knee_r", "ankle_r")
+EVAL_JOINTS = (
+    "pelvis",
+    "thorax",
+    "head",
+    "shoulder_l",
+    "elbow_l",
+    "wrist_l",
+    "shoulder_r",
+    "elbow_r",
+    "wrist_r",
+    "hip_l",
+    "knee_l",
+    "ankle_l",
+    "hip_r",
+    "knee_r",
+    "ankle_r",
+)
 _J = {n: i for i, n in enumerate(EVAL_JOINTS)}
 
 #: capsule name -> radius (metres) for an average adult
 RADII = {
-    "pelvis": 0.10, "trunk": 0.095, "chest": 0.085, "neck": 0.05, "head": 0.10,
-    "upperarm": 0.048, "forearm": 0.038, "hand": 0.035,
-    "thigh": 0.075, "shank": 0.05, "foot": 0.04,
+    "pelvis": 0.10,
+    "trunk": 0.095,
+    "chest": 0.085,
+    "neck": 0.05,
+    "head": 0.10,
+    "upperarm": 0.048,
+    "forearm": 0.038,
+    "hand": 0.035,
+    "thigh": 0.075,
+    "shank": 0.05,
+    "foot": 0.04,
 }
 
 
@@ -81,8 +104,11 @@ def capsules_from_joints(joints) -> Capsules:
     for side, w in (("l", 0.055), ("r", -0.055)):
         add(f"trunk_{side}", j["pelvis"] + 0.06 * up + w * left, j["thorax"] - 0.10 * up + 1.3 * w * left, "trunk")
     mid_sh = 0.5 * (j["shoulder_l"] + j["shoulder_r"])
-    add("chest", j["shoulder_l"] + 0.3 * (mid_sh - j["shoulder_l"]) - 0.05 * up,
-        j["shoulder_r"] + 0.3 * (mid_sh - j["shoulder_r"]) - 0.05 * up)
+    add(
+        "chest",
+        j["shoulder_l"] + 0.3 * (mid_sh - j["shoulder_l"]) - 0.05 * up,
+        j["shoulder_r"] + 0.3 * (mid_sh - j["shoulder_r"]) - 0.05 * up,
+    )
     head_dir = _unit(j["head"] - j["thorax"])
     add("neck", j["thorax"], j["head"] - 0.06 * head_dir)
     add("head", j["head"] - 0.01 * head_dir, j["head"] + 0.02 * head_dir)
@@ -99,5 +125,6 @@ def capsules_from_joints(joints) -> Capsules:
         toe = _unit(toe) if np.linalg.norm(toe) > 1e-6 else forward
         add(f"foot_{s}", an - 0.04 * toe, an + 0.14 * toe, "foot")
     names = tuple(c[0] for c in caps)
-    return Capsules(np.array([c[1] for c in caps]), np.array([c[2] for c in caps]),
-                    np.array([c[3] for c in caps]), names)
+    return Capsules(
+        np.array([c[1] for c in caps]), np.array([c[2] for c in caps]), np.array([c[3] for c in caps]), names
+    )

@@ -14,8 +14,18 @@ from core.app.document import Document
 from core.evaluate.joints import error_table
 from core.mocap import load_truth_npz
 from core.project.file import load_project, new_project
-from core.app.runs import (COMPARISON_COLUMNS, FilterRun, comparison_rows, default_init, layer_series,
-                       parameter_groups, run_errors, sequence_series, text_value, with_value)
+from core.app.runs import (
+    COMPARISON_COLUMNS,
+    FilterRun,
+    comparison_rows,
+    default_init,
+    layer_series,
+    parameter_groups,
+    run_errors,
+    sequence_series,
+    text_value,
+    with_value,
+)
 from core.tracking.params import FilterParams
 from core.tracking.result import TrackResult
 
@@ -47,6 +57,7 @@ def project(scene, tmp_path):
 
 # -- the parameter schema ----------------------------------------------------------------
 
+
 def test_groups_are_generated_from_the_dataclasses():
     p = FilterParams()
     groups = parameter_groups(p, voxel_size=0.02)
@@ -54,14 +65,14 @@ def test_groups_are_generated_from_the_dataclasses():
     assert keys == ["rasterisation", "weighting", "partitioning", "annealing", "transition"]
     by = {k: items for k, _t, items in groups}
     assert by["rasterisation"][0].value == "2 cm" and by["rasterisation"][0].kind == "info"
-    for k in ("weighting", "partitioning", "annealing", "transition"):       # every field, none twice
+    for k in ("weighting", "partitioning", "annealing", "transition"):  # every field, none twice
         assert [f.name for f in by[k]] == [f.name for f in fields(getattr(p, k))]
         for f in by[k]:
             assert f.kind in ("int", "float", "bool", "choice", "text")
     ann = {f.name: f for f in by["annealing"]}
     assert ann["particles"].kind == "int" and ann["particles"].value == 100
     assert ann["diffusion"].kind == "choice" and "covariance" in ann["diffusion"].choices
-    assert ann["survival"].kind == "float" and "(0, 1)" in ann["survival"].tip     # from the docstring
+    assert ann["survival"].kind == "float" and "(0, 1)" in ann["survival"].tip  # from the docstring
     w = {f.name: f for f in by["weighting"]}
     assert w["overlap_detection"].kind == "bool"
 
@@ -77,22 +88,22 @@ def test_labels_tips_and_choices_are_the_fields_declarations():
             assert f.label == param.title(f.name) and f.tip == param.help.replace("``", "")
             assert f.choices == param.choices and (f.kind == "choice") == bool(param.choices)
     by = {f.name: f for f in groups["weighting"] + groups["transition"] + groups["partitioning"]}
-    assert by["roi_margin"].label == "ROI margin (m)"                  # the label and the range's unit
+    assert by["roi_margin"].label == "ROI margin (m)"  # the label and the range's unit
     assert by["root_angular_speed"].label == "body turning speed (rad/s)"
     assert by["trunk_factor"].label == "trunk layers (× layers)"
-    assert "custom" in by["scheme"].choices                           # the tree sets partitions too
+    assert "custom" in by["scheme"].choices  # the tree sets partitions too
 
 
 def test_with_value_validates_and_keeps_the_old_params():
     p = FilterParams()
     q = with_value(p, "annealing", "particles", 40)
     assert q.annealing.particles == 40 and p.annealing.particles == 100
-    decay = with_value(p, "annealing", "decay", 1).annealing.decay       # a whole number for a float field
+    decay = with_value(p, "annealing", "decay", 1).annealing.decay  # a whole number for a float field
     assert decay == 1.0 and isinstance(decay, float)
     with pytest.raises(ValueError, match="survival rate alpha must be in"):
         with_value(p, "annealing", "survival", 1.5)
     with pytest.raises(ValueError, match="elites must be"):
-        with_value(p, "annealing", "particles", 3)            # fewer particles than elites (5)
+        with_value(p, "annealing", "particles", 3)  # fewer particles than elites (5)
     with pytest.raises(ValueError, match="self-overlap penalty"):
         with_value(p, "weighting", "self_overlap_penalty", -1.0)
     with pytest.raises(ValueError, match="no parameter"):
@@ -104,6 +115,7 @@ def test_with_value_validates_and_keeps_the_old_params():
 
 # -- runs ------------------------------------------------------------------------------------
 
+
 def test_a_run_is_recorded_with_its_parameters(project, scene):
     truth = load_truth_npz(scene / "truth.npz")
     assert default_init(project, truth, 0) == "truth"
@@ -114,9 +126,9 @@ def test_a_run_is_recorded_with_its_parameters(project, scene):
     assert seen == [1, 2, 3] and job.done == 3
     assert list(result.frames) == [1, 2, 3]
     live = job.snapshot()
-    np.testing.assert_array_equal(live.states, result.states)           # the live copy is the run
+    np.testing.assert_array_equal(live.states, result.states)  # the live copy is the run
     np.testing.assert_array_equal(live.diagnostics, result.diagnostics)
-    assert live.meta["model_xml"] == result.meta["model_xml"]          # shown with the model tracked with
+    assert live.meta["model_xml"] == result.meta["model_xml"]  # shown with the model tracked with
     job.finish()
     back = load_project(project.path)
     assert [r["name"] for r in back.runs] == [job.name]
@@ -175,16 +187,28 @@ def test_bad_runs_are_refused_or_reported(project, scene):
 
 # -- comparison -------------------------------------------------------------------------------
 
+
 def _fake_run(Q_like, J, shift, frames, seconds=0.1, params=SMALL):
     import types
 
-    res = TrackResult.empty(Q_like.shape[1], J.shape[1], 2, {"fps": 30.0, "params": params.to_dict(),
-                                                              "point_names": []})
+    res = TrackResult.empty(
+        Q_like.shape[1], J.shape[1], 2, {"fps": 30.0, "params": params.to_dict(), "point_names": []}
+    )
     for k in frames:
         P = J[k] + shift
         d = np.arange(14, dtype=float).reshape(2, 7) + k
-        res.append(k, types.SimpleNamespace(state=Q_like[k], points=P, weight=0.5 + 0.01 * k, diagnostics=d,
-                                            partition_of_layer=[0, 0], evaluations=1, seconds=seconds))
+        res.append(
+            k,
+            types.SimpleNamespace(
+                state=Q_like[k],
+                points=P,
+                weight=0.5 + 0.01 * k,
+                diagnostics=d,
+                partition_of_layer=[0, 0],
+                evaluations=1,
+                seconds=seconds,
+            ),
+        )
     return res
 
 
@@ -193,8 +217,7 @@ def test_comparison_rows_are_error_table(scene):
     J = truth.positions
     Q = np.zeros((6, 4))
     a = _fake_run(Q, J, np.array([0.03, 0.0, 0.0]), range(6))
-    b = _fake_run(Q, J, np.array([0.0, 0.0, 0.08]), range(2, 5), seconds=0.5,
-                  params=SMALL.with_annealing(particles=40))
+    b = _fake_run(Q, J, np.array([0.0, 0.0, 0.08]), range(2, 5), seconds=0.5, params=SMALL.with_annealing(particles=40))
     rows = comparison_rows({"a": a, "b": b}, truth)
     assert [r["name"] for r in rows] == ["a", "b"]
     assert set(rows[0]) == {k for k, _h in COMPARISON_COLUMNS}
@@ -208,7 +231,7 @@ def test_comparison_rows_are_error_table(scene):
     no_truth = comparison_rows({"a": a}, None)
     assert no_truth[0]["mean_cm"] is None and no_truth[0]["frames"] == 6
     assert rows[0]["layers"] == SMALL.annealing.layers
-    a.partition_of_layer = np.array([0, 0, 0, 0, 1, 1])          # a trunk that annealed longer
+    a.partition_of_layer = np.array([0, 0, 0, 0, 1, 1])  # a trunk that annealed longer
     assert comparison_rows({"a": a}, None)[0]["layers"] == f"{SMALL.annealing.layers} (trunk 4)"
 
 
@@ -230,6 +253,7 @@ def test_plot_series_are_the_result_arrays(scene):
 
 # -- parameter sets in the project and the document ----------------------------------------------
 
+
 def test_parameter_sets_round_trip_and_old_files_load(project):
     fast = FilterParams().with_annealing(particles=30, layers=4)
     project.set_parameter_set("fast", fast)
@@ -238,7 +262,7 @@ def test_parameter_sets_round_trip_and_old_files_load(project):
     back = load_project(project.path)
     assert back.parameter_sets == {"fast": fast}
     assert back.delete_parameter_set("fast") and not back.delete_parameter_set("fast")
-    assert "parameter_sets" not in json.loads(project.path.read_text())     # as an old file
+    assert "parameter_sets" not in json.loads(project.path.read_text())  # as an old file
     assert load_project(project.path).parameter_sets == {}
     d["parameter_sets"] = {"bad": {"annealing": {"particles": 1}}}
     project.path.write_text(json.dumps(d))
@@ -262,7 +286,7 @@ def test_document_runs_and_parameter_sets(project, scene):
     job = doc.start_run(0, 3)
     assert job is not None and doc.run_going
     assert doc.start_run(0, 3) is None and "going already" in doc.last_error
-    assert not doc.open_project(project.path)                                # not while a run is going
+    assert not doc.open_project(project.path)  # not while a run is going
     t = threading.Thread(target=job.execute)
     t.start()
     while job.done == 0 and t.is_alive():
@@ -297,11 +321,12 @@ def test_built_in_presets_load_but_are_not_overwritten(project):
 
 # -- runs entered in the project as they start -------------------------------------------------
 
+
 def test_a_registered_run_is_in_the_project_while_it_goes(project, scene):
     truth = load_truth_npz(scene / "truth.npz")
     job = FilterRun(project, SMALL, 1, 3, truth=truth)
     job.register()
-    (entry,) = load_project(project.path).runs          # on disk before the first frame
+    (entry,) = load_project(project.path).runs  # on disk before the first frame
     assert entry["name"] == job.name and entry["status"] == "running" and entry["frames"] == [1, 3]
     assert entry["init"] == "truth" and entry["adapt"] == "truth"
     job.execute()
@@ -336,13 +361,13 @@ def test_a_cancelled_registered_run_is_stopped_and_resumable_from_the_command_li
     assert entry["status"] == "finished" and entry["tracked"] == 4
     whole = FilterRun(project, SMALL, 0, 4, truth=truth, adapt=False)
     whole.execute()
-    np.testing.assert_array_equal(TrackResult.load(job.path).states, whole.result.states)   # bit for bit
+    np.testing.assert_array_equal(TrackResult.load(job.path).states, whole.result.states)  # bit for bit
 
 
 def test_the_document_registers_a_run_as_it_starts(project, scene):
     doc = Document()
     assert doc.open_project(project.path)
-    doc.set_parameters(SMALL.with_annealing(layers=2))          # unsaved: written with the run's entry
+    doc.set_parameters(SMALL.with_annealing(layers=2))  # unsaved: written with the run's entry
     job = doc.start_run(0, 2)
     assert job is not None and not doc.dirty
     (entry,) = load_project(project.path).runs

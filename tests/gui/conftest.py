@@ -57,8 +57,18 @@ def project_with_run(walk_scene, project_file):
     for k in range(3):
         q = Q[k].copy()
         q[0] += 0.1
-        res.append(k, types.SimpleNamespace(state=q, points=J[k], weight=0.5, diagnostics=np.zeros((1, 7)),
-                                            partition_of_layer=[0], evaluations=1, seconds=0.0))
+        res.append(
+            k,
+            types.SimpleNamespace(
+                state=q,
+                points=J[k],
+                weight=0.5,
+                diagnostics=np.zeros((1, 7)),
+                partition_of_layer=[0],
+                evaluations=1,
+                seconds=0.0,
+            ),
+        )
     name, path = proj.new_run_path()
     res.save(path)
     proj.add_run(name, path, FilterParams())
@@ -94,5 +104,5 @@ def window(qtbot, settings, dialogs):
     qtbot.waitExposed(w)
     yield w
     w.filter_panel.shutdown()
-    w.doc._set_dirty(False)       # never ask on teardown
+    w.doc._set_dirty(False)  # never ask on teardown
     w.close()

@@ -14,8 +14,10 @@ from core.app.document import LAYERS, Document
 def test_document_imports_no_qt():
     import subprocess
 
-    code = ("import sys, core.app.document; bad = [m for m in sys.modules if m.split('.')[0] in "
-            "('PySide6', 'vtk', 'vtkmodules', 'pyqtgraph', 'wombat_gui')]; assert not bad, bad")
+    code = (
+        "import sys, core.app.document; bad = [m for m in sys.modules if m.split('.')[0] in "
+        "('PySide6', 'vtk', 'vtkmodules', 'pyqtgraph', 'wombat_gui')]; assert not bad, bad"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
@@ -47,8 +49,8 @@ def test_frames_step_and_clamp(project_file, walk_scene):
     doc.next_frame()
     doc.prev_frame()
     doc.set_frame(99)
-    doc.next_frame()            # at the end: stays
-    doc.next_frame(wrap=True)   # wraps
+    doc.next_frame()  # at the end: stays
+    doc.next_frame(wrap=True)  # wraps
     doc.set_frame(-3)
     assert frames == [1, 2, 1, 5, 0]
     assert poses == frames
@@ -64,7 +66,7 @@ def test_latest_run_gives_the_pose_where_it_has_frames(project_with_run, walk_sc
     assert doc.open_project(path)
     assert doc.run_name == name and doc.pose_source == f"run {name}"
     assert doc.state[0] == pytest.approx(Q[0, 0] + 0.1)
-    doc.set_frame(4)            # past the run's frames: truth
+    doc.set_frame(4)  # past the run's frames: truth
     assert doc.pose_source == "truth (IK)"
     doc.set_frame(1)
     doc.set_run(None)
@@ -76,7 +78,7 @@ def test_layers_emit_and_validate(project_file):
     seen = []
     doc.layer_changed.connect(seen.append)
     doc.set_visible("voxels", False)
-    doc.set_visible("voxels", False)      # no change, no event
+    doc.set_visible("voxels", False)  # no change, no event
     doc.set_opacity("model", 0.5)
     doc.set_voxel_style("surface")
     assert seen == ["voxels", "model", "voxel_style"]
@@ -124,11 +126,14 @@ def test_untitled_project_is_dirty_until_saved_as(walk_scene, tmp_path):
     assert Document().open_project(tmp_path / "new.wombat.json")
 
 
-@pytest.mark.parametrize("content, match", [
-    ("{not json", "not valid JSON"),
-    ('{"format": "wombat-project", "version": 1, "volumes": "missing"}', "does not exist"),
-    ('{"format": "other"}', "not a wombat project"),
-])
+@pytest.mark.parametrize(
+    "content, match",
+    [
+        ("{not json", "not valid JSON"),
+        ('{"format": "wombat-project", "version": 1, "volumes": "missing"}', "does not exist"),
+        ('{"format": "other"}', "not a wombat project"),
+    ],
+)
 def test_broken_project_reports_and_keeps_the_open_one(project_file, tmp_path, content, match):
     bad = tmp_path / "bad.wombat.json"
     bad.write_text(content)
@@ -151,7 +156,7 @@ def test_close_and_edit_pose(project_file):
     assert doc.pose_source == "edited" and doc.weight < 0.2
     doc.close_project()
     assert doc.project is None and doc.grid is None and doc.n_frames == 0
-    doc.set_frame(3)            # nothing open: a no-op
+    doc.set_frame(3)  # nothing open: a no-op
 
 
 def test_a_tracked_run_is_shown_with_its_adapted_model(walk_scene, tmp_path):
@@ -186,9 +191,9 @@ def test_storing_a_gold_pose_writes_the_project_and_clears_dirty(project_file):
     doc.set_parameters(FilterParams().with_annealing(particles=42))
     assert doc.dirty
     assert doc.save_gold()
-    assert not doc.dirty                                   # the whole project went to disk ...
+    assert not doc.dirty  # the whole project went to disk ...
     again = load_project(project_file)
-    assert again.parameters.annealing.particles == 42      # ... the parameters with the gold pose
+    assert again.parameters.annealing.particles == 42  # ... the parameters with the gold pose
     assert str(doc.frame) in again.gold
     assert doc.delete_gold(doc.frame) and not doc.dirty
     assert str(doc.frame) not in load_project(project_file).gold

@@ -64,12 +64,12 @@ def test_the_tree_is_generated_from_the_parameters(window, small_project):
     from core.app.modes import by_priority
     from core.tracking.params import PARAMETERS
 
-    survival = panel.parameter("annealing", "survival")           # titled and explained as declared
+    survival = panel.parameter("annealing", "survival")  # titled and explained as declared
     assert survival.opts["title"] == "survival rate α"
     assert survival.opts["tip"] == PARAMETERS["annealing"]["survival"].help.replace("``", "")
     starts = [panel.init_combo.itemData(i) for i in range(panel.init_combo.count())]
     assert starts == ["auto", *(m.name for m in by_priority())] == ["auto", "gold", "truth", "rest"]
-    assert panel.set_parameter("annealing", "layers", 4)           # a valid edit goes to the document
+    assert panel.set_parameter("annealing", "layers", 4)  # a valid edit goes to the document
     assert doc.project.parameters.annealing.layers == 4 and doc.dirty
     assert panel.set_parameter("weighting", "overlap_detection", False)
     assert doc.project.parameters.weighting.overlap_detection is False
@@ -86,7 +86,7 @@ def test_an_invalid_value_is_refused_and_the_last_valid_kept(window, small_proje
     assert "particles must be a whole number from 2" in panel.message.text()
     qtbot.waitUntil(lambda: panel.parameter("annealing", "particles").value() == before.annealing.particles)
     assert doc.project.parameters == before
-    assert panel.set_parameter("annealing", "particles", 20)          # a valid one clears the message
+    assert panel.set_parameter("annealing", "particles", 20)  # a valid one clears the message
     assert panel.message.text() == "" and doc.project.parameters.annealing.particles == 20
 
 
@@ -96,17 +96,20 @@ def test_a_parameter_set_is_saved_and_reloaded_with_the_project(window, small_pr
     panel.set_parameter("partitioning", "scheme", "thesis")
     panel.set_combo.setEditText("two layers, thesis")
     panel.save_set_button.click()
-    assert not doc.dirty                                              # written at once
+    assert not doc.dirty  # written at once
     assert "two layers, thesis" in load_project(small_project).parameter_sets
     panel.set_parameter("annealing", "layers", 7)
-    assert window.open_project(small_project)                         # reopen: the set is back
+    assert window.open_project(small_project)  # reopen: the set is back
     assert [panel.set_combo.itemText(i) for i in range(panel.set_combo.count())] == [
-        "two layers, thesis", "wombat (preset)", "thesis (preset)"]                # the presets always offered
+        "two layers, thesis",
+        "wombat (preset)",
+        "thesis (preset)",
+    ]  # the presets always offered
     panel.set_combo.setCurrentText("two layers, thesis")
     assert panel.load_set_button.isEnabled()
     panel.load_set_button.click()
     assert doc.project.parameters.annealing.layers == 2
-    assert panel.parameter("annealing", "layers").value() == 2        # the tree follows the document
+    assert panel.parameter("annealing", "layers").value() == 2  # the tree follows the document
     assert panel.parameter("partitioning", "scheme").value() == "thesis"
     panel.set_combo.setCurrentText("wombat (preset)")
     assert panel.load_set_button.isEnabled() and not panel.delete_set_button.isEnabled()
@@ -137,7 +140,7 @@ def counted_run(window, qtbot, monkeypatch, first, last):
     timer.setInterval(10)
     timer.timeout.connect(tick)
     panel.set_range(first, last)
-    qtbot.wait(300)                         # the opened project's first drawing is done
+    qtbot.wait(300)  # the opened project's first drawing is done
     with monkeypatch.context() as patch:
         patch.setattr(RunWorker, "run", counted)
         timer.start()
@@ -156,8 +159,8 @@ def test_a_run_from_the_panel_keeps_the_window_responsive(window, small_project,
     shown = []
     doc.pose_changed.connect(lambda: shown.append((doc.frame, doc.pose_source)))
     ticks, seen, thread = counted_run(window, qtbot, monkeypatch, 1, 4)
-    assert thread != threading.main_thread().ident                     # not in the GUI thread
-    assert ticks >= 4 and 0 in seen                                    # the loop turned during the run
+    assert thread != threading.main_thread().ident  # not in the GUI thread
+    assert ticks >= 4 and 0 in seen  # the loop turned during the run
     assert window.act_run.isEnabled() and not window.act_cancel.isEnabled()
     name = doc.run_name
     result = doc.runs[name]
@@ -191,7 +194,7 @@ def test_a_run_from_the_panel_keeps_the_window_responsive(window, small_project,
     np.testing.assert_allclose(c["error"].getData()[1], table["per_frame_cm"])
     assert plots.markers[0].value() == 4
     assert plots.alpha_target.value() == pytest.approx(TIMED.annealing.survival)
-    doc.set_frame(2)                                                   # stepping shows that frame's layers
+    doc.set_frame(2)  # stepping shows that frame's layers
     plots.flush()
     np.testing.assert_array_equal(c["best"].getData()[1], result.diagnostics[1][:, 0])
     assert plots.markers[1].value() == 2
@@ -208,25 +211,25 @@ def test_without_following_the_event_loop_turns_during_every_frame(window, small
     ticks, seen, thread = counted_run(window, qtbot, monkeypatch, 1, 4)
     assert thread != threading.main_thread().ident
     assert set(seen) >= {0, 1, 2, 3} and ticks >= 4
-    assert doc.frame == frame                                        # the view stayed where it was
+    assert doc.frame == frame  # the view stayed where it was
     name = panel.last_job.name
     result = doc.runs[name]
     assert len(result) == 4 and doc.run_name != name
-    plots.set_compare(name)                                          # its plots are there all the same
+    plots.set_compare(name)  # its plots are there all the same
     plots.flush()
     np.testing.assert_array_equal(plots.curves["weight2"].getData()[1], result.weights)
 
 
 def test_cancel_keeps_the_frames_finished(window, small_project, qtbot):
     panel, doc = window.filter_panel, window.doc
-    doc.set_parameters(FilterParams().with_annealing(particles=100, layers=10))    # ~0.2 s a frame
+    doc.set_parameters(FilterParams().with_annealing(particles=100, layers=10))  # ~0.2 s a frame
     panel.set_range(0, doc.n_frames - 1)
     assert window.start_run()
     assert panel.running and not window.act_run.isEnabled() and window.act_cancel.isEnabled()
-    assert not panel.tree.isEnabled() and not panel.run_button.isEnabled()    # no edits while it goes
+    assert not panel.tree.isEnabled() and not panel.run_button.isEnabled()  # no edits while it goes
     job = panel.worker.job
     qtbot.waitUntil(lambda: job.done >= 1, timeout=120_000)
-    window.act_cancel.trigger()                                        # Esc
+    window.act_cancel.trigger()  # Esc
     assert "cancelling" in panel.status.text()
     qtbot.waitUntil(lambda: not panel.running, timeout=120_000)
     assert job.status == "cancelled"
@@ -250,14 +253,14 @@ def test_two_runs_overlaid_and_compared(window, small_project, qtbot):
     name_b = doc.run_name
     assert name_a != name_b and list(b.frames) == [1, 2, 3]
     plots.set_compare(name_a)
-    doc.set_frame(2)                                                   # both runs have frame 2
+    doc.set_frame(2)  # both runs have frame 2
     plots.flush()
     c = plots.curves
     np.testing.assert_array_equal(c["best"].getData()[1], b.diagnostics[1][:, 0])
     np.testing.assert_array_equal(c["best2"].getData()[1], a.diagnostics[2][:, 0])
     np.testing.assert_array_equal(c["weight2"].getData()[0], a.frames)
     np.testing.assert_array_equal(c["weight2"].getData()[1], a.weights)
-    plots.tabs.setCurrentWidget(plots.table)                           # the table fills when shown
+    plots.tabs.setCurrentWidget(plots.table)  # the table fills when shown
     values = plots.table_values()
     assert [v["name"] for v in values] == [name_a, name_b]
     truth = doc.truth
@@ -266,15 +269,15 @@ def test_two_runs_overlaid_and_compared(window, small_project, qtbot):
         assert (v["mean_cm"], v["p95_cm"], v["max_cm"]) == (t["mean_cm"], t["p95_cm"], t["max_cm"])
         assert v["frames"] == 3
     assert values[0]["particles"] == 16 and values[1]["particles"] == 24 and values[1]["seed"] == 7
-    assert plots.table.item(0, 2).text() == f"{values[0]['mean_cm']:.2f}"             # shown in cm, 2 decimals
+    assert plots.table.item(0, 2).text() == f"{values[0]['mean_cm']:.2f}"  # shown in cm, 2 decimals
     plots.set_compare(None)
     assert c["best2"].getData()[1] is None or len(c["best2"].getData()[1]) == 0
-    plots.run_combo.setCurrentText(name_a)                              # pick the shown run
+    plots.run_combo.setCurrentText(name_a)  # pick the shown run
     assert doc.run_name == name_a and doc.pose_source == f"run {name_a}"
 
 
 def test_runs_need_a_saved_project(window, walk_scene, qtbot):
     folder, _, _ = walk_scene
-    assert window.doc.new_project(folder)                              # untitled
+    assert window.doc.new_project(folder)  # untitled
     assert not window.start_run()
     assert "Save As" in window.dialogs.errors[-1]

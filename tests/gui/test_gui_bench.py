@@ -22,8 +22,15 @@ def _is_stat(s: dict, n: int) -> bool:
 
 
 def test_every_section_measures_on_a_project(qtbot, project_file):
-    r = run_gui_bench(project=project_file, pose_moves=3, run_frames=(1, 2), run_adapt=False, editor_moves=2,
-                      editor_edits=2, editor_voxel_moves=1)
+    r = run_gui_bench(
+        project=project_file,
+        pose_moves=3,
+        run_frames=(1, 2),
+        run_adapt=False,
+        editor_moves=2,
+        editor_edits=2,
+        editor_voxel_moves=1,
+    )
     assert "errors" not in r and r["project"] == str(project_file)
     f = r["frame"]
     assert f["frames"] == 6 and f["voxels_mean"] > 1000 and f["voxel_size_m"] == pytest.approx(0.02)

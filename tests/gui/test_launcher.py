@@ -61,8 +61,10 @@ def test_gui_settings_file_gives_the_last_project(tmp_path, monkeypatch):
     from PySide6.QtCore import QSettings
 
     opened = []
-    monkeypatch.setattr("wombat_gui.app.run_gui", lambda project=None, settings=None, **kw:
-                        opened.append((project, settings.fileName())) or 0)
+    monkeypatch.setattr(
+        "wombat_gui.app.run_gui",
+        lambda project=None, settings=None, **kw: opened.append((project, settings.fileName())) or 0,
+    )
     last = tmp_path / "last.wombat.json"
     last.write_text("{}")
     ini = tmp_path / "s.ini"

@@ -26,7 +26,7 @@ class ScriptedDialogs(EditorDialogs):
     """Answers from lists; records errors."""
 
     def __init__(self):
-        self.unsaved = []          # answers to "save changes?", in order (default: discard)
+        self.unsaved = []  # answers to "save changes?", in order (default: discard)
         self.open_paths = []
         self.save_paths = []
         self.errors = []
@@ -49,12 +49,12 @@ class ScriptedDialogs(EditorDialogs):
 @pytest.fixture
 def editor(qtbot):
     w = ModelEditorWindow(dialogs=ScriptedDialogs())
-    qtbot.addWidget(w)          # qtbot closes it once at teardown
+    qtbot.addWidget(w)  # qtbot closes it once at teardown
     w.resize(1400, 900)
     w.show()
     qtbot.waitExposed(w)
     yield w
-    w.session.undo_stack.setClean()   # no unsaved-changes question at teardown
+    w.session.undo_stack.setClean()  # no unsaved-changes question at teardown
 
 
 def build_three(w: ModelEditorWindow) -> None:
@@ -72,8 +72,8 @@ def build_three(w: ModelEditorWindow) -> None:
     s.select("thigh_l")
     p.anchor_t[0].enter(-0.09)
     p.anchor_r[2].enter(10.0)
-    p.axis_rows["ry"][1].enter(-25.0)       # lower
-    p.axis_rows["ry"][2].enter(45.0)        # upper
+    p.axis_rows["ry"][1].enter(-25.0)  # lower
+    p.axis_rows["ry"][2].enter(45.0)  # upper
     p.axis_rows["rz"][2].enter(40.0)
     dims, t_fields, r_fields = w.shapes_panel.shape_rows[0]
     dims["r1"].enter(0.075)
@@ -103,7 +103,7 @@ def test_build_three_segments_save_and_reload(editor, qtbot, tmp_path):
     path = tmp_path / "three.xml"
     w.dialogs.save_paths.append(str(path))
     with qtbot.waitSignal(w.model_saved, timeout=2000) as saved:
-        w.act_save.trigger()                  # no file yet: Save asks where (Save as)
+        w.act_save.trigger()  # no file yet: Save asks where (Save as)
     assert saved.args == [str(path)]
     assert not s.dirty and "*" not in w.windowTitle()
     assert load_body(path) == d.to_body()
@@ -123,7 +123,7 @@ def test_undo_back_to_empty_and_redo(editor):
         w.act_undo.trigger()
     assert s.draft == Draft() and s.selected is None
     assert w.tree.topLevelItemCount() == 0 and w.preview.body is None
-    assert not s.dirty                          # back where the new model started
+    assert not s.dirty  # back where the new model started
     while s.undo_stack.canRedo():
         w.act_redo.trigger()
     assert s.draft == built
@@ -190,9 +190,9 @@ def test_refused_edits_leave_the_model_unchanged_and_say_why(editor):
     assert s.draft == before and s.undo_stack.count() == steps
     assert "positive" in r1.refused_reason and "positive" in w.message.text()
     assert "positive" in w.statusBar().currentMessage()
-    assert r1.value() == pytest.approx(0.075)          # the field shows the model again
+    assert r1.value() == pytest.approx(0.075)  # the field shows the model again
     lower = w.segment_panel.axis_rows["rx"][1]
-    lower.enter(100.0)                                  # upper is 90
+    lower.enter(100.0)  # upper is 90
     assert s.draft == before and "above upper" in lower.refused_reason
     w.segment_panel.name_field.enter("shank_l")
     assert s.draft == before and "exists" in w.segment_panel.name_field.refused_reason
@@ -211,18 +211,20 @@ def test_invalid_file_is_reported_with_file_and_line_and_nothing_changes(editor,
     build_three(w)
     before, path_before = s.draft, s.path
     bad = tmp_path / "bad.xml"
-    bad.write_text("<?xml version='1.0' encoding='UTF-8'?>\n"
-                   "<body name=\"x\" format=\"wombat-body\" version=\"1\">\n"
-                   "  <segment name=\"pelvis\">\n"
-                   "    <anchor translation=\"0 0 1\"/>\n"
-                   "    <shape type=\"sphere\" r=\"-0.1\"/>\n"
-                   "  </segment>\n"
-                   "</body>\n")
+    bad.write_text(
+        "<?xml version='1.0' encoding='UTF-8'?>\n"
+        '<body name="x" format="wombat-body" version="1">\n'
+        '  <segment name="pelvis">\n'
+        '    <anchor translation="0 0 1"/>\n'
+        '    <shape type="sphere" r="-0.1"/>\n'
+        "  </segment>\n"
+        "</body>\n"
+    )
     w.dialogs.unsaved.append("discard")
     assert not w.open_model(str(bad))
     assert len(w.dialogs.errors) == 1
     assert str(bad) in w.dialogs.errors[0] and "line 5" in w.dialogs.errors[0]
-    assert s.draft == before and s.path == path_before and s.dirty     # kept what it had, still unsaved
+    assert s.draft == before and s.path == path_before and s.dirty  # kept what it had, still unsaved
     assert w.tree.item("shank_l") is not None
 
 
@@ -237,7 +239,7 @@ def test_unsaved_changes_guard(editor, tmp_path):
     assert not w.open_model() and s.draft == before
     w.dialogs.unsaved.append("cancel")
     w.close()
-    assert w.isVisible() and s.draft == before            # closing was refused
+    assert w.isVisible() and s.draft == before  # closing was refused
     path = tmp_path / "kept.xml"
     w.dialogs.unsaved.append("save")
     w.dialogs.save_paths.append(str(path))
@@ -258,7 +260,7 @@ def test_reparent_by_drop(editor):
     assert w.tree.drop("shank_l", "thigh_l", "below")
     assert s.draft.children("pelvis") == ["thigh_l", "shank_l", "thigh_r"]
     before = s.draft
-    assert not w.tree.drop("thigh_l", "thigh_l", "on")          # under itself: refused
+    assert not w.tree.drop("thigh_l", "thigh_l", "on")  # under itself: refused
     assert s.draft == before and "own limb" in w.message.text()
     w.act_undo.trigger()
     w.act_undo.trigger()
@@ -269,8 +271,13 @@ def test_reparent_by_drop(editor):
 
     s.select("shank_l")
     rect = w.tree.visualItemRect(w.tree.item("pelvis"))
-    event = QDropEvent(QPointF(rect.center()), Qt.DropAction.MoveAction, QMimeData(),
-                       Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier)
+    event = QDropEvent(
+        QPointF(rect.center()),
+        Qt.DropAction.MoveAction,
+        QMimeData(),
+        Qt.MouseButton.LeftButton,
+        Qt.KeyboardModifier.NoModifier,
+    )
     w.tree.dropEvent(event)
     assert s.draft.segment("shank_l").parent == "pelvis" and event.dropAction() == Qt.DropAction.IgnoreAction
     assert w.tree.item("shank_l").parent() is w.tree.item("pelvis")
@@ -281,21 +288,21 @@ def test_joint_modes_and_shape_buttons(editor):
     build_three(w)
     s.select("shank_l")
     mode = w.segment_panel.axis_rows["rz"][0]
-    mode.activated.emit(1)                                    # locked
+    mode.activated.emit(1)  # locked
     assert s.draft.segment("shank_l").axis("rz").locked
     assert not w.segment_panel.axis_rows["rz"][1].isEnabled() and w.segment_panel.axis_rows["rz"][3].isEnabled()
     assert "shank_l.rz" not in s.draft.to_body().dof_names
-    mode.activated.emit(0)                                    # free again
+    mode.activated.emit(0)  # free again
     w.segment_panel.axis_rows["rz"][2].enter(30.0)
     assert s.draft.segment("shank_l").axis("rz").upper == pytest.approx(math.radians(30))
     s.select("pelvis")
-    w.segment_panel.axis_rows["ry"][4].setChecked(True)       # wraps
+    w.segment_panel.axis_rows["ry"][4].setChecked(True)  # wraps
     assert s.draft.segment("pelvis").axis("ry").circular
     w.segment_panel.axis_rows["tz"][1].enter(-1.5)
     assert s.draft.segment("pelvis").axis("tz").lower == -1.5
     w.shapes_panel.add_button.click()
     assert len(s.draft.segment("pelvis").shapes) == 2 and len(w.shapes_panel.shape_rows) == 2
-    w.shapes_panel.kind_boxes[1].activated.emit(3)                                # sphere
+    w.shapes_panel.kind_boxes[1].activated.emit(3)  # sphere
     assert s.draft.segment("pelvis").shapes[1].kind == "sphere"
     w.shapes_panel.shape_rows[1][0]["r"].enter(0.12)
     assert s.draft.segment("pelvis").shapes[1].r == 0.12
@@ -314,7 +321,7 @@ def test_delete_duplicate_and_rename_in_the_tree(editor, qtbot):
     w.act_delete.trigger()
     assert s.draft.names == ("pelvis", "thigh_l", "shank_l") and s.selected == "pelvis"
     item = w.tree.item("shank_l")
-    item.setText(0, "calf_l")                    # as the tree's in-place editor does
+    item.setText(0, "calf_l")  # as the tree's in-place editor does
     qtbot.waitUntil(lambda: "calf_l" in s.draft, timeout=2000)
     assert s.draft.segment("calf_l").parent == "thigh_l"
 
@@ -337,7 +344,7 @@ def test_preview_draws_highlights_picks_and_rasterises(editor):
     assert w.new_from_default()
     pv.render_now()
     img = pv.capture()
-    assert _non_background(img) > 0.05 * img.shape[0] * img.shape[1]    # the model is drawn
+    assert _non_background(img) > 0.05 * img.shape[0] * img.shape[1]  # the model is drawn
     # the selected segment is highlighted
     s.select("thigh_l")
     t = pv.body.segment_index("thigh_l")
@@ -409,7 +416,7 @@ def test_keys_typed_into_fields_stay_in_the_fields(editor, qtbot):
     qtbot.keyClick(name, Qt.Key.Key_Delete)
     qtbot.keyClick(name, Qt.Key.Key_R)
     assert name.text() == "rhank_l" and "shank_l" in s.draft
-    qtbot.keyClick(name, Qt.Key.Key_Return)                 # Enter commits the rename
+    qtbot.keyClick(name, Qt.Key.Key_Return)  # Enter commits the rename
     assert s.draft.names == ("pelvis", "thigh_l", "rhank_l")
 
 
@@ -422,7 +429,7 @@ def test_open_model_editor_for_the_workbench(qtbot, tmp_path):
     dialogs = ScriptedDialogs()
     bad = tmp_path / "bad.xml"
     bad.write_text("not xml")
-    w = open_model_editor(parent, bad, dialogs=dialogs)    # the parent owns it: closed here, not by qtbot
+    w = open_model_editor(parent, bad, dialogs=dialogs)  # the parent owns it: closed here, not by qtbot
     assert w.isWindow() and w.parent() is parent and w.isVisible()
     assert w.session.draft.is_empty and str(bad) in dialogs.errors[0]
     assert w.new_from_default()
@@ -433,7 +440,7 @@ def test_open_model_editor_for_the_workbench(qtbot, tmp_path):
     w.session.select("head")
     w.segment_panel.anchor_t[2].enter(0.3)
     with qtbot.waitSignal(w.model_saved, timeout=2000) as second:
-        assert w.save()                                   # to the same file, no question
+        assert w.save()  # to the same file, no question
     assert first.args == second.args == [str(path)]
     assert load_body(path).segment("head").anchor.translation[2] == 0.3
     assert not w.session.dirty

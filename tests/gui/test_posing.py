@@ -43,13 +43,13 @@ def test_editing_a_dof_sets_the_state_within_limits(window, project_file):
     assert q[i] == pytest.approx(math.radians(30.0))
     assert np.allclose(np.delete(q, i), np.delete(before, i))
     assert doc.pose_source == "edited"
-    assert panel.sliders[i].value() == 300                       # the slider followed, 0.1° steps
-    panel.spins[i].setValue(400.0)                              # beyond the limit: clamped
+    assert panel.sliders[i].value() == 300  # the slider followed, 0.1° steps
+    panel.spins[i].setValue(400.0)  # beyond the limit: clamped
     assert doc.state[i] == pytest.approx(doc.body.upper[i], abs=1e-3)
     panel.set_dof(i, -400.0)
     assert doc.state[i] == pytest.approx(doc.body.lower[i])
     assert doc.body.within_limits(doc.state)
-    panel.sliders[i].setValue(450)                              # the slider writes through too
+    panel.sliders[i].setValue(450)  # the slider writes through too
     assert doc.state[i] == pytest.approx(math.radians(45.0))
     # the weight shown is core's weight of that state
     w = core_weight(doc, doc.state)
@@ -66,7 +66,7 @@ def test_widgets_follow_the_document_and_undo(window, project_file):
     assert panel.spins[i].value() == pytest.approx(math.degrees(doc.state[i]), abs=0.05)
     start = doc.state
     panel.sliders[i].setValue(200)
-    panel.sliders[i].setValue(250)                              # one drag: merged into one step
+    panel.sliders[i].setValue(250)  # one drag: merged into one step
     assert doc.state[i] == pytest.approx(math.radians(25.0))
     panel.undo_stack.undo()
     assert np.allclose(doc.state, start)
@@ -74,7 +74,7 @@ def test_widgets_follow_the_document_and_undo(window, project_file):
     panel.undo_stack.redo()
     assert doc.state[i] == pytest.approx(math.radians(25.0))
     doc.set_frame(4)
-    assert panel.undo_stack.count() == 0                        # edits belong to their frame
+    assert panel.undo_stack.count() == 0  # edits belong to their frame
 
 
 def test_gold_pose_is_saved_and_copied(window, project_file):
@@ -88,7 +88,7 @@ def test_gold_pose_is_saved_and_copied(window, project_file):
     panel.save_button.click()
     assert doc.gold_frames == [1]
     assert "gold poses: 1" in panel.gold_label.text()
-    reopened = load_project(project_file)                      # saved at once
+    reopened = load_project(project_file)  # saved at once
     assert np.allclose(reopened.gold_states()[1], gold)
     doc.set_frame(4)
     assert not np.allclose(doc.state, gold)
@@ -99,7 +99,7 @@ def test_gold_pose_is_saved_and_copied(window, project_file):
     doc.set_frame(0)
     panel.next_button.click()
     assert np.allclose(doc.state, gold)
-    panel.truth_button.click()                                 # back to the IK pose of the truth
+    panel.truth_button.click()  # back to the IK pose of the truth
     assert doc.state[i] != pytest.approx(gold[i])
     assert doc.delete_gold(1) and doc.gold_frames == []
     assert load_project(project_file).gold_states() == {}
@@ -121,9 +121,9 @@ def test_a_slider_drag_sets_the_weight_at_once_and_redraws_once_per_turn(window,
         drawn.append(doc.state[i])
         render_now()
 
-    view.render_now = counted                # View3D.render() looks it up when it asks for a redraw
+    view.render_now = counted  # View3D.render() looks it up when it asks for a redraw
     for k in range(5):
-        panel.sliders[i].setValue(-200 - 20 * k)                # set_state -> weight -> widgets
+        panel.sliders[i].setValue(-200 - 20 * k)  # set_state -> weight -> widgets
         assert doc.state[i] == pytest.approx(math.radians(-20.0 - 2.0 * k))
         assert doc.weight == pytest.approx(core_weight(doc, doc.state))
     assert drawn == []

@@ -68,7 +68,7 @@ def test_layers_dock_writes_through(window, project_file):
     assert cubes.GetProperty().GetOpacity() == pytest.approx(0.2)
     panel.style.setCurrentText("surface")
     assert doc.voxel_style == "surface" and surface.GetVisibility() and not cubes.GetVisibility()
-    doc.set_visible("floor", False)           # the document drives the dock, too
+    doc.set_visible("floor", False)  # the document drives the dock, too
     assert not panel.checks["floor"].isChecked()
 
 
@@ -88,7 +88,7 @@ def test_the_view_draws_voxels_and_model(window, project_file):
     thorax = colour_fraction(img, colour)
     print(f"voxel-coloured pixels {voxels:.3%}, thorax-coloured pixels {thorax:.3%}")
     assert voxels > 0.005 and thorax > 0.001
-    assert colour_fraction(img, scene3d.VOXEL_COLOUR) < 0.0005      # voxels really hidden
+    assert colour_fraction(img, scene3d.VOXEL_COLOUR) < 0.0005  # voxels really hidden
     doc.set_visible("voxels", True)
     doc.set_voxel_style("surface")
     assert colour_fraction(view.capture(), scene3d.VOXEL_COLOUR, tol=0.05) > 0.001
@@ -118,16 +118,16 @@ def test_frame_change_redraws_once_in_the_next_turn(window, project_file, walk_s
         drawn.append(doc.frame)
         render_now()
 
-    view.render_now = counted                # View3D.render() looks it up when it asks for a redraw
+    view.render_now = counted  # View3D.render() looks it up when it asks for a redraw
     for k in range(1, doc.n_frames):
         doc.set_frame(k)
-        assert _drawn_voxels(view) == doc.grid.count > 0    # the scene holds frame k at once
-        assert drawn == list(range(1, k))                   # ... and draws it in the next turn
-        qtbot.waitUntil(lambda: len(drawn) == k)
+        assert _drawn_voxels(view) == doc.grid.count > 0  # the scene holds frame k at once
+        assert drawn == list(range(1, k))  # ... and draws it in the next turn
+        qtbot.waitUntil(lambda k=k: len(drawn) == k)
         assert drawn[-1] == k and doc.pose_source == "truth (IK)"
-        np.testing.assert_allclose(doc.points, J[k], atol=0.02)   # the pose is the truth's (IK)
+        np.testing.assert_allclose(doc.points, J[k], atol=0.02)  # the pose is the truth's (IK)
     n = len(drawn)
-    for k in (1, 2, 3):                      # three changes in one turn: one redraw, of the last
+    for k in (1, 2, 3):  # three changes in one turn: one redraw, of the last
         doc.set_frame(k)
     qtbot.waitUntil(lambda: len(drawn) > n)
     qtbot.wait(50)
@@ -138,7 +138,7 @@ def test_frame_change_redraws_once_in_the_next_turn(window, project_file, walk_s
         cached[k] = doc.state
     doc.set_frame(0)
     doc._ik_cache.clear()
-    for k in range(1, doc.n_frames):         # pose not cached: warm-started IK each step, to the same pose
+    for k in range(1, doc.n_frames):  # pose not cached: warm-started IK each step, to the same pose
         doc.set_frame(k)
         np.testing.assert_allclose(doc.points, J[k], atol=0.02)
         np.testing.assert_allclose(doc.state, cached[k], atol=1e-3)
@@ -171,17 +171,17 @@ def test_unsaved_changes_guard(window, project_file, walk_scene, tmp_path):
     dialogs = window.dialogs
     window.doc.mark_dirty()
     dialogs.unsaved = ["cancel"]
-    assert not window.open_project(project_file)          # cancelled: nothing opened, still dirty
+    assert not window.open_project(project_file)  # cancelled: nothing opened, still dirty
     assert dialogs.asked == ["walk.wombat.json"] and window.doc.dirty
     dialogs.unsaved = ["cancel"]
-    assert window.isVisible()                               # close refused
+    assert window.isVisible()  # close refused
     dialogs.unsaved = ["discard"]
     dialogs.volume_paths = [{"volumes": str(walk_scene[0]), "model": None, "truth": None}]
-    window.act_new.trigger()                                # New: discard, then an untitled project
+    window.act_new.trigger()  # New: discard, then an untitled project
     assert window.doc.untitled and window.doc.dirty
     dialogs.unsaved = ["save"]
     dialogs.save_paths = [str(tmp_path / "new.wombat.json")]
-    assert window.open_project(project_file)                # save (as) first, then open
+    assert window.open_project(project_file)  # save (as) first, then open
     assert (tmp_path / "new.wombat.json").is_file()
     assert window.doc.path == project_file
     assert dialogs.asked == ["walk.wombat.json", "walk.wombat.json", "untitled"]  # once per guarded action
@@ -198,7 +198,7 @@ def test_broken_project_shows_a_clear_message(window, project_file, tmp_path):
     window.dialogs.open_paths = [str(tmp_path / "garbage.wombat.json")]
     window.act_open.trigger()
     assert len(window.dialogs.errors) == 2
-    assert window.open_project(project_file)                # still usable
+    assert window.open_project(project_file)  # still usable
 
 
 def test_views_and_shortcuts(window, project_file, qtbot):
@@ -209,7 +209,7 @@ def test_views_and_shortcuts(window, project_file, qtbot):
     window.view.reset_view("-x")
     assert np.allclose(np.array(cam.GetDirectionOfProjection()), [-1, 0, 0], atol=1e-6)
     qtbot.keyClick(window, Qt.Key.Key_R)
-    assert cam.GetDirectionOfProjection()[2] < 0            # the default oblique view again
+    assert cam.GetDirectionOfProjection()[2] < 0  # the default oblique view again
     qtbot.keyClick(window, Qt.Key.Key_Space)
     assert window.timeline.playing
     qtbot.keyClick(window, Qt.Key.Key_Space)
@@ -239,15 +239,14 @@ def test_run_gui_writes_a_screenshot(project_with_run, tmp_path, settings):
 
     path, _ = project_with_run
     shot = tmp_path / "shot.png"
-    rc = main(["gui", str(path), "--frame", "2", "--screenshot", str(shot), "--settings",
-               str(tmp_path / "s.ini")])
+    rc = main(["gui", str(path), "--frame", "2", "--screenshot", str(shot), "--settings", str(tmp_path / "s.ini")])
     assert rc == 0
     img = QImage(str(shot))
     assert img.width() >= 800 and img.height() >= 600
     rgb = img.convertToFormat(QImage.Format.Format_RGB888)
     a = np.frombuffer(rgb.constBits(), np.uint8).reshape(rgb.height(), rgb.bytesPerLine())
     a = a[:, : 3 * rgb.width()].reshape(rgb.height(), rgb.width(), 3)
-    assert colour_fraction(a, scene3d.BACKGROUND, tol=0.01) > 0.2    # the 3-D view was composed in
+    assert colour_fraction(a, scene3d.BACKGROUND, tol=0.01) > 0.2  # the 3-D view was composed in
     bad = tmp_path / "bad.wombat.json"
     bad.write_text("{")
     assert main([str(bad), "--screenshot", str(tmp_path / "no.png"), "--settings", str(tmp_path / "s.ini")]) == 1
@@ -270,8 +269,8 @@ def test_new_project_from_plain_npz_with_truth(qtbot, walk_scene, settings, tmp_
     assert window.new_project()
     assert window.doc.project is not None and window.doc.n_frames == 6
     assert window.doc.truth is not None
-    assert window.doc.dirty            # untitled until saved
-    window.doc._set_dirty(False)       # never ask on teardown
+    assert window.doc.dirty  # untitled until saved
+    window.doc._set_dirty(False)  # never ask on teardown
     window.close()
     dlg = NewProjectDialog()
     qtbot.addWidget(dlg)
@@ -284,16 +283,18 @@ def test_sweep_summary_opens_and_loads_a_run(qtbot, window, walk_scene, tmp_path
     from core.batch.sweep import load_spec, run_one, write_summary
 
     spec = tmp_path / "spec.toml"
-    spec.write_text(f'scenes = ["{walk_scene[0]}"]\nframes = "0:3"\nseeds = [0, 1]\n'
-                    "[base]\nannealing = {particles = 10, layers = 2}\n")
+    spec.write_text(
+        f'scenes = ["{walk_scene[0]}"]\nframes = "0:3"\nseeds = [0, 1]\n'
+        "[base]\nannealing = {particles = 10, layers = 2}\n"
+    )
     sweep = load_spec(spec)
     sweep.out.mkdir(parents=True)
-    write_summary(sweep, [run_one(t) for t in sweep.tasks])   # the runs without a Dask cluster
+    write_summary(sweep, [run_one(t) for t in sweep.tasks])  # the runs without a Dask cluster
     view = window.open_sweep(sweep.out)
     assert view is not None and view.table.rowCount() == 2
     path = view.run_path(1)
     assert path.is_file()
-    view._chosen(1, 0)                                    # as a double-click does
+    view._chosen(1, 0)  # as a double-click does
     doc = window.doc
     assert doc.run_name == path.stem and doc.pose_source.startswith("run")
     np.testing.assert_allclose(doc.state, doc.runs[path.stem].states[0])
@@ -311,16 +312,17 @@ def test_model_coloured_by_fit(window, project_file):
     assert window.layers.colouring.currentText() == "fit"
     colours = {s: actor.GetProperty().GetColor() for s, _M, actor in scene._part_actors}
     thorax = doc.body.segment_index("thorax")
-    assert colours[thorax][1] > colours[thorax][0]           # the thorax fits: greener than red
+    assert colours[thorax][1] > colours[thorax][0]  # the thorax fits: greener than red
     state = doc.state.copy()
-    state[doc.body.dof("shoulder_r.ry")] = np.radians(-100)   # arm up and out of the voxels
+    state[doc.body.dof("shoulder_r.ry")] = np.radians(-100)  # arm up and out of the voxels
     doc.set_state(state)
     arm = doc.body.segment_index("forearm_r")
     r, g, _ = [a for s, _M, a in scene._part_actors if s == arm][0].GetProperty().GetColor()
-    assert doc.part_scores[arm] < 0.3 and r > g                # the lost forearm turns red
+    assert doc.part_scores[arm] < 0.3 and r > g  # the lost forearm turns red
     doc.set_model_colouring("parts")
     assert scene._part_actors[0][2].GetProperty().GetColor() == pytest.approx(
-        scene3d.part_colour(doc.body.segments[scene._part_actors[0][0]].name, scene._part_actors[0][0]))
+        scene3d.part_colour(doc.body.segments[scene._part_actors[0][0]].name, scene._part_actors[0][0])
+    )
     with pytest.raises(Exception, match="model colouring"):
         doc.set_model_colouring("rainbow")
     doc._set_dirty(False)
@@ -334,16 +336,16 @@ def test_clicking_a_part_selects_its_dofs(window, project_file):
         doc.set_visible(name, False)
     view.render_now()
     s = doc.body.segment_index("thorax")
-    centre = doc.transforms[s][:3, 3] + doc.transforms[s][:3, 2] * 0.12   # half way up the thorax
+    centre = doc.transforms[s][:3, 3] + doc.transforms[s][:3, 2] * 0.12  # half way up the thorax
     ren = view.scene.renderer
     ren.SetWorldPoint(*centre, 1.0)
     ren.WorldToDisplay()
     x, y, _ = ren.GetDisplayPoint()
     assert view.scene.pick_segment(int(x), int(y)) == s
-    assert view.scene.pick_segment(2, 2) is None                     # a corner: background
+    assert view.scene.pick_segment(2, 2) is None  # a corner: background
     picked = []
     view.part_clicked.connect(picked.append)
-    view.part_clicked.emit(s)                                        # as a click does
+    view.part_clicked.emit(s)  # as a click does
     assert picked == [s]
     i = window.pose_panel.selected
     assert doc.body.dof_names[i] == "thoracic.rz"
@@ -378,7 +380,7 @@ def test_model_editor_from_the_workbench(window, project_file, tmp_path, qtbot):
     editor = window.model_editor
     assert editor.session.draft.names[0] == "pelvis" and len(editor.session.draft.names) == 18
     editor.session.select("shank_l")
-    editor.segment_panel.anchor_t[2].enter(-0.47)             # a longer thigh
+    editor.segment_panel.anchor_t[2].enter(-0.47)  # a longer thigh
     assert editor.save_as()
     proj = window.doc.project
     assert proj.resolve(proj.model).resolve() == (tmp_path / "longer.xml").resolve()
@@ -387,6 +389,6 @@ def test_model_editor_from_the_workbench(window, project_file, tmp_path, qtbot):
     assert window.doc.body == load_body(tmp_path / "longer.xml")
     assert window.doc.frame == 2 and window.doc.dirty
     window.act_model_editor.trigger()
-    assert window.model_editor is editor                      # one editor window
-    qtbot.addWidget(editor)                                   # qtbot closes it (once) at teardown
-    window.doc._set_dirty(False)                              # no question when qtbot closes the window
+    assert window.model_editor is editor  # one editor window
+    qtbot.addWidget(editor)  # qtbot closes it (once) at teardown
+    window.doc._set_dirty(False)  # no question when qtbot closes the window

@@ -65,7 +65,7 @@ def run_model_editor(path=None, screenshot=None, dialogs: EditorDialogs | None =
     if screenshot is not None and dialogs is None:
         from wombat_gui.dialogs import quiet
 
-        dialogs = quiet(EditorDialogs, errors)      # no modal boxes in a batch run: errors go to stderr
+        dialogs = quiet(EditorDialogs, errors)  # no modal boxes in a batch run: errors go to stderr
     window = ModelEditorWindow(dialogs=dialogs)
     ok = True
     if path is not None:

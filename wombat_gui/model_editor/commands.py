@@ -35,7 +35,7 @@ class EditCommand(QUndoCommand):
         if other.id() != self._id or self._id < 0:
             return False
         self.after, self.sel_after = other.after, other.sel_after
-        if self.after == self.before:       # stepped back to where it started: no step at all
+        if self.after == self.before:  # stepped back to where it started: no step at all
             self.setObsolete(True)
         return True
 

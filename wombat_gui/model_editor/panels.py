@@ -13,8 +13,17 @@ from __future__ import annotations
 
 import math
 
-from PySide6.QtWidgets import (QCheckBox, QComboBox, QFormLayout, QGridLayout, QGroupBox, QHBoxLayout, QLabel,
-                               QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QFormLayout,
+    QGridLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QLabel,
+    QVBoxLayout,
+    QWidget,
+)
 
 from core.model.body import ROTATION_AXES, TRANSLATION_AXES, AXES, JointAxis, Placement
 from wombat_gui.model_editor.fields import NameField, NumberField
@@ -69,7 +78,7 @@ class Panel(QWidget):
         key = self.structure(seg)
         if key != self._structure:
             self._structure = key
-            if self._content is not None:       # gone at once, deleted when the event loop gets to it
+            if self._content is not None:  # gone at once, deleted when the event loop gets to it
                 self._layout.removeWidget(self._content)
                 self._content.hide()
                 self._content.setParent(None)
@@ -117,7 +126,8 @@ class SegmentPanel(Panel):
         self.name_field.committed.connect(lambda text: self._rename(text))
         self.joint_field = self.watch(NameField("the joint's name; its DOFs are called <joint>.rx …"))
         self.joint_field.committed.connect(
-            lambda text: self.commit(self.joint_field, f"name joint of {name}", "set_joint_name", name, text))
+            lambda text: self.commit(self.joint_field, f"name joint of {name}", "set_joint_name", name, text)
+        )
         self.parent_label = QLabel()
         form.addRow("Name", self.name_field)
         form.addRow("Joint", self.joint_field)
@@ -147,8 +157,9 @@ class SegmentPanel(Panel):
             mode = QComboBox()
             mode.addItems(["free", "locked"])
             mode.setToolTip("free: a DOF of the state vector, within the limits; locked: fixed at a value")
-            lower, upper, value = (self.watch(NumberField(unit, f"{axis} {t}")) for t in ("lower limit",
-                                                                                           "upper limit", "value"))
+            lower, upper, value = (
+                self.watch(NumberField(unit, f"{axis} {t}")) for t in ("lower limit", "upper limit", "value")
+            )
             circular = QCheckBox()
             circular.setToolTip("a wrapping angle: not clipped to its limits (root yaw and roll)")
             circular.setEnabled(axis in ROTATION_AXES)
@@ -206,5 +217,6 @@ class SegmentPanel(Panel):
     def _axis(self, field, axis: str, **changes) -> None:
         name = self.session.selected
         what = ", ".join(changes)
-        self.commit(field, f"{name}.{axis}: {what}", "update_axis", name, axis,
-                    merge=f"{name}/axis/{axis}/{what}", **changes)
+        self.commit(
+            field, f"{name}.{axis}: {what}", "update_axis", name, axis, merge=f"{name}/axis/{axis}/{what}", **changes
+        )

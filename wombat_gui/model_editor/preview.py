@@ -16,8 +16,18 @@ import time
 import numpy as np
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QImage
-from PySide6.QtWidgets import (QComboBox, QDoubleSpinBox, QGridLayout, QGroupBox, QHBoxLayout, QLabel, QPushButton,
-                               QSlider, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (
+    QComboBox,
+    QDoubleSpinBox,
+    QGridLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QSlider,
+    QVBoxLayout,
+    QWidget,
+)
 from vtkmodules.qt.QVTKRenderWindowInteractor import QVTKRenderWindowInteractor
 from vtkmodules.vtkInteractionStyle import vtkInteractorStyleTrackballCamera
 
@@ -72,7 +82,7 @@ class PreviewPanel(QWidget):
         self.render_window = self.vtk_widget.GetRenderWindow()
         self.render_window.AddRenderer(self.scene.renderer)
         style = vtkInteractorStyleTrackballCamera()
-        style.AddObserver("CharEvent", lambda *_: None)      # no VTK single-key commands
+        style.AddObserver("CharEvent", lambda *_: None)  # no VTK single-key commands
         style.AddObserver("LeftButtonPressEvent", self._on_press, 1.0)
         style.AddObserver("LeftButtonReleaseEvent", self._on_release, 1.0)
         self._press = None
@@ -128,8 +138,10 @@ class PreviewPanel(QWidget):
             self.info.setText("empty model: add a root segment (Add root, or the Insert key)")
         else:
             vox = f" · {n_vox} voxels at {self.voxel_size.value() * 100:g} cm" if voxels else ""
-            self.info.setText(f"{body.n_segments} segments · {body.n_dofs} DOFs · {body.n_points} points{vox}"
-                              f" · updated in {self.last_update_ms:.0f} ms")
+            self.info.setText(
+                f"{body.n_segments} segments · {body.n_dofs} DOFs · {body.n_points} points{vox}"
+                f" · updated in {self.last_update_ms:.0f} ms"
+            )
         self.render()
 
     def state(self) -> np.ndarray:
@@ -181,8 +193,13 @@ class PreviewPanel(QWidget):
                 self.sliders[name] = slider
                 row += 1
         if not self.sliders:
-            self.pose_layout.addWidget(QLabel("<i>the selected segment has no free DOF</i>" if s is not None
-                                              else "<i>select a segment</i>"), row, 0, 1, 3)
+            self.pose_layout.addWidget(
+                QLabel("<i>the selected segment has no free DOF</i>" if s is not None else "<i>select a segment</i>"),
+                row,
+                0,
+                1,
+                3,
+            )
             row += 1
         self.pose_layout.addWidget(self.rest_button, row, 0, 1, 3)
 
@@ -232,7 +249,7 @@ class PreviewPanel(QWidget):
         """Ask for a redraw; the changes of one event-loop turn draw once."""
         if not self._render_pending:
             self._render_pending = True
-            QTimer.singleShot(0, self, self.render_now)   # with a context: no call once the panel is gone
+            QTimer.singleShot(0, self, self.render_now)  # with a context: no call once the panel is gone
 
     def render_now(self) -> None:
         self._render_pending = False

@@ -16,8 +16,16 @@ from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
 from vtkmodules.vtkFiltersSources import vtkCubeSource, vtkCylinderSource, vtkPlaneSource, vtkSphereSource
 from vtkmodules.vtkRenderingCore import vtkActor, vtkCellPicker, vtkGlyph3DMapper, vtkPolyDataMapper, vtkRenderer
 
-from wombat_gui.scene3d import (BACKGROUND, FLOOR_COLOUR, POINT_COLOUR, VOXEL_COLOUR, make_actor, part_colour,
-                                shape_matrix, vtk_matrix)
+from wombat_gui.scene3d import (
+    BACKGROUND,
+    FLOOR_COLOUR,
+    POINT_COLOUR,
+    VOXEL_COLOUR,
+    make_actor,
+    part_colour,
+    shape_matrix,
+    vtk_matrix,
+)
 
 HIGHLIGHT = (0.3, 1.0, 0.55)
 FRAME_LENGTH = 0.12
@@ -136,8 +144,9 @@ class PreviewScene:
             return
         for s, seg in enumerate(body.segments):
             for shape in seg.shapes:
-                src = self._unit["cyl" if shape.kind == "elliptic_cylinder" else
-                                 "box" if shape.kind == "box" else "sph"]
+                src = self._unit[
+                    "cyl" if shape.kind == "elliptic_cylinder" else "box" if shape.kind == "box" else "sph"
+                ]
                 actor = make_actor(src.GetOutputPort(), part_colour(seg.name, s))
                 actor.GetProperty().SetSpecular(0.25)
                 actor.SetVisibility(self.show_model)
@@ -188,8 +197,9 @@ class PreviewScene:
         if self.body is None:
             return
         for s, _M, actor in self._parts:
-            actor.GetProperty().SetColor(*(HIGHLIGHT if s == self.selected else
-                                           part_colour(self.body.segments[s].name, s)))
+            actor.GetProperty().SetColor(
+                *(HIGHLIGHT if s == self.selected else part_colour(self.body.segments[s].name, s))
+            )
         self._colour_voxels()
 
     def _colour_voxels(self) -> None:
@@ -197,9 +207,14 @@ class PreviewScene:
         if self.body is None or len(seg) == 0:
             self._voxel_poly.GetPointData().SetScalars(None)
             return
-        table = np.array([HIGHLIGHT if s == self.selected else
-                          tuple(0.55 * c + 0.45 * v for c, v in zip(part_colour(n, s), VOXEL_COLOUR))
-                          for s, n in enumerate(self.body.segment_names)])
+        table = np.array(
+            [
+                HIGHLIGHT
+                if s == self.selected
+                else tuple(0.55 * c + 0.45 * v for c, v in zip(part_colour(n, s), VOXEL_COLOUR))
+                for s, n in enumerate(self.body.segment_names)
+            ]
+        )
         rgb = np.ascontiguousarray((table[seg] * 255).round().astype(np.uint8))
         arr = numpy_support.numpy_to_vtk(rgb, deep=1, array_type=vtkUnsignedCharArray().GetDataType())
         arr.SetName("colour")
@@ -247,14 +262,17 @@ class PreviewScene:
         bounds = None
         for _s, _M, actor in self._parts:
             b = actor.GetBounds()
-            bounds = list(b) if bounds is None else [min(bounds[i], b[i]) if i % 2 == 0 else max(bounds[i], b[i])
-                                                     for i in range(6)]
+            bounds = (
+                list(b)
+                if bounds is None
+                else [min(bounds[i], b[i]) if i % 2 == 0 else max(bounds[i], b[i]) for i in range(6)]
+            )
         if bounds is None:
             bounds = [-0.5, 0.5, -0.5, 0.5, 0.0, 1.8]
         centre = np.array([(bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2, (bounds[4] + bounds[5]) / 2])
         cam.SetFocalPoint(*centre)
         cam.SetPosition(*(centre + np.array([0.8, 2.0, 0.55])))
         cam.SetViewUp(0.0, 0.0, 1.0)
-        self.renderer.ResetCamera(*bounds)     # fits the bounding sphere: the whole model, with a margin
+        self.renderer.ResetCamera(*bounds)  # fits the bounding sphere: the whole model, with a margin
         cam.Zoom(1.1)
         self.renderer.ResetCameraClippingRange()

@@ -86,8 +86,9 @@ class EditorSession(QObject):
             self.selection_changed.emit(name or "")
 
     # -- editing -------------------------------------------------------------------
-    def edit(self, text: str, method: str, *args, merge: str | None = None, select: str | None = None,
-             **kwargs) -> bool:
+    def edit(
+        self, text: str, method: str, *args, merge: str | None = None, select: str | None = None, **kwargs
+    ) -> bool:
         """Apply ``Draft.<method>(*args, **kwargs)`` as one undoable step.
 
         Parameters
@@ -125,7 +126,7 @@ class EditorSession(QObject):
         if selected is None or selected not in draft:
             selected = self._selected if self._selected in draft else (draft.root.name if draft.root else None)
         old = self._selected
-        self._draft, self._selected = draft, selected     # both at once: listeners never see a stale name
+        self._draft, self._selected = draft, selected  # both at once: listeners never see a stale name
         self.draft_changed.emit()
         if selected != old:
             self.selection_changed.emit(selected or "")
@@ -141,7 +142,7 @@ class EditorSession(QObject):
 
     def open(self, path) -> None:
         """Load a model file; on any problem ModelFileError (file, line) and nothing changes."""
-        body = load_body(path)               # raises before anything is touched
+        body = load_body(path)  # raises before anything is touched
         self.undo_stack.clear()
         self._selected = None
         self._set_path(str(path))

@@ -11,11 +11,19 @@ from wombat_gui.model_editor.fields import NameField, NumberField
 from wombat_gui.model_editor.panels import Panel, vector_row
 
 #: what the user sees for each shape kind, and what its dimensions mean
-SHAPE_LABELS = {"elliptic_cylinder": "elliptic cylinder", "ellipsoid": "ellipsoid", "box": "box",
-                "sphere": "sphere"}
-FIELD_TIPS = {"r1": "radius along x (m)", "r2": "radius along y (m)", "h": "height along +z from the base (m)",
-              "a": "semi-axis along x (m)", "b": "semi-axis along y (m)", "c": "semi-axis along z (m)",
-              "sx": "edge along x (m)", "sy": "edge along y (m)", "sz": "edge along z (m)", "r": "radius (m)"}
+SHAPE_LABELS = {"elliptic_cylinder": "elliptic cylinder", "ellipsoid": "ellipsoid", "box": "box", "sphere": "sphere"}
+FIELD_TIPS = {
+    "r1": "radius along x (m)",
+    "r2": "radius along y (m)",
+    "h": "height along +z from the base (m)",
+    "a": "semi-axis along x (m)",
+    "b": "semi-axis along y (m)",
+    "c": "semi-axis along z (m)",
+    "sx": "edge along x (m)",
+    "sy": "edge along y (m)",
+    "sz": "edge along z (m)",
+    "r": "radius (m)",
+}
 
 
 class ShapesPanel(Panel):
@@ -39,12 +47,16 @@ class ShapesPanel(Panel):
                 kind.addItem(label, k)
             kind.setCurrentIndex(list(SHAPE_LABELS).index(shape.kind))
             self.kind_boxes.append(kind)
-            kind.activated.connect(lambda j, i=i, c=kind: self.commit(
-                None, f"shape {i + 1} of {name}: {c.itemData(j)}", "set_shape_kind", name, i, c.itemData(j)))
+            kind.activated.connect(
+                lambda j, i=i, c=kind: self.commit(
+                    None, f"shape {i + 1} of {name}: {c.itemData(j)}", "set_shape_kind", name, i, c.itemData(j)
+                )
+            )
             remove = QPushButton("Remove")
             remove.setToolTip("remove this shape from the segment")
-            remove.clicked.connect(lambda _c=False, i=i: self.commit(
-                None, f"remove shape {i + 1} of {name}", "remove_shape", name, i))
+            remove.clicked.connect(
+                lambda _c=False, i=i: self.commit(None, f"remove shape {i + 1} of {name}", "remove_shape", name, i)
+            )
             hl.addWidget(kind, 1)
             hl.addWidget(remove)
             form.addRow("Type", head)
@@ -54,9 +66,17 @@ class ShapesPanel(Panel):
             dim_fields = {}
             for f in SHAPE_FIELDS[shape.kind]:
                 field = self.watch(NumberField("m", FIELD_TIPS[f]))
-                field.committed.connect(lambda v, i=i, f=f, w=field: self.commit(
-                    w, f"{name} shape {i + 1}: {f}", "update_shape", name, i,
-                    merge=f"{name}/shape/{i}/{f}", **{f: v}))
+                field.committed.connect(
+                    lambda v, i=i, f=f, w=field: self.commit(
+                        w,
+                        f"{name} shape {i + 1}: {f}",
+                        "update_shape",
+                        name,
+                        i,
+                        merge=f"{name}/shape/{i}/{f}",
+                        **{f: v},
+                    )
+                )
                 dl.addWidget(QLabel(f))
                 dl.addWidget(field)
                 dim_fields[f] = field
@@ -68,9 +88,11 @@ class ShapesPanel(Panel):
             form.addRow("Rotation", row)
             for k in range(3):
                 self.watch(t_fields[k]).committed.connect(
-                    lambda v, i=i, k=k, w=t_fields[k]: self._placement(w, name, i, "translation", k, v))
+                    lambda v, i=i, k=k, w=t_fields[k]: self._placement(w, name, i, "translation", k, v)
+                )
                 self.watch(r_fields[k]).committed.connect(
-                    lambda v, i=i, k=k, w=r_fields[k]: self._placement(w, name, i, "rotation", k, math.radians(v)))
+                    lambda v, i=i, k=k, w=r_fields[k]: self._placement(w, name, i, "rotation", k, math.radians(v))
+                )
             lay.addWidget(box)
             self.shape_rows.append((dim_fields, t_fields, r_fields))
         add = QPushButton("Add shape")
@@ -97,8 +119,15 @@ class ShapesPanel(Panel):
             field.mark_refused(str(exc))
             self.refresh()
             return
-        self.commit(field, f"{name} shape {i + 1}: placement", "update_shape", name, i,
-                    merge=f"{name}/shape/{i}/{part}/{k}", placement=new)
+        self.commit(
+            field,
+            f"{name} shape {i + 1}: placement",
+            "update_shape",
+            name,
+            i,
+            merge=f"{name}/shape/{i}/{part}/{k}",
+            placement=new,
+        )
 
 
 class PointsPanel(Panel):
@@ -125,8 +154,9 @@ class PointsPanel(Panel):
             remove = QPushButton("×")
             remove.setToolTip("remove this point")
             remove.setFixedWidth(28)
-            remove.clicked.connect(lambda _c=False, i=i: self.commit(
-                None, f"remove point {i + 1} of {name}", "remove_point", name, i))
+            remove.clicked.connect(
+                lambda _c=False, i=i: self.commit(None, f"remove point {i + 1} of {name}", "remove_point", name, i)
+            )
             grid.addWidget(remove, i, 4)
             self.point_rows.append((pname, pos))
         add = QPushButton("Add point")
@@ -141,8 +171,9 @@ class PointsPanel(Panel):
             for k in range(3):
                 pos[k].show_value(p.position[k])
 
-    def _set(self, field, seg_name: str, i: int, name: str | None = None, k: int | None = None,
-             v: float | None = None) -> None:
+    def _set(
+        self, field, seg_name: str, i: int, name: str | None = None, k: int | None = None, v: float | None = None
+    ) -> None:
         old = self.session.draft.segment(seg_name).points[i]
         position = list(old.position)
         if k is not None:
@@ -153,5 +184,12 @@ class PointsPanel(Panel):
             field.mark_refused(str(exc))
             self.refresh()
             return
-        self.commit(field, f"point {new.name}", "set_point", seg_name, i, new,
-                    merge=None if name is not None else f"{seg_name}/point/{i}/{k}")
+        self.commit(
+            field,
+            f"point {new.name}",
+            "set_point",
+            seg_name,
+            i,
+            new,
+            merge=None if name is not None else f"{seg_name}/point/{i}/{k}",
+        )

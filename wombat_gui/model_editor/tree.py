@@ -52,11 +52,16 @@ class SegmentTree(QTreeWidget):
         self._items = {}
         for seg in self.session.draft.segments:
             parent = self._items.get(seg.parent) if seg.parent is not None else None
-            item = QTreeWidgetItem([seg.name, seg.joint if seg.joint != seg.name else "",
-                                    " ".join(a.axis for a in seg.free_axes)])
+            item = QTreeWidgetItem(
+                [seg.name, seg.joint if seg.joint != seg.name else "", " ".join(a.axis for a in seg.free_axes)]
+            )
             item.setData(0, NAME_ROLE, seg.name)
-            item.setFlags(item.flags() | Qt.ItemFlag.ItemIsEditable | Qt.ItemFlag.ItemIsDragEnabled
-                          | Qt.ItemFlag.ItemIsDropEnabled)
+            item.setFlags(
+                item.flags()
+                | Qt.ItemFlag.ItemIsEditable
+                | Qt.ItemFlag.ItemIsDragEnabled
+                | Qt.ItemFlag.ItemIsDropEnabled
+            )
             item.setToolTip(0, f"{seg.name}: {len(seg.shapes)} shape(s), {len(seg.points)} point(s)")
             if parent is None:
                 self.addTopLevelItem(item)
@@ -95,7 +100,7 @@ class SegmentTree(QTreeWidget):
     def rename(self, old: str, new: str) -> bool:
         ok = self.session.edit(f"rename {old} to {new}", "rename", old, new, select=new)
         if not ok:
-            self.rebuild()                      # show the old name again (the reason is in the status bar)
+            self.rebuild()  # show the old name again (the reason is in the status bar)
         return ok
 
     def rename_selected(self) -> None:
@@ -110,7 +115,7 @@ class SegmentTree(QTreeWidget):
             parent, position = target, None
         else:
             parent = draft.segment(target).parent
-            if parent is None:                 # beside the root: there is no beside; make it a child
+            if parent is None:  # beside the root: there is no beside; make it a child
                 parent, position = target, None
             else:
                 siblings = [s for s in draft.children(parent) if s != name]
@@ -120,13 +125,15 @@ class SegmentTree(QTreeWidget):
     def dropEvent(self, event) -> None:
         items = self.selectedItems()
         target = self.itemAt(event.position().toPoint())
-        event.setDropAction(Qt.DropAction.IgnoreAction)   # the tree is rebuilt from the draft instead
+        event.setDropAction(Qt.DropAction.IgnoreAction)  # the tree is rebuilt from the draft instead
         event.accept()
         if not items or target is None or target is items[0]:
             return
-        where = {QAbstractItemView.DropIndicatorPosition.OnItem: "on",
-                 QAbstractItemView.DropIndicatorPosition.AboveItem: "above",
-                 QAbstractItemView.DropIndicatorPosition.BelowItem: "below"}.get(self.dropIndicatorPosition(), "on")
+        where = {
+            QAbstractItemView.DropIndicatorPosition.OnItem: "on",
+            QAbstractItemView.DropIndicatorPosition.AboveItem: "above",
+            QAbstractItemView.DropIndicatorPosition.BelowItem: "below",
+        }.get(self.dropIndicatorPosition(), "on")
         name, target_name = items[0].data(0, NAME_ROLE), target.data(0, NAME_ROLE)
         self.drop(name, target_name, where)
         self.rebuild()

@@ -14,8 +14,17 @@ from pathlib import Path
 
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QAction, QKeySequence, QPainter
-from PySide6.QtWidgets import (QFormLayout, QGridLayout, QLabel, QMainWindow, QPushButton, QScrollArea, QSplitter, QVBoxLayout,
-                               QWidget)
+from PySide6.QtWidgets import (
+    QFormLayout,
+    QGridLayout,
+    QLabel,
+    QMainWindow,
+    QPushButton,
+    QScrollArea,
+    QSplitter,
+    QVBoxLayout,
+    QWidget,
+)
 
 from core.errors import ModelError
 from core.model.default import DEFAULT_MODEL_PATH
@@ -123,8 +132,9 @@ class ModelEditorWindow(QMainWindow):
         bar = self.menuBar()
         f = bar.addMenu("&File")
         self.act_new = self._action(f, "&New model", self.new_model, QKeySequence.StandardKey.New)
-        self.act_new_default = self._action(f, "New from the &default model", self.new_from_default,
-                                            tip="start from a copy of the default 39-DOF human")
+        self.act_new_default = self._action(
+            f, "New from the &default model", self.new_from_default, tip="start from a copy of the default 39-DOF human"
+        )
         self.act_open = self._action(f, "&Open…", self.open_model, QKeySequence.StandardKey.Open)
         self.act_save = self._action(f, "&Save", self.save, QKeySequence.StandardKey.Save)
         self.act_save_as = self._action(f, "Save &as…", self.save_as, "Ctrl+Shift+S")
@@ -140,20 +150,38 @@ class ModelEditorWindow(QMainWindow):
             e.addAction(a)
             self.addAction(a)
         e.addSeparator()
-        self.act_add = self._action(e, "&Add segment", self.add_segment, ["Ins", "Ctrl+Shift+N"],
-                                    "a child of the selected segment (the root, in an empty model)")
-        self.act_delete = self._action(e, "&Delete segment", self.delete_segment, "Del",
-                                       "the selected segment and everything below it")
+        self.act_add = self._action(
+            e,
+            "&Add segment",
+            self.add_segment,
+            ["Ins", "Ctrl+Shift+N"],
+            "a child of the selected segment (the root, in an empty model)",
+        )
+        self.act_delete = self._action(
+            e, "&Delete segment", self.delete_segment, "Del", "the selected segment and everything below it"
+        )
         self.act_rename = self._action(e, "Re&name segment", self.tree.rename_selected, "F2")
-        self.act_duplicate = self._action(e, "D&uplicate limb", self.duplicate, "Ctrl+D",
-                                          "a copy of the selected segment and its children")
-        self.act_mirror = self._action(e, "&Mirror limb to the other side", self.mirror, "Ctrl+M",
-                                       "copy the limb to the other side (x -> -x, _l <-> _r, limits mirrored)")
+        self.act_duplicate = self._action(
+            e, "D&uplicate limb", self.duplicate, "Ctrl+D", "a copy of the selected segment and its children"
+        )
+        self.act_mirror = self._action(
+            e,
+            "&Mirror limb to the other side",
+            self.mirror,
+            "Ctrl+M",
+            "copy the limb to the other side (x -> -x, _l <-> _r, limits mirrored)",
+        )
         v = bar.addMenu("&View")
         self._action(v, "&Reset view", self.preview.reset_view, "R")
         self._action(v, "Test pose: &rest", self.preview.rest_pose)
-        for i, (a, text) in enumerate(((self.act_add, "Add child"), (self.act_delete, "Delete"),
-                                       (self.act_duplicate, "Duplicate"), (self.act_mirror, "Mirror L↔R"))):
+        for i, (a, text) in enumerate(
+            (
+                (self.act_add, "Add child"),
+                (self.act_delete, "Delete"),
+                (self.act_duplicate, "Duplicate"),
+                (self.act_mirror, "Mirror L↔R"),
+            )
+        ):
             b = QPushButton(text)
             b.setToolTip(f"{a.toolTip()} ({a.shortcut().toString(QKeySequence.SequenceFormat.NativeText)})")
             b.clicked.connect(a.trigger)
@@ -265,7 +293,7 @@ class ModelEditorWindow(QMainWindow):
     def _write(self, path) -> bool:
         try:
             if path is None:
-                self.session.draft.to_body()           # says why an empty model cannot be saved
+                self.session.draft.to_body()  # says why an empty model cannot be saved
             written = self.session.save(path)
         except ModelError as exc:
             self.statusBar().showMessage(f"Not saved: {exc}", 20000)
@@ -306,8 +334,10 @@ class ModelEditorWindow(QMainWindow):
             self.selection_label.setText(f"<b>{sel}</b> — {len(d.subtree(sel)) - 1} segment(s) below")
 
     def _update_title(self) -> None:
-        self.setWindowTitle(f"{self.session.draft.name} — {self.session.title}{' *' if self.session.dirty else ''}"
-                            " — wombat model editor")
+        self.setWindowTitle(
+            f"{self.session.draft.name} — {self.session.title}{' *' if self.session.dirty else ''}"
+            " — wombat model editor"
+        )
 
     def _on_refused(self, reason: str) -> None:
         self.message.setText(f"Refused: {reason}")

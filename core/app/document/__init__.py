@@ -87,9 +87,9 @@ class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
         self.volumes = None
         self.truth = None
         self.rig = None
-        self.runs: dict = {}            # name -> TrackResult
-        self._run_bodies: dict = {}     # name -> the (adapted) model a run was tracked with
-        self.project_body = None        # the project's own model
+        self.runs: dict = {}  # name -> TrackResult
+        self._run_bodies: dict = {}  # name -> the (adapted) model a run was tracked with
+        self.project_body = None  # the project's own model
         self.run_name: str | None = None
         self.untitled = False
         self.warnings: list[str] = []
@@ -106,8 +106,8 @@ class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
         self._pose_source = "none"
         self._ik_cache: dict[int, np.ndarray] = {}
         self._scorer = None
-        self.active_run = None          # the FilterRun going (or finished, not yet recorded)
-        self._followed = 0              # frames of the active run shown so far
+        self.active_run = None  # the FilterRun going (or finished, not yet recorded)
+        self._followed = 0  # frames of the active run shown so far
 
     # -- project lifecycle ------------------------------------------------------
     def open_project(self, path) -> bool:
@@ -179,8 +179,10 @@ class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
         except (WombatError, OSError) as exc:
             return self._fail(f"Cannot use the model: {exc}")
         if self.project.gold and body.n_dofs != self.project_body.n_dofs:
-            return self._fail(f"Cannot use the model {path}: it has {body.n_dofs} DOFs, the project's gold poses "
-                              f"were made for {self.project_body.n_dofs}")
+            return self._fail(
+                f"Cannot use the model {path}: it has {body.n_dofs} DOFs, the project's gold poses "
+                f"were made for {self.project_body.n_dofs}"
+            )
         project = copy.copy(self.project)
         project.model = _relative_to(Path(path), project.path.parent)
         frame = self._frame
@@ -224,7 +226,7 @@ class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
             return self._fail("There is no project to save.")
         path = Path(path)
         try:
-            self.project.save(path)     # rebases the relative paths onto the new folder
+            self.project.save(path)  # rebases the relative paths onto the new folder
         except (WombatError, OSError) as exc:
             return self._fail(f"Cannot save the project as {path}: {exc}")
         self.untitled = False

@@ -39,7 +39,7 @@ class ParametersMixin:
             self.project.set_parameter_set(name, self.project.parameters)
         except (WombatError, OSError, ValueError) as exc:
             return self._fail(f"Cannot store the parameter set: {exc}")
-        self._set_dirty(False)        # the whole project was just written
+        self._set_dirty(False)  # the whole project was just written
         self.parameters_changed.emit()
         return True
 

@@ -106,7 +106,7 @@ class PosesMixin:
             self.project.set_gold(self._frame, self._state)
         except (WombatError, OSError) as exc:
             return self._fail(f"Cannot store the gold pose: {exc}")
-        self._set_dirty(False)        # the whole project was just written: file and memory agree
+        self._set_dirty(False)  # the whole project was just written: file and memory agree
         self.gold_changed.emit()
         return True
 

@@ -18,8 +18,16 @@ class RunsMixin:
         """A run was started and has not been recorded yet (:meth:`finish_run`)."""
         return self.active_run is not None
 
-    def start_run(self, start: int = 0, stop: int | None = None, params=None, init: str | None = None,
-                  adapt: bool | None = None, name: str | None = None, threads: int | None = None):
+    def start_run(
+        self,
+        start: int = 0,
+        stop: int | None = None,
+        params=None,
+        init: str | None = None,
+        adapt: bool | None = None,
+        name: str | None = None,
+        threads: int | None = None,
+    ):
         """Prepare a run of the filter over frames ``start:stop`` (``stop`` exclusive, ``None``: to the end).
 
         Returns the :class:`core.app.runs.FilterRun` (``None`` and :attr:`error` when it
@@ -32,20 +40,33 @@ class RunsMixin:
         if self.project is None:
             return self._fail("There is no project to run the filter on.") or None
         if self.untitled:
-            return self._fail("The project has no file yet: use Save As before running the filter "
-                              "(runs are stored beside it).") or None
+            return (
+                self._fail(
+                    "The project has no file yet: use Save As before running the filter (runs are stored beside it)."
+                )
+                or None
+            )
         if self.run_going:
             return self._fail("A filter run is going already.") or None
         try:
-            job = FilterRun(self.project, params or self.project.parameters, start, stop, init=init,
-                            adapt=adapt, truth=self.truth, name=name, threads=threads)
+            job = FilterRun(
+                self.project,
+                params or self.project.parameters,
+                start,
+                stop,
+                init=init,
+                adapt=adapt,
+                truth=self.truth,
+                name=name,
+                threads=threads,
+            )
         except (WombatError, ValueError, TypeError, OSError) as exc:
             return self._fail(f"Cannot start the run: {exc}") or None
-        try:        # entered in the project as it starts: a crash during the run leaves it resumable
+        try:  # entered in the project as it starts: a crash during the run leaves it resumable
             job.register()
         except (WombatError, ValueError, OSError) as exc:
             return self._fail(f"Cannot start the run: {exc}") or None
-        self._set_dirty(False)        # the project was written with the run's entry
+        self._set_dirty(False)  # the project was written with the run's entry
         self.active_run, self._followed = job, 0
         self.runs_changed.emit()
         return job
@@ -124,16 +145,19 @@ class RunsMixin:
             if self.run_name == job.name:
                 self.set_run(list(self.runs)[-1] if self.runs else None)
         else:
-            try:        # the stored file (as a later session opens it)
+            try:  # the stored file (as a later session opens it)
                 result = TrackResult.load(job.path)
             except WombatError as exc:
                 self.warnings.append(str(exc))
             shown = self.runs.get(job.name)
             self.runs[job.name] = result
-            self._set_dirty(False)        # add_run wrote the whole project
-            same = shown is not None and np.array_equal(shown.frames, result.frames) \
+            self._set_dirty(False)  # add_run wrote the whole project
+            same = (
+                shown is not None
+                and np.array_equal(shown.frames, result.frames)
                 and np.array_equal(shown.states, result.states)
-            if self.run_name == job.name and not same:      # (the same poses: nothing to redraw)
+            )
+            if self.run_name == job.name and not same:  # (the same poses: nothing to redraw)
                 self._update_pose()
         if job.status == "failed":
             self._fail(f"The run {job.name} failed: {job.error}")
@@ -159,7 +183,9 @@ class RunsMixin:
         if not self.new_project(volumes, truth=result.meta.get("truth")):
             return False
         name = Path(path).stem
-        self.project.runs.append({"name": name, "file": str(Path(path).resolve()), "parameters": result.meta.get("params", {})})
+        self.project.runs.append(
+            {"name": name, "file": str(Path(path).resolve()), "parameters": result.meta.get("params", {})}
+        )
         if result.states.shape[1:] != (self.body.n_dofs,):
             return self._fail(f"Cannot show the run {name!r}: its states belong to another model")
         self.runs[name] = result

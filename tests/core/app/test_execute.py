@@ -14,7 +14,7 @@ PARAMS = FilterParams().with_annealing(particles=16, layers=2, elites=2, seed=7)
 def _same(a: TrackResult, b: TrackResult):
     for k in ("frames", "states", "points", "weights", "evaluations", "partition_of_layer", "recovered"):
         np.testing.assert_array_equal(getattr(a, k), getattr(b, k), err_msg=k)
-    np.testing.assert_array_equal(a.diagnostics[..., :6], b.diagnostics[..., :6])   # not the seconds
+    np.testing.assert_array_equal(a.diagnostics[..., :6], b.diagnostics[..., :6])  # not the seconds
 
 
 class Log(Sink):
@@ -45,8 +45,12 @@ def test_into_memory_equals_the_file_run_bit_for_bit(scene6, tmp_path):
     memory, log, seen = MemorySink({"live": True}), Log(), []
     assert memory.snapshot() is None and memory.done == 0
     with prepare(spec) as p:
-        result = execute(p, Tee(memory, log), progress=lambda d, n: seen.append(("progress", d, n)),
-                         on_frame=lambda k, r: seen.append(("frame", int(k))))
+        result = execute(
+            p,
+            Tee(memory, log),
+            progress=lambda d, n: seen.append(("progress", d, n)),
+            on_frame=lambda k, r: seen.append(("frame", int(k))),
+        )
     assert result.meta["finished"] is True and len(result) == 4
     snap = memory.snapshot()
     _same(snap, result)
@@ -57,7 +61,7 @@ def test_into_memory_equals_the_file_run_bit_for_bit(scene6, tmp_path):
     on_file = track(folder, tmp_path / "r.npz", PARAMS, stop=4)
     _same(result, on_file)
     _same(TrackResult.load(tmp_path / "r.npz"), result)
-    assert not list(tmp_path.glob("*.npz"))[1:]               # only the file run wrote
+    assert not list(tmp_path.glob("*.npz"))[1:]  # only the file run wrote
 
 
 def test_run_with_a_result_file_and_a_live_copy(scene6, tmp_path):
@@ -71,7 +75,7 @@ def test_run_with_a_result_file_and_a_live_copy(scene6, tmp_path):
         saves.append(len(TrackResult.load(out)) if out.is_file() else 0)
 
     result = run(spec, Tee(sink, live), on_frame=on_frame)
-    assert saves == [0, 2, 2, 4]                              # saved every second frame
+    assert saves == [0, 2, 2, 4]  # saved every second frame
     _same(TrackResult.load(out), result)
     _same(live.snapshot(), result)
     assert sink.saved == 4
@@ -96,7 +100,7 @@ def test_a_stopped_run_is_not_finished_and_an_error_is_kept(scene6, tmp_path):
     with pytest.raises(Boom):
         run(RunSpec(folder, out, PARAMS, stop=5), Tee(ResultFile(out), log), on_frame=boom)
     assert log.calls[-1] == ("abort", "Boom")
-    assert len(TrackResult.load(out)) == 2                    # every frame finished was kept
+    assert len(TrackResult.load(out)) == 2  # every frame finished was kept
 
 
 def test_a_run_into_memory_only_writes_nothing(scene6, tmp_path, monkeypatch):
@@ -115,10 +119,15 @@ def test_a_new_start_mode_is_one_entry(scene6, tmp_path, monkeypatch):
     from core.cli.track import add_parsers
 
     folder, Q, J = scene6
-    mode = StartMode("standing", "standing still", needs_truth=False, priority=5,
-                     available=lambda start, truth, gold: False,
-                     place=lambda s: (s.body.rest_state(), {"kind": "standing", "frame": s.start}),
-                     help="standing: the rest pose where the model's origin is")
+    mode = StartMode(
+        "standing",
+        "standing still",
+        needs_truth=False,
+        priority=5,
+        available=lambda start, truth, gold: False,
+        place=lambda s: (s.body.rest_state(), {"kind": "standing", "frame": s.start}),
+        help="standing: the rest pose where the model's origin is",
+    )
     monkeypatch.setitem(START_MODES, "standing", mode)
     with prepare(RunSpec(folder, None, PARAMS, init="standing", adapt="none", stop=1)) as p:
         assert p.meta["init"] == {"kind": "standing", "frame": 0}

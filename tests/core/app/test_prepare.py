@@ -25,7 +25,7 @@ def test_from_truth_with_adaptation(scene6, tmp_path):
         assert isinstance(p, Prepared) and not p.resumed
         assert (p.start, p.stop, p.todo, p.total) == (2, 5, [2, 3, 4], 3)
         assert p.before is None and len(p.result) == 0
-        np.testing.assert_array_equal(p.state, solve_ik(p.body, J[2]).state)   # IK on the adapted model
+        np.testing.assert_array_equal(p.state, solve_ik(p.body, J[2]).state)  # IK on the adapted model
         m = p.meta
         assert m["init"]["kind"] == "truth" and m["init"]["frame"] == 2 and m["init"]["ik_max_error_m"] < 1e-3
         assert m["adapt"]["kind"] == "truth" and m["adapt"]["frame"] == 2
@@ -33,7 +33,7 @@ def test_from_truth_with_adaptation(scene6, tmp_path):
         assert loads_body(m["model_xml"].encode(), "meta") == p.body
         assert m["params"] == PARAMS.to_dict() and m["seed"] == 3 and m["range"] == [2, 5]
         assert m["truth"] == str((folder / "truth.npz").resolve()) and m["finished"] is False
-    assert not (tmp_path / "not").exists()                   # nothing written
+    assert not (tmp_path / "not").exists()  # nothing written
 
 
 def test_from_gold_and_from_rest_without_adaptation(scene6, tmp_path):
@@ -53,7 +53,7 @@ def test_shapes_adaptation_is_recorded(scene6, tmp_path):
     with prepare(_spec(folder, tmp_path, adapt="truth+shapes", stop=1)) as p:
         a = p.meta["adapt"]
         assert a["kind"] == "truth+shapes" and "shape_shifts_m" in a and len(a["shape_weight"]) == 2
-        np.testing.assert_array_equal(p.state, solve_ik(p.body, J[0]).state)   # shapes do not move joints
+        np.testing.assert_array_equal(p.state, solve_ik(p.body, J[0]).state)  # shapes do not move joints
 
 
 def test_what_needs_the_volumes_or_the_truth_is_checked_here(scene6, tmp_path):
@@ -65,7 +65,7 @@ def test_what_needs_the_volumes_or_the_truth_is_checked_here(scene6, tmp_path):
     with pytest.raises(ValueError, match="reaches past the end"):
         prepare(_spec(folder, tmp_path, stop=9, clamp=False))
     with prepare(_spec(folder, tmp_path, init="rest", adapt="none", stop=9)) as p:
-        assert p.stop == 6                                    # clamped
+        assert p.stop == 6  # clamped
     with pytest.raises(VolumeFileError, match="the truth has 3 frames, the volumes 6"):
         prepare(_spec(folder, tmp_path, truth=_short_truth(folder, tmp_path)))
     lone = tmp_path / "lone"
@@ -74,7 +74,7 @@ def test_what_needs_the_volumes_or_the_truth_is_checked_here(scene6, tmp_path):
     with pytest.raises(VolumeFileError, match="needs truth joints"):
         prepare(RunSpec(lone, None, PARAMS))
     with pytest.raises(VolumeFileError, match="needs truth joints"):
-        prepare(RunSpec(lone, None, PARAMS, init="rest"))      # the adaptation needs it too
+        prepare(RunSpec(lone, None, PARAMS, init="rest"))  # the adaptation needs it too
     with prepare(RunSpec(lone, None, PARAMS, init="rest", adapt="none")) as p:
         assert p.meta["truth"] is None
 
@@ -108,7 +108,7 @@ def test_a_previous_result_is_continued_with_its_own_model_and_random_state(scen
     with pytest.raises(ResultFileError, match="cannot resume: the run was made with other parameters"):
         prepare(replace(spec, params=PARAMS.with_annealing(seed=4)), previous=done)
     empty = TrackResult.empty(1, 1, 0, {"params": PARAMS.to_dict()})
-    with prepare(spec, previous=empty) as q:                 # nothing saved yet: a fresh start
+    with prepare(spec, previous=empty) as q:  # nothing saved yet: a fresh start
         assert not q.resumed and q.todo == [0, 1, 2, 3]
 
 
@@ -118,9 +118,9 @@ def test_open_volumes_gives_the_checked_range(scene6):
         assert (v.start, v.stop) == (1, 6) and len(v.frames) == 6
     spec = RunSpec(folder, None, PARAMS, start=1, stop=3)
     with open_volumes(spec) as v:
-        p = prepare(spec, volumes=v)                          # the caller's volumes
+        p = prepare(spec, volumes=v)  # the caller's volumes
         assert p.todo == [1, 2] and not p.owns_volumes
         p.close()
-        assert len(v.frames.frame(2).occupied_points()) > 0   # still open
+        assert len(v.frames.frame(2).occupied_points()) > 0  # still open
         with pytest.raises(ValueError, match="opened for frames 1:3"):
             prepare(RunSpec(folder, None, PARAMS, start=1), volumes=v)

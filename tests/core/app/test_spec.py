@@ -22,17 +22,20 @@ def test_defaults_and_normalised_values():
         s.start = 3
 
 
-@pytest.mark.parametrize("kwargs, error, words", [
-    ({"init": "guess"}, ValueError, "init must be one of truth, gold, rest, got 'guess'"),
-    ({"adapt": "maybe"}, ValueError, "adapt must be one of truth, truth+shapes, none, got 'maybe'"),
-    ({"params": {"annealing": {}}}, TypeError, "params must be FilterParams, got dict"),
-    ({"body": "default"}, TypeError, "body must be a Body"),
-    ({"save_every": 0}, ValueError, "save_every must be a whole number of frames >= 1"),
-    ({"save_every": True}, ValueError, "save_every"),
-    ({"resume": True, "out": None}, ValueError, "resume needs the result file"),
-    ({"init": "gold"}, ValueError, "init from gold needs a gold pose at frame 0"),
-    ({"init": "gold", "gold": {3: np.zeros(3)}, "start": 2}, ValueError, "gold pose at frame 2"),
-])
+@pytest.mark.parametrize(
+    "kwargs, error, words",
+    [
+        ({"init": "guess"}, ValueError, "init must be one of truth, gold, rest, got 'guess'"),
+        ({"adapt": "maybe"}, ValueError, "adapt must be one of truth, truth+shapes, none, got 'maybe'"),
+        ({"params": {"annealing": {}}}, TypeError, "params must be FilterParams, got dict"),
+        ({"body": "default"}, TypeError, "body must be a Body"),
+        ({"save_every": 0}, ValueError, "save_every must be a whole number of frames >= 1"),
+        ({"save_every": True}, ValueError, "save_every"),
+        ({"resume": True, "out": None}, ValueError, "resume needs the result file"),
+        ({"init": "gold"}, ValueError, "init from gold needs a gold pose at frame 0"),
+        ({"init": "gold", "gold": {3: np.zeros(3)}, "start": 2}, ValueError, "gold pose at frame 2"),
+    ],
+)
 def test_bad_specs_are_refused_when_made(kwargs, error, words):
     kwargs = {"out": "r.npz", **kwargs}
     with pytest.raises(error, match=words.replace("(", r"\(").replace("+", r"\+")):
@@ -55,5 +58,5 @@ def test_auto_start_prefers_gold_then_truth_then_rest(scene6):
     truth = load_truth_npz(folder / "truth.npz")
     assert auto_start(2, truth, {2: Q[2]}) == "gold"
     assert auto_start(2, truth, {1: Q[1]}) == "truth"
-    assert auto_start(6, truth, None) == "rest"          # past the truth's end
+    assert auto_start(6, truth, None) == "rest"  # past the truth's end
     assert auto_start(0, None, {}) == "rest"

@@ -3,8 +3,15 @@
 import numpy as np
 import pytest
 
-from core.evaluate.joints import (LOST_MIN_FRAMES, LOST_THRESHOLD, error_table, format_table, gold_comparison,
-                                  joint_errors, lost_mask)
+from core.evaluate.joints import (
+    LOST_MIN_FRAMES,
+    LOST_THRESHOLD,
+    error_table,
+    format_table,
+    gold_comparison,
+    joint_errors,
+    lost_mask,
+)
 
 
 def _offsets(err):
@@ -14,7 +21,7 @@ def _offsets(err):
     truth[np.isnan(err)] = np.nan
     est = np.zeros_like(truth)
     est[..., 0] = np.nan_to_num(err) * 0.6
-    est[..., 2] = np.nan_to_num(err) * 0.8     # a 3-4-5 triangle: the distance is err
+    est[..., 2] = np.nan_to_num(err) * 0.8  # a 3-4-5 triangle: the distance is err
     return est, truth
 
 
@@ -33,15 +40,15 @@ def test_joint_errors():
 def test_lost_needs_more_than_ten_frames():
     assert LOST_THRESHOLD == 0.15 and LOST_MIN_FRAMES == 10
     err = np.full((40, 3), 0.05)
-    err[2:12, 0] = 0.2          # exactly 10 frames above 15 cm: not lost
-    err[15:26, 1] = 0.2         # 11 frames: lost
-    err[30:40, 2] = 0.16        # 10 frames up to the end: not lost
-    err[20, 2] = 0.15           # at the threshold is not above it
+    err[2:12, 0] = 0.2  # exactly 10 frames above 15 cm: not lost
+    err[15:26, 1] = 0.2  # 11 frames: lost
+    err[30:40, 2] = 0.16  # 10 frames up to the end: not lost
+    err[20, 2] = 0.15  # at the threshold is not above it
     m = lost_mask(err)
     assert m.dtype == bool and m.shape == err.shape
     assert not m[:, 0].any() and not m[:, 2].any()
     np.testing.assert_array_equal(np.flatnonzero(m[:, 1]), np.arange(15, 26))
-    err[29, 2] = 0.3            # now 11 frames up to the end
+    err[29, 2] = 0.3  # now 11 frames up to the end
     np.testing.assert_array_equal(np.flatnonzero(lost_mask(err)[:, 2]), np.arange(29, 40))
 
 
@@ -49,7 +56,7 @@ def test_lost_ignores_nan():
     err = np.full((30, 2), np.nan)
     assert not lost_mask(err).any()
     err[:, 1] = 0.01
-    err[5:16, 1] = 0.5          # 11 frames lost, NaN elsewhere in the other joint
+    err[5:16, 1] = 0.5  # 11 frames lost, NaN elsewhere in the other joint
     m = lost_mask(err)
     assert not m[:, 0].any()
     np.testing.assert_array_equal(np.flatnonzero(m[:, 1]), np.arange(5, 16))
@@ -83,10 +90,10 @@ def test_error_table_hand_computed():
 
 def test_error_table_lost_frames_and_unknown_joint():
     err = np.full((20, 3), 0.02)
-    err[4:15, 1] = 0.4          # joint b lost in frames 4..14
-    err[:, 2] = np.nan          # joint c never known
-    err[7, :] = np.nan          # a frame without any truth
-    err[7, 1] = 0.4             # ... except b, keeping its run unbroken
+    err[4:15, 1] = 0.4  # joint b lost in frames 4..14
+    err[:, 2] = np.nan  # joint c never known
+    err[7, :] = np.nan  # a frame without any truth
+    err[7, 1] = 0.4  # ... except b, keeping its run unbroken
     est, truth = _offsets(err)
     tab = error_table(est, truth, ["a", "b", "c"], frames=np.arange(50, 70))
     assert tab["lost_frames"] == list(range(54, 65))

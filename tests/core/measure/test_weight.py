@@ -107,8 +107,9 @@ def test_weight_falls_with_distance(body, scene):
 
 def _two_boxes(gap):
     """Two 10 cm cubes side by side along x, their centres ``gap`` metres apart (no DOFs but the root)."""
-    a = Segment("a", None, "root", axes=(JointAxis("tx", -1, 1),),
-                shapes=(Box(0.1, 0.1, 0.1),), points=(EvalPoint("pa"),))
+    a = Segment(
+        "a", None, "root", axes=(JointAxis("tx", -1, 1),), shapes=(Box(0.1, 0.1, 0.1),), points=(EvalPoint("pa"),)
+    )
     b = Segment("b", "a", "jb", anchor=Placement((gap, 0.0, 0.0)), shapes=(Box(0.1, 0.1, 0.1),))
     return Body([a, b], name="boxes")
 
@@ -120,7 +121,7 @@ def test_overlap_detection_counts_each_observed_voxel_once():
     scorer = Scorer(body, V)
     c = scorer.state_counts(obs, np.zeros((1, 1)))
     assert c.n_points.tolist() == [125, 125]
-    assert c.hits_first[0].tolist() == [125, 0]      # the first part claims every voxel
+    assert c.hits_first[0].tolist() == [125, 0]  # the first part claims every voxel
     assert c.hits_any[0].tolist() == [125, 125]
     assert c.overlap[0].tolist() == [0, 125]
     with_detection = combine(c, WeightParams(overlap_detection=True))[0]
@@ -136,7 +137,7 @@ def test_part_volumes_make_a_hidden_part_cost_its_volume():
     hidden inside the first costs nothing but the voxels it leaves unexplained; counted with the
     parts' own volumes it also costs its own volume, and the true pose wins by more."""
     occ = np.zeros((10, 5, 5), np.uint8)
-    occ[:] = 1                                       # both cubes observed
+    occ[:] = 1  # both cubes observed
     obs = Observation(occ, origin=(-0.04, -0.04, -0.04), voxel_size=V, margin=0.0)
     hidden = Scorer(_two_boxes(0.0), V).state_counts(obs, np.zeros((1, 1)))
     true = Scorer(_two_boxes(0.1), V).state_counts(obs, np.zeros((1, 1)))
@@ -152,15 +153,15 @@ def test_part_volumes_make_a_hidden_part_cost_its_volume():
 def test_thesis_form_ignores_unexplained_voxels():
     body = _two_boxes(0.1)
     occ = np.zeros((15, 5, 5), np.uint8)
-    occ[:5] = 1                      # only the first cube is observed ...
-    occ[10:] = 1                     # ... and another one nobody explains
+    occ[:5] = 1  # only the first cube is observed ...
+    occ[10:] = 1  # ... and another one nobody explains
     obs = Observation(occ, origin=(-0.04, -0.04, -0.04), voxel_size=V, margin=0.0)
     c = Scorer(body, V).state_counts(obs, np.zeros((1, 1)))
     assert c.hits_first[0].tolist() == [125, 0]
     thesis = combine(c, WeightParams(form="thesis"))[0]
-    assert thesis == pytest.approx(0.5)               # half the model's points explained
+    assert thesis == pytest.approx(0.5)  # half the model's points explained
     masked = combine(c, WeightParams(form="thesis", part_weights=(1.0, 0.0)))[0]
-    assert masked == pytest.approx(1.0)               # the mask looks at part a only
+    assert masked == pytest.approx(1.0)  # the mask looks at part a only
     dice = combine(c, WeightParams())[0]
     assert dice == pytest.approx(2 * 125 / (250 + 250))  # the unexplained cube costs
     # restricted to part a, Dice still sees the voxels nobody claimed

@@ -9,6 +9,7 @@ import c3d
 import numpy as np
 import pytest
 
+
 def _c3d_bytes(frames: list[np.ndarray], labels: list[str], units: str = "mm", rate: float = 100.0) -> bytes:
     """A C3D file of float points; ``frames`` are ``(N, 4)`` arrays of x, y, z, residual."""
     writer = c3d.Writer(point_rate=rate, point_units=units.ljust(4))

@@ -76,10 +76,12 @@ ltibia 90
 #            tibia local C Rx90 C^T = Ry90 (C = Rz90): Ry90 (0,0,1) = (1,0,0), then the femur's
 #            G: Rz90 -> (0,1,0), Rx90 -> (0,0,1), Rz90 -> (0,0,1): tibia end = (0, 1.524, 0.508).
 U = 9 * 0.0254 / 0.45
-ASF_Y_UP = np.array([
-    [[0, 2 * U, 0], [0, U, 0], [0, U, U]],
-    [[0, 2 * U, 0], [0, 3 * U, 0], [0, 3 * U, U]],
-])
+ASF_Y_UP = np.array(
+    [
+        [[0, 2 * U, 0], [0, U, 0], [0, U, U]],
+        [[0, 2 * U, 0], [0, 3 * U, 0], [0, 3 * U, U]],
+    ]
+)
 
 
 @pytest.fixture
@@ -148,13 +150,17 @@ ASF_ERRORS = [
     (lambda t: t.replace(":hierarchy", ":hierarchie"), "no :hierarchy section"),
     (lambda t: t.replace(":bonedata", ":bones"), "no :bonedata section"),
     (lambda t: t.replace("    lfemur ltibia\n", ""), "does not connect these bones to the root: ltibia"),
-    (lambda t: t.replace("    lfemur ltibia\n", "    lfemur ltibia\n    root ltibia\n"),
-     "more than one parent: ltibia"),
+    (
+        lambda t: t.replace("    lfemur ltibia\n", "    lfemur ltibia\n    root ltibia\n"),
+        "more than one parent: ltibia",
+    ),
     (lambda t: t.replace("root lfemur", "root lfemur lhand"), "line 36: unknown bone 'lhand' in :hierarchy"),
     (lambda t: t.replace("direction 0 -2 0", "direction 0 -2"), "line 19: direction of lfemur: expected 3 numbers"),
     (lambda t: t.replace("direction 0 -2 0", "direction 0 0 0"), "line 19: direction of lfemur is not a direction"),
-    (lambda t: t.replace("length 9\n     axis 0 0 0", "length -9\n     axis 0 0 0"),
-     "line 20: length of lfemur is negative or too large"),
+    (
+        lambda t: t.replace("length 9\n     axis 0 0 0", "length -9\n     axis 0 0 0"),
+        "line 20: length of lfemur is negative or too large",
+    ),
     (lambda t: t.replace("axis 0 0 90 XYZ", "axis 0 0 90 XYW"), "line 31: axis of ltibia: expected three angles"),
     (lambda t: t.replace("dof rx\n", "dof rx tx\n"), "line 32: dof of ltibia: expected some of rx ry rz"),
     (lambda t: t.replace("     name ltibia\n", ""), "line 26: the bone that begins here has no 'name'"),
@@ -182,13 +188,17 @@ def test_sizes_beyond_a_person_are_refused_at_their_line(tmp_path, skeleton):
     path = _write(tmp_path, ASF.replace("length 0.45", "length 1e-300"), "huge.asf", "utf-8")
     with pytest.raises(MocapFileError, match=r"huge.asf: line 20: length of lfemur is 2.29e\+299 m .*at most 10 m"):
         read_asf(path)
-    path = _write(tmp_path, ASF.replace("length 9\n     axis 0 0 0", "length 200\n     axis 0 0 0"), "long.asf",
-                  "utf-8")
+    path = _write(
+        tmp_path, ASF.replace("length 9\n     axis 0 0 0", "length 200\n     axis 0 0 0"), "long.asf", "utf-8"
+    )
     with pytest.raises(MocapFileError, match="line 20: length of lfemur is 11.3 m"):
         read_asf(path)
     amc = _write(tmp_path, AMC.replace("root 0 18", "root 0 1e10"))
-    with pytest.raises(MocapFileError, match=rf"^{re.escape(str(amc))}: line 5: root ty is 5.64e\+08 m .*"
-                                             r"at most 1000 m is allowed"):
+    with pytest.raises(
+        MocapFileError,
+        match=rf"^{re.escape(str(amc))}: line 5: root ty is 5.64e\+08 m .*"
+        r"at most 1000 m is allowed",
+    ):
         read_amc(amc, skeleton)
     for fps in (0.0, 1e-3, 1e6, math.inf):
         with pytest.raises(ValueError, match="fps must be from 0.1 to 100000"):
@@ -206,10 +216,15 @@ def test_asf_encoding_and_io_errors(tmp_path):
 
 # ----------------------------------------------------------------------------- the shared files
 
-SHARED = [("cmu_asfamc", "backflip", "backflip"), ("cmu_asfamc", "charleston", "charleston1"),
-          ("cmu_asfamc", "charleston", "charleston2"), ("cmu_asfamc", "lambada", "lambada"),
-          ("cmu_asfamc", "pirouette", "pirouette"), ("cmu_asfamc", "zombie", "zombie"),
-          ("hdm05_pair", "HDM_dg", "HDM_dg_06-03_03_120")]
+SHARED = [
+    ("cmu_asfamc", "backflip", "backflip"),
+    ("cmu_asfamc", "charleston", "charleston1"),
+    ("cmu_asfamc", "charleston", "charleston2"),
+    ("cmu_asfamc", "lambada", "lambada"),
+    ("cmu_asfamc", "pirouette", "pirouette"),
+    ("cmu_asfamc", "zombie", "zombie"),
+    ("hdm05_pair", "HDM_dg", "HDM_dg_06-03_03_120"),
+]
 
 
 @pytest.mark.parametrize("folder, asf, amc", SHARED, ids=[s[2] for s in SHARED])

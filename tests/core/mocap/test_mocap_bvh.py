@@ -89,8 +89,9 @@ def _write(tmp_path, text: str, name: str = "test.bvh"):
     return path
 
 
-@pytest.mark.parametrize("text, expected, fps", [(CMU_STYLE, CMU_STYLE_BVH_CM, 120.0),
-                                                 (SIX_CHANNELS, SIX_CHANNELS_BVH_CM, 25.0)])
+@pytest.mark.parametrize(
+    "text, expected, fps", [(CMU_STYLE, CMU_STYLE_BVH_CM, 120.0), (SIX_CHANNELS, SIX_CHANNELS_BVH_CM, 25.0)]
+)
 def test_synthetic_positions_by_hand(tmp_path, text, expected, fps):
     m = read_bvh(_write(tmp_path, text), unit=0.01)
     assert m.names == ("hips", "knee", "knee_end")
@@ -151,25 +152,39 @@ BVH_ERRORS = [
     (lambda t: t.replace("10 100 20 90", "10 1OO 20 90"), "line 20: frame 1: '1OO' is not a number"),
     (lambda t: t.replace("10 100 20 90", "10 nan 20 90"), "line 20: frame 1: 'nan' is not a finite number"),
     (lambda t: t.replace("0 0 0 0 0 0\n", "0 0 0 0 0\n"), "line 19: frame 0 has 8 values, the hierarchy has 9"),
-    (lambda t: t.replace("CHANNELS 3 Zrotation Xrotation", "CHANNELS 3 Zrotation Xrot"),
-     "line 9: channel 'Xrot' of knee is unknown"),
+    (
+        lambda t: t.replace("CHANNELS 3 Zrotation Xrotation", "CHANNELS 3 Zrotation Xrot"),
+        "line 9: channel 'Xrot' of knee is unknown",
+    ),
     (lambda t: t.replace("CHANNELS 3", "CHANNELS 9"), "line 9: channel count of knee: expected 0 to 6"),
-    (lambda t: t.replace("CHANNELS 3 Zrotation Xrotation", "CHANNELS 3 Zrotation Zrotation"),
-     "line 9: channel 'Zrotation' of knee is listed twice"),
+    (
+        lambda t: t.replace("CHANNELS 3 Zrotation Xrotation", "CHANNELS 3 Zrotation Zrotation"),
+        "line 9: channel 'Zrotation' of knee is listed twice",
+    ),
     (lambda t: t.replace("JOINT knee", "JOINT hips"), "joint names used twice: hips"),
-    (lambda t: t.replace("OFFSET 0 -40 0\n    CHANNELS", "OFFSET 0 -4x0 0\n    CHANNELS"),
-     "line 8: OFFSET of knee: '-4x0' is not a number"),
+    (
+        lambda t: t.replace("OFFSET 0 -40 0\n    CHANNELS", "OFFSET 0 -4x0 0\n    CHANNELS"),
+        "line 8: OFFSET of knee: '-4x0' is not a number",
+    ),
     (lambda t: t.replace("  }\n}\nMOTION", "}\nMOTION"), "the hierarchy ends before the '}' that closes hips"),
     (lambda t: t.replace("End Site", "End Sight"), "line 10: expected 'Site', found 'Sight'"),
     (lambda t: t.replace("HIERARCHY", "HIERARCHIE"), "line 1: expected 'HIERARCHY'"),
-    (lambda t: t.replace("10 100 20 90 90", "10 100 20 1e308 1e308").replace("OFFSET 0 -40", "OFFSET 1e308 -40"),
-     "line 8: OFFSET of knee is 1e+306 m long (at 0.01 m per file unit); at most 10 m is allowed"),
-    (lambda t: t.replace("10 100 20 90", "1e8 100 20 90"),
-     "line 20: frame 1: Xposition of hips is 1e+06 m (at 0.01 m per file unit); at most 1000 m is allowed"),
-    (lambda t: t.replace("OFFSET 0 0 0", "OFFSET 0 2e5 0"),
-     "line 4: OFFSET of hips is 2e+03 m from the origin (at 0.01 m per file unit); at most 1000 m is allowed"),
-    (lambda t: t.replace("Frame Time: 0.0083333", "Frame Time: 1e300"),
-     "line 18: Frame Time 1e+300 s is outside 1e-05 to 10 s (0.1 to 100000 frames per second)"),
+    (
+        lambda t: t.replace("10 100 20 90 90", "10 100 20 1e308 1e308").replace("OFFSET 0 -40", "OFFSET 1e308 -40"),
+        "line 8: OFFSET of knee is 1e+306 m long (at 0.01 m per file unit); at most 10 m is allowed",
+    ),
+    (
+        lambda t: t.replace("10 100 20 90", "1e8 100 20 90"),
+        "line 20: frame 1: Xposition of hips is 1e+06 m (at 0.01 m per file unit); at most 1000 m is allowed",
+    ),
+    (
+        lambda t: t.replace("OFFSET 0 0 0", "OFFSET 0 2e5 0"),
+        "line 4: OFFSET of hips is 2e+03 m from the origin (at 0.01 m per file unit); at most 1000 m is allowed",
+    ),
+    (
+        lambda t: t.replace("Frame Time: 0.0083333", "Frame Time: 1e300"),
+        "line 18: Frame Time 1e+300 s is outside 1e-05 to 10 s (0.1 to 100000 frames per second)",
+    ),
     (lambda t: t.replace("Frame Time: 0.0083333", "Frame Time: 1e-6"), "line 18: Frame Time 1e-06 s is outside"),
 ]
 
@@ -201,12 +216,24 @@ def test_io_and_encoding_errors(tmp_path):
 
 # ----------------------------------------------------------------------------- the shared files
 
-BANDAI = ["bow_normal_001", "dance-short_normal_001", "dash_normal_001", "kick_normal_001", "punch_normal_001",
-          "run_normal_001", "slash_normal_001", "walk-back_normal_001", "walk_angry_001", "walk_normal_001",
-          "walk_normal_002", "walk_old_001", "walk_tired_001"]
-SHARED = ([(f"bandai_namco/dataset-1_{name}.bvh", 30.0, ("UpperLeg_L", "LowerLeg_L"), "cm") for name in BANDAI]
-          + [(f"cmu_bvh_131/131_0{k}.bvh", 120.0, ("LeftHip", "LeftKnee"), "CMU/Acclaim (inch / 0.45)")
-             for k in (1, 2, 3)])
+BANDAI = [
+    "bow_normal_001",
+    "dance-short_normal_001",
+    "dash_normal_001",
+    "kick_normal_001",
+    "punch_normal_001",
+    "run_normal_001",
+    "slash_normal_001",
+    "walk-back_normal_001",
+    "walk_angry_001",
+    "walk_normal_001",
+    "walk_normal_002",
+    "walk_old_001",
+    "walk_tired_001",
+]
+SHARED = [(f"bandai_namco/dataset-1_{name}.bvh", 30.0, ("UpperLeg_L", "LowerLeg_L"), "cm") for name in BANDAI] + [
+    (f"cmu_bvh_131/131_0{k}.bvh", 120.0, ("LeftHip", "LeftKnee"), "CMU/Acclaim (inch / 0.45)") for k in (1, 2, 3)
+]
 
 
 @pytest.mark.parametrize("name, fps, thigh, unit", SHARED, ids=[s[0].split("/")[1] for s in SHARED])

@@ -20,8 +20,12 @@ from hypothesis import strategies as st
 from core.errors import MocapFileError
 from core.mocap import EVAL_JOINTS, MotionData, load_truth_npz, read_amc, read_asf, read_bvh, read_c3d
 
-FUZZ = settings(max_examples=150, derandomize=True, deadline=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FUZZ = settings(
+    max_examples=150,
+    derandomize=True,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 BVH = """HIERARCHY
 ROOT Hips
@@ -105,8 +109,34 @@ ltibia 70
 """
 
 #: Replacements that probe number parsing and overflow.
-TOKENS = ["0", "-1", "1e308", "-1e308", "nan", "inf", "1e-320", "99999999999999999999", "1_0", "0x10", "{", "}",
-          "", " ", ":", "#", "(", "end", "begin", "root", "JOINT", "End Site", "CHANNELS 0", "\x00", "\xe9", "\u2028"]
+TOKENS = [
+    "0",
+    "-1",
+    "1e308",
+    "-1e308",
+    "nan",
+    "inf",
+    "1e-320",
+    "99999999999999999999",
+    "1_0",
+    "0x10",
+    "{",
+    "}",
+    "",
+    " ",
+    ":",
+    "#",
+    "(",
+    "end",
+    "begin",
+    "root",
+    "JOINT",
+    "End Site",
+    "CHANNELS 0",
+    "\x00",
+    "\xe9",
+    "\u2028",
+]
 
 
 @st.composite
@@ -116,10 +146,25 @@ def mutated_text(draw, valid: str) -> bytes:
     for _ in range(draw(st.integers(1, 4))):
         lines = text.split("\n")
         i = draw(st.integers(0, max(len(lines) - 1, 0)))
-        op = draw(st.sampled_from(["truncate", "delete", "delete", "duplicate", "duplicate", "swap", "char", "char",
-                                   "token", "token", "token"]))
+        op = draw(
+            st.sampled_from(
+                [
+                    "truncate",
+                    "delete",
+                    "delete",
+                    "duplicate",
+                    "duplicate",
+                    "swap",
+                    "char",
+                    "char",
+                    "token",
+                    "token",
+                    "token",
+                ]
+            )
+        )
         if op == "truncate":
-            text = text[:draw(st.integers(0, len(text)))]
+            text = text[: draw(st.integers(0, len(text)))]
             continue
         if op == "delete":
             del lines[i]
@@ -133,7 +178,7 @@ def mutated_text(draw, valid: str) -> bytes:
             k = draw(st.integers(0, len(words) - 1))
             if op == "char" and words[k]:
                 c = draw(st.integers(0, len(words[k]) - 1))
-                words[k] = words[k][:c] + draw(st.characters(codec="utf-8")) + words[k][c + 1:]
+                words[k] = words[k][:c] + draw(st.characters(codec="utf-8")) + words[k][c + 1 :]
             else:
                 words[k] = draw(st.sampled_from(TOKENS))
             lines[i] = " ".join(words)
@@ -155,12 +200,13 @@ def mutated_bytes(draw, valid: bytes) -> bytes:
         elif op == "byte":
             data[i] = draw(st.sampled_from([0, 1, 0x7F, 0x80, 0xFF, draw(st.integers(0, 255))]))
         elif op == "word":  # a count, offset or scale of a header
-            data[i:i + 4] = draw(st.sampled_from([0, 1, 2, 255, 0x7FFF, 0xFFFF, 0x7FFFFFFF, 0xFFFFFFFF,
-                                                  draw(st.integers(0, 2**32 - 1))])).to_bytes(4, "little")
+            data[i : i + 4] = draw(
+                st.sampled_from([0, 1, 2, 255, 0x7FFF, 0xFFFF, 0x7FFFFFFF, 0xFFFFFFFF, draw(st.integers(0, 2**32 - 1))])
+            ).to_bytes(4, "little")
         elif op == "delete":
-            del data[i:i + draw(st.integers(1, 64))]
+            del data[i : i + draw(st.integers(1, 64))]
         else:
-            data[i:i] = data[i:i + draw(st.integers(1, 64))]
+            data[i:i] = data[i : i + draw(st.integers(1, 64))]
     return bytes(data)
 
 
@@ -239,8 +285,11 @@ def _npy(array) -> bytes:
 
 
 #: The members of a valid truth file.
-MEMBERS = {"joints": _npy(np.arange(2 * 15 * 3, dtype=float).reshape(2, 15, 3)), "names": _npy(np.array(EVAL_JOINTS)),
-           "fps": _npy(np.float64(30.0))}
+MEMBERS = {
+    "joints": _npy(np.arange(2 * 15 * 3, dtype=float).reshape(2, 15, 3)),
+    "names": _npy(np.array(EVAL_JOINTS)),
+    "fps": _npy(np.float64(30.0)),
+}
 
 
 def _zip(members: dict[str, bytes]) -> bytes:

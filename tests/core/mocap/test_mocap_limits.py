@@ -69,7 +69,7 @@ Frame Time: 0.0333333
 
 def _line(needle: str) -> int:
     """The line of BVH on which ``needle`` first appears."""
-    return BVH[:BVH.index(needle)].count("\n") + 1
+    return BVH[: BVH.index(needle)].count("\n") + 1
 
 
 FIRST_FRAME_LINE = _line("0 95 0 0")
@@ -119,16 +119,29 @@ def test_bvh_sample_is_valid(tmp_path):
 
 # ----------------------------------------------------------------------------- not a regular file
 
-READERS = [("take.bvh", "BVH file", read_bvh), ("take.c3d", "C3D file", read_c3d),
-           ("truth.npz", "truth file", load_truth_npz), ("skeleton.asf", "ASF file", read_asf)]
+READERS = [
+    ("take.bvh", "BVH file", read_bvh),
+    ("take.c3d", "C3D file", read_c3d),
+    ("truth.npz", "truth file", load_truth_npz),
+    ("skeleton.asf", "ASF file", read_asf),
+]
 
 
 @pytest.mark.parametrize("name, what, reader", READERS, ids=[r[0] for r in READERS])
 def test_a_fifo_is_refused_without_hanging(tmp_path, name, what, reader):
     fifo = tmp_path / name
     os.mkfifo(fifo)
-    with _Unblocker(fifo), pytest.raises(MocapFileError, match=_error(fifo, rf"is a named pipe \(FIFO\), "
-                                                                             rf"expected a regular {what}")):
+    with (
+        _Unblocker(fifo),
+        pytest.raises(
+            MocapFileError,
+            match=_error(
+                fifo,
+                rf"is a named pipe \(FIFO\), "
+                rf"expected a regular {what}",
+            ),
+        ),
+    ):
         reader(fifo)
     if name != "skeleton.asf":
         with _Unblocker(fifo), pytest.raises(MocapFileError, match="named pipe"):
@@ -162,8 +175,14 @@ def test_a_fifo_amc_is_refused_without_hanging(tmp_path):
     assert read_amc(_write(tmp_path, "1\nroot 0 0 0 0 0 0\nlfemur 5\n", "ok.amc"), read_asf(asf)).n_frames == 1
     fifo = tmp_path / "s.amc"
     os.mkfifo(fifo)
-    with _Unblocker(fifo), pytest.raises(MocapFileError, match=r"is a named pipe \(FIFO\), expected a regular "
-                                                               r"AMC file"):
+    with (
+        _Unblocker(fifo),
+        pytest.raises(
+            MocapFileError,
+            match=r"is a named pipe \(FIFO\), expected a regular "
+            r"AMC file",
+        ),
+    ):
         read_amc(fifo, read_asf(asf))
 
 
@@ -177,8 +196,14 @@ def test_dev_zero_is_refused_unread(name, what, reader):
 def test_files_over_the_size_limit_are_refused(tmp_path, monkeypatch):
     path = _write(tmp_path, BVH + "\n" * 3000)
     monkeypatch.setenv("WOMBAT_MAX_FILE_MB", "0.001")
-    with pytest.raises(MocapFileError, match=_error(path, r"the BVH file is .* MiB, over the limit of .* \(set "
-                                                          r"WOMBAT_MAX_FILE_MB to raise it\)")):
+    with pytest.raises(
+        MocapFileError,
+        match=_error(
+            path,
+            r"the BVH file is .* MiB, over the limit of .* \(set "
+            r"WOMBAT_MAX_FILE_MB to raise it\)",
+        ),
+    ):
         read_bvh(path)
 
 
@@ -186,22 +211,32 @@ def test_files_over_the_size_limit_are_refused(tmp_path, monkeypatch):
 
 BVH_RANGES = [
     # one root value of 1e6 (cm): 10 km away; once, this made scene from-mocap allocate 10.5 GiB
-    (lambda t: t.replace("5 95 0 0", "1e6 95 0 0"),
-     f"line {FIRST_FRAME_LINE + 1}: frame 1: Xposition of Hips is 1e+04 m (at 0.01 m per file unit); "
-     "at most 1000 m is allowed"),
+    (
+        lambda t: t.replace("5 95 0 0", "1e6 95 0 0"),
+        f"line {FIRST_FRAME_LINE + 1}: frame 1: Xposition of Hips is 1e+04 m (at 0.01 m per file unit); "
+        "at most 1000 m is allowed",
+    ),
     (lambda t: t.replace("10 95 0 0", "10 -2e5 0 0"), f"line {FIRST_FRAME_LINE + 2}: frame 2: Yposition of Hips"),
-    (lambda t: t.replace("Frame Time: 0.0333333", "Frame Time: 1e300"),
-     f"line {_line('Frame Time')}: Frame Time 1e+300 s is outside 1e-05 to 10 s (0.1 to 100000 frames per second)"),
-    (lambda t: t.replace("Frame Time: 0.0333333", "Frame Time: 1e-300"),
-     f"line {_line('Frame Time')}: Frame Time 1e-300 s is outside"),
+    (
+        lambda t: t.replace("Frame Time: 0.0333333", "Frame Time: 1e300"),
+        f"line {_line('Frame Time')}: Frame Time 1e+300 s is outside 1e-05 to 10 s (0.1 to 100000 frames per second)",
+    ),
+    (
+        lambda t: t.replace("Frame Time: 0.0333333", "Frame Time: 1e-300"),
+        f"line {_line('Frame Time')}: Frame Time 1e-300 s is outside",
+    ),
     (lambda t: t.replace("Frame Time: 0.0333333", "Frame Time: 11"), f"line {_line('Frame Time')}: Frame Time 11 s"),
     # the body overflows, so no unit can be guessed from its size: metres
-    (lambda t: t.replace("OFFSET 10 0 0", "OFFSET 1e300 0 0"),
-     f"line {_line('OFFSET 10')}: OFFSET of LeftUpLeg is 1e+300 m long (at 1 m per file unit); at most 10 m "
-     "is allowed"),
+    (
+        lambda t: t.replace("OFFSET 10 0 0", "OFFSET 1e300 0 0"),
+        f"line {_line('OFFSET 10')}: OFFSET of LeftUpLeg is 1e+300 m long (at 1 m per file unit); at most 10 m "
+        "is allowed",
+    ),
     # a 1 km foot makes the body look like millimetres: still 100 m
-    (lambda t: t.replace("OFFSET 0 0 15", "OFFSET 0 0 1e5"),
-     f"line {_line('OFFSET 0 0 15')}: OFFSET of LeftFoot_end is 100 m long (at 0.001 m per file unit)"),
+    (
+        lambda t: t.replace("OFFSET 0 0 15", "OFFSET 0 0 1e5"),
+        f"line {_line('OFFSET 0 0 15')}: OFFSET of LeftFoot_end is 100 m long (at 0.001 m per file unit)",
+    ),
     (lambda t: t.replace("Frames: 3", "Frames: 1000000000000"), "truncated: 'Frames: 1000000000000' but only 3"),
 ]
 
@@ -217,8 +252,11 @@ def test_bvh_values_beyond_a_person_are_refused_with_the_line(tmp_path, edit, me
 def test_offset_bound_applies_after_an_explicit_unit(tmp_path):
     path = _write(tmp_path, BVH)
     assert read_bvh(path, unit=0.01).n_frames == 3
-    with pytest.raises(MocapFileError, match=rf"line {_line('OFFSET 0 -42')}: OFFSET of LeftLeg is 42 m long "
-                                             r"\(at 1 m per file unit\)"):
+    with pytest.raises(
+        MocapFileError,
+        match=rf"line {_line('OFFSET 0 -42')}: OFFSET of LeftLeg is 42 m long "
+        r"\(at 1 m per file unit\)",
+    ):
         read_bvh(path, unit=1.0)
 
 
@@ -243,8 +281,14 @@ def test_too_many_joints_are_refused(tmp_path):
 def test_motions_over_the_memory_cap_are_refused_before_they_are_made(tmp_path, monkeypatch):
     monkeypatch.setenv("WOMBAT_MAX_MOTION_MB", "0.0001")  # about 100 bytes
     path = _write(tmp_path, BVH)
-    with pytest.raises(MocapFileError, match=_error(path, r"3 frames of 7 points would take .* MiB, over the limit "
-                                                          r"of .* MiB \(set WOMBAT_MAX_MOTION_MB to raise it\)")):
+    with pytest.raises(
+        MocapFileError,
+        match=_error(
+            path,
+            r"3 frames of 7 points would take .* MiB, over the limit "
+            r"of .* MiB \(set WOMBAT_MAX_MOTION_MB to raise it\)",
+        ),
+    ):
         read_bvh(path)
 
 
@@ -262,8 +306,11 @@ def test_a_bad_memory_cap_setting_is_an_error_naming_the_variable(monkeypatch):
 def test_resampling_over_the_memory_cap_is_refused():
     slow = MotionData(np.zeros((1000, 15, 3)), EVAL_JOINTS, 0.1, source="slow.bvh")
     assert slow.resample(0.2).n_frames == 1999
-    with pytest.raises(MocapFileError, match=r"^slow.bvh: resampling 1000 frames from 0.1 to 100000 fps would make "
-                                             r"9.99e\+08 frames of 15 points, over the limit"):
+    with pytest.raises(
+        MocapFileError,
+        match=r"^slow.bvh: resampling 1000 frames from 0.1 to 100000 fps would make "
+        r"9.99e\+08 frames of 15 points, over the limit",
+    ):
         slow.resample(1e5)
     tiny = MotionData(np.zeros((2, 1, 3)), ("a",), 1e-300)
     with pytest.raises(MocapFileError, match="resampling 2 frames"):
@@ -290,22 +337,36 @@ def _npy(array) -> bytes:
 def test_truth_entries_are_checked_before_they_are_unpacked(tmp_path, monkeypatch):
     """A zip entry of 4 MiB of zeros compresses to a few KiB; over a 1 MiB limit it is refused unread."""
     path = tmp_path / "truth.npz"
-    path.write_bytes(_archive(joints=_npy(np.zeros((100_000, 15, 3), np.float32)), names=_npy(np.array(EVAL_JOINTS)),
-                              fps=_npy(np.float64(30.0))))
+    path.write_bytes(
+        _archive(
+            joints=_npy(np.zeros((100_000, 15, 3), np.float32)),
+            names=_npy(np.array(EVAL_JOINTS)),
+            fps=_npy(np.float64(30.0)),
+        )
+    )
     assert path.stat().st_size < 100_000
     monkeypatch.setenv("WOMBAT_MAX_FILE_MB", "1")
-    with pytest.raises(MocapFileError, match=_error(path, r"'joints' would unpack to 17.2 MiB, over the limit of "
-                                                          r"1 MiB \(set WOMBAT_MAX_FILE_MB to raise it\)")):
+    with pytest.raises(
+        MocapFileError,
+        match=_error(
+            path,
+            r"'joints' would unpack to 17.2 MiB, over the limit of "
+            r"1 MiB \(set WOMBAT_MAX_FILE_MB to raise it\)",
+        ),
+    ):
         load_truth_npz(path)
     monkeypatch.delenv("WOMBAT_MAX_FILE_MB")
     assert load_truth_npz(path).n_frames == 100_000
 
 
-@pytest.mark.parametrize("joints, fps, message", [
-    (np.full((2, 15, 3), 2000.0), 30.0, "joints: frame 0, joint 0 is at x = 2e+03 m; at most 1000 m"),
-    (np.zeros((2, 15, 3)), 1e6, "fps must be from 0.1 to 100000, found 1e+06"),
-    (np.zeros((2, 15, 3)), 0.01, "fps must be from 0.1 to 100000, found 0.01"),
-])
+@pytest.mark.parametrize(
+    "joints, fps, message",
+    [
+        (np.full((2, 15, 3), 2000.0), 30.0, "joints: frame 0, joint 0 is at x = 2e+03 m; at most 1000 m"),
+        (np.zeros((2, 15, 3)), 1e6, "fps must be from 0.1 to 100000, found 1e+06"),
+        (np.zeros((2, 15, 3)), 0.01, "fps must be from 0.1 to 100000, found 0.01"),
+    ],
+)
 def test_truth_values_beyond_a_person_are_refused(tmp_path, joints, fps, message):
     path = tmp_path / "truth.npz"
     path.write_bytes(_archive(joints=_npy(joints), names=_npy(np.array(EVAL_JOINTS)), fps=_npy(np.float64(fps))))
@@ -314,8 +375,10 @@ def test_truth_values_beyond_a_person_are_refused(tmp_path, joints, fps, message
 
 
 def test_asf_with_too_many_bones_is_refused(tmp_path):
-    bones = "".join(f"  begin\n     name b{i}\n     direction 0 1 0\n     length 1\n     axis 0 0 0 XYZ\n  end\n"
-                    for i in range(MAX_JOINTS + 1))
+    bones = "".join(
+        f"  begin\n     name b{i}\n     direction 0 1 0\n     length 1\n     axis 0 0 0 XYZ\n  end\n"
+        for i in range(MAX_JOINTS + 1)
+    )
     path = _write(tmp_path, ASF.replace(":bonedata\n", ":bonedata\n" + bones), "many.asf")
     with pytest.raises(MocapFileError, match=f"many.asf: line .*: :bonedata has more than {MAX_JOINTS} bones"):
         read_asf(path)

@@ -11,15 +11,33 @@ from core.mocap.mapping import MARKERS
 
 #: Every shared motion file, its family and the toe points that say where "forward" is.
 SHARED = (
-    [(f"bandai_namco/dataset-1_{n}.bvh", "bandai_bvh", ("Toes_L_end", "Toes_R_end"))
-     for n in ("bow_normal_001", "dance-short_normal_001", "dash_normal_001", "kick_normal_001", "punch_normal_001",
-               "run_normal_001", "slash_normal_001", "walk-back_normal_001", "walk_angry_001", "walk_normal_001",
-               "walk_normal_002", "walk_old_001", "walk_tired_001")]
+    [
+        (f"bandai_namco/dataset-1_{n}.bvh", "bandai_bvh", ("Toes_L_end", "Toes_R_end"))
+        for n in (
+            "bow_normal_001",
+            "dance-short_normal_001",
+            "dash_normal_001",
+            "kick_normal_001",
+            "punch_normal_001",
+            "run_normal_001",
+            "slash_normal_001",
+            "walk-back_normal_001",
+            "walk_angry_001",
+            "walk_normal_001",
+            "walk_normal_002",
+            "walk_old_001",
+            "walk_tired_001",
+        )
+    ]
     + [(f"cmu_bvh_131/131_0{k}.bvh", "cmu_bvh", ("LeftToe_end", "RightToe_end")) for k in (1, 2, 3)]
-    + [(f"cmu_asfamc/{n}.amc", "acclaim", ("ltoes", "rtoes"))
-       for n in ("backflip", "charleston1", "charleston2", "lambada", "pirouette", "zombie")]
-    + [("hdm05_pair/HDM_dg_06-03_03_120.amc", "acclaim", ("ltoes", "rtoes")),
-       ("hdm05_pair/HDM_dg_06-03_03_120.c3d", "vicon_markers", ("LTOE", "RTOE"))]
+    + [
+        (f"cmu_asfamc/{n}.amc", "acclaim", ("ltoes", "rtoes"))
+        for n in ("backflip", "charleston1", "charleston2", "lambada", "pirouette", "zombie")
+    ]
+    + [
+        ("hdm05_pair/HDM_dg_06-03_03_120.amc", "acclaim", ("ltoes", "rtoes")),
+        ("hdm05_pair/HDM_dg_06-03_03_120.c3d", "vicon_markers", ("LTOE", "RTOE")),
+    ]
 )
 
 J = {name: i for i, name in enumerate(EVAL_JOINTS)}
@@ -97,11 +115,16 @@ def test_missing_markers_give_nan_joints_only_where_used():
 
 def test_unknown_skeleton_names_what_is_expected():
     motion = MotionData(np.zeros((2, 2, 3)), ("Spine", "LeftHip"), 30.0, np.array([-1, 0]), "odd.bvh")
-    with pytest.raises(MocapFileError, match=r"^odd.bvh: unknown skeleton \(2 points: Spine LeftHip\); expected") \
-            as info:
+    with pytest.raises(
+        MocapFileError, match=r"^odd.bvh: unknown skeleton \(2 points: Spine LeftHip\); expected"
+    ) as info:
         to_eval_joints(motion)
-    for expected in ("cmu_bvh (skeleton): Hips Neck LeftShoulder", "bandai_bvh (skeleton)", "acclaim (skeleton)",
-                     "vicon_markers (markers): LFHD"):
+    for expected in (
+        "cmu_bvh (skeleton): Hips Neck LeftShoulder",
+        "bandai_bvh (skeleton)",
+        "acclaim (skeleton)",
+        "vicon_markers (markers): LFHD",
+    ):
         assert expected in str(info.value)
     markers = MotionData(np.zeros((2, 1, 3)), ("Hips",), 30.0, None, "", "markers")
     with pytest.raises(MocapFileError, match="^unknown markers"):

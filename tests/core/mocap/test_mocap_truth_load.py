@@ -52,16 +52,19 @@ def _npz(path, **arrays) -> None:
     path.write_bytes(buffer.getvalue())
 
 
-@pytest.mark.parametrize("arrays, message", [
-    (dict(joints=_truth(), names=np.array(EVAL_JOINTS)), "no 'fps' array"),
-    (dict(joints=_truth(), names=np.array(EVAL_JOINTS, dtype=object), fps=30.0), "'names' holds Python objects"),
-    (dict(joints=_truth(), names=np.array(EVAL_JOINTS, dtype="S"), fps=30.0), "names must be unicode"),
-    (dict(joints=_truth().astype(str), names=np.array(EVAL_JOINTS), fps=30.0), "joints must be numbers"),
-    (dict(joints=_truth()[..., :2], names=np.array(EVAL_JOINTS), fps=30.0), "joints must have shape (T, J, 3)"),
-    (dict(joints=_truth(), names=np.array(EVAL_JOINTS[:3]), fps=30.0), "names must have shape (15,)"),
-    (dict(joints=_truth(), names=np.array(EVAL_JOINTS), fps=np.array([30.0, 60.0])), "fps must be one number"),
-    (dict(joints=_truth(), names=np.array(EVAL_JOINTS), fps=-1.0), "fps must be a positive number"),
-])
+@pytest.mark.parametrize(
+    "arrays, message",
+    [
+        (dict(joints=_truth(), names=np.array(EVAL_JOINTS)), "no 'fps' array"),
+        (dict(joints=_truth(), names=np.array(EVAL_JOINTS, dtype=object), fps=30.0), "'names' holds Python objects"),
+        (dict(joints=_truth(), names=np.array(EVAL_JOINTS, dtype="S"), fps=30.0), "names must be unicode"),
+        (dict(joints=_truth().astype(str), names=np.array(EVAL_JOINTS), fps=30.0), "joints must be numbers"),
+        (dict(joints=_truth()[..., :2], names=np.array(EVAL_JOINTS), fps=30.0), "joints must have shape (T, J, 3)"),
+        (dict(joints=_truth(), names=np.array(EVAL_JOINTS[:3]), fps=30.0), "names must have shape (15,)"),
+        (dict(joints=_truth(), names=np.array(EVAL_JOINTS), fps=np.array([30.0, 60.0])), "fps must be one number"),
+        (dict(joints=_truth(), names=np.array(EVAL_JOINTS), fps=-1.0), "fps must be a positive number"),
+    ],
+)
 def test_load_rejects_bad_contents(tmp_path, arrays, message):
     path = tmp_path / "bad.npz"
     _npz(path, **arrays)

@@ -4,8 +4,15 @@ import numpy as np
 import pytest
 
 from core.errors import ModelError, StateError
-from core.model.adapt import (_mirror_groups, body_extent, body_height, fit_to_joints, scale_body,
-                              scale_segments, scale_to_height)
+from core.model.adapt import (
+    _mirror_groups,
+    body_extent,
+    body_height,
+    fit_to_joints,
+    scale_body,
+    scale_segments,
+    scale_to_height,
+)
 from core.model.default import build_default_body
 from core.model.kinematics import forward_kinematics
 from core.model.shapes import rasterise_body
@@ -16,8 +23,16 @@ def body():
     return build_default_body()
 
 
-BONES = [("shoulder_l", "elbow_l"), ("elbow_l", "wrist_l"), ("hip_r", "knee_r"), ("knee_r", "ankle_r"),
-         ("shoulder_l", "shoulder_r"), ("hip_l", "hip_r"), ("thorax", "head"), ("pelvis", "thorax")]
+BONES = [
+    ("shoulder_l", "elbow_l"),
+    ("elbow_l", "wrist_l"),
+    ("hip_r", "knee_r"),
+    ("knee_r", "ankle_r"),
+    ("shoulder_l", "shoulder_r"),
+    ("hip_l", "hip_r"),
+    ("thorax", "head"),
+    ("pelvis", "thorax"),
+]
 
 
 def _bones(body):

@@ -9,8 +9,18 @@ import numpy as np
 import pytest
 
 from core.errors import ModelError, StateError
-from core.model.body import (AXES, Body, Box, EllipticCylinder, Ellipsoid, EvalPoint, JointAxis, Placement,
-                             Segment, Sphere)
+from core.model.body import (
+    AXES,
+    Body,
+    Box,
+    EllipticCylinder,
+    Ellipsoid,
+    EvalPoint,
+    JointAxis,
+    Placement,
+    Segment,
+    Sphere,
+)
 from core.model.kinematics import forward_kinematics
 
 DEG = math.pi / 180.0
@@ -20,10 +30,17 @@ DEG = math.pi / 180.0
 
 
 def _root(name="root", **kw):
-    kw.setdefault("axes", (JointAxis("tx", -1.0, 1.0), JointAxis("ty", -1.0, 1.0), JointAxis("tz", -1.0, 1.0),
-                           JointAxis("rx", -math.pi, math.pi, circular=True),
-                           JointAxis("ry", -math.pi / 2, math.pi / 2),
-                           JointAxis("rz", -math.pi, math.pi, circular=True)))
+    kw.setdefault(
+        "axes",
+        (
+            JointAxis("tx", -1.0, 1.0),
+            JointAxis("ty", -1.0, 1.0),
+            JointAxis("tz", -1.0, 1.0),
+            JointAxis("rx", -math.pi, math.pi, circular=True),
+            JointAxis("ry", -math.pi / 2, math.pi / 2),
+            JointAxis("rz", -math.pi, math.pi, circular=True),
+        ),
+    )
     return Segment(name, None, **kw)
 
 
@@ -32,15 +49,23 @@ def small_body() -> Body:
     return Body(
         [
             _root(points=(EvalPoint("p_root"),), shapes=(Sphere(0.1),)),
-            Segment("a", "root", joint="ja", anchor=Placement((0.0, 0.0, 0.3)),
-                    axes=(JointAxis("rz", -0.5, 0.7), JointAxis("rx", -1.0, 2.0),
-                          JointAxis("ry", locked=True, value=0.25)),
-                    shapes=(Box(0.1, 0.1, 0.3, Placement((0, 0, 0.15))),),
-                    points=(EvalPoint("p_a", (0.0, 0.0, 0.3)),)),
-            Segment("b", "a", anchor=Placement((0.0, 0.0, 0.3)), axes=(JointAxis("rx", -2.0, 0.1),),
-                    points=(EvalPoint("p_b", (0.0, 0.1, 0.0)),)),
-            Segment("c", "root", anchor=Placement((0.2, 0.0, 0.0), (0.1, 0.2, 0.3)),
-                    axes=(JointAxis("ry", 0.2, 0.9),)),
+            Segment(
+                "a",
+                "root",
+                joint="ja",
+                anchor=Placement((0.0, 0.0, 0.3)),
+                axes=(JointAxis("rz", -0.5, 0.7), JointAxis("rx", -1.0, 2.0), JointAxis("ry", locked=True, value=0.25)),
+                shapes=(Box(0.1, 0.1, 0.3, Placement((0, 0, 0.15))),),
+                points=(EvalPoint("p_a", (0.0, 0.0, 0.3)),),
+            ),
+            Segment(
+                "b",
+                "a",
+                anchor=Placement((0.0, 0.0, 0.3)),
+                axes=(JointAxis("rx", -2.0, 0.1),),
+                points=(EvalPoint("p_b", (0.0, 0.1, 0.0)),),
+            ),
+            Segment("c", "root", anchor=Placement((0.2, 0.0, 0.0), (0.1, 0.2, 0.3)), axes=(JointAxis("ry", 0.2, 0.9),)),
         ],
         name="small",
     )
@@ -51,8 +76,11 @@ def random_tree_segments(rng: np.random.Generator, n: int) -> list[Segment]:
     segs = [_root("s0")]
     for i in range(1, n):
         parent = f"s{rng.integers(0, i)}"
-        segs.append(Segment(f"s{i}", parent, anchor=Placement(tuple(rng.uniform(-0.3, 0.3, 3))),
-                            axes=(JointAxis("rx", -1.0, 1.0),)))
+        segs.append(
+            Segment(
+                f"s{i}", parent, anchor=Placement(tuple(rng.uniform(-0.3, 0.3, 3))), axes=(JointAxis("rx", -1.0, 1.0),)
+            )
+        )
     return segs
 
 
@@ -243,15 +271,31 @@ def test_topological_order_from_scrambled_input(seed):
 
 
 def test_depth_first_order_children_in_given_order():
-    body = Body([Segment("b2", "b"), Segment("a", "root"), Segment("b", "root"), _root(), Segment("a1", "a"),
-                 Segment("b1", "b")])
+    body = Body(
+        [
+            Segment("b2", "b"),
+            Segment("a", "root"),
+            Segment("b", "root"),
+            _root(),
+            Segment("a1", "a"),
+            Segment("b1", "b"),
+        ]
+    )
     assert body.segment_names == ("root", "a", "a1", "b", "b2", "b1")
     assert body.parents.tolist() == [-1, 0, 1, 0, 3, 3]
 
 
 def test_children_and_subtree():
-    body = Body([_root(), Segment("a", "root"), Segment("a1", "a"), Segment("a2", "a"), Segment("a11", "a1"),
-                 Segment("b", "root")])
+    body = Body(
+        [
+            _root(),
+            Segment("a", "root"),
+            Segment("a1", "a"),
+            Segment("a2", "a"),
+            Segment("a11", "a1"),
+            Segment("b", "root"),
+        ]
+    )
     idx = body.segment_index
     assert body.segment_names == ("root", "a", "a1", "a11", "a2", "b")
     assert body.children(idx("root")) == [idx("a"), idx("b")]
@@ -284,10 +328,18 @@ def test_subtree_matches_ancestor_walk(seed):
 
 def test_dof_order_and_names():
     body = small_body()
-    assert body.dof_names == ("root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz",
-                              "ja.rx", "ja.rz",  # ry is locked; rz given before rx but sorted
-                              "b.rx",            # joint name defaults to the segment name
-                              "c.ry")
+    assert body.dof_names == (
+        "root.tx",
+        "root.ty",
+        "root.tz",
+        "root.rx",
+        "root.ry",
+        "root.rz",
+        "ja.rx",
+        "ja.rz",  # ry is locked; rz given before rx but sorted
+        "b.rx",  # joint name defaults to the segment name
+        "c.ry",
+    )
     assert body.n_dofs == 10
     assert body.dof("ja.rz") == 7
     assert body.dof_segment.tolist() == [0] * 6 + [1, 1, 2, 3]
@@ -315,8 +367,9 @@ def test_locked_axes_are_excluded_and_used_as_fixed_values():
     assert body.dof_index[a, AXES.index("ry")] == -1
     assert body.dof_fixed[a, AXES.index("ry")] == 0.25
     # the same body with ry free: setting it to 0.25 gives the same pose
-    free = body.with_segment("a", axes=(JointAxis("rz", -0.5, 0.7), JointAxis("rx", -1.0, 2.0),
-                                        JointAxis("ry", -1.0, 1.0)))
+    free = body.with_segment(
+        "a", axes=(JointAxis("rz", -0.5, 0.7), JointAxis("rx", -1.0, 2.0), JointAxis("ry", -1.0, 1.0))
+    )
     assert free.dof_names[6:9] == ("ja.rx", "ja.ry", "ja.rz")
     rng = np.random.default_rng(7)
     for q in body.random_states(rng, 5):
@@ -332,8 +385,9 @@ def test_locked_axes_are_excluded_and_used_as_fixed_values():
 
 
 def test_locked_root_translation_value_used():
-    body = Body([Segment("r", axes=(JointAxis("tx", locked=True, value=0.4), JointAxis("tz", -1, 1)),
-                         points=(EvalPoint("p"),))])
+    body = Body(
+        [Segment("r", axes=(JointAxis("tx", locked=True, value=0.4), JointAxis("tz", -1, 1)), points=(EvalPoint("p"),))]
+    )
     assert body.dof_names == ("r.tz",)
     _, P = forward_kinematics(body, [0.3])
     np.testing.assert_allclose(P, [[0.4, 0.0, 0.3]], atol=1e-15)
@@ -341,8 +395,17 @@ def test_locked_root_translation_value_used():
 
 def test_arrays_are_read_only():
     body = small_body()
-    for a in (body.parents, body.anchor_R, body.anchor_t, body.dof_index, body.dof_fixed, body.lower,
-              body.upper, body.circular, body.point_local):
+    for a in (
+        body.parents,
+        body.anchor_R,
+        body.anchor_t,
+        body.dof_index,
+        body.dof_fixed,
+        body.lower,
+        body.upper,
+        body.circular,
+        body.point_local,
+    ):
         with pytest.raises(ValueError):
             a[(0,) * a.ndim] = 1
 
@@ -355,8 +418,10 @@ def test_check_state_accepts_lists_and_returns_float64():
     assert Q.dtype == np.float64 and Q.shape == (3, 10)
 
 
-@pytest.mark.parametrize("shape, batch", [((9,), False), ((11,), False), ((1, 10), False), ((), False),
-                                          ((10,), True), ((2, 9), True), ((2, 2, 10), True)])
+@pytest.mark.parametrize(
+    "shape, batch",
+    [((9,), False), ((11,), False), ((1, 10), False), ((), False), ((10,), True), ((2, 9), True), ((2, 2, 10), True)],
+)
 def test_check_state_shape_errors(shape, batch):
     body = small_body()
     with pytest.raises(StateError, match=r"state has shape .*expected .*D = 10 for body 'small'"):
@@ -385,10 +450,10 @@ def test_rest_state_clipped_into_limits():
 def test_wrap_circular_only():
     body = small_body()
     q = np.zeros(10)
-    q[3] = 1.5 * math.pi      # root.rx, circular
-    q[5] = -1.25 * math.pi    # root.rz, circular
-    q[4] = 1.5 * math.pi      # root.ry, not circular
-    q[6] = 7.0                # ja.rx, not circular
+    q[3] = 1.5 * math.pi  # root.rx, circular
+    q[5] = -1.25 * math.pi  # root.rz, circular
+    q[4] = 1.5 * math.pi  # root.ry, not circular
+    q[6] = 7.0  # ja.rx, not circular
     w = body.wrap(q)
     assert w[3] == pytest.approx(-0.5 * math.pi)
     assert w[5] == pytest.approx(0.75 * math.pi)
@@ -396,9 +461,19 @@ def test_wrap_circular_only():
     assert q[3] == 1.5 * math.pi  # input untouched
 
 
-@pytest.mark.parametrize("a, expect", [(math.pi, -math.pi), (-math.pi, -math.pi), (0.0, 0.0),
-                                       (2 * math.pi, 0.0), (-3 * math.pi, -math.pi), (3.0, 3.0),
-                                       (-3.2, 2 * math.pi - 3.2), (10.0, 10.0 - 4 * math.pi)])
+@pytest.mark.parametrize(
+    "a, expect",
+    [
+        (math.pi, -math.pi),
+        (-math.pi, -math.pi),
+        (0.0, 0.0),
+        (2 * math.pi, 0.0),
+        (-3 * math.pi, -math.pi),
+        (3.0, 3.0),
+        (-3.2, 2 * math.pi - 3.2),
+        (10.0, 10.0 - 4 * math.pi),
+    ],
+)
 def test_wrap_into_half_open_interval(a, expect):
     body = small_body()
     q = np.zeros(10)
@@ -443,10 +518,10 @@ def test_difference_shortest_way_round_for_circular():
     a[[3, 5, 4, 6]] = 179 * DEG
     b[[3, 5, 4, 6]] = -179 * DEG
     d = body.difference(a, b)
-    assert d[3] == pytest.approx(-2 * DEG)     # root.rx, circular
-    assert d[5] == pytest.approx(-2 * DEG)     # root.rz, circular
-    assert d[4] == pytest.approx(358 * DEG)    # root.ry, plain
-    assert d[6] == pytest.approx(358 * DEG)    # ja.rx, plain
+    assert d[3] == pytest.approx(-2 * DEG)  # root.rx, circular
+    assert d[5] == pytest.approx(-2 * DEG)  # root.rz, circular
+    assert d[4] == pytest.approx(358 * DEG)  # root.ry, plain
+    assert d[6] == pytest.approx(358 * DEG)  # ja.rx, plain
     d2 = body.difference(b, a)
     assert d2[3] == pytest.approx(2 * DEG) and d2[4] == pytest.approx(-358 * DEG)
 
@@ -564,8 +639,13 @@ def test_summary_and_repr():
     assert s["dof_names"] == list(body.dof_names)
     assert s["eval_points"] == ["p_root", "p_a", "p_b"]
     assert [seg["name"] for seg in s["segments"]] == ["root", "a", "b", "c"]
-    assert s["segments"][1] == {"name": "a", "parent": "root", "joint": "ja", "dofs": ["ja.rx", "ja.rz"],
-                                "shapes": ["box"]}
+    assert s["segments"][1] == {
+        "name": "a",
+        "parent": "root",
+        "joint": "ja",
+        "dofs": ["ja.rx", "ja.rz"],
+        "shapes": ["box"],
+    }
     assert s["segments"][0]["shapes"] == ["sphere"] and s["segments"][0]["parent"] is None
     assert s["segments"][3]["shapes"] == [] and s["segments"][3]["dofs"] == ["c.ry"]
     assert json.loads(json.dumps(s)) == s  # plain data

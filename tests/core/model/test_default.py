@@ -14,35 +14,104 @@ from core.model.shapes import rasterise_body
 V = 0.01
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 
-DESIGN_ORDER = ["pelvis", "thorax", "head", "shoulder_l", "elbow_l", "wrist_l", "shoulder_r", "elbow_r", "wrist_r",
-                "hip_l", "knee_l", "ankle_l", "hip_r", "knee_r", "ankle_r"]
+DESIGN_ORDER = [
+    "pelvis",
+    "thorax",
+    "head",
+    "shoulder_l",
+    "elbow_l",
+    "wrist_l",
+    "shoulder_r",
+    "elbow_r",
+    "wrist_r",
+    "hip_l",
+    "knee_l",
+    "ankle_l",
+    "hip_r",
+    "knee_r",
+    "ankle_r",
+]
 
-DOF_NAMES = (["root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz", "lumbar.rx", "lumbar.ry",
-              "thoracic.rz", "neck.rx", "neck.rz"]
-             + [f"{j}_{s}.{a}" for s in "lr" for j, a in [("clavicle", "ry"), ("clavicle", "rz"), ("shoulder", "rx"),
-                                                         ("shoulder", "ry"), ("shoulder", "rz"), ("elbow", "rx"),
-                                                         ("wrist", "rx"), ("wrist", "ry")]]
-             + [f"{j}_{s}.{a}" for s in "lr" for j, a in [("hip", "rx"), ("hip", "ry"), ("hip", "rz"), ("knee", "rx"),
-                                                         ("ankle", "rx"), ("ankle", "ry")]])
+DOF_NAMES = (
+    [
+        "root.tx",
+        "root.ty",
+        "root.tz",
+        "root.rx",
+        "root.ry",
+        "root.rz",
+        "lumbar.rx",
+        "lumbar.ry",
+        "thoracic.rz",
+        "neck.rx",
+        "neck.rz",
+    ]
+    + [
+        f"{j}_{s}.{a}"
+        for s in "lr"
+        for j, a in [
+            ("clavicle", "ry"),
+            ("clavicle", "rz"),
+            ("shoulder", "rx"),
+            ("shoulder", "ry"),
+            ("shoulder", "rz"),
+            ("elbow", "rx"),
+            ("wrist", "rx"),
+            ("wrist", "ry"),
+        ]
+    ]
+    + [
+        f"{j}_{s}.{a}"
+        for s in "lr"
+        for j, a in [("hip", "rx"), ("hip", "ry"), ("hip", "rz"), ("knee", "rx"), ("ankle", "rx"), ("ankle", "ry")]
+    ]
+)
 
 #: limits from the table in default.py's docstring: right side (and centre) in degrees, root translation in m
 TABLE = {
-    "root.tx": (-10, 10), "root.ty": (-10, 10), "root.tz": (-2, 3),
-    "root.rx": (-180, 180), "root.ry": (-90, 90), "root.rz": (-180, 180),
-    "lumbar.rx": (-60, 30), "lumbar.ry": (-35, 35), "thoracic.rz": (-45, 45),
-    "neck.rx": (-60, 50), "neck.rz": (-80, 80),
-    "hip_r.rx": (-20, 125), "hip_r.ry": (-45, 25), "hip_r.rz": (-40, 45),
+    "root.tx": (-10, 10),
+    "root.ty": (-10, 10),
+    "root.tz": (-2, 3),
+    "root.rx": (-180, 180),
+    "root.ry": (-90, 90),
+    "root.rz": (-180, 180),
+    "lumbar.rx": (-60, 30),
+    "lumbar.ry": (-35, 35),
+    "thoracic.rz": (-45, 45),
+    "neck.rx": (-60, 50),
+    "neck.rz": (-80, 80),
+    "hip_r.rx": (-20, 125),
+    "hip_r.ry": (-45, 25),
+    "hip_r.rz": (-40, 45),
     "knee_r.rx": (-125, 5),
-    "ankle_r.rx": (-45, 25), "ankle_r.ry": (-25, 20),
-    "clavicle_r.ry": (-30, 10), "clavicle_r.rz": (-20, 20),
-    "shoulder_r.rx": (-45, 110), "shoulder_r.ry": (-110, 20), "shoulder_r.rz": (-45, 45),
+    "ankle_r.rx": (-45, 25),
+    "ankle_r.ry": (-25, 20),
+    "clavicle_r.ry": (-30, 10),
+    "clavicle_r.rz": (-20, 20),
+    "shoulder_r.rx": (-45, 110),
+    "shoulder_r.ry": (-110, 20),
+    "shoulder_r.rz": (-45, 45),
     "elbow_r.rx": (-5, 155),
-    "wrist_r.ry": (-60, 60), "wrist_r.rx": (-30, 20),
+    "wrist_r.ry": (-60, 60),
+    "wrist_r.rx": (-30, 20),
 }
 #: total ranges of thesis table 2.1 (degrees)
-TOTALS = {"hip_r.rx": 145, "hip_r.ry": 70, "hip_r.rz": 85, "knee_r.rx": 130, "ankle_r.rx": 70, "ankle_r.ry": 45,
-          "clavicle_r.ry": 40, "clavicle_r.rz": 40, "shoulder_r.rx": 155, "shoulder_r.ry": 130, "shoulder_r.rz": 90,
-          "elbow_r.rx": 160, "wrist_r.ry": 120, "wrist_r.rx": 50}
+TOTALS = {
+    "hip_r.rx": 145,
+    "hip_r.ry": 70,
+    "hip_r.rz": 85,
+    "knee_r.rx": 130,
+    "ankle_r.rx": 70,
+    "ankle_r.ry": 45,
+    "clavicle_r.ry": 40,
+    "clavicle_r.rz": 40,
+    "shoulder_r.rx": 155,
+    "shoulder_r.ry": 130,
+    "shoulder_r.rz": 90,
+    "elbow_r.rx": 160,
+    "wrist_r.ry": 120,
+    "wrist_r.rx": 50,
+}
 
 
 def table_limits(name: str) -> tuple[float, float]:
@@ -68,9 +137,17 @@ def swap_side(name: str) -> str:
     return name
 
 
-@pytest.mark.parametrize("name, expect", [("hip_l.rx", "hip_r.rx"), ("elbow_r.rx", "elbow_l.rx"),
-                                          ("foot_l", "foot_r"), ("wrist_r", "wrist_l"), ("root.ry", "root.ry"),
-                                          ("pelvis", "pelvis")])
+@pytest.mark.parametrize(
+    "name, expect",
+    [
+        ("hip_l.rx", "hip_r.rx"),
+        ("elbow_r.rx", "elbow_l.rx"),
+        ("foot_l", "foot_r"),
+        ("wrist_r", "wrist_l"),
+        ("root.ry", "root.ry"),
+        ("pelvis", "pelvis"),
+    ],
+)
 def test_swap_side_helper(name, expect):
     assert swap_side(name) == expect
 
@@ -171,14 +248,27 @@ def test_every_dof_matches_the_table(body):
         assert body.upper[i] == pytest.approx(hi, abs=1e-12), name
 
 
-@pytest.mark.parametrize("name, lo, hi", [
-    ("hip_r.rx", -20, 125), ("hip_r.ry", -45, 25), ("hip_r.rz", -40, 45),
-    ("hip_l.rx", -20, 125), ("hip_l.ry", -25, 45), ("hip_l.rz", -45, 40),
-    ("knee_r.rx", -125, 5), ("knee_l.rx", -125, 5),
-    ("shoulder_r.rx", -45, 110), ("shoulder_r.ry", -110, 20), ("shoulder_r.rz", -45, 45),
-    ("shoulder_l.rx", -45, 110), ("shoulder_l.ry", -20, 110), ("shoulder_l.rz", -45, 45),
-    ("elbow_r.rx", -5, 155), ("elbow_l.rx", -5, 155),
-])
+@pytest.mark.parametrize(
+    "name, lo, hi",
+    [
+        ("hip_r.rx", -20, 125),
+        ("hip_r.ry", -45, 25),
+        ("hip_r.rz", -40, 45),
+        ("hip_l.rx", -20, 125),
+        ("hip_l.ry", -25, 45),
+        ("hip_l.rz", -45, 40),
+        ("knee_r.rx", -125, 5),
+        ("knee_l.rx", -125, 5),
+        ("shoulder_r.rx", -45, 110),
+        ("shoulder_r.ry", -110, 20),
+        ("shoulder_r.rz", -45, 45),
+        ("shoulder_l.rx", -45, 110),
+        ("shoulder_l.ry", -20, 110),
+        ("shoulder_l.rz", -45, 45),
+        ("elbow_r.rx", -5, 155),
+        ("elbow_l.rx", -5, 155),
+    ],
+)
 def test_spot_check_limits_in_degrees(body, name, lo, hi):
     i = body.dof(name)
     assert math.degrees(body.lower[i]) == pytest.approx(lo)
@@ -223,7 +313,7 @@ def test_feet_on_the_floor(body, rest):
     assert body.segment_names[lowest] in ("foot_l", "foot_r")
     for s in ("foot_l", "foot_r"):
         k = body.segment_index(s)
-        assert W[r.offsets[k]:r.offsets[k + 1], 2].min() == pytest.approx(0.0, abs=0.01)
+        assert W[r.offsets[k] : r.offsets[k + 1], 2].min() == pytest.approx(0.0, abs=0.01)
 
 
 def test_plausible_joint_heights(rest):
@@ -261,8 +351,8 @@ def test_rest_voxels_mirror(body, rest):
 
     for s, name in enumerate(body.segment_names):
         m = body.segment_index(swap_side(name))
-        mine = key(W[r.offsets[s]:r.offsets[s + 1]])
-        theirs = key(W[r.offsets[m]:r.offsets[m + 1]] @ MIRROR)
+        mine = key(W[r.offsets[s] : r.offsets[s + 1]])
+        theirs = key(W[r.offsets[m] : r.offsets[m + 1]] @ MIRROR)
         assert len(mine) == len(theirs), name
         np.testing.assert_array_equal(np.unique(mine, axis=0), np.unique(theirs, axis=0), err_msg=name)
 
@@ -299,10 +389,10 @@ def test_faces_plus_y(body, rest):
     r = rasterise_body(body, V)
     for s in ("foot_l", "foot_r"):
         k = body.segment_index(s)
-        y = W[r.offsets[k]:r.offsets[k + 1], 1]
+        y = W[r.offsets[k] : r.offsets[k + 1], 1]
         assert y.max() > 0.15 and y.max() > 2 * -y.min()  # toes forward, heel just behind the ankle
     k = body.segment_index("head")
-    assert W[r.offsets[k]:r.offsets[k + 1], 1].mean() > 0.0  # the nose side
+    assert W[r.offsets[k] : r.offsets[k + 1], 1].mean() > 0.0  # the nose side
 
 
 @pytest.mark.parametrize("side", "lr")
@@ -357,9 +447,9 @@ def test_ankle_dorsiflexion_lifts_toes(body, side):
     r = rasterise_body(body, V)
     k = body.segment_index(f"foot_{side}")
     q = body.rest_state()
-    toes0 = r.posed(forward_kinematics(body, q)[0])[r.offsets[k]:r.offsets[k + 1]]
+    toes0 = r.posed(forward_kinematics(body, q)[0])[r.offsets[k] : r.offsets[k + 1]]
     q[body.dof(f"ankle_{side}.rx")] = math.radians(20)
-    toes1 = r.posed(forward_kinematics(body, q)[0])[r.offsets[k]:r.offsets[k + 1]]
+    toes1 = r.posed(forward_kinematics(body, q)[0])[r.offsets[k] : r.offsets[k + 1]]
     front = toes0[:, 1] > 0.15
     assert np.all(toes1[front, 2] > toes0[front, 2] + 0.02)
 

@@ -57,8 +57,13 @@ def test_add_child_defaults_and_refusals():
     d = d.add_child("pelvis")
     child = d.names[1]
     assert d.segment(child).parent == "pelvis" and len(d.segment(child).shapes) == 1
-    for bad, match in [((None, "x"), "root already"), (("nope", "x"), "no segment"), (("pelvis", "pelvis"), "exists"),
-                       (("pelvis", "a b"), "white space"), (("pelvis", ""), "empty")]:
+    for bad, match in [
+        ((None, "x"), "root already"),
+        (("nope", "x"), "no segment"),
+        (("pelvis", "pelvis"), "exists"),
+        (("pelvis", "a b"), "white space"),
+        (("pelvis", ""), "empty"),
+    ]:
         with pytest.raises(ModelError, match=match):
             d.add_child(*bad)
 
@@ -73,9 +78,9 @@ def test_rename_follows_children_and_default_joint_names():
     d = three_segments().set_joint_name("thigh_l", "hip_l_joint")
     d2 = d.rename("thigh_l", "upperleg_l")
     assert d2.segment("shank_l").parent == "upperleg_l"
-    assert d2.segment("upperleg_l").joint == "hip_l_joint"           # an own joint name stays
+    assert d2.segment("upperleg_l").joint == "hip_l_joint"  # an own joint name stays
     d3 = d2.rename("shank_l", "lowerleg_l")
-    assert d3.segment("lowerleg_l").joint == "lowerleg_l"             # a default one follows
+    assert d3.segment("lowerleg_l").joint == "lowerleg_l"  # a default one follows
     assert "lowerleg_l.rx" in d3.to_body().dof_names
     with pytest.raises(ModelError, match="exists"):
         d.rename("shank_l", "pelvis")
@@ -123,7 +128,7 @@ def test_mirror_limits_shapes_and_pose():
     left, right = m.segment("thigh_l"), m.segment("thigh_r")
     assert right.parent == "pelvis" and m.segment("shank_r").parent == "thigh_r"
     assert right.anchor == Placement((0.09, 0.0, 0.0), (0.0, -0.1, -0.2))
-    assert right.axis("rx") == left.axis("rx")                                   # flexion keeps its limits
+    assert right.axis("rx") == left.axis("rx")  # flexion keeps its limits
     assert (right.axis("ry").lower, right.axis("ry").upper) == (math.radians(-45), math.radians(25))
     assert (right.axis("rz").lower, right.axis("rz").upper) == (math.radians(-40), math.radians(45))
     assert right.shapes[0].placement == Placement((0.01, 0.0, 0.0), (math.pi, 0.0, -0.3))
@@ -167,33 +172,40 @@ def test_duplicate_makes_unique_names():
     d2.to_body()
 
 
-@pytest.mark.parametrize("change, match", [
-    (lambda d: d.update_axis("thigh_l", "rx", lower=math.radians(100), upper=math.radians(50)), "above upper"),
-    (lambda d: d.update_axis("thigh_l", "rx", lower=math.radians(100)), "above upper"),
-    (lambda d: d.update_axis("thigh_l", "tx", lower=-1.0), "only the root"),
-    (lambda d: d.update_axis("pelvis", "tx", circular=True), "circular"),
-    (lambda d: d.update_shape("thigh_l", 0, r1=-0.1), "positive"),
-    (lambda d: d.update_shape("thigh_l", 0, r1=0.0), "positive"),
-    (lambda d: d.update_shape("thigh_l", 0, a=0.1), "no field"),
-    (lambda d: d.update_shape("thigh_l", 3, r1=0.1), "no shape number"),
-    (lambda d: d.rename("thigh_l", "shank_l"), "exists"),
-    (lambda d: d.add_point("shank_l", EvalPoint("hip_l")), "exists"),
-    (lambda d: d.set_point("thigh_l", 0, EvalPoint("bad name")), "white space"),
-    (lambda d: d.set_joint_name("shank_l", "thigh_l"), "already used"),
-    (lambda d: d.set_anchor("thigh_l", Placement((math.nan, 0, 0))), "finite"),
-    (lambda d: d.update_shape("thigh_l", 0, r1=50.0), r"elliptic cylinder r1 must be from 0.001 to 1 m, got 50.0"),
-    (lambda d: d.update_shape("thigh_l", 0, r2=1e-300), r"elliptic cylinder r2 must be from 0.001 to 1 m"),
-    (lambda d: d.update_shape("thigh_l", 0, h=2.5), r"elliptic cylinder h must be from 0.001 to 2 m"),
-    (lambda d: d.update_shape("thigh_l", 0, placement=Placement((0, 0, 3.5))),
-     r"elliptic cylinder placement translation \(0, 0, 3.5\) is 3.5 m from its frame's origin; at most 3 m"),
-    (lambda d: d.set_shape_kind("thigh_l", 0, "sphere").update_shape("thigh_l", 0, r=1.5), "sphere r must be from"),
-    (lambda d: d.set_anchor("shank_l", Placement((0.0, 0.0, -4.0))),
-     r"segment 'shank_l': anchor translation \(0, 0, -4\) is 4 m from its frame's origin; at most 3 m"),
-    (lambda d: d.set_anchor("pelvis", Placement((2000.0, 0.0, 0.0))), "at most 1000 m is allowed"),
-    (lambda d: d.update_axis("pelvis", "tx", lower=-1e6), "lower -1e\\+06 m is more than 1000 m"),
-    (lambda d: d.set_point("thigh_l", 0, EvalPoint("hip_l", (0, 5, 0))), "point 'hip_l' position .* 5 m"),
-    (lambda d: d.rename_model(""), "empty"),
-])
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        (lambda d: d.update_axis("thigh_l", "rx", lower=math.radians(100), upper=math.radians(50)), "above upper"),
+        (lambda d: d.update_axis("thigh_l", "rx", lower=math.radians(100)), "above upper"),
+        (lambda d: d.update_axis("thigh_l", "tx", lower=-1.0), "only the root"),
+        (lambda d: d.update_axis("pelvis", "tx", circular=True), "circular"),
+        (lambda d: d.update_shape("thigh_l", 0, r1=-0.1), "positive"),
+        (lambda d: d.update_shape("thigh_l", 0, r1=0.0), "positive"),
+        (lambda d: d.update_shape("thigh_l", 0, a=0.1), "no field"),
+        (lambda d: d.update_shape("thigh_l", 3, r1=0.1), "no shape number"),
+        (lambda d: d.rename("thigh_l", "shank_l"), "exists"),
+        (lambda d: d.add_point("shank_l", EvalPoint("hip_l")), "exists"),
+        (lambda d: d.set_point("thigh_l", 0, EvalPoint("bad name")), "white space"),
+        (lambda d: d.set_joint_name("shank_l", "thigh_l"), "already used"),
+        (lambda d: d.set_anchor("thigh_l", Placement((math.nan, 0, 0))), "finite"),
+        (lambda d: d.update_shape("thigh_l", 0, r1=50.0), r"elliptic cylinder r1 must be from 0.001 to 1 m, got 50.0"),
+        (lambda d: d.update_shape("thigh_l", 0, r2=1e-300), r"elliptic cylinder r2 must be from 0.001 to 1 m"),
+        (lambda d: d.update_shape("thigh_l", 0, h=2.5), r"elliptic cylinder h must be from 0.001 to 2 m"),
+        (
+            lambda d: d.update_shape("thigh_l", 0, placement=Placement((0, 0, 3.5))),
+            r"elliptic cylinder placement translation \(0, 0, 3.5\) is 3.5 m from its frame's origin; at most 3 m",
+        ),
+        (lambda d: d.set_shape_kind("thigh_l", 0, "sphere").update_shape("thigh_l", 0, r=1.5), "sphere r must be from"),
+        (
+            lambda d: d.set_anchor("shank_l", Placement((0.0, 0.0, -4.0))),
+            r"segment 'shank_l': anchor translation \(0, 0, -4\) is 4 m from its frame's origin; at most 3 m",
+        ),
+        (lambda d: d.set_anchor("pelvis", Placement((2000.0, 0.0, 0.0))), "at most 1000 m is allowed"),
+        (lambda d: d.update_axis("pelvis", "tx", lower=-1e6), "lower -1e\\+06 m is more than 1000 m"),
+        (lambda d: d.set_point("thigh_l", 0, EvalPoint("hip_l", (0, 5, 0))), "point 'hip_l' position .* 5 m"),
+        (lambda d: d.rename_model(""), "empty"),
+    ],
+)
 def test_refused_edits_leave_the_draft_unchanged(change, match):
     d = three_segments()
     before = d

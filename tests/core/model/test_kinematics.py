@@ -10,10 +10,15 @@ import pytest
 from core.errors import StateError
 from core.model.body import AXES, Body, EvalPoint, JointAxis, Placement, Segment
 from core.model.default import build_default_body
-from core.model.kinematics import (eval_points, forward_kinematics, forward_kinematics_batch,
-                                   forward_kinematics_numpy)
-from core.model.rotations import (angle_difference, euler_zyx, euler_zyx_batch, matrix_to_euler_zyx, transform,
-                                  wrap_angle)
+from core.model.kinematics import eval_points, forward_kinematics, forward_kinematics_batch, forward_kinematics_numpy
+from core.model.rotations import (
+    angle_difference,
+    euler_zyx,
+    euler_zyx_batch,
+    matrix_to_euler_zyx,
+    transform,
+    wrap_angle,
+)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -45,7 +50,7 @@ def naive_fk(body: Body, q):
     """Independent reference: one 4x4 product per segment, from the segments' own description."""
     q = np.asarray(q, dtype=float)
     T = []
-    for s, seg in enumerate(body.segments):
+    for _s, seg in enumerate(body.segments):
         v = dict.fromkeys(AXES, 0.0)
         for ax in seg.axes:
             v[ax.axis] = ax.value if ax.locked else q[body.dof(f"{seg.joint}.{ax.axis}")]
@@ -61,6 +66,7 @@ def naive_fk(body: Body, q):
 
 def random_body(rng: np.random.Generator, n_segments: int, chain: bool = True) -> Body:
     """A random body with random anchors (rotated too), random joint axes, some locked at nonzero values."""
+
     def axes(root):
         out = []
         names = AXES if root else AXES[3:]
@@ -117,8 +123,15 @@ def test_serial_and_parallel_kernels_agree(default, n):
     T2, P2 = forward_kinematics_numpy(default, Q)
     np.testing.assert_allclose(T1, T2, rtol=0, atol=1e-9)
     np.testing.assert_allclose(P1, P2, rtol=0, atol=1e-9)
-    args = (default.parents, default.anchor_R, default.anchor_t, default.dof_index, default.dof_fixed,
-            default.point_segment, default.point_local)
+    args = (
+        default.parents,
+        default.anchor_R,
+        default.anchor_t,
+        default.dof_index,
+        default.dof_fixed,
+        default.point_segment,
+        default.point_local,
+    )
     Ts, Ps = np.empty_like(T1), np.empty_like(P1)
     Tp, Pp = np.empty_like(T1), np.empty_like(P1)
     _kernels.fk_serial(Q, *args, Ts, Ps)
@@ -210,19 +223,39 @@ def test_override_shape_errors(default, kw):
 
 def test_rest_state_of_translation_only_body_is_accumulated_translation():
     segs = [
-        Segment("r", None, anchor=Placement((0.1, 0.2, 0.9)), axes=(JointAxis("rz", -1, 1), JointAxis("tx", -1, 1)),
-                points=(EvalPoint("r0", (0.0, 0.0, 0.05)),)),
-        Segment("a", "r", anchor=Placement((0.0, 0.0, 0.3)), axes=(JointAxis("rx", -1, 1),),
-                points=(EvalPoint("a0", (0.01, 0.02, 0.03)),)),
+        Segment(
+            "r",
+            None,
+            anchor=Placement((0.1, 0.2, 0.9)),
+            axes=(JointAxis("rz", -1, 1), JointAxis("tx", -1, 1)),
+            points=(EvalPoint("r0", (0.0, 0.0, 0.05)),),
+        ),
+        Segment(
+            "a",
+            "r",
+            anchor=Placement((0.0, 0.0, 0.3)),
+            axes=(JointAxis("rx", -1, 1),),
+            points=(EvalPoint("a0", (0.01, 0.02, 0.03)),),
+        ),
         Segment("b", "a", anchor=Placement((0.2, -0.1, 0.0)), axes=(JointAxis("ry", -1, 1),)),
-        Segment("c", "r", anchor=Placement((-0.15, 0.0, -0.2)), axes=(JointAxis("rz", -1, 1),),
-                points=(EvalPoint("c0", (0.0, 0.4, 0.0)),)),
+        Segment(
+            "c",
+            "r",
+            anchor=Placement((-0.15, 0.0, -0.2)),
+            axes=(JointAxis("rz", -1, 1),),
+            points=(EvalPoint("c0", (0.0, 0.4, 0.0)),),
+        ),
         Segment("d", "b", anchor=Placement((0.0, 0.05, 0.05)), points=(EvalPoint("d0"),)),
     ]
     body = Body(segs)
     T, P = forward_kinematics(body, body.rest_state())
-    acc = {"r": [0.1, 0.2, 0.9], "a": [0.1, 0.2, 1.2], "b": [0.3, 0.1, 1.2], "c": [-0.05, 0.2, 0.7],
-           "d": [0.3, 0.15, 1.25]}
+    acc = {
+        "r": [0.1, 0.2, 0.9],
+        "a": [0.1, 0.2, 1.2],
+        "b": [0.3, 0.1, 1.2],
+        "c": [-0.05, 0.2, 0.7],
+        "d": [0.3, 0.15, 1.25],
+    }
     for name, t in acc.items():
         np.testing.assert_allclose(T[body.segment_index(name)], hom(t=t), atol=1e-15)
     assert body.segment_names == ("r", "a", "b", "d", "c")  # depth first
@@ -232,24 +265,43 @@ def test_rest_state_of_translation_only_body_is_accumulated_translation():
 
 
 def planar_arm():
-    return Body([
-        Segment("base", None),  # fixed root: no DOFs
-        Segment("upper", "base", joint="shoulder", axes=(JointAxis("rz", -4, 4),), points=(EvalPoint("shoulder"),)),
-        Segment("lower", "upper", joint="elbow", anchor=Placement((0.3, 0.0, 0.0)), axes=(JointAxis("rz", -4, 4),),
-                points=(EvalPoint("elbow"), EvalPoint("hand", (0.2, 0.0, 0.0)))),
-    ])
+    return Body(
+        [
+            Segment("base", None),  # fixed root: no DOFs
+            Segment("upper", "base", joint="shoulder", axes=(JointAxis("rz", -4, 4),), points=(EvalPoint("shoulder"),)),
+            Segment(
+                "lower",
+                "upper",
+                joint="elbow",
+                anchor=Placement((0.3, 0.0, 0.0)),
+                axes=(JointAxis("rz", -4, 4),),
+                points=(EvalPoint("elbow"), EvalPoint("hand", (0.2, 0.0, 0.0))),
+            ),
+        ]
+    )
 
 
-@pytest.mark.parametrize("a, b", [(0.0, 0.0), (math.pi / 2, 0.0), (0.0, math.pi / 2), (math.pi / 2, -math.pi / 2),
-                                  (math.pi / 6, math.pi / 3), (-2.0, 1.3), (math.pi, math.pi)])
+@pytest.mark.parametrize(
+    "a, b",
+    [
+        (0.0, 0.0),
+        (math.pi / 2, 0.0),
+        (0.0, math.pi / 2),
+        (math.pi / 2, -math.pi / 2),
+        (math.pi / 6, math.pi / 3),
+        (-2.0, 1.3),
+        (math.pi, math.pi),
+    ],
+)
 def test_planar_two_link_arm(a, b):
     body = planar_arm()
     assert body.dof_names == ("shoulder.rz", "elbow.rz")
     T, P = forward_kinematics(body, [a, b])
     np.testing.assert_allclose(P[0], [0, 0, 0], atol=1e-15)
     np.testing.assert_allclose(P[1], [0.3 * math.cos(a), 0.3 * math.sin(a), 0.0], atol=1e-15)
-    np.testing.assert_allclose(P[2], [0.3 * math.cos(a) + 0.2 * math.cos(a + b),
-                                      0.3 * math.sin(a) + 0.2 * math.sin(a + b), 0.0], atol=1e-15)
+    np.testing.assert_allclose(
+        P[2], [0.3 * math.cos(a) + 0.2 * math.cos(a + b), 0.3 * math.sin(a) + 0.2 * math.sin(a + b), 0.0], atol=1e-15
+    )
     np.testing.assert_allclose(T[2, :3, :3], Rz(a + b), atol=1e-15)
 
 
@@ -266,8 +318,16 @@ def test_planar_arm_random_batch():
 
 
 def _single_joint():
-    return Body([Segment("j", None, axes=(JointAxis("rz"), JointAxis("rx"), JointAxis("ry")),
-                         points=(EvalPoint("e", (0.1, 0.2, 0.3)),))])
+    return Body(
+        [
+            Segment(
+                "j",
+                None,
+                axes=(JointAxis("rz"), JointAxis("rx"), JointAxis("ry")),
+                points=(EvalPoint("e", (0.1, 0.2, 0.3)),),
+            )
+        ]
+    )
 
 
 @pytest.mark.parametrize("seed", range(5))

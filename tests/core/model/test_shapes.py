@@ -16,16 +16,48 @@ from core.model.shapes import rasterise_body, rasterise_shape, rasterise_shape_l
 
 V = 0.01
 
-CYLINDERS = [EllipticCylinder(r1, r2, h) for r1, r2, h in
-             [(0.03, 0.03, 0.10), (0.03, 0.05, 0.25), (0.04, 0.04, 0.24), (0.05, 0.055, 0.40), (0.075, 0.08, 0.40),
-              (0.1, 0.06, 0.33), (0.12, 0.09, 0.50), (0.15, 0.15, 0.10), (0.15, 0.105, 0.20), (0.037, 0.083, 0.17),
-              (0.142, 0.061, 0.46)]]
-ELLIPSOIDS = [Ellipsoid(a, b, c) for a, b, c in
-              [(0.03, 0.03, 0.03), (0.03, 0.05, 0.10), (0.05, 0.05, 0.15), (0.08, 0.095, 0.115), (0.1, 0.12, 0.25),
-               (0.15, 0.15, 0.15), (0.15, 0.07, 0.04), (0.047, 0.113, 0.091), (0.12, 0.12, 0.5)]]
-BOXES = [Box(sx, sy, sz) for sx, sy, sz in
-         [(0.04, 0.04, 0.04), (0.03, 0.08, 0.18), (0.09, 0.25, 0.07), (0.4, 0.4, 0.4), (0.05, 0.31, 0.12),
-          (0.2, 0.1, 0.06), (0.137, 0.262, 0.389)]]
+CYLINDERS = [
+    EllipticCylinder(r1, r2, h)
+    for r1, r2, h in [
+        (0.03, 0.03, 0.10),
+        (0.03, 0.05, 0.25),
+        (0.04, 0.04, 0.24),
+        (0.05, 0.055, 0.40),
+        (0.075, 0.08, 0.40),
+        (0.1, 0.06, 0.33),
+        (0.12, 0.09, 0.50),
+        (0.15, 0.15, 0.10),
+        (0.15, 0.105, 0.20),
+        (0.037, 0.083, 0.17),
+        (0.142, 0.061, 0.46),
+    ]
+]
+ELLIPSOIDS = [
+    Ellipsoid(a, b, c)
+    for a, b, c in [
+        (0.03, 0.03, 0.03),
+        (0.03, 0.05, 0.10),
+        (0.05, 0.05, 0.15),
+        (0.08, 0.095, 0.115),
+        (0.1, 0.12, 0.25),
+        (0.15, 0.15, 0.15),
+        (0.15, 0.07, 0.04),
+        (0.047, 0.113, 0.091),
+        (0.12, 0.12, 0.5),
+    ]
+]
+BOXES = [
+    Box(sx, sy, sz)
+    for sx, sy, sz in [
+        (0.04, 0.04, 0.04),
+        (0.03, 0.08, 0.18),
+        (0.09, 0.25, 0.07),
+        (0.4, 0.4, 0.4),
+        (0.05, 0.31, 0.12),
+        (0.2, 0.1, 0.06),
+        (0.137, 0.262, 0.389),
+    ]
+]
 SPHERES = [Sphere(r) for r in (0.03, 0.04, 0.05, 0.06, 0.075, 0.09, 0.1, 0.12, 0.133, 0.15)]
 SHAPES = CYLINDERS + ELLIPSOIDS + BOXES + SPHERES
 
@@ -139,7 +171,7 @@ def test_rasterisation_is_solid(shape):
             return (centres[:, 0] / (shape.r1 + eps)) ** 2 + (centres[:, 1] / (shape.r2 + eps)) ** 2 <= 1.0
         return _enlarged(shape, eps).contains(centres)
 
-    assert np.all(got[inside(-1e-12)])      # nothing inside is missing
+    assert np.all(got[inside(-1e-12)])  # nothing inside is missing
     assert not np.any(got[~inside(1e-12)])  # nothing outside is there
 
 
@@ -176,15 +208,27 @@ def test_box_points_exactly_count():
     np.testing.assert_allclose(np.unique(pts[:, 0].round(12)), [-0.015, -0.005, 0.005, 0.015])
 
 
-@pytest.mark.parametrize("shape", [Box(0.001, 0.001, 0.001), Sphere(0.004), Ellipsoid(0.002, 0.003, 0.001),
-                                   EllipticCylinder(0.002, 0.002, 0.002)], ids=_id)
+@pytest.mark.parametrize(
+    "shape",
+    [Box(0.001, 0.001, 0.001), Sphere(0.004), Ellipsoid(0.002, 0.003, 0.001), EllipticCylinder(0.002, 0.002, 0.002)],
+    ids=_id,
+)
 def test_shape_smaller_than_a_voxel_is_one_point(shape):
     lo, hi = shape.bounds()
     np.testing.assert_allclose(rasterise_shape_local(shape, V), [(lo + hi) / 2], atol=1e-15)
 
 
-@pytest.mark.parametrize("shape", [Ellipsoid(0.2, 0.2, 0.003), Ellipsoid(0.003, 0.15, 0.1), Sphere(0.006),
-                                   EllipticCylinder(0.003, 0.2, 0.3), EllipticCylinder(0.2, 0.2, 0.004)], ids=_id)
+@pytest.mark.parametrize(
+    "shape",
+    [
+        Ellipsoid(0.2, 0.2, 0.003),
+        Ellipsoid(0.003, 0.15, 0.1),
+        Sphere(0.006),
+        EllipticCylinder(0.003, 0.2, 0.3),
+        EllipticCylinder(0.2, 0.2, 0.004),
+    ],
+    ids=_id,
+)
 def test_thin_shapes_do_not_vanish(shape):
     """A shape thinner than a voxel gets one layer of points, not none (an empty set would be
     nearer the analytic volume, but the part would disappear from the model)."""
@@ -220,14 +264,26 @@ def test_invalid_voxel_size(v):
 
 
 def _two_part_body():
-    return Body([
-        Segment("base", None, anchor=Placement((0.0, 0.0, 1.0)), axes=(JointAxis("rz"),),
-                shapes=(Box(0.2, 0.1, 0.1), Sphere(0.05, Placement((0.0, 0.0, 0.2))))),
-        Segment("empty", "base", anchor=Placement((0.3, 0.0, 0.0))),
-        Segment("arm", "base", anchor=Placement((0.0, 0.5, 0.0)), axes=(JointAxis("rx"),),
+    return Body(
+        [
+            Segment(
+                "base",
+                None,
+                anchor=Placement((0.0, 0.0, 1.0)),
+                axes=(JointAxis("rz"),),
+                shapes=(Box(0.2, 0.1, 0.1), Sphere(0.05, Placement((0.0, 0.0, 0.2)))),
+            ),
+            Segment("empty", "base", anchor=Placement((0.3, 0.0, 0.0))),
+            Segment(
+                "arm",
+                "base",
+                anchor=Placement((0.0, 0.5, 0.0)),
+                axes=(JointAxis("rx"),),
                 shapes=(EllipticCylinder(0.04, 0.03, 0.3, Placement(rotation=(math.pi, 0.0, 0.0))),),
-                points=(EvalPoint("hand", (0.0, 0.0, -0.3)),)),
-    ])
+                points=(EvalPoint("hand", (0.0, 0.0, -0.3)),),
+            ),
+        ]
+    )
 
 
 def test_rasterise_body_counts_offsets_segments():
@@ -279,7 +335,7 @@ def test_posed_at_rest_is_points_plus_accumulated_translation():
         a, b = r.offsets[s], r.offsets[s + 1]
         np.testing.assert_allclose(W[a:b], r.points[a:b] + t, atol=1e-15)
     # the arm cylinder hangs from its anchor (0, 0.5, 1) down to the hand point
-    arm = W[r.offsets[2]:r.offsets[3]]
+    arm = W[r.offsets[2] : r.offsets[3]]
     assert arm[:, 2].max() < 1.0 and arm[:, 2].min() > 0.7
     np.testing.assert_allclose(arm.mean(axis=0)[:2], [0.0, 0.5], atol=1e-12)
 
@@ -290,7 +346,7 @@ def test_posed_moves_points_with_the_segment():
     q = np.array([math.pi / 2, math.pi / 2])  # base.rz, arm.rx: the arm points forward from the base
     T, P = forward_kinematics(body, q)
     W = r.posed(T)
-    arm = W[r.offsets[2]:r.offsets[3]]
+    arm = W[r.offsets[2] : r.offsets[3]]
     # base turned by 90 deg about z: the arm's anchor (0, 0.5, 0) goes to (-0.5, 0, 0);
     # then arm rx 90 deg swings the down-hanging cylinder to +y in the arm frame, i.e. -x in the world
     np.testing.assert_allclose(P[0], [-0.8, 0.0, 1.0], atol=1e-12)

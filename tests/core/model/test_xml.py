@@ -15,8 +15,19 @@ from lxml import etree
 
 from core.errors import ModelError, ModelFileError
 from core.model import xml as model_xml
-from core.model.body import (AXES, SHAPE_TYPES, Body, Box, EllipticCylinder, Ellipsoid, EvalPoint, JointAxis,
-                             Placement, Segment, Sphere)
+from core.model.body import (
+    AXES,
+    SHAPE_TYPES,
+    Body,
+    Box,
+    EllipticCylinder,
+    Ellipsoid,
+    EvalPoint,
+    JointAxis,
+    Placement,
+    Segment,
+    Sphere,
+)
 from core.model.xml import SCHEMA_PATH, dumps_body, load_body, loads_body, save_body
 
 # line numbers matter: the error tests below refer to them
@@ -154,8 +165,10 @@ def test_values_are_converted_from_degrees():
 
 def test_written_format():
     text = dumps_body(loads_body(VALID)).decode("utf-8")
-    assert text.startswith("<?xml version='1.0' encoding='UTF-8'?>\n<body name=\"test\" format=\"wombat-body\" "
-                           "version=\"1\">\n  <segment name=\"pelvis\" joint=\"root\">\n    <anchor ")
+    assert text.startswith(
+        "<?xml version='1.0' encoding='UTF-8'?>\n<body name=\"test\" format=\"wombat-body\" "
+        'version="1">\n  <segment name="pelvis" joint="root">\n    <anchor '
+    )
     lines = text.splitlines()
     assert '    <anchor translation="0 0 0.95"/>' in lines  # zero rotation omitted
     assert '    <axis name="ry" locked="true" value="5"/>' in lines
@@ -170,8 +183,20 @@ def test_written_format():
     assert text.index('name="tx"') < text.index('name="ry"') < text.index('name="rz"')
 
 
-@pytest.mark.parametrize("degrees", ["12.3456789012345", "0.1", "-179.999999999", "1e-7", "359.5", "7.25e+3",
-                                     "33.33333333333333", "-0", "0.0000000001234"])
+@pytest.mark.parametrize(
+    "degrees",
+    [
+        "12.3456789012345",
+        "0.1",
+        "-179.999999999",
+        "1e-7",
+        "359.5",
+        "7.25e+3",
+        "33.33333333333333",
+        "-0",
+        "0.0000000001234",
+    ],
+)
 def test_angles_with_many_digits_round_trip_exactly(degrees):
     text = VALID.replace('value="5"', f'value="{degrees}"')
     first = loads_body(text)
@@ -183,8 +208,9 @@ def test_angles_with_many_digits_round_trip_exactly(degrees):
 
 def test_arbitrary_radians_become_stable_after_one_save():
     rng_values = [0.1234567890123456, 1e-13, -3.0000000000000004, 2.718281828459045, 1.0 / 3.0]
-    axes = tuple(JointAxis(a, -abs(v) - 1.0, abs(v) + 1.0, locked=True, value=v)
-                 for a, v in zip(("rx", "ry", "rz"), rng_values))
+    axes = tuple(
+        JointAxis(a, -abs(v) - 1.0, abs(v) + 1.0, locked=True, value=v) for a, v in zip(("rx", "ry", "rz"), rng_values)
+    )
     body = Body([Segment("root", anchor=Placement(rotation=tuple(rng_values[2:])), axes=axes)], name="r")
     once = loads_body(dumps_body(body))
     for a, b in zip(once.segments[0].axes, body.segments[0].axes):
@@ -236,8 +262,12 @@ ERRORS = [
     ('r="0.1"', 'r="INF"', 22, "The value 'INF' is not a positive number"),
     ('value="5"', 'value="1e999"', 7, "attribute 'value': The value '1e999' is out of range"),
     ('lower="-80"', 'lower="-1e999"', 21, "attribute 'lower': The value '-1e999' is out of range"),
-    ('translation="0 0 0.1"', 'translation="0 0 1E400"', 14,
-     "attribute 'translation': The value '0 0 1E400' is out of range"),
+    (
+        'translation="0 0 0.1"',
+        'translation="0 0 1E400"',
+        14,
+        "attribute 'translation': The value '0 0 1E400' is out of range",
+    ),
     ('translation="0 0 0.1"', 'translation="0 0"', 14, "The value '0 0' is not three numbers"),
     ('translation="0 0 0.1"', 'translation="0 0 x"', 14, "The value '0 0 x' is not three numbers"),
     ('translation="0 0 0.1"', 'translation="0,0,0.1"', 14, "is not three numbers"),
@@ -245,42 +275,85 @@ ERRORS = [
     ('position="0 0 0.1"', 'position="0 0 0.1 0"', 24, "is not three numbers"),
     ('lower="-60"', 'lower="-6O"', 15, "The value '-6O' is not a finite number"),
     ('locked="true"', 'locked="yes"', 7, "attribute 'locked': The value 'yes' is not 'true' or 'false'"),
-    ('name="head" parent="abdomen"', 'name="pelvis" parent="abdomen"', 19,
-     r"duplicate segment name 'pelvis' \(first on line 3\)"),
-    ('name="head" position', 'name="thorax" position', 24,
-     r"duplicate evaluation point name 'thorax' \(first on line 17\)"),
+    (
+        'name="head" parent="abdomen"',
+        'name="pelvis" parent="abdomen"',
+        19,
+        r"duplicate segment name 'pelvis' \(first on line 3\)",
+    ),
+    (
+        'name="head" position',
+        'name="thorax" position',
+        24,
+        r"duplicate evaluation point name 'thorax' \(first on line 17\)",
+    ),
     ('parent="abdomen"', 'parent="neck"', 19, "segment 'head': parent 'neck' does not exist"),
-    ('name="pelvis" joint="root"', 'name="pelvis" parent="head" joint="root"', 5,
-     r"segment 'pelvis': only the root may translate \(axis tx\)"),
-    ('parent="pelvis" joint="lumbar"', 'parent="head" joint="lumbar"', 13,
-     r"segment 'abdomen' is part of a parent cycle \(abdomen -> head -> abdomen\)"),
+    (
+        'name="pelvis" joint="root"',
+        'name="pelvis" parent="head" joint="root"',
+        5,
+        r"segment 'pelvis': only the root may translate \(axis tx\)",
+    ),
+    (
+        'parent="pelvis" joint="lumbar"',
+        'parent="head" joint="lumbar"',
+        13,
+        r"segment 'abdomen' is part of a parent cycle \(abdomen -> head -> abdomen\)",
+    ),
     ('name="head" parent="abdomen"', 'name="head" parent="head"', 19, "segment 'head' is its own parent"),
     (' parent="abdomen"', "", 19, "segment 'head' is a second root"),
     ('joint="lumbar"', 'joint="root"', 13, "joint name 'root' is already used on line 3"),
     ('r1="0.16" ', "", 8, r"shape type 'elliptic_cylinder' needs the attribute\(s\) r1"),
     ('r="0.1"', 'r="0.1" a="0.2"', 22, r"attribute 'a' does not belong to shape type 'sphere' \(it takes r\)"),
-    ('<axis name="rz" lower="-80" upper="80"/>', '<axis name="rz"/>\n    <axis name="rz" lower="-80" upper="80"/>', 22,
-     "segment 'head': axis rz given twice"),
+    (
+        '<axis name="rz" lower="-80" upper="80"/>',
+        '<axis name="rz"/>\n    <axis name="rz" lower="-80" upper="80"/>',
+        22,
+        "segment 'head': axis rz given twice",
+    ),
     ('<axis name="rz" lower="-80" upper="80"/>', '<axis name="tz"/>', 21, "only the root may translate"),
-    ('<axis name="tx" lower="-10" upper="10"/>', '<axis name="tx" circular="true"/>', 5,
-     "a translation cannot be circular"),
+    (
+        '<axis name="tx" lower="-10" upper="10"/>',
+        '<axis name="tx" circular="true"/>',
+        5,
+        "a translation cannot be circular",
+    ),
     ('<axis name="rz" lower="-80"', '<axis name="rw" lower="-80"', 21, "'rw' is not an element of the set"),
     ('version="1"', 'version="2"', 2, "'2' does not match the fixed value constraint '1'"),
     ('format="wombat-body"', 'format="other"', 2, "does not match the fixed value constraint 'wombat-body'"),
     ('<point name="head" position="0 0 0.1"/>', '<point name="head"/>', 24, "'position' is required but missing"),
     ('<segment name="head" parent="abdomen">', '<segment parent="abdomen">', 19, "'name' is required but missing"),
-    ('<segment name="head" parent="abdomen">', '<segment name="he ad" parent="abdomen">', 19,
-     "The value 'he ad' is not a name without white space"),
-    ('<anchor translation="0 0 0.1"/>\n    <axis name="rx" lower="-60" upper="30"/>',
-     '<axis name="rx" lower="-60" upper="30"/>\n    <anchor translation="0 0 0.1"/>', 14,
-     "'axis': This element is not expected"),
+    (
+        '<segment name="head" parent="abdomen">',
+        '<segment name="he ad" parent="abdomen">',
+        19,
+        "The value 'he ad' is not a name without white space",
+    ),
+    (
+        '<anchor translation="0 0 0.1"/>\n    <axis name="rx" lower="-60" upper="30"/>',
+        '<axis name="rx" lower="-60" upper="30"/>\n    <anchor translation="0 0 0.1"/>',
+        14,
+        "'axis': This element is not expected",
+    ),
     ('<point name="head"', '<marker name="head"', 24, "'marker': This element is not expected"),
-    ('<anchor translation="0 0 0.3" rotation="10 0 -5"/>', "", 21,
-     r"'axis': This element is not expected. Expected is \( anchor \)"),
-    ("</segment>\n  <segment name=\"head\"", "</segmnt>\n  <segment name=\"head\"", 18,
-     "not well-formed XML: Opening and ending tag mismatch"),
-    ('<shape type="sphere" r="0.1"/>', '<shape type="sphere" r="0.1" r="0.2"/>', 22,
-     "not well-formed XML: Attribute r redefined"),
+    (
+        '<anchor translation="0 0 0.3" rotation="10 0 -5"/>',
+        "",
+        21,
+        r"'axis': This element is not expected. Expected is \( anchor \)",
+    ),
+    (
+        '</segment>\n  <segment name="head"',
+        '</segmnt>\n  <segment name="head"',
+        18,
+        "not well-formed XML: Opening and ending tag mismatch",
+    ),
+    (
+        '<shape type="sphere" r="0.1"/>',
+        '<shape type="sphere" r="0.1" r="0.2"/>',
+        22,
+        "not well-formed XML: Attribute r redefined",
+    ),
     ('<point name="head"', '<point name="&head;"', 24, "not well-formed XML: Entity 'head' not defined"),
 ]
 
@@ -297,24 +370,35 @@ def test_error_names_file_line_and_reason(tmp_path, old, new, line, reason):
 
 
 def test_a_body_without_root_is_a_cycle():
-    text = (VALID.replace('name="pelvis" joint="root"', 'name="pelvis" parent="head" joint="root"')
-            .replace('    <axis name="tx" lower="-10" upper="10"/>\n', ""))
-    with pytest.raises(ModelFileError, match=at(Path("<string>"), 3, r"segment 'pelvis' is part of a parent cycle "
-                                                                     r"\(pelvis -> head -> abdomen -> pelvis\)")):
+    text = VALID.replace('name="pelvis" joint="root"', 'name="pelvis" parent="head" joint="root"').replace(
+        '    <axis name="tx" lower="-10" upper="10"/>\n', ""
+    )
+    with pytest.raises(
+        ModelFileError,
+        match=at(
+            Path("<string>"),
+            3,
+            r"segment 'pelvis' is part of a parent cycle "
+            r"\(pelvis -> head -> abdomen -> pelvis\)",
+        ),
+    ):
         loads_body(text)
 
 
-@pytest.mark.parametrize("data, line, reason", [
-    (b"", 1, "not well-formed XML: Document is empty"),
-    (b"   \n\n", 3, "not well-formed XML"),
-    (VALID[: len(VALID) // 2].encode(), 13, "not well-formed XML"),
-    (VALID.replace('name="test"', 'name="t\u00e9st"').encode("latin-1"), 2, "not well-formed XML: .*encoding"),
-    (VALID.replace("encoding='UTF-8'", "encoding='no-such-code'").encode(), 1, "Unsupported encoding"),
-    (b"\xff\xfe\x00\x00garbage", 1, "not well-formed XML"),
-    (b"<model/>", 1, "No matching global declaration available for the validation root"),
-    (b'<body xmlns="urn:x" name="x" format="wombat-body" version="1"/>', 1, "No matching global declaration"),
-    (b'<body name="x" format="wombat-body" version="1"/>', 1, "Missing child element"),
-])
+@pytest.mark.parametrize(
+    "data, line, reason",
+    [
+        (b"", 1, "not well-formed XML: Document is empty"),
+        (b"   \n\n", 3, "not well-formed XML"),
+        (VALID[: len(VALID) // 2].encode(), 13, "not well-formed XML"),
+        (VALID.replace('name="test"', 'name="t\u00e9st"').encode("latin-1"), 2, "not well-formed XML: .*encoding"),
+        (VALID.replace("encoding='UTF-8'", "encoding='no-such-code'").encode(), 1, "Unsupported encoding"),
+        (b"\xff\xfe\x00\x00garbage", 1, "not well-formed XML"),
+        (b"<model/>", 1, "No matching global declaration available for the validation root"),
+        (b'<body xmlns="urn:x" name="x" format="wombat-body" version="1"/>', 1, "No matching global declaration"),
+        (b'<body name="x" format="wombat-body" version="1"/>', 1, "Missing child element"),
+    ],
+)
 def test_unreadable_documents(tmp_path, data, line, reason):
     path = write(tmp_path, data)
     with pytest.raises(ModelFileError, match=at(path, line, reason)):
@@ -369,8 +453,11 @@ def test_doctype_and_entities_are_refused(tmp_path, document, encoding):
 def test_doctype_that_reaches_the_parser_is_refused_unresolved(monkeypatch, document):
     # as if the document were in an encoding the byte check does not know (EBCDIC, ...)
     monkeypatch.setattr(model_xml, "_DOCTYPE_ENCODINGS", ())
-    with pytest.raises(ModelFileError, match=r"^<string>(, line \d+)?: (DOCTYPE and entities are not allowed$|"
-                                             r"not well-formed XML: Attribute references external entity)") as info:
+    with pytest.raises(
+        ModelFileError,
+        match=r"^<string>(, line \d+)?: (DOCTYPE and entities are not allowed$|"
+        r"not well-formed XML: Attribute references external entity)",
+    ) as info:
         loads_body(document.encode("utf-8"))
     assert_no_passwd_in(str(info.value))
 
@@ -448,11 +535,15 @@ def test_save_keeps_the_file_mode(tmp_path):
     assert stat.S_IMODE(path.stat().st_mode) == 0o640
 
 
-@pytest.mark.parametrize("body", [
-    Body([Segment("with space")], name="b"),
-    Body([Segment("ctrl\x01")], name="b"),
-    Body([Segment("s", anchor=Placement(rotation=(1e307, 0.0, 0.0)))], name="b"),
-], ids=["space", "control", "huge angle"])
+@pytest.mark.parametrize(
+    "body",
+    [
+        Body([Segment("with space")], name="b"),
+        Body([Segment("ctrl\x01")], name="b"),
+        Body([Segment("s", anchor=Placement(rotation=(1e307, 0.0, 0.0)))], name="b"),
+    ],
+    ids=["space", "control", "huge angle"],
+)
 def test_bodies_that_cannot_be_written(tmp_path, body):
     with pytest.raises(ModelError, match="cannot be written"):
         dumps_body(body)
@@ -463,8 +554,9 @@ def test_bodies_that_cannot_be_written(tmp_path, body):
 
 # ----------------------------------------------------------------------------- properties
 
-FUZZ = settings(max_examples=200, deadline=None, derandomize=True, database=None,
-                suppress_health_check=[HealthCheck.too_slow])
+FUZZ = settings(
+    max_examples=200, deadline=None, derandomize=True, database=None, suppress_health_check=[HealthCheck.too_slow]
+)
 
 
 def load_or_refuse(data: bytes | str) -> None:
@@ -492,8 +584,9 @@ def test_random_text_is_refused_cleanly(text):
     load_or_refuse(text)
 
 
-_NOISE = st.sampled_from(list("<>&;\"'=/!?- .0123456789eE+x\n\t\x00\u00e9") + ["nan", "inf", "1e999", "]]>",
-                                                                              "<!--", "&#0;", "\ud800"])
+_NOISE = st.sampled_from(
+    list("<>&;\"'=/!?- .0123456789eE+x\n\t\x00\u00e9") + ["nan", "inf", "1e999", "]]>", "<!--", "&#0;", "\ud800"]
+)
 
 
 @st.composite
@@ -511,16 +604,19 @@ def mutations(draw):
             j = draw(st.integers(i, min(len(text), i + 60)))
             text = text[:j] + text[i:j] + text[j:]
         elif operation == "replace":
-            text = text[:i] + draw(_NOISE) + text[i + 1:]
+            text = text[:i] + draw(_NOISE) + text[i + 1 :]
         elif operation == "insert":
             text = text[:i] + draw(st.one_of(_NOISE, st.characters())) + text[i:]
         elif operation == "swap":
             values = list(re.finditer(r'="([^"]*)"', text))
             if len(values) >= 2:
-                a, b = (values[k] for k in sorted(draw(st.lists(st.integers(0, len(values) - 1), min_size=2,
-                                                                     max_size=2, unique=True))))
-                text = (text[:a.start(1)] + b.group(1) + text[a.end(1):b.start(1)] + a.group(1)
-                        + text[b.end(1):])
+                a, b = (
+                    values[k]
+                    for k in sorted(
+                        draw(st.lists(st.integers(0, len(values) - 1), min_size=2, max_size=2, unique=True))
+                    )
+                )
+                text = text[: a.start(1)] + b.group(1) + text[a.end(1) : b.start(1)] + a.group(1) + text[b.end(1) :]
         else:
             text = text[:i]
     return text

@@ -13,8 +13,8 @@ def _distributions():
         "uniform": rng.random(N),
         "exponential": np.exp(-rng.exponential(5.0, N)),
         "gaussian peak": np.exp(-5.0 * rng.normal(size=N) ** 2),
-        "tiny": 10.0 ** (-200.0 - 50.0 * rng.random(N)),     # 1e-250 .. 1e-200: underflow in the linear domain
-        "dice-like": 0.6 + 0.2 * rng.random(N),              # a narrow band, as the weighting function gives
+        "tiny": 10.0 ** (-200.0 - 50.0 * rng.random(N)),  # 1e-250 .. 1e-200: underflow in the linear domain
+        "dice-like": 0.6 + 0.2 * rng.random(N),  # a narrow band, as the weighting function gives
         "small set": rng.random(5) + 0.1,
     }
 
@@ -35,7 +35,7 @@ def test_survival_decreasing_in_beta():
 
 def test_survival_formula():
     w = np.array([0.1, 0.2, 0.3, 0.4])
-    p = w ** 2 / np.sum(w ** 2)
+    p = w**2 / np.sum(w**2)
     assert survival(np.log(w), 2.0) == pytest.approx(1.0 / np.sum(p * p) / 4, rel=1e-12)
     np.testing.assert_allclose(normalised(np.log(w), 2.0), p, rtol=1e-12)
 

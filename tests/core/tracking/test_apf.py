@@ -26,7 +26,7 @@ class Gauss:
         self.calls.append(np.array(X, copy=True))
         d = X - self.centre
         d[:, self.circular] = (d[:, self.circular] + np.pi) % (2 * np.pi) - np.pi
-        return np.exp(-np.sum(d * d, axis=1) / (2 * self.sigma ** 2))
+        return np.exp(-np.sum(d * d, axis=1) / (2 * self.sigma**2))
 
 
 def _run(params, seed=1, active=np.ones(4, bool), weigh=None, S0=None):
@@ -64,11 +64,11 @@ def test_diagnostics():
     assert d.shape == (10, 7) and len(DIAGNOSTICS) == 7
     assert np.all(np.isfinite(d))
     best, mean, std, beta, alpha, evals, secs = d.T
-    np.testing.assert_allclose(alpha, 0.3, atol=1e-3)          # achieved survival rate ≈ requested
+    np.testing.assert_allclose(alpha, 0.3, atol=1e-3)  # achieved survival rate ≈ requested
     assert np.all(beta > 0)
     assert np.all(np.diff(best) >= 0), "elites carry the best particle: the best weight never decreases"
     assert np.all(mean <= best) and np.all(std >= 0)
-    np.testing.assert_array_equal(evals, [200] + [196] * 9)    # elites are not weighed again
+    np.testing.assert_array_equal(evals, [200] + [196] * 9)  # elites are not weighed again
     assert np.all(secs >= 0)
     assert [len(c) for c in weigh.calls] == [200] + [196] * 9
     # the last layer's record is the returned set's
@@ -113,7 +113,7 @@ def test_inactive_dofs_never_change():
 
 
 def test_stays_within_limits():
-    far = Gauss(centre=np.array([1.5, 0.0, 0.0, 0.0]))     # optimum outside the box
+    far = Gauss(centre=np.array([1.5, 0.0, 0.0, 0.0]))  # optimum outside the box
     r, weigh = _run(AnnealingParams(particles=80, layers=6), weigh=far)
     for X in weigh.calls[1:]:
         assert np.all(X >= LOWER) and np.all(X <= UPPER)
@@ -140,7 +140,7 @@ def test_same_seed_bit_for_bit(diffusion):
     b, _ = _run(p, seed=7)
     for k in ("estimate", "best", "particles", "weights", "pi"):
         np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
-    np.testing.assert_array_equal(a.diagnostics[:, :6], b.diagnostics[:, :6])   # not the seconds
+    np.testing.assert_array_equal(a.diagnostics[:, :6], b.diagnostics[:, :6])  # not the seconds
     c, _ = _run(p, seed=8)
     assert not np.array_equal(a.particles, c.particles)
 

@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from core.tracking.diffusion import (DIFFUSIONS, STRATEGIES, Spread, deviations, weighted_covariance,
-                                     weighted_mean)
+from core.tracking.diffusion import DIFFUSIONS, STRATEGIES, Spread, deviations, weighted_covariance, weighted_mean
 from core.tracking.search import respect_limits
 
 
 def diffuse(strategy, rng, M, S, pi, circular, base, layer, scale=0.5, decay=0.8, floor=None):
     """One strategy's noise, by name."""
-    return DIFFUSIONS[strategy](S, pi, M, layer, Spread(np.asarray(base, float), np.asarray(circular, bool),
-                                                        scale, decay, floor), rng)
+    return DIFFUSIONS[strategy](
+        S, pi, M, layer, Spread(np.asarray(base, float), np.asarray(circular, bool), scale, decay, floor), rng
+    )
 
 
 def _set(rng, N=400, D=3):
@@ -49,7 +49,7 @@ def test_weighted_covariance_matches_numpy():
 
 def test_weighted_covariance_circular_across_the_seam():
     rng = np.random.default_rng(1)
-    a = np.pi + rng.normal(0.0, 0.05, 500)       # around ±180°
+    a = np.pi + rng.normal(0.0, 0.05, 500)  # around ±180°
     S = ((a + np.pi) % (2 * np.pi) - np.pi)[:, None]
     pi = np.full(500, 1 / 500)
     C = weighted_covariance(S, pi, [True])
@@ -63,7 +63,7 @@ def test_constant_spread():
     for layer in (0, 3):
         n = diffuse("constant", rng, 20000, None, None, np.zeros(3, bool), base, layer, decay=0.7)
         assert n.shape == (20000, 3)
-        np.testing.assert_allclose(n.std(axis=0), base * 0.7 ** layer, rtol=0.03)
+        np.testing.assert_allclose(n.std(axis=0), base * 0.7**layer, rtol=0.03)
         np.testing.assert_allclose(n.mean(axis=0), 0.0, atol=0.03 * base.max())
 
 
@@ -72,7 +72,7 @@ def test_constant_floor():
     base = np.array([0.1, 0.1])
     n = diffuse("constant", rng, 20000, None, None, [False, False], base, 50, decay=0.5, floor=[0.01, 0.0])
     assert n[:, 0].std() == pytest.approx(0.01, rel=0.03)
-    assert n[:, 1].std() == pytest.approx(0.1 * 0.5 ** 50, rel=0.03)
+    assert n[:, 1].std() == pytest.approx(0.1 * 0.5**50, rel=0.03)
 
 
 def test_variance_spread():
@@ -98,7 +98,7 @@ def test_covariance_spread():
     S, pi = _set(rng)
     circ = np.zeros(3, bool)
     floor = np.array([0.01, 0.02, 0.0])
-    want = 0.5 ** 2 * weighted_covariance(S, pi, circ) + np.diag(floor ** 2)
+    want = 0.5**2 * weighted_covariance(S, pi, circ) + np.diag(floor**2)
     n = diffuse("covariance", rng, 50000, S, pi, circ, np.ones(3), 0, scale=0.5, floor=floor)
     got = np.cov(n.T)
     np.testing.assert_allclose(got, want, atol=0.04 * np.abs(want).max())
@@ -108,8 +108,7 @@ def test_covariance_spread():
 def test_covariance_degenerate_falls_back():
     rng = np.random.default_rng(7)
     S = np.zeros((5, 2))
-    n = diffuse("covariance", rng, 1000, S, np.full(5, 0.2), [False, False], np.array([0.1, 0.1]), 0,
-                floor=np.zeros(2))
+    n = diffuse("covariance", rng, 1000, S, np.full(5, 0.2), [False, False], np.array([0.1, 0.1]), 0, floor=np.zeros(2))
     assert np.all(np.isfinite(n))
     assert np.all(n == 0.0), "no spread and no floor: no noise"
 
@@ -123,15 +122,16 @@ def test_same_seed_same_noise():
 
 
 def test_unknown_strategy():
-    with pytest.raises(ValueError, match="unknown diffusion strategy 'wiggle'; use one of constant, variance, "
-                                         "covariance"):
+    with pytest.raises(
+        ValueError, match="unknown diffusion strategy 'wiggle'; use one of constant, variance, covariance"
+    ):
         diffuse("wiggle", np.random.default_rng(0), 5, np.zeros((2, 1)), [0.5, 0.5], [False], [1.0], 0)
 
 
 def test_registry():
     assert STRATEGIES == tuple(DIFFUSIONS) == ("constant", "variance", "covariance")
     assert "wiggle" not in DIFFUSIONS and DIFFUSIONS.get("wiggle") is None
-    with pytest.raises(KeyError):      # a KeyError too: a mapping lookup
+    with pytest.raises(KeyError):  # a KeyError too: a mapping lookup
         DIFFUSIONS["wiggle"]
 
 
@@ -139,12 +139,14 @@ def test_respect_limits_reflects_and_wraps():
     lower = np.array([-1.0, 0.0, -np.pi])
     upper = np.array([1.0, 0.5, np.pi])
     circ = np.array([False, False, True])
-    S = np.array([
-        [1.2, 0.1, 0.0],       # 0.2 over the top -> 0.8
-        [-1.5, -0.1, 3.5],     # 0.5 under -> -0.5;  -0.1 under 0 -> 0.1;  3.5 wraps to 3.5 - 2π
-        [0.3, 1.4, -4.0],      # reflected past the other side (0.5 - 0.9 = -0.4) -> clipped to 0; -4 wraps
-        [5.0, 0.25, np.pi],    # far beyond: reflect -3 -> clipped to -1;  π wraps to -π
-    ])
+    S = np.array(
+        [
+            [1.2, 0.1, 0.0],  # 0.2 over the top -> 0.8
+            [-1.5, -0.1, 3.5],  # 0.5 under -> -0.5;  -0.1 under 0 -> 0.1;  3.5 wraps to 3.5 - 2π
+            [0.3, 1.4, -4.0],  # reflected past the other side (0.5 - 0.9 = -0.4) -> clipped to 0; -4 wraps
+            [5.0, 0.25, np.pi],  # far beyond: reflect -3 -> clipped to -1;  π wraps to -π
+        ]
+    )
     out = respect_limits(S, lower, upper, circ)
     np.testing.assert_allclose(out[:, 0], [0.8, -0.5, 0.3, -1.0])
     np.testing.assert_allclose(out[:, 1], [0.1, 0.1, 0.0, 0.25])

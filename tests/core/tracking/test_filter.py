@@ -68,18 +68,23 @@ def _targets(n=8):
 
 
 def _params(seed=0, **annealing):
-    return FilterParams(annealing=AnnealingParams(**{"particles": 60, "layers": 6, "seed": seed, **annealing}),
-                        transition=TransitionParams(wide_fraction=0.2, wide_factor=3.0))
+    return FilterParams(
+        annealing=AnnealingParams(**{"particles": 60, "layers": 6, "seed": seed, **annealing}),
+        transition=TransitionParams(wide_fraction=0.2, wide_factor=3.0),
+    )
 
 
 def _filter(partitions, params=None, refinements=()):
-    return AnnealedParticleFilter(SPACE, Quadratic(), partitions, np.full(D, 0.08), params or _params(),
-                                  refinements, points=lambda q: q[None, :3])
+    return AnnealedParticleFilter(
+        SPACE, Quadratic(), partitions, np.full(D, 0.08), params or _params(), refinements, points=lambda q: q[None, :3]
+    )
 
 
 GLOBAL = [Partition("all", np.ones(D, bool), None)]
-SPLIT = [Partition("first", np.array([1, 1, 0, 0], bool), np.array([1, 1, 0, 0], bool), layer_factor=2.0),
-         Partition("second", np.array([0, 0, 1, 1], bool), np.array([0, 0, 1, 1], bool))]
+SPLIT = [
+    Partition("first", np.array([1, 1, 0, 0], bool), np.array([1, 1, 0, 0], bool), layer_factor=2.0),
+    Partition("second", np.array([0, 0, 1, 1], bool), np.array([0, 0, 1, 1], bool)),
+]
 
 
 @pytest.mark.parametrize("partitions", [GLOBAL, SPLIT], ids=["global", "partitioned"])
@@ -92,11 +97,11 @@ def test_follows_a_moving_target(partitions):
         err = np.abs(SPACE.difference(r.state, t))
         assert err.max() < 0.03, (r.state, t)
         assert r.weight > 0.95
-        assert -np.pi <= r.state[3] < np.pi                     # the circular DOF stays wrapped
+        assert -np.pi <= r.state[3] < np.pi  # the circular DOF stays wrapped
         np.testing.assert_array_equal(r.points, r.state[None, :3])
         assert r.recovered == 0 and r.seconds > 0
     standing = np.abs(SPACE.difference(T[0], T[-1])).max()
-    assert standing > 0.3                                        # the target did move
+    assert standing > 0.3  # the target did move
 
 
 def test_layers_evaluations_and_partition_record():
@@ -105,9 +110,9 @@ def test_layers_evaluations_and_partition_record():
     r = _filter(SPLIT).track_frame(T[1], T[0])
     assert r.diagnostics.shape == (12 + 6, 7)
     np.testing.assert_array_equal(r.partition_of_layer, [0] * 12 + [1] * 6)
-    assert r.evaluations == (60 + 11 * 55) + (60 + 5 * 55) + 1   # and the estimate once
-    assert np.all(r.diagnostics[:, 4] > 0.5 - 2e-3)      # the survival rate asked for (or more, β at its cap)
-    assert np.all(np.diff(r.diagnostics[:12, 0]) >= 0)   # elites: the best weight never falls
+    assert r.evaluations == (60 + 11 * 55) + (60 + 5 * 55) + 1  # and the estimate once
+    assert np.all(r.diagnostics[:, 4] > 0.5 - 2e-3)  # the survival rate asked for (or more, β at its cap)
+    assert np.all(np.diff(r.diagnostics[:12, 0]) >= 0)  # elites: the best weight never falls
 
 
 def test_only_the_partitions_dofs_move():
@@ -129,21 +134,20 @@ def test_refinements_run_after_every_partition_and_before_every_frame():
 
 
 def test_seeding_and_motion_prior():
-    p = replace(_params(particles=2000), transition=TransitionParams(wide_fraction=0.25, wide_factor=3.0,
-                                                                     velocity=0.5))
+    p = replace(_params(particles=2000), transition=TransitionParams(wide_fraction=0.25, wide_factor=3.0, velocity=0.5))
     f = _filter(GLOBAL, p)
     centre = np.zeros(D)
     active = np.array([True, True, False, False])
     S = f.seed_particles(centre, active, last=np.full(D, 0.1))
     np.testing.assert_array_equal(S[0], centre)
-    np.testing.assert_array_equal(S[1], [0.1, 0.1, 0.0, 0.0])      # the last estimate, on the active DOFs
+    np.testing.assert_array_equal(S[1], [0.1, 0.1, 0.0, 0.0])  # the last estimate, on the active DOFs
     assert np.all(S[:, 2:] == 0.0)
     assert S[2:1500, 0].std() == pytest.approx(0.08, rel=0.08)
     assert S[1500:, 0].std() == pytest.approx(0.24, rel=0.08)
     q1, q0 = np.array([0.2, 0.0, 0.0, 3.1]), np.array([0.0, 0.0, 0.0, -3.1])
     pred = f.predict(q1, q0)
     np.testing.assert_allclose(pred[:3], [0.3, 0.0, 0.0])
-    assert pred[3] == pytest.approx(3.1 + 0.5 * (6.2 - 2 * np.pi))     # half the change the short way round
+    assert pred[3] == pytest.approx(3.1 + 0.5 * (6.2 - 2 * np.pi))  # half the change the short way round
     assert f.predict(q1, None) is q1
 
 
@@ -163,6 +167,18 @@ def test_stop_and_indices():
     polls = []
     seen = []
     out = _filter(GLOBAL, _params(particles=10, layers=2, elites=1)).run(
-        Frames(T), T[2], indices=[2, 3, 4, 5], on_frame=lambda k, r: seen.append(k),
-        should_stop=lambda: polls.append(1) or len(polls) > 2)
+        Frames(T),
+        T[2],
+        indices=[2, 3, 4, 5],
+        on_frame=lambda k, r: seen.append(k),
+        should_stop=lambda: polls.append(1) or len(polls) > 2,
+    )
     assert len(out) == 2 and seen == [2, 3]
+
+
+def test_the_per_frame_loop_reads_in_one_short_file():
+    """The thesis's algorithm 2 stays readable on its own: one file of at most 200 lines."""
+    import core.tracking.filter as module
+
+    with open(module.__file__, encoding="utf-8") as fh:
+        assert len(fh.readlines()) <= 200

@@ -17,10 +17,19 @@ def test_tree_partitions_of_the_default_model():
     names = [n for n, _ in parts]
     assert names == ["trunk", "thigh_l", "thigh_r", "head", "clavicle_l", "clavicle_r"]
     masks = np.array([m for _, m in parts])
-    assert np.all(masks.sum(axis=0) == 1)            # every DOF in exactly one partition
+    assert np.all(masks.sum(axis=0) == 1)  # every DOF in exactly one partition
     trunk = [d for d, m in zip(body.dof_names, masks[0]) if m]
-    assert trunk == ["root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz", "lumbar.rx",
-                     "lumbar.ry", "thoracic.rz"]
+    assert trunk == [
+        "root.tx",
+        "root.ty",
+        "root.tz",
+        "root.rx",
+        "root.ry",
+        "root.rz",
+        "lumbar.rx",
+        "lumbar.ry",
+        "thoracic.rz",
+    ]
     arm = {d.split(".")[0] for d, m in zip(body.dof_names, masks[4]) if m}
     assert arm == {"clavicle_l", "shoulder_l", "elbow_l", "wrist_l"}
     resolved = resolve_partitions(body, FilterParams(partitioning=PartitionParams(scheme="hierarchical")))
@@ -39,8 +48,9 @@ def test_recovery_parameter_validation():
 
 def test_hierarchical_tracking_and_recovery(walk6):
     body, Q, frames, J = walk6
-    params = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.55},
-                                     "annealing": {"particles": 30, "layers": 5}})
+    params = FilterParams.from_dict(
+        {"partitioning": {"scheme": "hierarchical", "recovery": 0.55}, "annealing": {"particles": 30, "layers": 5}}
+    )
     tracker = Tracker(body, 0.02, params, fps=30.0)
     res = tracker.run(frames, Q[0])
     err = np.linalg.norm(np.array([r.points for r in res]) - J, axis=2)
@@ -52,12 +62,16 @@ def test_recovery_brings_back_a_lost_arm(walk6):
     """An arm thrown far off its place is found again by the wide search."""
     body, Q, frames, J = walk6
     obs = Observation.from_grid(frames.frame(0))
-    params = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.55},
-                                     "annealing": {"particles": 40, "layers": 6, "seed": 3}})
+    params = FilterParams.from_dict(
+        {
+            "partitioning": {"scheme": "hierarchical", "recovery": 0.55},
+            "annealing": {"particles": 40, "layers": 6, "seed": 3},
+        }
+    )
     tracker = Tracker(body, 0.02, params, fps=30.0)
     arm = [p for p in tracker.partitions if p.name == "clavicle_r"][0]
     lost = Q[0].copy()
-    lost[body.dof("shoulder_r.rx")] = np.radians(100)   # arm raised forward: nowhere near the voxels
+    lost[body.dof("shoulder_r.rx")] = np.radians(100)  # arm raised forward: nowhere near the voxels
     lost[body.dof("shoulder_r.ry")] = np.radians(-90)
     assert shares(tracker.scorer, obs, lost, [arm.parts])[0] < 0.3
     back, did = tracker.recovery.recover(tracker, obs, lost, arm)
@@ -76,8 +90,9 @@ def test_recovery_threshold_is_relative_to_the_initial_pose(walk6):
     """A limb that explains few points even in the initial pose (thin forearms at coarse voxels) is not
     'lost': the threshold is a fraction of each limb's own share at the first frame."""
     body, Q, frames, J = walk6
-    params = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.55},
-                                     "annealing": {"particles": 20, "layers": 3}})
+    params = FilterParams.from_dict(
+        {"partitioning": {"scheme": "hierarchical", "recovery": 0.55}, "annealing": {"particles": 20, "layers": 3}}
+    )
     tracker = Tracker(body, 0.02, params, fps=30.0)
     tracker.run(frames, Q[0], indices=[0])
     obs = Observation.from_grid(frames.frame(0))
@@ -90,17 +105,23 @@ def test_recovery_threshold_is_relative_to_the_initial_pose(walk6):
         assert share == pytest.approx(shares(tracker.scorer, obs, Q[0], [parts])[0])
     # every step of a chain has its own reference (the head is a chain of one step)
     assert {k for k in tracker.reference_shares if "/" in k} == {
-        "thigh_l/thigh_l", "thigh_l/shank_l+foot_l", "thigh_r/thigh_r", "thigh_r/shank_r+foot_r",
-        "clavicle_l/clavicle_l+upperarm_l", "clavicle_l/forearm_l+hand_l",
-        "clavicle_r/clavicle_r+upperarm_r", "clavicle_r/forearm_r+hand_r"}
+        "thigh_l/thigh_l",
+        "thigh_l/shank_l+foot_l",
+        "thigh_r/thigh_r",
+        "thigh_r/shank_r+foot_r",
+        "clavicle_l/clavicle_l+upperarm_l",
+        "clavicle_l/forearm_l+hand_l",
+        "clavicle_r/clavicle_r+upperarm_r",
+        "clavicle_r/forearm_r+hand_r",
+    }
     arm = limbs["clavicle_r"]
     # just under 55 % of its own reference: recovered; above: left alone
     share = shares(tracker.scorer, obs, Q[0], [arm.parts])[0]
-    tracker.reference_shares["clavicle_r"] = share / 0.5            # now well under 55 % of its reference
+    tracker.reference_shares["clavicle_r"] = share / 0.5  # now well under 55 % of its reference
     before = tracker.scorer.evaluations
     tracker.recovery.recover(tracker, obs, Q[0], arm)
-    assert tracker.scorer.evaluations - before > 3 * 20             # the chain search ran (2 steps + the limb)
-    tracker.reference_shares["clavicle_r"] = share                  # at its reference: left alone
+    assert tracker.scorer.evaluations - before > 3 * 20  # the chain search ran (2 steps + the limb)
+    tracker.reference_shares["clavicle_r"] = share  # at its reference: left alone
     before = tracker.scorer.evaluations
     same, did = tracker.recovery.recover(tracker, obs, Q[0], arm)
     assert did == 0 and np.array_equal(same, Q[0]) and tracker.scorer.evaluations - before == 1
@@ -111,9 +132,13 @@ def test_recovery_reference_survives_resume(scene8, tmp_path):
     from core.tracking.run import track
 
     folder, Q, J = scene8
-    p = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.9},
-                                "annealing": {"particles": 12, "layers": 2, "seed": 4},
-                                "transition": {"velocity": 0.5}})
+    p = FilterParams.from_dict(
+        {
+            "partitioning": {"scheme": "hierarchical", "recovery": 0.9},
+            "annealing": {"particles": 12, "layers": 2, "seed": 4},
+            "transition": {"velocity": 0.5},
+        }
+    )
     whole = track(folder, tmp_path / "w.npz", p, adapt="none")
     assert set(whole.meta["recovery_reference"]) >= {"clavicle_l", "clavicle_r"}
     polls = []
@@ -129,10 +154,14 @@ def test_limb_steps_merge_small_ends_of_a_chain(walk6):
     body = walk6[0]
     tracker = Tracker(body, 0.02, FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.5}}))
     steps = {p.name: [q.name for q in tracker.recovery.steps[p.name]] for p in tracker.recovery.limbs}
-    assert steps == {"thigh_l": ["thigh_l", "shank_l+foot_l"], "thigh_r": ["thigh_r", "shank_r+foot_r"],
-                     "head": ["head"], "clavicle_l": ["clavicle_l+upperarm_l", "forearm_l+hand_l"],
-                     "clavicle_r": ["clavicle_r+upperarm_r", "forearm_r+hand_r"]}
-    for p in tracker.recovery.limbs:      # the steps split the limb's DOFs
+    assert steps == {
+        "thigh_l": ["thigh_l", "shank_l+foot_l"],
+        "thigh_r": ["thigh_r", "shank_r+foot_r"],
+        "head": ["head"],
+        "clavicle_l": ["clavicle_l+upperarm_l", "forearm_l+hand_l"],
+        "clavicle_r": ["clavicle_r+upperarm_r", "forearm_r+hand_r"],
+    }
+    for p in tracker.recovery.limbs:  # the steps split the limb's DOFs
         masks = np.array([q.dofs for q in tracker.recovery.steps[p.name]])
         np.testing.assert_array_equal(masks.sum(axis=0), p.dofs.astype(int))
 
@@ -144,16 +173,20 @@ def test_recovery_of_a_forearm_turned_away_inside_an_arm_that_fits(walk6):
 
     body, Q, frames, J = walk6
     obs = Observation.from_grid(frames.frame(0))
-    params = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "recovery": 0.6},
-                                     "annealing": {"particles": 40, "layers": 6, "seed": 5}})
+    params = FilterParams.from_dict(
+        {
+            "partitioning": {"scheme": "hierarchical", "recovery": 0.6},
+            "annealing": {"particles": 40, "layers": 6, "seed": 5},
+        }
+    )
     tracker = Tracker(body, 0.02, params, fps=30.0)
     tracker.recovery.set_reference(tracker, obs, Q[0])
     arm = [p for p in tracker.partitions if p.name == "clavicle_r"][0]
     folded = Q[0].copy()
-    folded[body.dof("elbow_r.rx")] = np.radians(150)     # forearm folded onto the upper arm
+    folded[body.dof("elbow_r.rx")] = np.radians(150)  # forearm folded onto the upper arm
     ref = tracker.reference_shares
-    assert shares(tracker.scorer, obs, folded, [arm.parts])[0] > 0.6 * ref["clavicle_r"]      # the arm "fits"
-    assert tracker.recovery.collapsed(tracker, obs, folded, arm) == 1                  # its forearm does not
+    assert shares(tracker.scorer, obs, folded, [arm.parts])[0] > 0.6 * ref["clavicle_r"]  # the arm "fits"
+    assert tracker.recovery.collapsed(tracker, obs, folded, arm) == 1  # its forearm does not
     assert tracker.recovery.collapsed(tracker, obs, Q[0], arm) is None
     back, did = tracker.recovery.recover(tracker, obs, folded, arm)
     assert did == 1
@@ -170,12 +203,13 @@ def test_trunk_factor(walk6):
     has one partition and keeps ``annealing.layers``."""
     body, Q, frames, J = walk6
     obs = Observation.from_grid(frames.frame(1))
-    p = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical", "trunk_factor": 8 / 3},
-                                "annealing": {"particles": 10, "layers": 3}})
+    p = FilterParams.from_dict(
+        {"partitioning": {"scheme": "hierarchical", "trunk_factor": 8 / 3}, "annealing": {"particles": 10, "layers": 3}}
+    )
     r = Tracker(body, 0.02, p).track_frame(obs, Q[0])
     assert r.diagnostics.shape == (8 + 5 * 3, 7)
     assert np.count_nonzero(r.partition_of_layer == 0) == 8
-    assert r.evaluations == (10 + 7 * 5) + 5 * (10 + 2 * 5) + 1      # 5 elites reused after the first layer
+    assert r.evaluations == (10 + 7 * 5) + 5 * (10 + 2 * 5) + 1  # 5 elites reused after the first layer
     g = FilterParams.from_dict({"partitioning": {"trunk_factor": 8 / 3}, "annealing": {"particles": 10, "layers": 3}})
     assert Tracker(body, 0.02, g).track_frame(obs, Q[0]).diagnostics.shape == (3, 7)
     for bad in (0.0, -1.0, 11.0):

@@ -58,8 +58,9 @@ class Filter:
         return np.repeat(np.asarray(centre)[None], 8, axis=0)
 
     def search(self, weigh, S, active, sigma, annealing):
-        self.searches.append(SimpleNamespace(S=S, active=np.asarray(active), sigma=np.asarray(sigma),
-                                             annealing=annealing))
+        self.searches.append(
+            SimpleNamespace(S=S, active=np.asarray(active), sigma=np.asarray(sigma), annealing=annealing)
+        )
         return SimpleNamespace(estimate=np.where(active, self.answer, S[0]))
 
 
@@ -73,7 +74,7 @@ def test_references_from_the_initial_pose_once():
     flt = Filter()
     r = _prepared(flt)
     assert r.reference == {"arm": 1.0, "arm/upper": 1.0, "arm/fore": 1.0}
-    r.prepare(flt, None, GOOD + 1)                      # later frames keep them
+    r.prepare(flt, None, GOOD + 1)  # later frames keep them
     assert r.reference["arm"] == 1.0
     assert shares(flt.scorer, None, GOOD + 1, [ARM.parts])[0] == 0.0
 
@@ -98,16 +99,16 @@ def test_a_collapsed_forearm_is_searched_from_the_forearm_down():
     flt = Filter()
     r = _prepared(flt)
     folded = GOOD + np.array([0.0, 0.0, 0.6])
-    assert r.collapsed(flt, None, folded, ARM) == 1     # the arm as a whole still explains 50 %
+    assert r.collapsed(flt, None, folded, ARM) == 1  # the arm as a whole still explains 50 %
     est, n = r.refine(flt, None, folded, ARM)
     assert n == 1
     np.testing.assert_array_equal(est, GOOD)
-    fore, limb = flt.searches                           # the forearm step, then the whole limb
+    fore, limb = flt.searches  # the forearm step, then the whole limb
     np.testing.assert_array_equal(fore.active, STEPS["arm"][1].dofs)
-    np.testing.assert_allclose(fore.sigma, 3.0 * flt.sigma)             # the wide spread
-    np.testing.assert_array_equal(fore.S[0], folded)                    # the current value competes
-    assert np.all(fore.S[:, :2] == folded[:2])                          # the steps above hold
-    assert np.all(np.abs(fore.S[1:, 2]) <= 1) and len(np.unique(fore.S[1:, 2])) == 7   # drawn over the range
+    np.testing.assert_allclose(fore.sigma, 3.0 * flt.sigma)  # the wide spread
+    np.testing.assert_array_equal(fore.S[0], folded)  # the current value competes
+    assert np.all(fore.S[:, :2] == folded[:2])  # the steps above hold
+    assert np.all(np.abs(fore.S[1:, 2]) <= 1) and len(np.unique(fore.S[1:, 2])) == 7  # drawn over the range
     np.testing.assert_array_equal(limb.active, ARM.dofs)
     np.testing.assert_array_equal(limb.sigma, flt.sigma)
     assert fore.annealing.particles == limb.annealing.particles == 8
@@ -119,8 +120,11 @@ def test_a_collapsed_arm_is_searched_down_its_whole_chain():
     lost = GOOD + np.array([0.0, 0.6, 0.6])
     assert r.collapsed(flt, None, lost, ARM) == 0
     est, n = r.refine(flt, None, lost, ARM)
-    assert n == 1 and [s.active.tolist() for s in flt.searches] == [[False, True, False], [False, False, True],
-                                                                     [False, True, True]]
+    assert n == 1 and [s.active.tolist() for s in flt.searches] == [
+        [False, True, False],
+        [False, False, True],
+        [False, True, True],
+    ]
     np.testing.assert_array_equal(est, GOOD)
 
 
@@ -138,6 +142,6 @@ def test_the_threshold_is_a_fraction_of_the_reference(threshold, recovered):
     """A limb whose reference share is low (thin parts at coarse voxels) is judged against it."""
     flt = Filter()
     r = _prepared(flt, threshold)
-    r.reference = {"arm": 1.0}                           # no step references: the limb as a whole
-    half = GOOD + np.array([0.0, 0.0, 0.6])              # explains half its points
+    r.reference = {"arm": 1.0}  # no step references: the limb as a whole
+    half = GOOD + np.array([0.0, 0.0, 0.6])  # explains half its points
     assert r.refine(flt, None, half, ARM)[1] == recovered

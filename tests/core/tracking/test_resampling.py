@@ -58,8 +58,7 @@ def test_residual_keeps_floor_copies():
 def test_residual_exact_multiples_need_no_randomness():
     W2 = np.array([0.25, 0.5, 0.25])
     for s in range(5):
-        np.testing.assert_array_equal(np.sort(residual(W2, 8, np.random.default_rng(s))),
-                                      [0, 0, 1, 1, 1, 1, 2, 2])
+        np.testing.assert_array_equal(np.sort(residual(W2, 8, np.random.default_rng(s))), [0, 0, 1, 1, 1, 1, 2, 2])
 
 
 def test_systematic_counts_within_one_of_expectation():
@@ -82,16 +81,19 @@ def test_same_seed_same_indices(name):
 
 
 @pytest.mark.parametrize("name", sorted(RESAMPLERS))
-@pytest.mark.parametrize("bad, M, match", [
-    ([0.5, -0.1, 0.6], 5, "non-negative"),
-    ([0.0, 0.0], 5, "zero"),
-    ([], 5, "non-empty"),
-    ([0.5, np.nan], 5, "non-negative"),
-    ([0.5, np.inf], 5, "non-negative"),
-    ([[0.5, 0.5]], 5, "1-D"),
-    ([0.5, 0.5], 0, "at least one"),
-    ([0.5, 0.5], -3, "at least one"),
-])
+@pytest.mark.parametrize(
+    "bad, M, match",
+    [
+        ([0.5, -0.1, 0.6], 5, "non-negative"),
+        ([0.0, 0.0], 5, "zero"),
+        ([], 5, "non-empty"),
+        ([0.5, np.nan], 5, "non-negative"),
+        ([0.5, np.inf], 5, "non-negative"),
+        ([[0.5, 0.5]], 5, "1-D"),
+        ([0.5, 0.5], 0, "at least one"),
+        ([0.5, 0.5], -3, "at least one"),
+    ],
+)
 def test_bad_weights_raise(name, bad, M, match):
     with pytest.raises(ValueError, match=match):
         RESAMPLERS[name](bad, M, np.random.default_rng(0))
@@ -104,7 +106,8 @@ def test_single_particle():
 
 def test_unknown_scheme_lists_the_known_ones():
     assert tuple(RESAMPLERS) == ("multinomial", "systematic", "residual")
-    with pytest.raises(ValueError, match="unknown resampling scheme 'stratified'; use one of multinomial, "
-                                         "systematic, residual"):
+    with pytest.raises(
+        ValueError, match="unknown resampling scheme 'stratified'; use one of multinomial, systematic, residual"
+    ):
         RESAMPLERS["stratified"]
     assert "stratified" not in RESAMPLERS

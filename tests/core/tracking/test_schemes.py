@@ -6,8 +6,15 @@ import pytest
 from core.model.default import default_body
 from core.tracking.params import SCHEMES as SCHEME_NAMES
 from core.tracking.params import AnnealingParams, PartitionParams
-from core.tracking.schemes import (SCHEMES, CustomScheme, GlobalScheme, HierarchicalScheme, Partition, ThesisScheme,
-                                   scheme_of)
+from core.tracking.schemes import (
+    SCHEMES,
+    CustomScheme,
+    GlobalScheme,
+    HierarchicalScheme,
+    Partition,
+    ThesisScheme,
+    scheme_of,
+)
 
 
 @pytest.fixture(scope="module")
@@ -17,8 +24,9 @@ def body():
 
 def test_every_scheme_of_the_parameters_is_registered():
     assert tuple(SCHEMES) == SCHEME_NAMES
-    with pytest.raises(ValueError, match="unknown partition scheme 'spiral'; use one of global, thesis, "
-                                         "hierarchical, custom"):
+    with pytest.raises(
+        ValueError, match="unknown partition scheme 'spiral'; use one of global, thesis, hierarchical, custom"
+    ):
         SCHEMES["spiral"]
 
 
@@ -29,8 +37,9 @@ def test_scheme_of_the_parameters():
     assert custom == CustomScheme(1.0, (("root",), ("hip_l",)))
 
 
-@pytest.mark.parametrize("scheme, n", [(ThesisScheme(2.0), 2), (HierarchicalScheme(2.0), 6),
-                                       (CustomScheme(2.0, (("hip_l",), ("root",))), 3)])
+@pytest.mark.parametrize(
+    "scheme, n", [(ThesisScheme(2.0), 2), (HierarchicalScheme(2.0), 6), (CustomScheme(2.0, (("hip_l",), ("root",))), 3)]
+)
 def test_the_trunk_anneals_longer(body, scheme, n):
     """The first partition holding the root's DOFs gets the trunk factor, the others none."""
     parts = scheme.partitions(body)

@@ -20,8 +20,9 @@ def test_the_body_and_its_space_agree_bit_for_bit(body):
     np.testing.assert_array_equal(space.wrap(a), body.wrap(a))
     np.testing.assert_array_equal(space.clip(a), body.clip(a))
     np.testing.assert_array_equal(space.difference(a, b), body.difference(a, b))
-    np.testing.assert_array_equal(space.random(np.random.default_rng(3), 20),
-                                  body.random_states(np.random.default_rng(3), 20))
+    np.testing.assert_array_equal(
+        space.random(np.random.default_rng(3), 20), body.random_states(np.random.default_rng(3), 20)
+    )
     assert space.active.all() and space.n_dofs == body.n_dofs
 
 

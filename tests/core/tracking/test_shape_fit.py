@@ -46,8 +46,9 @@ def test_track_adapts_shapes_and_records_them(scene8, tmp_path):
     from core.tracking.run import track
 
     folder, Q, J = scene8
-    p = FilterParams.from_dict({"partitioning": {"scheme": "hierarchical"},
-                                "annealing": {"particles": 10, "layers": 2}})
+    p = FilterParams.from_dict(
+        {"partitioning": {"scheme": "hierarchical"}, "annealing": {"particles": 10, "layers": 2}}
+    )
     r = track(folder, tmp_path / "s.npz", p, adapt="truth+shapes", stop=2)
     a = TrackResult.load(tmp_path / "s.npz").meta["adapt"]
     assert a["kind"] == "truth+shapes" and "factors" in a

@@ -27,7 +27,7 @@ def walk(mocap, tmp_path_factory):
 def test_thirty_frames_of_the_walk(walk, tmp_path):
     result = track(walk, tmp_path / "run.npz", FilterParams())
     assert len(result) == 30 and result.meta["finished"]
-    assert result.meta["adapt"]["max_error_m"] < 0.01       # adaptation fits the truth at frame 0
+    assert result.meta["adapt"]["max_error_m"] < 0.01  # adaptation fits the truth at frame 0
     truth = load_truth_npz(walk / "truth.npz")
     table = error_table(result.points, truth.positions[result.frames], result.point_names)
     assert table["mean_cm"] < 6.0, table["mean_cm"]

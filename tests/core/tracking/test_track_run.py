@@ -21,7 +21,7 @@ def _same(a: TrackResult, b: TrackResult):
     np.testing.assert_array_equal(a.frames, b.frames)
     for k in ("states", "points", "weights", "evaluations", "partition_of_layer"):
         np.testing.assert_array_equal(getattr(a, k), getattr(b, k), err_msg=k)
-    np.testing.assert_array_equal(a.diagnostics[..., :6], b.diagnostics[..., :6])   # not the seconds
+    np.testing.assert_array_equal(a.diagnostics[..., :6], b.diagnostics[..., :6])  # not the seconds
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +71,7 @@ def test_adapt_and_init_recorded(scene8, tmp_path):
     np.testing.assert_array_equal(r.frames, [2, 3])
     assert r.meta["adapt"]["kind"] == "truth" and r.meta["adapt"]["frame"] == 2
     assert len(r.meta["adapt"]["factors"]) == default_body().n_segments
-    assert r.meta["adapt"]["max_error_m"] < 0.01    # the walk is the default body's own: nothing to adapt
+    assert r.meta["adapt"]["max_error_m"] < 0.01  # the walk is the default body's own: nothing to adapt
     assert r.meta["init"]["frame"] == 2 and r.meta["range"] == [2, 4]
 
     g = track(folder, tmp_path / "g.npz", PARAMS, init="gold", adapt="none", gold={1: Q[1]}, start=1, stop=2)
@@ -104,7 +104,7 @@ def test_interrupted_then_resumed_is_bit_for_bit(scene8, full, tmp_path):
 
     def stop():
         polls.append(1)
-        return len(polls) > 3       # after 3 frames
+        return len(polls) > 3  # after 3 frames
 
     part = track(folder, out, PARAMS, adapt="none", should_stop=stop)
     assert len(part) == 3
@@ -309,7 +309,7 @@ def test_load_corrupted_member(full, tmp_path):
     src, _ = full
     data = bytearray(src.read_bytes())
     mid = len(data) // 2
-    data[mid:mid + 64] = bytes(64)
+    data[mid : mid + 64] = bytes(64)
     p = tmp_path / "corrupt.npz"
     p.write_bytes(bytes(data))
     _load_error(p)
@@ -388,7 +388,7 @@ def test_motion_prior_resumed_bit_for_bit(scene8, tmp_path):
     resumed = track(folder, tmp_path / "part.npz", p, adapt="none", resume=True)
     _same(resumed, whole)
     plain = track(folder, tmp_path / "plain.npz", PARAMS, adapt="none")
-    assert not np.array_equal(plain.states, whole.states)     # the prior changes the search
+    assert not np.array_equal(plain.states, whole.states)  # the prior changes the search
 
 
 # -- outputs checked before any work; failed saves ---------------------------------------------
@@ -437,6 +437,7 @@ def _sabotage_at(k_bad, out):
         if k == k_bad:
             shutil.rmtree(out.parent)
             out.parent.write_text("in the way")
+
     return on_frame
 
 
@@ -454,10 +455,10 @@ def test_a_failed_save_stops_the_run_and_rescues_the_frames(scene8, full, tmp_pa
     (rescue,) = (tmp_path / "tmp").glob("r.rescued-*.npz")
     assert str(out) in msg and "cannot save the result" in msg and str(rescue) in msg and "resume" in msg
     saved = TrackResult.load(rescue)
-    np.testing.assert_array_equal(saved.frames, [0, 1, 2, 3])     # every frame tracked before the failed save
+    np.testing.assert_array_equal(saved.frames, [0, 1, 2, 3])  # every frame tracked before the failed save
     (tmp_path / "res").unlink()
     (tmp_path / "res").mkdir()
-    os.replace(rescue, out)                                         # as the message says: move it, resume
+    os.replace(rescue, out)  # as the message says: move it, resume
     _same(track(folder, out, PARAMS, adapt="none", resume=True), whole)
 
 

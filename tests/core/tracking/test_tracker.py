@@ -36,7 +36,7 @@ def test_global_partition(body):
     parts = resolve_partitions(body, _scheme("global"))
     assert len(parts) == 1
     assert parts[0].dofs.dtype == bool and parts[0].dofs.all() and parts[0].dofs.shape == (body.n_dofs,)
-    assert parts[0].parts is None     # weighed on the whole body
+    assert parts[0].parts is None  # weighed on the whole body
 
 
 def test_thesis_partitions(body):
@@ -51,16 +51,22 @@ def test_thesis_partitions(body):
     assert {"root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz"} <= set(first)
     assert all(f"{j}.{a}" in first for j in ("shoulder_l", "shoulder_r", "hip_l", "hip_r") for a in ("rx", "ry", "rz"))
     assert "knee_l.rx" not in first and "elbow_r.rx" not in first
-    assert _segments(body, parts[0].parts) == ["pelvis", "abdomen", "thorax", "upperarm_l", "upperarm_r",
-                                                "thigh_l", "thigh_r"]
+    assert _segments(body, parts[0].parts) == [
+        "pelvis",
+        "abdomen",
+        "thorax",
+        "upperarm_l",
+        "upperarm_r",
+        "thigh_l",
+        "thigh_r",
+    ]
     assert np.all(parts[0].parts ^ parts[1].parts)
 
 
 def test_custom_partitions(body):
     parts = resolve_partitions(body, _scheme("custom", (("root", "hip_l.rx"), ("knee_l", "knee_r.rx"))))
     assert [p.name for p in parts] == ["partition 1", "partition 2", "rest"]
-    assert _names(body, parts[0].dofs) == ["root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz",
-                                           "hip_l.rx"]
+    assert _names(body, parts[0].dofs) == ["root.tx", "root.ty", "root.tz", "root.rx", "root.ry", "root.rz", "hip_l.rx"]
     assert _names(body, parts[1].dofs) == ["knee_l.rx", "knee_r.rx"]
     assert parts[2].dofs.sum() == body.n_dofs - 9
     assert np.all(np.sum([p.dofs for p in parts], axis=0) == 1)
@@ -87,7 +93,7 @@ def test_custom_dof_in_two_partitions(body):
 
 
 def test_parts_of_includes_dofless_children(body):
-    b = body.with_segment("hand_l", axes=())      # a fixed hand: no DOFs of its own
+    b = body.with_segment("hand_l", axes=())  # a fixed hand: no DOFs of its own
     assert "wrist_l.rx" not in b.dof_names
     own = parts_of(b, np.array([n == "elbow_l.rx" for n in b.dof_names]))
     assert _segments(b, own) == ["forearm_l", "hand_l"], "the fixed hand is weighed with the forearm"
@@ -95,8 +101,9 @@ def test_parts_of_includes_dofless_children(body):
 
 
 def test_transition_sigma(body):
-    p = replace(FilterParams(), transition=TransitionParams(angular_speed=2.4, root_angular_speed=7.0,
-                                                            linear_speed=0.9))
+    p = replace(
+        FilterParams(), transition=TransitionParams(angular_speed=2.4, root_angular_speed=7.0, linear_speed=0.9)
+    )
     s = transition_sigma(body, p, 30.0)
     assert s.shape == (body.n_dofs,)
     for n, v in zip(body.dof_names, s):
@@ -107,12 +114,15 @@ def test_transition_sigma(body):
 
 
 def test_seed_particles(body):
-    p = replace(FilterParams(), annealing=AnnealingParams(particles=4000, seed=2),
-                transition=TransitionParams(linear_speed=1.5, wide_fraction=0.25, wide_factor=3.0))
+    p = replace(
+        FilterParams(),
+        annealing=AnnealingParams(particles=4000, seed=2),
+        transition=TransitionParams(linear_speed=1.5, wide_fraction=0.25, wide_factor=3.0),
+    )
     tr = Tracker(body, 0.04, p, fps=30.0)
     centre = body.rest_state()
     active = np.zeros(body.n_dofs, bool)
-    active[:3] = True                       # root translation: limits far away, no reflection
+    active[:3] = True  # root translation: limits far away, no reflection
     S = tr.seed_particles(centre, active)
     assert S.shape == (4000, body.n_dofs)
     np.testing.assert_array_equal(S[0], centre)
@@ -129,8 +139,11 @@ def test_seed_particles(body):
 def _track(walk6, **annealing):
     body, Q, frames, J = walk6
     scheme = annealing.pop("scheme", "global")
-    p = replace(FilterParams(), partitioning=PartitionParams(scheme=scheme),
-                annealing=AnnealingParams(**{"particles": 40, "layers": 6, "seed": 0, **annealing}))
+    p = replace(
+        FilterParams(),
+        partitioning=PartitionParams(scheme=scheme),
+        annealing=AnnealingParams(**{"particles": 40, "layers": 6, "seed": 0, **annealing}),
+    )
     tracker = Tracker(body, 0.02, p, fps=30.0)
     seen = []
     results = tracker.run(frames, Q[0], on_frame=lambda k, r: seen.append(k))
@@ -167,7 +180,7 @@ def test_tracks_the_walk(walk6):
         assert 0.4 < r.weight <= 1.0
         assert r.diagnostics.shape == (6, 7)
         np.testing.assert_array_equal(r.partition_of_layer, np.zeros(6))
-        assert r.evaluations == 40 + 5 * 35 + 1       # layers (elites not re-weighed) + the estimate
+        assert r.evaluations == 40 + 5 * 35 + 1  # layers (elites not re-weighed) + the estimate
         assert r.seconds > 0
         np.testing.assert_allclose(r.diagnostics[:, 4], 0.5, atol=1e-3)
 
@@ -188,7 +201,7 @@ def test_thesis_scheme_tracks(walk6):
     body, Q, frames, J = walk6
     _, results = _track(walk6, scheme="thesis")
     err = _mean_error(results, J)
-    assert err.mean() < 0.08, err       # measured 4.9 cm (seed 0); 4.8 on average over 20 seeds, 7.2 the worst
+    assert err.mean() < 0.08, err  # measured 4.9 cm (seed 0); 4.8 on average over 20 seeds, 7.2 the worst
     for r in results:
         assert r.diagnostics.shape == (12, 7)
         np.testing.assert_array_equal(r.partition_of_layer, [0] * 6 + [1] * 6)
@@ -216,7 +229,7 @@ def test_motion_prior_predicts_within_limits(body):
     q1 = q0.copy()
     i = body.dof("knee_l.rx")
     q1[i] = q0[i] + 0.2
-    assert off.predict(q1, q0) is q1                     # velocity 0: no prediction
+    assert off.predict(q1, q0) is q1  # velocity 0: no prediction
     on = Tracker(body, 0.04, replace(p, transition=replace(p.transition, velocity=0.5)))
     pred = on.predict(q1, q0)
     assert pred[i] == pytest.approx(np.clip(q1[i] + 0.1, body.lower[i], body.upper[i]))

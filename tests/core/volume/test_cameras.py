@@ -101,17 +101,20 @@ def _broken(rig, camera: int, K=None, R=None, t=None):
     return Ks, Rs, ts
 
 
-@pytest.mark.parametrize("change, reason", [
-    ({"K": np.zeros((3, 3))}, r"K must be a camera matrix \[\[fx, s, cx\], \[0, fy, cy\], \[0, 0, 1\]\]"),
-    ({"K": np.diag([0.0, 0.0, 1.0])}, "focal lengths must be from 1 to 1e.06 pixels, got fx=0, fy=0"),
-    ({"K": np.array([[500.0, 0, 320], [0, -500.0, 240], [0, 0, 1]])}, "fy=-500"),
-    ({"K": np.array([[1e9, 0, 320], [0, 1e9, 240], [0, 0, 1]])}, "focal lengths"),
-    ({"K": np.array([[500.0, 0, 320], [0, 500.0, 240], [0, 0, 2]])}, "K must be a camera matrix"),
-    ({"K": np.array([[500.0, 0, np.nan], [0, 500.0, 240], [0, 0, 1]])}, "K contains NaN"),
-    ({"R": np.zeros((3, 3))}, r"R must be a rotation \(orthonormal\)"),
-    ({"R": np.diag([1.0, 1.0, -1.0])}, r"its determinant is -1 \(a reflection\)"),
-    ({"t": np.array([0.0, np.inf, 0.0])}, "t contains NaN or infinite"),
-])
+@pytest.mark.parametrize(
+    "change, reason",
+    [
+        ({"K": np.zeros((3, 3))}, r"K must be a camera matrix \[\[fx, s, cx\], \[0, fy, cy\], \[0, 0, 1\]\]"),
+        ({"K": np.diag([0.0, 0.0, 1.0])}, "focal lengths must be from 1 to 1e.06 pixels, got fx=0, fy=0"),
+        ({"K": np.array([[500.0, 0, 320], [0, -500.0, 240], [0, 0, 1]])}, "fy=-500"),
+        ({"K": np.array([[1e9, 0, 320], [0, 1e9, 240], [0, 0, 1]])}, "focal lengths"),
+        ({"K": np.array([[500.0, 0, 320], [0, 500.0, 240], [0, 0, 2]])}, "K must be a camera matrix"),
+        ({"K": np.array([[500.0, 0, np.nan], [0, 500.0, 240], [0, 0, 1]])}, "K contains NaN"),
+        ({"R": np.zeros((3, 3))}, r"R must be a rotation \(orthonormal\)"),
+        ({"R": np.diag([1.0, 1.0, -1.0])}, r"its determinant is -1 \(a reflection\)"),
+        ({"t": np.array([0.0, np.inf, 0.0])}, "t contains NaN or infinite"),
+    ],
+)
 def test_each_camera_is_checked_and_named(rig, change, reason):
     K, R, t = _broken(rig, 2, **change)
     with pytest.raises(ValueError, match=r"camera 2 \('cam2'\): .*" + reason):
@@ -149,11 +152,14 @@ def test_ring_rig_and_look_at_arguments():
 
 
 @pytest.mark.parametrize("suffix", [".npz", ".yaml", ".xml"])
-@pytest.mark.parametrize("what, change, reason", [
-    ("zero camera matrix", {"K": np.zeros((3, 3))}, "K must be a camera matrix"),
-    ("zero focal lengths", {"K": np.array([[0.0, 0, 319.5], [0, 0.0, 239.5], [0, 0, 1]])}, "focal lengths"),
-    ("reflection", {"R": -np.eye(3)}, "determinant is -1"),
-])
+@pytest.mark.parametrize(
+    "what, change, reason",
+    [
+        ("zero camera matrix", {"K": np.zeros((3, 3))}, "K must be a camera matrix"),
+        ("zero focal lengths", {"K": np.array([[0.0, 0, 319.5], [0, 0.0, 239.5], [0, 0, 1]])}, "focal lengths"),
+        ("reflection", {"R": -np.eye(3)}, "determinant is -1"),
+    ],
+)
 def test_rig_files_with_impossible_cameras_are_refused(rig, tmp_path, suffix, what, change, reason):
     """A zero camera matrix or focal lengths of 0 would carve no voxel (or every voxel) without a word."""
     K, R, t = _broken(rig, 1, **change)
@@ -162,7 +168,7 @@ def test_rig_files_with_impossible_cameras_are_refused(rig, tmp_path, suffix, wh
     p = tmp_path / f"bad{suffix}"
     if suffix == ".npz":
         np.savez(p, K=K, R=R, t=t, size=rig.size, names=np.array(rig.names))
-    else:   # the same file with camera 1's matrices replaced (the writer itself would refuse the rig)
+    else:  # the same file with camera 1's matrices replaced (the writer itself would refuse the rig)
         import cv2
 
         fs = cv2.FileStorage(suffix, cv2.FILE_STORAGE_WRITE | cv2.FILE_STORAGE_MEMORY)
@@ -221,8 +227,13 @@ def _valid_bytes(suffix, tmp_path_factory):
 
 
 @pytest.mark.parametrize("suffix", [".npz", ".yaml"])
-@settings(max_examples=120, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=120,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 @given(data=st.data())
 def test_readers_only_raise_rig_file_error(suffix, data, tmp_path_factory, tmp_path):
     raw = bytearray(_valid_bytes(suffix, tmp_path_factory))
@@ -237,7 +248,7 @@ def test_readers_only_raise_rig_file_error(suffix, data, tmp_path_factory, tmp_p
             raw[i] = data.draw(st.integers(0, 255))
     elif raw:
         i = data.draw(st.integers(0, len(raw) - 1))
-        del raw[i: i + data.draw(st.integers(1, 40))]
+        del raw[i : i + data.draw(st.integers(1, 40))]
     path = tmp_path / f"fuzz{suffix}"
     path.write_bytes(bytes(raw))
     try:

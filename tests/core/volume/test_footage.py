@@ -8,8 +8,7 @@ from core.model.default import build_default_body
 from core.model.kinematics import forward_kinematics_batch
 from core.model.motion import synthetic_walk
 from core.volume.cameras import ring_rig
-from core.volume.footage import (BackgroundModel, CameraSource, clean_mask, iou, render_footage,
-                                 textured_backgrounds)
+from core.volume.footage import BackgroundModel, CameraSource, clean_mask, iou, render_footage, textured_backgrounds
 from core.volume.render import render_labels
 from core.volume.surface import capsules_from_joints
 
@@ -43,15 +42,17 @@ def test_silhouettes_iou(footage, method, threshold):
 def test_clean_mask_fills_holes_and_drops_specks():
     m = np.zeros((60, 60), np.uint8)
     m[10:40, 10:40] = 1
-    m[20:25, 20:25] = 0      # a hole
-    m[50, 50] = 1            # a speck
+    m[20:25, 20:25] = 0  # a hole
+    m[50, 50] = 1  # a speck
     c = clean_mask(m, min_area=10)
     assert c[22, 22] == 1 and c[50, 50] == 0 and c[30, 30] == 1
 
 
 def test_iou():
-    a = np.zeros((4, 4)); a[:2] = 1
-    b = np.zeros((4, 4)); b[1:3] = 1
+    a = np.zeros((4, 4))
+    a[:2] = 1
+    b = np.zeros((4, 4))
+    b[1:3] = 1
     assert iou(a, b) == pytest.approx(1 / 3)
     assert iou(np.zeros(3), np.zeros(3)) == 1.0
 

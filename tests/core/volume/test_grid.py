@@ -28,20 +28,23 @@ def test_spec_normalises_fields_and_compares_exactly():
     assert a.n_voxels == 24
 
 
-@pytest.mark.parametrize("shape, origin, voxel_size, match", [
-    ((0, 3, 4), (0, 0, 0), 0.1, "shape"),
-    ((-1, 3, 4), (0, 0, 0), 0.1, "shape"),
-    ((2, 3), (0, 0, 0), 0.1, "shape"),
-    ((2.0, 3.0, 4.0), (0, 0, 0), 0.1, "shape"),
-    ((2, 3, 4), (0, 0), 0.1, "origin"),
-    ((2, 3, 4), (0, np.nan, 0), 0.1, "origin"),
-    ((2, 3, 4), (0, np.inf, 0), 0.1, "origin"),
-    ((2, 3, 4), (0, 0, 0), 0.0, "voxel size"),
-    ((2, 3, 4), (0, 0, 0), -0.1, "voxel size"),
-    ((2, 3, 4), (0, 0, 0), np.nan, "voxel size"),
-    ((2, 3, 4), (0, 0, 0), "big", "voxel size"),
-    ((2, 3, 4), "here", 0.1, "origin"),
-])
+@pytest.mark.parametrize(
+    "shape, origin, voxel_size, match",
+    [
+        ((0, 3, 4), (0, 0, 0), 0.1, "shape"),
+        ((-1, 3, 4), (0, 0, 0), 0.1, "shape"),
+        ((2, 3), (0, 0, 0), 0.1, "shape"),
+        ((2.0, 3.0, 4.0), (0, 0, 0), 0.1, "shape"),
+        ((2, 3, 4), (0, 0), 0.1, "origin"),
+        ((2, 3, 4), (0, np.nan, 0), 0.1, "origin"),
+        ((2, 3, 4), (0, np.inf, 0), 0.1, "origin"),
+        ((2, 3, 4), (0, 0, 0), 0.0, "voxel size"),
+        ((2, 3, 4), (0, 0, 0), -0.1, "voxel size"),
+        ((2, 3, 4), (0, 0, 0), np.nan, "voxel size"),
+        ((2, 3, 4), (0, 0, 0), "big", "voxel size"),
+        ((2, 3, 4), "here", 0.1, "origin"),
+    ],
+)
 def test_spec_rejects_bad_fields(shape, origin, voxel_size, match):
     with pytest.raises(GridError, match=match):
         GridSpec(shape, origin, voxel_size)
@@ -69,21 +72,26 @@ def test_from_bounds_rounds_up_and_gives_thin_boxes_one_voxel():
     assert spec.shape == (3, 1, 1)
 
 
-@pytest.mark.parametrize("lo, hi, v, match", [
-    ((0, 0, 1), (1, 1, 0), 0.1, "below"),
-    ((0, 0, 0), (1, 1, 1), 0.0, "voxel size"),
-    ((0, 0, np.nan), (1, 1, 1), 0.1, "finite"),
-    ((0, 0), (1, 1), 0.1, r"\(\.\.\., 3\)"),
-])
+@pytest.mark.parametrize(
+    "lo, hi, v, match",
+    [
+        ((0, 0, 1), (1, 1, 0), 0.1, "below"),
+        ((0, 0, 0), (1, 1, 1), 0.0, "voxel size"),
+        ((0, 0, np.nan), (1, 1, 1), 0.1, "finite"),
+        ((0, 0), (1, 1), 0.1, r"\(\.\.\., 3\)"),
+    ],
+)
 def test_from_bounds_rejects_bad_boxes(lo, hi, v, match):
     with pytest.raises(GridError, match=match):
         GridSpec.from_bounds(lo, hi, v)
 
 
 @PROPERTY
-@given(lo=st.lists(st.floats(-5, 5), min_size=3, max_size=3),
-       extent=st.lists(st.floats(0, 3), min_size=3, max_size=3),
-       v=st.sampled_from([0.01, 0.02, 0.025, 0.05, 0.1, 0.3]))
+@given(
+    lo=st.lists(st.floats(-5, 5), min_size=3, max_size=3),
+    extent=st.lists(st.floats(0, 3), min_size=3, max_size=3),
+    v=st.sampled_from([0.01, 0.02, 0.025, 0.05, 0.1, 0.3]),
+)
 def test_from_bounds_covers_box_minimally(lo, extent, v):
     lo = np.array(lo)
     hi = lo + np.array(extent)
@@ -91,8 +99,8 @@ def test_from_bounds_covers_box_minimally(lo, extent, v):
     glo, ghi = spec.bounds()
     tol = 1e-9 * v + 1e-12
     assert np.all(np.abs(glo - lo) <= tol)
-    assert np.all(ghi >= hi - 1e-8 * v)              # covers the box (up to the 1e-9 voxel tolerance)
-    assert np.all((ghi - hi < v) | (np.array(spec.shape) == 1))   # one voxel fewer would not
+    assert np.all(ghi >= hi - 1e-8 * v)  # covers the box (up to the 1e-9 voxel tolerance)
+    assert np.all((ghi - hi < v) | (np.array(spec.shape) == 1))  # one voxel fewer would not
     # every corner of the box falls in a voxel (upper corners pulled a hair inside: voxels are half-open)
     corners = np.array(list(itertools.product(*zip(lo, hi))))
     corners = np.where(corners > lo, np.maximum(lo, corners - 1e-6 * v), corners)
@@ -104,10 +112,12 @@ def test_from_bounds_covers_box_minimally(lo, extent, v):
 
 def test_world_to_index_hand_computed():
     spec = GridSpec((10, 10, 10), (1.0, -0.5, 0.25), 0.25)
-    pts = [[1.0, -0.5, 0.25],        # centre of voxel 0
-           [1.6, 0.3, 0.25],         # (0.6 / 0.25, 0.8 / 0.25) = (2.4, 3.2) -> (2, 3)
-           [1.125, -0.625, 0.375],   # exact ties: x and z round up (0.5 -> 1), y -0.5 -> 0
-           [0.7, -0.5, -0.5]]        # below the origin: -1.2 -> -1, -3.0 -> -3
+    pts = [
+        [1.0, -0.5, 0.25],  # centre of voxel 0
+        [1.6, 0.3, 0.25],  # (0.6 / 0.25, 0.8 / 0.25) = (2.4, 3.2) -> (2, 3)
+        [1.125, -0.625, 0.375],  # exact ties: x and z round up (0.5 -> 1), y -0.5 -> 0
+        [0.7, -0.5, -0.5],
+    ]  # below the origin: -1.2 -> -1, -3.0 -> -3
     np.testing.assert_array_equal(spec.world_to_index(pts), [[0, 0, 0], [2, 3, 0], [1, 0, 1], [-1, 0, -3]])
     assert spec.world_to_index([1.0, -0.5, 0.25]).shape == (3,)
     assert spec.world_to_index(np.zeros((2, 5, 3))).shape == (2, 5, 3)
@@ -116,8 +126,9 @@ def test_world_to_index_hand_computed():
 
 def test_index_to_world_hand_computed_and_inverse():
     spec = GridSpec((4, 5, 6), (0.1, 0.2, 0.3), 0.02)
-    np.testing.assert_allclose(spec.index_to_world([[0, 0, 0], [3, 4, 5], [-1, 0, 2]]),
-                               [[0.1, 0.2, 0.3], [0.16, 0.28, 0.4], [0.08, 0.2, 0.34]])
+    np.testing.assert_allclose(
+        spec.index_to_world([[0, 0, 0], [3, 4, 5], [-1, 0, 2]]), [[0.1, 0.2, 0.3], [0.16, 0.28, 0.4], [0.08, 0.2, 0.34]]
+    )
     idx = np.random.default_rng(0).integers(-50, 50, (200, 3))
     np.testing.assert_array_equal(spec.world_to_index(spec.index_to_world(idx)), idx)
     # anywhere within half a voxel of a centre maps back to that voxel
@@ -128,8 +139,8 @@ def test_index_to_world_hand_computed_and_inverse():
 def test_contains_index():
     spec = GridSpec((2, 3, 4), (0, 0, 0), 1.0)
     np.testing.assert_array_equal(
-        spec.contains_index([[0, 0, 0], [1, 2, 3], [2, 0, 0], [0, -1, 0], [0, 0, 4]]),
-        [True, True, False, False, False])
+        spec.contains_index([[0, 0, 0], [1, 2, 3], [2, 0, 0], [0, -1, 0], [0, 0, 4]]), [True, True, False, False, False]
+    )
 
 
 @pytest.mark.parametrize("points", [[[0.0, 0.0]], [[0.0, np.nan, 0.0]], 1.0])
@@ -156,7 +167,7 @@ def test_voxel_grid_basics():
     occ = np.zeros((3, 4, 5), dtype=bool)
     occ[0, 0, 0] = occ[2, 1, 3] = True
     g = VoxelGrid(occ, (1.0, 2.0, 3.0), 0.1)
-    assert g.occupancy is occ                       # bool arrays are not copied
+    assert g.occupancy is occ  # bool arrays are not copied
     assert g.shape == (3, 4, 5) and g.voxel_size == 0.1 and g.count == 2
     np.testing.assert_array_equal(g.origin, [1.0, 2.0, 3.0])
     np.testing.assert_array_equal(g.occupied_indices(), [[0, 0, 0], [2, 1, 3]])
@@ -203,9 +214,9 @@ def test_frame_occupancy_checks_the_spec():
 def test_dilate_is_a_euclidean_ball():
     g = _single()
     assert g.dilate(0) == g and g.dilate(0).occupancy is not g.occupancy
-    assert g.dilate(1).count == 7                     # the centre and its 6 face neighbours
-    assert g.dilate(2).count == 33                    # lattice points with |d|^2 <= 4
-    assert g.count == 1                               # the original is unchanged
+    assert g.dilate(1).count == 7  # the centre and its 6 face neighbours
+    assert g.dilate(2).count == 33  # lattice points with |d|^2 <= 4
+    assert g.count == 1  # the original is unchanged
     assert VoxelGrid.from_spec(g.spec).dilate(3).count == 0
     for bad in (-1, 1.5, True):
         with pytest.raises(GridError, match="radius"):
@@ -215,11 +226,14 @@ def test_dilate_is_a_euclidean_ball():
 def test_distance_to_occupied_hand_computed():
     g = _single(v=0.5)
     c = g.index_to_world([4, 4, 4])
-    pts = [c, c + [0.2, -0.2, 0.1],                   # same voxel
-           c + [0.5, 0, 0],                           # face neighbour
-           c + [0.5, 0.5, 0],                         # edge neighbour
-           c + [1.0, 1.0, 0.5],                       # (2, 2, 1) away
-           [-10.0, 0, 0]]                             # outside the grid
+    pts = [
+        c,
+        c + [0.2, -0.2, 0.1],  # same voxel
+        c + [0.5, 0, 0],  # face neighbour
+        c + [0.5, 0.5, 0],  # edge neighbour
+        c + [1.0, 1.0, 0.5],  # (2, 2, 1) away
+        [-10.0, 0, 0],
+    ]  # outside the grid
     np.testing.assert_allclose(g.distance_to_occupied(pts), [0, 0, 1, math.sqrt(2), 3, np.inf])
     assert g.distance_to_occupied(np.zeros((2, 4, 3))).shape == (2, 4)
     assert np.isinf(VoxelGrid.from_spec(g.spec).distance_to_occupied([c])).all()

@@ -45,8 +45,9 @@ def declared_h5(path, shape, chunks=None, voxel_size=0.02, fps=30.0, write_frame
         f.attrs["origin"] = np.zeros(3)
         f.attrs["voxel_size"] = np.float64(voxel_size)
         f.attrs["fps"] = np.float64(fps)
-        ds = f.create_dataset("occupancy", shape=shape, dtype=np.uint8, chunks=chunks or (1, *shape[1:]),
-                              compression="gzip")
+        ds = f.create_dataset(
+            "occupancy", shape=shape, dtype=np.uint8, chunks=chunks or (1, *shape[1:]), compression="gzip"
+        )
         for k in range(write_frames):
             ds[k] = 1
     return Path(path)
@@ -63,18 +64,26 @@ def write_h5(path, frames, spec=SPEC, fps=30.0) -> Path:
 
 def test_default_cap_is_far_above_real_scenes(monkeypatch):
     monkeypatch.delenv("WOMBAT_MAX_VOXELS", raising=False)
-    demo = 52 * 180 * 98                      # projects/demo/scene: 917,280 voxels a frame
-    studio = 125 * 125 * 110                  # a 2.5 x 2.5 x 2.2 m studio at 2 cm
+    demo = 52 * 180 * 98  # projects/demo/scene: 917,280 voxels a frame
+    studio = 125 * 125 * 110  # a 2.5 x 2.5 x 2.2 m studio at 2 cm
     assert max_voxels() == DEFAULT_MAX_VOXELS == 64_000_000
     assert DEFAULT_MAX_VOXELS > 30 * studio and DEFAULT_MAX_VOXELS > 60 * demo
 
 
-@pytest.mark.parametrize("text, value", [("200000000", 200_000_000), ("2e8", 200_000_000),
-                                         ("200_000_000", 200_000_000), (" 1000 ", 1000), ("", DEFAULT_MAX_VOXELS)])
+@pytest.mark.parametrize(
+    "text, value",
+    [
+        ("200000000", 200_000_000),
+        ("2e8", 200_000_000),
+        ("200_000_000", 200_000_000),
+        (" 1000 ", 1000),
+        ("", DEFAULT_MAX_VOXELS),
+    ],
+)
 def test_cap_from_the_environment(monkeypatch, text, value):
     monkeypatch.setenv("WOMBAT_MAX_VOXELS", text)
     assert max_voxels() == value
-    assert max_voxels(5) == 5                 # an argument wins over the variable
+    assert max_voxels(5) == 5  # an argument wins over the variable
 
 
 @pytest.mark.parametrize("text", ["lots", "0", "-5", "1.5", "nan", "inf"])
@@ -96,8 +105,11 @@ def test_tiny_h5_declaring_huge_frames_is_refused_before_reading(tmp_path):
     assert p.stat().st_size < 4096
     tracemalloc.start()
     try:
-        with bad_file(p, r"declares frames of 1000 x 1000 x 1000 = 1,000,000,000 voxels, over the limit of "
-                         r"64,000,000 voxels a frame \(set the environment variable WOMBAT_MAX_VOXELS"):
+        with bad_file(
+            p,
+            r"declares frames of 1000 x 1000 x 1000 = 1,000,000,000 voxels, over the limit of "
+            r"64,000,000 voxels a frame \(set the environment variable WOMBAT_MAX_VOXELS",
+        ):
             VolumeSequence(p)
         _, peak = tracemalloc.get_traced_memory()
     finally:
@@ -124,21 +136,21 @@ def test_contiguous_dataset_without_storage_is_refused(tmp_path):
     declared_h5(p, (2, 6, 5, 4))
     with h5py.File(p, "r+") as f:
         del f["occupancy"]
-        f.create_dataset("occupancy", shape=(2, 6, 5, 4), dtype=np.uint8)       # contiguous, never written
+        f.create_dataset("occupancy", shape=(2, 6, 5, 4), dtype=np.uint8)  # contiguous, never written
     with bad_file(p, r"declares 2 frames of 6 x 5 x 4 voxels \(240 bytes\) but stores 0 bytes"):
         VolumeSequence(p)
 
 
 def test_chunks_over_the_cap_are_refused(tmp_path):
     p = declared_h5(tmp_path / "chunky.h5", (8, 6, 5, 4), chunks=(8, 6, 5, 4), write_frames=8)
-    with VolumeSequence(p) as seq:                           # 960 bytes a chunk: fine by default
+    with VolumeSequence(p) as seq:  # 960 bytes a chunk: fine by default
         assert len(seq) == 8
     with bad_file(p, r"stored in chunks \(8, 6, 5, 4\) of 960 bytes, over the limit of 500"):
         VolumeSequence(p, max_voxels=500)
 
 
 def test_the_cap_applies_to_every_reader_and_writer(tmp_path, monkeypatch):
-    frames = np.ones((2, *SPEC.shape), bool)                # 120 voxels a frame
+    frames = np.ones((2, *SPEC.shape), bool)  # 120 voxels a frame
     h5 = write_h5(tmp_path / "v.h5", frames)
     npz = tmp_path / "v.npz"
     save_npz_volumes(npz, frames, SPEC, 30.0)
@@ -156,7 +168,7 @@ def test_the_cap_applies_to_every_reader_and_writer(tmp_path, monkeypatch):
         VolumeSequenceWriter(tmp_path / "w.h5", SPEC, 30.0, max_voxels=100)
     with pytest.raises(GridError, match="over the limit of 100 voxels a frame"):
         save_npz_volumes(tmp_path / "w.npz", frames, SPEC, 30.0, max_voxels=100)
-    monkeypatch.setenv("WOMBAT_MAX_VOXELS", "100")           # the variable does the same
+    monkeypatch.setenv("WOMBAT_MAX_VOXELS", "100")  # the variable does the same
     with bad_file(h5, "over the limit of 100 voxels a frame"):
         VolumeSequence(h5)
     with bad_file(npz, "over the limit of 100 voxels a frame"):
@@ -193,7 +205,7 @@ def test_npz_is_streamed_frame_by_frame_and_held_packed(tmp_path):
     frames = []
     for k in range(T):
         occ = np.zeros(spec.shape, bool)
-        occ[k:k + 30, 20:50, 10:80] = True
+        occ[k : k + 30, 20:50, 10:80] = True
         frames.append(occ)
     save_npz_volumes(p, frames, spec, 50.0)
     assert p.stat().st_size < 0.01 * T * spec.n_voxels
@@ -230,7 +242,7 @@ def test_load_npz_volumes_holds_at_most_max_total_voxels(tmp_path):
     assert len(load_npz_volumes(p, max_total_voxels=480)) == 4
     with bad_file(p, "declares 4 frames of 120 voxels, 480 in all, over the limit of 479 voxels held at once"):
         load_npz_volumes(p, max_total_voxels=479)
-    assert len(NpzFrames(p)) == 4                       # no such cap: it holds the frames packed
+    assert len(NpzFrames(p)) == 4  # no such cap: it holds the frames packed
 
 
 # ----------------------------------------------------------------------------- not regular files
@@ -239,9 +251,11 @@ def test_load_npz_volumes_holds_at_most_max_total_voxels(tmp_path):
 def fifo_guard(path: Path):
     """A thread that opens ``path`` (a FIFO) for writing and closes it: a reader stuck on it gets EOF,
     so a regression fails the test instead of hanging it. :func:`release` ends the thread."""
+
     def run():
-        fd = os.open(path, os.O_WRONLY)        # returns once a reader has the FIFO open
+        fd = os.open(path, os.O_WRONLY)  # returns once a reader has the FIFO open
         os.close(fd)
+
     t = threading.Thread(target=run, daemon=True)
     t.start()
     return t
@@ -256,16 +270,19 @@ def release(t: threading.Thread, path: Path) -> None:
 
 
 @pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="named pipes are POSIX")
-@pytest.mark.parametrize("name, read, error", [
-    ("v.h5", VolumeSequence, VolumeFileError),
-    ("v.h5", Frames, VolumeFileError),
-    ("v.npz", load_npz_volumes, VolumeFileError),
-    ("v.npz", NpzFrames, VolumeFileError),
-    ("v.npz", Frames, VolumeFileError),
-    ("rig.yaml", load_rig, RigFileError),
-    ("rig.xml", load_rig, RigFileError),
-    ("rig.npz", load_rig, RigFileError),
-])
+@pytest.mark.parametrize(
+    "name, read, error",
+    [
+        ("v.h5", VolumeSequence, VolumeFileError),
+        ("v.h5", Frames, VolumeFileError),
+        ("v.npz", load_npz_volumes, VolumeFileError),
+        ("v.npz", NpzFrames, VolumeFileError),
+        ("v.npz", Frames, VolumeFileError),
+        ("rig.yaml", load_rig, RigFileError),
+        ("rig.xml", load_rig, RigFileError),
+        ("rig.npz", load_rig, RigFileError),
+    ],
+)
 def test_a_fifo_is_refused_not_waited_on(tmp_path, name, read, error):
     p = tmp_path / name
     os.mkfifo(p)
@@ -286,11 +303,14 @@ def test_a_folder_is_refused(tmp_path):
 # ----------------------------------------------------------------------------- geometry
 
 
-@pytest.mark.parametrize("voxel_size, reason", [
-    (20.0, r"'voxel_size' of 20 m is outside 0.001 .. 1 m \(metres expected; a wrong unit\?\)"),
-    (0.0002, "'voxel_size' of 0.0002 m is outside"),
-    (0.0, "'voxel_size' must be positive"),
-])
+@pytest.mark.parametrize(
+    "voxel_size, reason",
+    [
+        (20.0, r"'voxel_size' of 20 m is outside 0.001 .. 1 m \(metres expected; a wrong unit\?\)"),
+        (0.0002, "'voxel_size' of 0.0002 m is outside"),
+        (0.0, "'voxel_size' must be positive"),
+    ],
+)
 def test_voxel_sizes_that_cannot_be_right(tmp_path, voxel_size, reason):
     p = declared_h5(tmp_path / "v.h5", (1, 6, 5, 4), voxel_size=voxel_size, write_frames=1)
     with bad_file(p, reason):
@@ -303,9 +323,14 @@ def test_voxel_sizes_that_cannot_be_right(tmp_path, voxel_size, reason):
         VolumeSequenceWriter(tmp_path / "w.h5", GridSpec((6, 5, 4), (0, 0, 0), max(voxel_size, 1e-4)), 30.0)
 
 
-@pytest.mark.parametrize("fps, reason", [(1e6, "'fps' of 1e\\+06 frames per second is outside 0.1 .. 10000"),
-                                         (0.01, "'fps' of 0.01 frames per second is outside"),
-                                         (-30.0, "'fps' must be positive")])
+@pytest.mark.parametrize(
+    "fps, reason",
+    [
+        (1e6, "'fps' of 1e\\+06 frames per second is outside 0.1 .. 10000"),
+        (0.01, "'fps' of 0.01 frames per second is outside"),
+        (-30.0, "'fps' must be positive"),
+    ],
+)
 def test_frame_rates_that_cannot_be_right(tmp_path, fps, reason):
     p = declared_h5(tmp_path / "v.h5", (1, 6, 5, 4), fps=fps, write_frames=1)
     with bad_file(p, reason):
@@ -326,8 +351,7 @@ def test_writers_refuse_what_readers_refuse(tmp_path):
 
 def test_small_arrays_are_checked_on_their_header(tmp_path):
     p = tmp_path / "v.npz"
-    np.savez(p, occupancy=np.zeros((1, *SPEC.shape), np.uint8), origin=np.zeros((1000, 3)),
-             voxel_size=0.02, fps=30.0)
+    np.savez(p, occupancy=np.zeros((1, *SPEC.shape), np.uint8), origin=np.zeros((1000, 3)), voxel_size=0.02, fps=30.0)
     with bad_file(p, r"'origin' must have shape \(3,\), got shape \(1000, 3\)"):
         NpzFrames(p)
 
@@ -354,7 +378,7 @@ def test_a_sequence_of_empty_frames_is_not_tracked_silently(tmp_path, suffix):
 @pytest.mark.parametrize("suffix", [".h5", ".npz"])
 def test_some_empty_frames_are_fine(tmp_path, suffix):
     occ = np.zeros((4, *SPEC.shape), bool)
-    occ[2, 1, 1, 1] = True                      # the subject is in view in frame 2 only
+    occ[2, 1, 1, 1] = True  # the subject is in view in frame 2 only
     p = tmp_path / f"v{suffix}"
     if suffix == ".h5":
         write_h5(p, occ)
@@ -364,7 +388,7 @@ def test_some_empty_frames_are_fine(tmp_path, suffix):
         assert frames.first_occupied() == 2 and frames.first_occupied(3) is None
         frames.check_not_empty()
         frames.check_not_empty(1, 3)
-        frames.check_not_empty(5, 9)            # no frame in the range: nothing to say
+        frames.check_not_empty(5, 9)  # no frame in the range: nothing to say
         with bad_file(p, r"frames 3 to 3 \(of 4\) are empty"):
             frames.check_not_empty(3)
         with bad_file(p, r"frames 0 to 1 \(of 4\) are empty"):

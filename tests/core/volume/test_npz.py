@@ -16,8 +16,14 @@ from hypothesis import strategies as st
 
 from core.errors import VolumeFileError
 from core.volume.grid import GridError, GridSpec, VoxelGrid
-from core.volume.npz import (REQUIRED_KEYS, NpzVolumes, export_sequence_to_npz, import_npz_to_sequence,
-                             load_npz_volumes, save_npz_volumes)
+from core.volume.npz import (
+    REQUIRED_KEYS,
+    NpzVolumes,
+    export_sequence_to_npz,
+    import_npz_to_sequence,
+    load_npz_volumes,
+    save_npz_volumes,
+)
 from core.volume.sequence import VolumeSequence, VolumeSequenceWriter
 
 PROPERTY = settings(max_examples=100, derandomize=True, deadline=None, database=None)
@@ -35,8 +41,13 @@ def bad_file(path, reason: str):
 
 def plain(path, **overrides) -> Path:
     """A volume .npz written by numpy itself, with keys overridden (``None`` leaves a key out)."""
-    arrays = {"occupancy": random_frames(3).astype(np.uint8), "origin": np.array(SPEC.origin),
-              "voxel_size": SPEC.voxel_size, "fps": 30.0, **overrides}
+    arrays = {
+        "occupancy": random_frames(3).astype(np.uint8),
+        "origin": np.array(SPEC.origin),
+        "voxel_size": SPEC.voxel_size,
+        "fps": 30.0,
+        **overrides,
+    }
     np.savez(path, **{k: v for k, v in arrays.items() if v is not None})
     return Path(path)
 
@@ -76,8 +87,14 @@ def test_saved_file_is_a_plain_compressed_npz(tmp_path):
 def test_loads_what_numpy_writes(tmp_path, saver, dtype):
     occ = random_frames(3)
     p = tmp_path / "n.npz"
-    saver(p, occupancy=occ.astype(dtype), origin=list(SPEC.origin), voxel_size=np.float32(0.02), fps=np.int64(60),
-          extra=np.arange(3))                            # unknown keys are ignored
+    saver(
+        p,
+        occupancy=occ.astype(dtype),
+        origin=list(SPEC.origin),
+        voxel_size=np.float32(0.02),
+        fps=np.int64(60),
+        extra=np.arange(3),
+    )  # unknown keys are ignored
     v = load_npz_volumes(p)
     np.testing.assert_array_equal(v.occupancy, occ)
     assert v.spec == GridSpec(SPEC.shape, SPEC.origin, float(np.float32(0.02))) and v.fps == 60.0
@@ -95,11 +112,11 @@ def test_values_above_one_fortran_order_and_size_one_scalars(tmp_path):
 def test_save_accepts_iterables_of_frames_and_grids(tmp_path):
     occ = random_frames(4)
     p = tmp_path / "g.npz"
-    save_npz_volumes(p, (frame.astype(np.uint8) for frame in occ), SPEC, 30)     # a generator
+    save_npz_volumes(p, (frame.astype(np.uint8) for frame in occ), SPEC, 30)  # a generator
     np.testing.assert_array_equal(load_npz_volumes(p).occupancy, occ)
-    save_npz_volumes(p, [VoxelGrid.from_spec(SPEC, f) for f in occ], SPEC, 30)     # a list of grids
+    save_npz_volumes(p, [VoxelGrid.from_spec(SPEC, f) for f in occ], SPEC, 30)  # a list of grids
     np.testing.assert_array_equal(load_npz_volumes(p).occupancy, occ)
-    save_npz_volumes(p, np.zeros((0, *SPEC.shape), bool), SPEC, 30)               # no frames
+    save_npz_volumes(p, np.zeros((0, *SPEC.shape), bool), SPEC, 30)  # no frames
     assert len(load_npz_volumes(p)) == 0
 
 
@@ -114,7 +131,7 @@ def test_save_rejects_bad_arguments(tmp_path):
     with pytest.raises(GridError, match="differs"):
         save_npz_volumes(p, [VoxelGrid(np.zeros(SPEC.shape, bool), (0, 0, 0), 0.02)], SPEC, 30)
 
-    class Liar(list):                                    # len() disagrees with the frames it yields
+    class Liar(list):  # len() disagrees with the frames it yields
         def __len__(self):
             return 5
 
@@ -145,7 +162,7 @@ def test_conversions_stream_one_frame_at_a_time(tmp_path):
     with VolumeSequenceWriter(tmp_path / "s.h5", spec, 30) as w:
         for k in range(T):
             occ = np.zeros(spec.shape, bool)
-            occ[k % 40:k % 40 + 10, 10:20, 5:35] = True
+            occ[k % 40 : k % 40 + 10, 10:20, 5:35] = True
             w.append(occ)
     tracemalloc.start()
     try:
@@ -173,7 +190,7 @@ def test_failed_save_leaves_nothing_and_keeps_an_old_file(tmp_path):
         yield np.zeros(SPEC.shape, bool)
         raise KeyError("camera unplugged")
 
-    class Frames:                                        # has len(): streamed, fails half-way
+    class Frames:  # has len(): streamed, fails half-way
         def __len__(self):
             return 3
 
@@ -192,10 +209,10 @@ def test_failed_save_leaves_nothing_and_keeps_an_old_file(tmp_path):
 
 def test_import_of_a_damaged_npz_leaves_no_sequence(tmp_path):
     occ = np.zeros((4, *SPEC.shape), np.uint8)
-    npz = plain(tmp_path / "v.npz", occupancy=occ)      # stored, not compressed: the bytes are visible
+    npz = plain(tmp_path / "v.npz", occupancy=occ)  # stored, not compressed: the bytes are visible
     data = bytearray(npz.read_bytes())
-    start = data.index(b"\x00" * 100)                    # inside the occupancy data
-    data[start + 50] = 1                                 # valid data, but the CRC no longer matches
+    start = data.index(b"\x00" * 100)  # inside the occupancy data
+    data[start + 50] = 1  # valid data, but the CRC no longer matches
     npz.write_bytes(bytes(data))
     with bad_file(npz, "CRC"):
         import_npz_to_sequence(npz, tmp_path / "s.h5")
@@ -227,7 +244,7 @@ def test_truncated_npz(tmp_path):
     p = tmp_path / "cut.npz"
     save_npz_volumes(p, random_frames(20), SPEC, 30)
     data = p.read_bytes()
-    p.write_bytes(data[:len(data) // 2])
+    p.write_bytes(data[: len(data) // 2])
     with bad_file(p, "not a readable .npz"):
         load_npz_volumes(p)
 
@@ -239,23 +256,26 @@ def test_missing_key(tmp_path, key):
         load_npz_volumes(p)
 
 
-@pytest.mark.parametrize("overrides, reason", [
-    ({"occupancy": np.zeros((2, 6, 5, 4), np.float32)}, "'occupancy' must be uint8 .* or bool, got float32"),
-    ({"occupancy": np.zeros((2, 6, 5, 4), np.int64)}, "'occupancy' must be uint8 .* or bool, got int64"),
-    ({"occupancy": np.zeros((6, 5, 4), np.uint8)}, r"must be 4-D \(T, X, Y, Z\), got shape \(6, 5, 4\)"),
-    ({"occupancy": np.zeros((2, 6, 0, 4), np.uint8)}, "invalid grid"),
-    ({"occupancy": np.array([{"voxels": 1}], dtype=object)}, "pickled objects are not allowed"),
-    ({"origin": np.array([0.0, "x", None], dtype=object)}, "'origin' .*pickled objects are not allowed"),
-    ({"origin": np.array([0.0, np.nan, 0.0])}, "'origin' must be finite"),
-    ({"origin": np.array([0.0, 0.0])}, r"'origin' must have shape \(3,\)"),
-    ({"origin": np.array(["0", "0", "0"])}, "'origin' must be real numbers"),
-    ({"voxel_size": 0.0}, "'voxel_size' must be positive"),
-    ({"voxel_size": -0.02}, "'voxel_size' must be positive"),
-    ({"voxel_size": np.inf}, "'voxel_size' must be finite"),
-    ({"voxel_size": np.array([0.02, 0.02])}, "'voxel_size' must be a single number"),
-    ({"fps": 0}, "'fps' must be positive"),
-    ({"fps": 1j}, "'fps' must be real numbers"),
-])
+@pytest.mark.parametrize(
+    "overrides, reason",
+    [
+        ({"occupancy": np.zeros((2, 6, 5, 4), np.float32)}, "'occupancy' must be uint8 .* or bool, got float32"),
+        ({"occupancy": np.zeros((2, 6, 5, 4), np.int64)}, "'occupancy' must be uint8 .* or bool, got int64"),
+        ({"occupancy": np.zeros((6, 5, 4), np.uint8)}, r"must be 4-D \(T, X, Y, Z\), got shape \(6, 5, 4\)"),
+        ({"occupancy": np.zeros((2, 6, 0, 4), np.uint8)}, "invalid grid"),
+        ({"occupancy": np.array([{"voxels": 1}], dtype=object)}, "pickled objects are not allowed"),
+        ({"origin": np.array([0.0, "x", None], dtype=object)}, "'origin' .*pickled objects are not allowed"),
+        ({"origin": np.array([0.0, np.nan, 0.0])}, "'origin' must be finite"),
+        ({"origin": np.array([0.0, 0.0])}, r"'origin' must have shape \(3,\)"),
+        ({"origin": np.array(["0", "0", "0"])}, "'origin' must be real numbers"),
+        ({"voxel_size": 0.0}, "'voxel_size' must be positive"),
+        ({"voxel_size": -0.02}, "'voxel_size' must be positive"),
+        ({"voxel_size": np.inf}, "'voxel_size' must be finite"),
+        ({"voxel_size": np.array([0.02, 0.02])}, "'voxel_size' must be a single number"),
+        ({"fps": 0}, "'fps' must be positive"),
+        ({"fps": 1j}, "'fps' must be real numbers"),
+    ],
+)
 def test_bad_contents(tmp_path, overrides, reason):
     p = plain(tmp_path / "b.npz", **overrides)
     with bad_file(p, reason):
@@ -269,9 +289,9 @@ def test_forged_headers_and_duplicate_keys(tmp_path):
     p = plain(tmp_path / "h.npz")
     npy = io.BytesIO()
     np.lib.format.write_array(npy, np.zeros((2, 6, 5, 4), np.uint8))
-    forged = npy.getvalue().replace(b"(2, 6, 5, 4)", b"(9, 6, 5, 4)")      # a consistent zip, a lying header
+    forged = npy.getvalue().replace(b"(2, 6, 5, 4)", b"(9, 6, 5, 4)")  # a consistent zip, a lying header
     with zipfile.ZipFile(p, "a") as zf:
-        zf.writestr("occupancy", forged)                 # no .npy suffix: still the key 'occupancy'
+        zf.writestr("occupancy", forged)  # no .npy suffix: still the key 'occupancy'
     with bad_file(p, "'occupancy' appears twice"):
         load_npz_volumes(p)
     q = plain(tmp_path / "q.npz", occupancy=None)
@@ -302,7 +322,7 @@ def small_npz(tmp_path_factory) -> dict[str, bytes]:
 def _read_sequence(path) -> None:
     with VolumeSequence(path) as seq:
         for grid in seq:
-            grid.count
+            grid.count  # noqa: B018  (the access itself raises)
 
 
 def _feed_both_readers(path: Path) -> None:
@@ -315,25 +335,31 @@ def _feed_both_readers(path: Path) -> None:
 
 
 @PROPERTY
-@given(which=st.sampled_from(["ours", "numpy"]),
-       edits=st.lists(st.tuples(st.integers(0, 2**32), st.integers(0, 255)), min_size=1, max_size=6),
-       cut=st.one_of(st.none(), st.integers(0, 2**32)))
+@given(
+    which=st.sampled_from(["ours", "numpy"]),
+    edits=st.lists(st.tuples(st.integers(0, 2**32), st.integers(0, 255)), min_size=1, max_size=6),
+    cut=st.one_of(st.none(), st.integers(0, 2**32)),
+)
 def test_byte_mutated_npz_only_raise_volume_file_error(tmp_path_factory, small_npz, which, edits, cut):
     data = bytearray(small_npz[which])
     for pos, value in edits:
         data[pos % len(data)] = value
     if cut is not None:
-        data = data[:cut % len(data)]
+        data = data[: cut % len(data)]
     p = tmp_path_factory.getbasetemp() / "mutated.npz"
     p.write_bytes(bytes(data))
     _feed_both_readers(p)
 
 
 @PROPERTY
-@given(data=st.one_of(st.binary(max_size=2048),
-                      st.binary(max_size=2048).map(lambda b: b"\x89HDF\r\n\x1a\n" + b),
-                      st.binary(max_size=2048).map(lambda b: b"PK\x03\x04" + b),
-                      st.binary(max_size=2048).map(lambda b: b"PK\x03\x04" + b + b"PK\x05\x06" + bytes(18))))
+@given(
+    data=st.one_of(
+        st.binary(max_size=2048),
+        st.binary(max_size=2048).map(lambda b: b"\x89HDF\r\n\x1a\n" + b),
+        st.binary(max_size=2048).map(lambda b: b"PK\x03\x04" + b),
+        st.binary(max_size=2048).map(lambda b: b"PK\x03\x04" + b + b"PK\x05\x06" + bytes(18)),
+    )
+)
 def test_random_bytes_only_raise_volume_file_error(tmp_path_factory, data):
     p = tmp_path_factory.getbasetemp() / "random.bin"
     p.write_bytes(data)

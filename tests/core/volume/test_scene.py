@@ -24,7 +24,7 @@ def test_truth_joints_lie_in_the_volume_in_every_frame(walk_scene):
         assert len(seq) == truth.n_frames == 24
         for k in range(len(seq)):
             grid = seq.frame(k)
-            d = grid.distance_to_occupied(truth.positions[k])   # in voxels, 0 inside
+            d = grid.distance_to_occupied(truth.positions[k])  # in voxels, 0 inside
             assert np.all(d <= 1.0), (k, np.round(d, 2))
 
 
@@ -35,7 +35,7 @@ def test_scene_folder_contents(walk_scene):
     assert desc["options"]["voxel_size"] == 0.02 and desc["cameras"]["n"] == 8
     st = desc["stats"]
     assert 4000 < st["occupied_voxels_mean"] < 15000
-    assert 1.0 < st["hull_inflation"] < 1.6   # the visual hull inflates the body, not grossly
+    assert 1.0 < st["hull_inflation"] < 1.6  # the visual hull inflates the body, not grossly
     for f in SCENE_FILES.values():
         assert (walk_scene / f).is_file()
     from core.volume.cameras import load_rig
@@ -43,8 +43,15 @@ def test_scene_folder_contents(walk_scene):
     assert load_rig(walk_scene / SCENE_FILES["rig"]).n_cameras == 8
 
 
-@pytest.mark.parametrize("rel", ["bandai_namco/dataset-1_kick_normal_001.bvh", "cmu_asfamc/lambada.amc",
-                                 "hdm05_pair/HDM_dg_06-03_03_120.amc", "hdm05_pair/HDM_dg_06-03_03_120.c3d"])
+@pytest.mark.parametrize(
+    "rel",
+    [
+        "bandai_namco/dataset-1_kick_normal_001.bvh",
+        "cmu_asfamc/lambada.amc",
+        "hdm05_pair/HDM_dg_06-03_03_120.amc",
+        "hdm05_pair/HDM_dg_06-03_03_120.c3d",
+    ],
+)
 def test_every_family_turns_into_a_scene(mocap, tmp_path, rel):
     desc = scene_from_mocap(mocap / rel, tmp_path / "s", frames=3)
     assert desc["frames"] == 3
@@ -61,9 +68,9 @@ def test_harder_scenes(mocap, tmp_path):
     dropped = scene_from_mocap(src, tmp_path / "drop", frames=4, options=SceneOptions(drop_camera=2))
     calib = scene_from_mocap(src, tmp_path / "calib", frames=4, options=SceneOptions(calibration_error_deg=0.5))
     c = clean["stats"]["occupied_voxels_mean"]
-    assert noisy["stats"]["occupied_voxels_mean"] < c      # holes in any view carve voxels away
-    assert dropped["stats"]["occupied_voxels_mean"] > c    # fewer views: a fatter hull
-    assert calib["stats"]["occupied_voxels_mean"] < c      # views disagree: the hull shrinks
+    assert noisy["stats"]["occupied_voxels_mean"] < c  # holes in any view carve voxels away
+    assert dropped["stats"]["occupied_voxels_mean"] > c  # fewer views: a fatter hull
+    assert calib["stats"]["occupied_voxels_mean"] < c  # views disagree: the hull shrinks
     assert dropped["cameras"]["used_for_carving"] == [0, 1, 3, 4, 5, 6, 7]
 
 
@@ -80,8 +87,24 @@ def test_options_validation():
 
 def test_cli_from_mocap_export_import(mocap, tmp_path, capsys):
     out = tmp_path / "cli"
-    assert main(["scene", "from-mocap", str(mocap / "cmu_bvh_131" / "131_02.bvh"), "--out", str(out),
-                 "--frames", "3", "--voxel", "0.03", "--cameras", "6"]) == 0
+    assert (
+        main(
+            [
+                "scene",
+                "from-mocap",
+                str(mocap / "cmu_bvh_131" / "131_02.bvh"),
+                "--out",
+                str(out),
+                "--frames",
+                "3",
+                "--voxel",
+                "0.03",
+                "--cameras",
+                "6",
+            ]
+        )
+        == 0
+    )
     assert "3 frames" in capsys.readouterr().out
     assert json.loads((out / "scene.json").read_text())["options"]["n_cameras"] == 6
     npz = tmp_path / "v.npz"
@@ -149,8 +172,9 @@ def test_scene_from_footage(tmp_path):
         for c in range(4):
             cv2.imwrite(str(cams[c] / f"{k:03d}.png"), img[c][..., ::-1])
         truth_occ.append(carve((lab >= 0).astype(np.uint8), rig, spec))
-    desc = scene_from_footage(tmp_path / "rig.yaml", cams, tmp_path / "scene", (lo, hi), voxel_size=0.03,
-                              fps=10.0, background_paths=plates)
+    desc = scene_from_footage(
+        tmp_path / "rig.yaml", cams, tmp_path / "scene", (lo, hi), voxel_size=0.03, fps=10.0, background_paths=plates
+    )
     assert desc["frames"] == len(J) and desc["kind"] == "footage"
     with open_volumes(tmp_path / "scene") as seq:
         for k in range(len(J)):

@@ -19,8 +19,15 @@ from hypothesis import strategies as st
 from core.errors import VolumeFileError
 from core.volume.grid import GridError, GridSpec, VoxelGrid
 from core.volume.npz import load_npz_volumes
-from core.volume.sequence import (FORMAT_NAME, FORMAT_VERSION, MAX_CHUNK_BYTES, AtomicReplace, VolumeSequence,
-                                  VolumeSequenceWriter, chunk_shape)
+from core.volume.sequence import (
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    MAX_CHUNK_BYTES,
+    AtomicReplace,
+    VolumeSequence,
+    VolumeSequenceWriter,
+    chunk_shape,
+)
 
 PROPERTY = settings(max_examples=100, derandomize=True, deadline=None, database=None)
 ROOT = Path(__file__).resolve().parents[3]
@@ -45,7 +52,7 @@ def bad_file(path, reason: str):
 def read_everything(path) -> None:
     with VolumeSequence(path) as seq:
         for grid in seq:
-            grid.count
+            grid.count  # noqa: B018  (the access itself raises)
 
 
 def siblings(path: Path) -> list[str]:
@@ -57,8 +64,11 @@ def siblings(path: Path) -> list[str]:
 
 def test_round_trip_values_spec_fps_metadata(tmp_path):
     occ = random_frames(7)
-    meta = {"cameras": [{"K": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}], "command": "wombat carve --fps 50",
-            "note": "Überprüft ✓"}
+    meta = {
+        "cameras": [{"K": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}],
+        "command": "wombat carve --fps 50",
+        "note": "Überprüft ✓",
+    }
     p = write(tmp_path / "walk.h5", occ, fps=50.0, metadata=meta)
     with VolumeSequence(p) as seq:
         assert len(seq) == 7 and seq.fps == 50.0 and seq.spec == SPEC and seq.metadata == meta
@@ -82,7 +92,7 @@ def test_round_trip_values_spec_fps_metadata(tmp_path):
 
 def test_writer_accepts_grids_and_integer_frames(tmp_path):
     frame = np.zeros(SPEC.shape, dtype=np.uint8)
-    frame[1, 2, 3] = 7                                   # any non-zero value is occupied
+    frame[1, 2, 3] = 7  # any non-zero value is occupied
     with VolumeSequenceWriter(tmp_path / "s.h5", SPEC, 25) as w:
         w.append(VoxelGrid.from_spec(SPEC, frame))
         w.append(frame)
@@ -90,7 +100,7 @@ def test_writer_accepts_grids_and_integer_frames(tmp_path):
     with VolumeSequence(tmp_path / "s.h5") as seq:
         assert [g.count for g in seq] == [1, 1] and seq.metadata == {}
         with h5py.File(tmp_path / "s.h5", "r") as f:
-            assert f["occupancy"][1].max() == 1          # stored as 0/1
+            assert f["occupancy"][1].max() == 1  # stored as 0/1
 
 
 def test_empty_sequence(tmp_path):
@@ -100,7 +110,7 @@ def test_empty_sequence(tmp_path):
 
 
 def test_large_metadata(tmp_path):
-    meta = {"log": "x" * 300_000}                         # above HDF5's 64 KiB compact-attribute limit
+    meta = {"log": "x" * 300_000}  # above HDF5's 64 KiB compact-attribute limit
     with VolumeSequence(write(tmp_path / "m.h5", random_frames(1), metadata=meta)) as seq:
         assert seq.metadata == meta
 
@@ -134,7 +144,7 @@ def test_reading_a_frame_touches_only_its_chunk(tmp_path):
     p = write(tmp_path / "d.h5", occ)
     with h5py.File(p, "r") as f:
         info = f["occupancy"].id.get_chunk_info_by_coord((3, 0, 0, 0))
-    with open(p, "r+b") as fh:                            # damage frame 3's compressed bytes
+    with open(p, "r+b") as fh:  # damage frame 3's compressed bytes
         fh.seek(info.byte_offset + info.size // 2)
         fh.write(b"\x00\xff" * 4)
     with VolumeSequence(p) as seq:
@@ -157,7 +167,7 @@ def test_writing_and_reading_hold_one_frame_at_a_time(tmp_path):
             for k in range(T):
                 occ = np.zeros(spec.shape, dtype=bool)
                 x = k % 44
-                occ[x:x + 16, 20:36, 10:26] = ball
+                occ[x : x + 16, 20:36, 10:26] = ball
                 w.append(occ)
         _, write_peak = tracemalloc.get_traced_memory()
         tracemalloc.reset_peak()
@@ -227,23 +237,25 @@ def test_failed_rewrite_keeps_the_old_file(tmp_path):
             w.append(np.zeros(SPEC.shape, bool))
             w.append(np.zeros((1, 1, 1), bool))
     assert p.read_bytes() == before and siblings(p) == ["keep.h5"]
-    write(p, random_frames(2, seed=5))                  # a successful rewrite replaces it
+    write(p, random_frames(2, seed=5))  # a successful rewrite replaces it
     with VolumeSequence(p) as seq:
         assert len(seq) == 2
 
 
 def test_crash_leaves_no_half_file(tmp_path):
     p = tmp_path / "crash.h5"
-    code = (f"import os, numpy as np\n"
-            f"from core.volume.grid import GridSpec\n"
-            f"from core.volume.sequence import VolumeSequenceWriter\n"
-            f"spec = GridSpec((6, 5, 4), (0, 0, 0), 0.02)\n"
-            f"with VolumeSequenceWriter({str(p)!r}, spec, 30) as w:\n"
-            f"    w.append(np.ones((6, 5, 4), bool))\n"
-            f"    os._exit(3)\n")
+    code = (
+        f"import os, numpy as np\n"
+        f"from core.volume.grid import GridSpec\n"
+        f"from core.volume.sequence import VolumeSequenceWriter\n"
+        f"spec = GridSpec((6, 5, 4), (0, 0, 0), 0.02)\n"
+        f"with VolumeSequenceWriter({str(p)!r}, spec, 30) as w:\n"
+        f"    w.append(np.ones((6, 5, 4), bool))\n"
+        f"    os._exit(3)\n"
+    )
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, timeout=60)
     assert r.returncode == 3, r.stderr.decode()
-    assert not p.exists()                                # only the hidden temp file may remain
+    assert not p.exists()  # only the hidden temp file may remain
 
 
 def test_unwritable_targets(tmp_path):
@@ -265,15 +277,20 @@ def test_atomic_replace_directly(tmp_path):
     with pytest.raises(ZeroDivisionError):
         with AtomicReplace(p) as tmp:
             tmp.write_text("two")
-            1 / 0
+            1 / 0  # noqa: B018  (the access itself raises)
     assert p.read_text() == "one" and siblings(p) == ["t.txt"]
 
 
 # ----------------------------------------------------------------------------- bad files
 
-GOOD_ATTRS = {"format": np.bytes_(FORMAT_NAME.encode()), "version": np.int64(FORMAT_VERSION),
-              "origin": np.array([0.0, 0.0, 0.0]), "voxel_size": np.float64(0.02), "fps": np.float64(30.0),
-              "metadata": np.bytes_(b"{}")}
+GOOD_ATTRS = {
+    "format": np.bytes_(FORMAT_NAME.encode()),
+    "version": np.int64(FORMAT_VERSION),
+    "origin": np.array([0.0, 0.0, 0.0]),
+    "voxel_size": np.float64(0.02),
+    "fps": np.float64(30.0),
+    "metadata": np.bytes_(b"{}"),
+}
 
 
 def raw_file(path, data=None, **attrs) -> Path:
@@ -282,7 +299,7 @@ def raw_file(path, data=None, **attrs) -> Path:
     An attribute given as ``None`` is left out; ``data=False`` leaves out the dataset.
     """
     data = np.zeros((2, 3, 4, 5), np.uint8) if data is None else data
-    with h5py.File(path, "w", libver=("v108", "latest")) as f:   # allows attributes over 64 KiB
+    with h5py.File(path, "w", libver=("v108", "latest")) as f:  # allows attributes over 64 KiB
         for k, v in {**GOOD_ATTRS, **attrs}.items():
             if v is not None:
                 f.attrs[k] = v
@@ -323,7 +340,7 @@ def test_missing_file_folder_random_bytes_and_other_formats(tmp_path):
 def test_truncated_file(tmp_path):
     p = write(tmp_path / "cut.h5", random_frames(20))
     data = p.read_bytes()
-    p.write_bytes(data[:len(data) // 2])
+    p.write_bytes(data[: len(data) // 2])
     with bad_file(p, "truncated"):
         VolumeSequence(p)
 
@@ -335,38 +352,44 @@ def test_missing_attribute(tmp_path, name):
         VolumeSequence(p)
 
 
-@pytest.mark.parametrize("attrs, reason", [
-    ({"format": np.bytes_(b"hdf5-volumes")}, "format is 'hdf5-volumes'"),
-    ({"version": np.int64(2)}, "version 2 is not supported"),
-    ({"version": np.float64(1.0)}, "'version' must be an integer"),
-    ({"origin": np.array([0.0, np.nan, 0.0])}, "'origin' must be finite"),
-    ({"origin": np.array([0.0, 0.0])}, "'origin' must be 3 numbers"),
-    ({"origin": np.bytes_(b"0 0 0")}, "'origin' must be 3 numbers"),
-    ({"voxel_size": np.float64(0.0)}, "'voxel_size' must be positive"),
-    ({"voxel_size": np.float64(-0.02)}, "'voxel_size' must be positive"),
-    ({"voxel_size": np.float64(np.inf)}, "'voxel_size' must be finite"),
-    ({"fps": np.float64(0.0)}, "'fps' must be positive"),
-    ({"fps": np.array([30.0, 30.0])}, "'fps' must be a number"),
-    ({"metadata": np.bytes_(b"{not json")}, "not valid JSON"),
-    ({"metadata": np.bytes_(b"[1, 2]")}, "must be a JSON object"),
-    ({"metadata": np.bytes_(b"[" * 100_000)}, "not valid JSON"),
-    ({"metadata": np.bytes_(b"\xff\xfe")}, "not UTF-8"),
-    ({"metadata": np.array([1, 2])}, "'metadata' must be a string"),
-    ({"format": FORMAT_NAME}, "'format' has a variable-length type"),
-])
+@pytest.mark.parametrize(
+    "attrs, reason",
+    [
+        ({"format": np.bytes_(b"hdf5-volumes")}, "format is 'hdf5-volumes'"),
+        ({"version": np.int64(2)}, "version 2 is not supported"),
+        ({"version": np.float64(1.0)}, "'version' must be an integer"),
+        ({"origin": np.array([0.0, np.nan, 0.0])}, "'origin' must be finite"),
+        ({"origin": np.array([0.0, 0.0])}, "'origin' must be 3 numbers"),
+        ({"origin": np.bytes_(b"0 0 0")}, "'origin' must be 3 numbers"),
+        ({"voxel_size": np.float64(0.0)}, "'voxel_size' must be positive"),
+        ({"voxel_size": np.float64(-0.02)}, "'voxel_size' must be positive"),
+        ({"voxel_size": np.float64(np.inf)}, "'voxel_size' must be finite"),
+        ({"fps": np.float64(0.0)}, "'fps' must be positive"),
+        ({"fps": np.array([30.0, 30.0])}, "'fps' must be a number"),
+        ({"metadata": np.bytes_(b"{not json")}, "not valid JSON"),
+        ({"metadata": np.bytes_(b"[1, 2]")}, "must be a JSON object"),
+        ({"metadata": np.bytes_(b"[" * 100_000)}, "not valid JSON"),
+        ({"metadata": np.bytes_(b"\xff\xfe")}, "not UTF-8"),
+        ({"metadata": np.array([1, 2])}, "'metadata' must be a string"),
+        ({"format": FORMAT_NAME}, "'format' has a variable-length type"),
+    ],
+)
 def test_bad_attributes(tmp_path, attrs, reason):
     p = raw_file(tmp_path / "a.h5", **attrs)
     with bad_file(p, reason):
         VolumeSequence(p)
 
 
-@pytest.mark.parametrize("data, reason", [
-    (np.zeros((2, 3, 4, 5), np.float32), "must be uint8 .* or bool, got float32"),
-    (np.zeros((2, 3, 4, 5), np.int16), "must be uint8 .* or bool, got int16"),
-    (np.zeros((3, 4, 5), np.uint8), r"must be 4-D \(T, X, Y, Z\), got shape \(3, 4, 5\)"),
-    (np.zeros((2, 3, 0, 5), np.uint8), "invalid grid"),
-    (False, "missing dataset 'occupancy'"),
-])
+@pytest.mark.parametrize(
+    "data, reason",
+    [
+        (np.zeros((2, 3, 4, 5), np.float32), "must be uint8 .* or bool, got float32"),
+        (np.zeros((2, 3, 4, 5), np.int16), "must be uint8 .* or bool, got int16"),
+        (np.zeros((3, 4, 5), np.uint8), r"must be 4-D \(T, X, Y, Z\), got shape \(3, 4, 5\)"),
+        (np.zeros((2, 3, 0, 5), np.uint8), "invalid grid"),
+        (False, "missing dataset 'occupancy'"),
+    ],
+)
 def test_bad_dataset(tmp_path, data, reason):
     p = raw_file(tmp_path / "d.h5", data)
     with bad_file(p, reason):
@@ -401,7 +424,7 @@ def test_filters_that_need_a_plugin_are_refused(tmp_path):
     with h5py.File(p, "r+") as f:
         dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
         dcpl.set_chunk((1, 3, 4, 5))
-        dcpl.set_filter(307, h5py.h5z.FLAG_OPTIONAL)      # bzip2: a plugin, not built in
+        dcpl.set_filter(307, h5py.h5z.FLAG_OPTIONAL)  # bzip2: a plugin, not built in
         space = h5py.h5s.create_simple((2, 3, 4, 5))
         h5py.h5d.create(f.id, b"occupancy", h5py.h5t.STD_U8LE, space, dcpl=dcpl)
     with bad_file(p, "filter 307"):
@@ -414,8 +437,9 @@ def test_filters_that_need_a_plugin_are_refused(tmp_path):
 @pytest.fixture(scope="module")
 def small_sequence(tmp_path_factory) -> bytes:
     p = tmp_path_factory.mktemp("seq") / "small.h5"
-    write(p, random_frames(3, shape=(3, 4, 5)), spec=GridSpec((3, 4, 5), (0, 0, 0), 0.02),
-          metadata={"cameras": [1, 2, 3]})
+    write(
+        p, random_frames(3, shape=(3, 4, 5)), spec=GridSpec((3, 4, 5), (0, 0, 0), 0.02), metadata={"cameras": [1, 2, 3]}
+    )
     return p.read_bytes()
 
 
@@ -429,15 +453,16 @@ def _feed_both_readers(path: Path) -> None:
 
 
 @PROPERTY
-@given(edits=st.lists(st.tuples(st.integers(0, 2**32), st.integers(0, 255)), min_size=1, max_size=6),
-       cut=st.one_of(st.none(), st.integers(0, 2**32)))
+@given(
+    edits=st.lists(st.tuples(st.integers(0, 2**32), st.integers(0, 255)), min_size=1, max_size=6),
+    cut=st.one_of(st.none(), st.integers(0, 2**32)),
+)
 def test_byte_mutated_sequences_only_raise_volume_file_error(tmp_path_factory, small_sequence, edits, cut):
     data = bytearray(small_sequence)
     for pos, value in edits:
         data[pos % len(data)] = value
     if cut is not None:
-        data = data[:cut % len(data)]
+        data = data[: cut % len(data)]
     p = tmp_path_factory.getbasetemp() / "mutated.h5"
     p.write_bytes(bytes(data))
     _feed_both_readers(p)
-
