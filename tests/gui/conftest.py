@@ -1,4 +1,5 @@
-"""Fixtures of the workbench tests: a small project over a synthetic walk (no shared data).
+"""Fixtures of the workbench tests: the window, its settings and scripted dialogs (the walk scene
+and its projects are the suite's, in tests/conftest.py).
 
 Qt runs offscreen and VTK through OSMesa; the settings go to an ini file in a
 temporary folder, never to the user's.
@@ -7,72 +8,12 @@ temporary folder, never to the user's.
 from __future__ import annotations
 
 import os
-import types
 
-import numpy as np
 import pytest
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkOSOpenGLRenderWindow")
 os.environ.pop("DISPLAY", None)
-
-
-@pytest.fixture(scope="session")
-def walk_scene(tmp_path_factory):
-    """A scene folder of 6 walk frames at 2 cm (4 small cameras), its states and joints."""
-    from core.model.default import default_body
-    from core.model.kinematics import forward_kinematics_batch
-    from core.model.motion import synthetic_walk
-    from core.volume.scene import SceneOptions, scene_from_joints
-
-    body = default_body()
-    Q = synthetic_walk(body, 6)
-    _, J = forward_kinematics_batch(body, Q)
-    folder = tmp_path_factory.mktemp("scene") / "walk"
-    scene_from_joints(J, 30.0, folder, SceneOptions(voxel_size=0.02, n_cameras=4, image_size=(320, 240)))
-    return folder, Q, J
-
-
-@pytest.fixture
-def project_file(walk_scene, tmp_path):
-    """A fresh project file over the walk scene (in its own folder, so tests may change it)."""
-    from core.project.file import new_project
-
-    folder, _, _ = walk_scene
-    path = tmp_path / "walk.wombat.json"
-    new_project(path, folder)
-    return path
-
-
-@pytest.fixture
-def project_with_run(walk_scene, project_file):
-    """The project with one run covering frames 0-2 (the walk's own states, shifted 10 cm in x)."""
-    from core.project.file import load_project
-    from core.tracking.params import FilterParams
-    from core.tracking.result import TrackResult
-
-    _, Q, J = walk_scene
-    proj = load_project(project_file)
-    res = TrackResult.empty(Q.shape[1], J.shape[1], 1, {"fps": 30.0})
-    for k in range(3):
-        q = Q[k].copy()
-        q[0] += 0.1
-        res.append(
-            k,
-            types.SimpleNamespace(
-                state=q,
-                points=J[k],
-                weight=0.5,
-                diagnostics=np.zeros((1, 7)),
-                partition_of_layer=[0],
-                evaluations=1,
-                seconds=0.0,
-            ),
-        )
-    name, path = proj.new_run_path()
-    res.save(path)
-    proj.add_run(name, path, FilterParams())
-    return project_file, name
 
 
 @pytest.fixture
