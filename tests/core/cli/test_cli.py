@@ -75,7 +75,7 @@ def test_version(capsys, monkeypatch):
     from importlib import metadata
     from pathlib import Path
 
-    version = tomllib.loads((Path(__file__).parents[1] / "pyproject.toml").read_text())["project"]["version"]
+    version = tomllib.loads((Path(__file__).parents[3] / "pyproject.toml").read_text())["project"]["version"]
     assert version == "0.1.0"
     with pytest.raises(SystemExit) as exit_:
         main(["--version"])

@@ -65,7 +65,7 @@ def test_kill_9_then_resume(project, tmp_path, capsys):
     marker = tmp_path / "stuck"
     child = subprocess.Popen(
         [sys.executable, "-c", CHILD, str(marker), "track", str(project), *TINY],
-        cwd=Path(__file__).resolve().parents[1],
+        cwd=Path(__file__).resolve().parents[3],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
     )
