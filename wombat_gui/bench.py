@@ -380,7 +380,7 @@ def _run_sections(
                     result["run"] = bench_run(app, window, *run_frames, adapt=run_adapt)
             finally:
                 window.filter_panel.shutdown()
-                window.doc._set_dirty(False)
+                window.doc.discard_changes()
                 window.close()
                 window.deleteLater()
                 app.processEvents()

@@ -113,6 +113,11 @@ class View3D(QWidget):
     #: the window sets a few ms, so that input is handled between taking in a frame and drawing it
     render_delay_ms = 0
 
+    @property
+    def render_pending(self) -> bool:
+        """A redraw has been asked for and not yet drawn."""
+        return self._render_pending
+
     def render(self) -> None:
         """Ask for a redraw; the changes of one event-loop turn (frame, pose, layers) draw once."""
         if not self._render_pending:

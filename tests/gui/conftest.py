@@ -45,5 +45,5 @@ def window(qtbot, settings, dialogs):
     qtbot.waitExposed(w)
     yield w
     w.filter_panel.shutdown()
-    w.doc._set_dirty(False)  # never ask on teardown
+    w.doc.discard_changes()  # never ask on teardown
     w.close()

@@ -113,7 +113,7 @@ def test_a_slider_drag_sets_the_weight_at_once_and_redraws_once_per_turn(window,
     doc, panel, view = window.doc, window.pose_panel, window.view
     i = panel.dof_index("knee_r.rx")
     panel.sliders[i].setValue(-100)
-    qtbot.waitUntil(lambda: not view._render_pending)
+    qtbot.waitUntil(lambda: not view.render_pending)
     drawn = []
     render_now = view.render_now
 

@@ -110,7 +110,7 @@ def test_frame_change_redraws_once_in_the_next_turn(window, project_file, walk_s
     window.open_project(project_file)
     doc, view = window.doc, window.view
     assert doc.grid.voxel_size == pytest.approx(0.02)
-    qtbot.waitUntil(lambda: not view._render_pending)
+    qtbot.waitUntil(lambda: not view.render_pending)
     drawn = []
     render_now = view.render_now
 
@@ -270,7 +270,7 @@ def test_new_project_from_plain_npz_with_truth(qtbot, walk_scene, settings, tmp_
     assert window.doc.project is not None and window.doc.n_frames == 6
     assert window.doc.truth is not None
     assert window.doc.dirty  # untitled until saved
-    window.doc._set_dirty(False)  # never ask on teardown
+    window.doc.discard_changes()  # never ask on teardown
     window.close()
     dlg = NewProjectDialog()
     qtbot.addWidget(dlg)
@@ -298,7 +298,7 @@ def test_sweep_summary_opens_and_loads_a_run(qtbot, window, walk_scene, tmp_path
     doc = window.doc
     assert doc.run_name == path.stem and doc.pose_source.startswith("run")
     np.testing.assert_allclose(doc.state, doc.runs[path.stem].states[0])
-    doc._set_dirty(False)
+    doc.discard_changes()
 
 
 def test_model_coloured_by_fit(window, project_file):
@@ -325,7 +325,7 @@ def test_model_coloured_by_fit(window, project_file):
     )
     with pytest.raises(Exception, match="model colouring"):
         doc.set_model_colouring("rainbow")
-    doc._set_dirty(False)
+    doc.discard_changes()
 
 
 def test_clicking_a_part_selects_its_dofs(window, project_file):
@@ -354,7 +354,7 @@ def test_clicking_a_part_selects_its_dofs(window, project_file):
     doc.set_visible("voxels", True)
     view.capture()
     assert view.scene.pick_segment(int(x), int(y)) == s
-    doc._set_dirty(False)
+    doc.discard_changes()
 
 
 def test_model_editor_from_the_workbench(window, project_file, tmp_path, qtbot):
@@ -391,4 +391,4 @@ def test_model_editor_from_the_workbench(window, project_file, tmp_path, qtbot):
     window.act_model_editor.trigger()
     assert window.model_editor is editor  # one editor window
     qtbot.addWidget(editor)  # qtbot closes it (once) at teardown
-    window.doc._set_dirty(False)  # no question when qtbot closes the window
+    window.doc.discard_changes()  # no question when qtbot closes the window

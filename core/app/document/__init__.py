@@ -253,6 +253,10 @@ class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
     def mark_dirty(self) -> None:
         self._set_dirty(True)
 
+    def discard_changes(self) -> None:
+        """Forget that there are unsaved changes (the project is closed without saving: nothing asks)."""
+        self._set_dirty(False)
+
     # -- internals -----------------------------------------------------------------
     def _set_dirty(self, dirty: bool) -> None:
         if dirty != self._dirty:

@@ -316,7 +316,7 @@ def test_built_in_presets_load_but_are_not_overwritten(project):
     assert not doc.save_parameter_set("thesis (preset)") and "built-in preset" in doc.last_error
     assert not doc.delete_parameter_set("wombat (preset)")
     assert "thesis (preset)" not in doc.project.parameter_sets
-    doc._set_dirty(False)
+    doc.discard_changes()
 
 
 # -- runs entered in the project as they start -------------------------------------------------
