@@ -133,6 +133,7 @@ class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
         *untitled* and dirty until :meth:`save_as`.
         """
         from core.project.file import Project, _relative_to, new_project
+        from core.tracking.params import preset
 
         if self.run_going:
             return self._fail("A filter run is going: cancel it before creating a project.")
@@ -145,7 +146,9 @@ class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
                 if not volumes.exists():
                     raise ProjectFileError(f"volumes {volumes} do not exist", None)
                 folder = volumes if volumes.is_dir() else volumes.parent
-                project = Project(folder / "untitled.wombat.json", volumes=_relative_to(volumes, folder))
+                project = Project(
+                    folder / "untitled.wombat.json", volumes=_relative_to(volumes, folder), parameters=preset("wombat")
+                )  # the parameters `project new` gives a new project
                 if model is not None:
                     project.model = _relative_to(Path(model), folder)
                 if truth is not None:

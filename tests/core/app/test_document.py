@@ -126,6 +126,19 @@ def test_untitled_project_is_dirty_until_saved_as(walk_scene, tmp_path):
     assert Document().open_project(tmp_path / "new.wombat.json")
 
 
+def test_a_new_project_gets_the_wombat_preset_titled_or_not(walk_scene, tmp_path):
+    """As `wombat project new` gives it: File > New, untitled or saved at once, is not the thesis setting."""
+    from core.tracking.params import FilterParams, preset
+
+    folder, _, _ = walk_scene
+    for path in (None, tmp_path / "titled.wombat.json"):
+        doc = Document()
+        assert doc.new_project(folder, path)
+        assert doc.project.parameters == preset("wombat") != FilterParams()
+    doc.save_as(tmp_path / "untitled-saved.wombat.json")
+    assert Document().open_project(tmp_path / "untitled-saved.wombat.json")
+
+
 @pytest.mark.parametrize(
     "content, match",
     [
