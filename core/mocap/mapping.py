@@ -89,26 +89,9 @@ from collections.abc import Callable
 import numpy as np
 
 from core.errors import MocapFileError
+from core.model.default import EVAL_JOINTS  # the 15 evaluation joints, defined once
 from core.mocap.motion import MotionData
 
-#: The evaluation joints, in the order of DESIGN.md.
-EVAL_JOINTS = (
-    "pelvis",
-    "thorax",
-    "head",
-    "shoulder_l",
-    "elbow_l",
-    "wrist_l",
-    "shoulder_r",
-    "elbow_r",
-    "wrist_r",
-    "hip_l",
-    "knee_l",
-    "ankle_l",
-    "hip_r",
-    "knee_r",
-    "ankle_r",
-)
 
 #: Acclaim (CMU, HDM05) head: head centre in front of the head bone's end, metres.
 ACCLAIM_HEAD_FORWARD = 0.065

@@ -18,23 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-EVAL_JOINTS = (
-    "pelvis",
-    "thorax",
-    "head",
-    "shoulder_l",
-    "elbow_l",
-    "wrist_l",
-    "shoulder_r",
-    "elbow_r",
-    "wrist_r",
-    "hip_l",
-    "knee_l",
-    "ankle_l",
-    "hip_r",
-    "knee_r",
-    "ankle_r",
-)
+from core.model.default import EVAL_JOINTS  # the 15 evaluation joints, defined once
+
 _J = {n: i for i, n in enumerate(EVAL_JOINTS)}
 
 #: capsule name -> radius (metres) for an average adult
