@@ -195,6 +195,11 @@ def _check_same_params(spec: RunSpec, previous: TrackResult) -> None:
 def _resumed(spec: RunSpec, previous: TrackResult, volumes: Volumes) -> Prepared:
     from core.model.xml import loads_body
 
+    missing = [key for key in ("model_xml", "rng_state") if key not in previous.meta]
+    if missing:
+        raise ResultFileError(
+            f"is not a tracking run that can be continued (no {' or '.join(missing)} in it): cannot resume it", spec.out
+        )
     body = loads_body(previous.meta["model_xml"].encode("utf-8"), str(spec.out))
     last = int(previous.frames[-1])
     return Prepared(

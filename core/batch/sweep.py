@@ -252,7 +252,7 @@ def run_one(task: dict, threads: int | None = None) -> dict:
 
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
         from core.app import RunSpec, run
-        from core.evaluate.joints import error_table
+        from core.app.runs import run_errors
         from core.mocap import load_truth_npz
         from core.tracking.params import FilterParams
         from core.tracking.result import TrackResult
@@ -277,9 +277,8 @@ def run_one(task: dict, threads: int | None = None) -> dict:
             "seconds": round(float(result.seconds.sum()), 3),
             "error": "",
         }
-        if result.meta.get("truth"):
-            t = load_truth_npz(result.meta["truth"])
-            tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames)
+        tab = run_errors(result, load_truth_npz(result.meta["truth"])) if result.meta.get("truth") else None
+        if tab is not None:
             row.update(
                 mean_cm=tab["mean_cm"], p95_cm=tab["p95_cm"], max_cm=tab["max_cm"], lost_frames=len(tab["lost_frames"])
             )

@@ -103,11 +103,13 @@ def _report(result, out) -> None:
     print(f"tracked {len(result)} frames ({fps:.1f} frames/s, {int(result.evaluations.sum())} evaluations) -> {out}")
     truth = result.meta.get("truth")
     if truth and len(result):
-        from core.evaluate.joints import error_table
+        from core.app.runs import run_errors
         from core.mocap import load_truth_npz
 
-        t = load_truth_npz(truth)
-        tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames)
+        tab = run_errors(result, load_truth_npz(truth))  # None: a truth of other joints; frames past it unknown
+        if tab is None:
+            print(f"not evaluated: {truth} holds other joints than the model's evaluation points")
+            return
         print(
             f"mean joint error {tab['mean_cm']:.2f} cm, p95 {tab['p95_cm']:.2f} cm, max {tab['max_cm']:.1f} cm, "
             f"{len(tab['lost_frames'])} frames with a lost joint"

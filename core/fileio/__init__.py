@@ -38,21 +38,32 @@ NPZ_ERRORS = (
 DEFAULT_MAX_FILE_MB = 256
 
 
+def env_limit(name: str, default: float, unit: str, whole: bool = False, error=ValueError) -> float:
+    """A limit set by the environment variable ``name``, else ``default``.
+
+    The value must be a positive finite number (``"2e8"`` and ``"200_000_000"`` alike; a whole number
+    when ``whole``); anything else raises ``error`` naming the variable: it was set to lift a limit,
+    so a mistake in it is reported, never ignored.
+    """
+    text = os.environ.get(name, "").strip()
+    if not text:
+        return default
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not (0 < value < float("inf")) or (whole and value != int(value)):
+        kind = "positive whole number" if whole else "positive number"
+        raise error(f"the environment variable {name} must be a {kind} of {unit}, got {text!r}")
+    return int(value) if whole else value
+
+
 def max_file_bytes() -> int:
     """The cap on one input file's size in bytes (``WOMBAT_MAX_FILE_MB``, default 256 MiB)."""
-    text = os.environ.get("WOMBAT_MAX_FILE_MB", "").strip()
-    if not text:
-        return DEFAULT_MAX_FILE_MB * 2**20
-    try:
-        mb = float(text)
-    except ValueError:
-        mb = float("nan")
-    if not (mb > 0 and mb < float("inf")):
-        raise ValueError(f"the environment variable WOMBAT_MAX_FILE_MB must be a positive number of MiB, got {text!r}")
-    return int(mb * 2**20)
+    return int(env_limit("WOMBAT_MAX_FILE_MB", DEFAULT_MAX_FILE_MB, "MiB") * 2**20)
 
 
-def check_regular_file(path, error=OSError, what: str = "file") -> os.stat_result:
+def check_regular_file(path, error, what: str = "file") -> os.stat_result:
     """Refuse anything but an existing regular file (a FIFO, device, folder or socket would hang or mislead).
 
     ``error`` is the exception class raised, called as ``error(message, path)`` (the typed file errors of
@@ -85,7 +96,7 @@ def _mib(n: int) -> str:
     return f"{n / 2**20:.3g} MiB"
 
 
-def read_regular_bytes(path, error=OSError, what: str = "file", limit: int | None = None) -> bytes:
+def read_regular_bytes(path, error, what: str = "file", limit: int | None = None) -> bytes:
     """The bytes of a regular file, refused (``error(message, path)``) when it is not one or is over ``limit``.
 
     ``limit`` defaults to :func:`max_file_bytes`. The file is opened without blocking, so a FIFO that

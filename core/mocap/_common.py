@@ -7,13 +7,12 @@ Private to :mod:`core.mocap`.  Everything that can fail on a user's file raises
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 
 from core.errors import MocapFileError
-from core.fileio import read_regular_bytes
+from core.fileio import env_limit, read_regular_bytes
 
 #: Metres per inch.  Acclaim (ASF/AMC) and the CMU BVH conversions count lengths in
 #: inches divided by the ASF ``:units length`` multiplier (0.45 for CMU and HDM05).
@@ -46,18 +45,7 @@ DEFAULT_MAX_MOTION_MB = 1024
 
 def max_motion_bytes() -> int:
     """The cap on the memory of one motion's arrays in bytes (``WOMBAT_MAX_MOTION_MB``, default 1024 MiB)."""
-    text = os.environ.get("WOMBAT_MAX_MOTION_MB", "").strip()
-    if not text:
-        return DEFAULT_MAX_MOTION_MB * 2**20
-    try:
-        mb = float(text)
-    except ValueError:
-        mb = float("nan")
-    if not (math.isfinite(mb) and mb > 0):
-        raise ValueError(
-            f"the environment variable WOMBAT_MAX_MOTION_MB must be a positive number of MiB, got {text!r}"
-        )
-    return int(mb * 2**20)
+    return int(env_limit("WOMBAT_MAX_MOTION_MB", DEFAULT_MAX_MOTION_MB, "MiB") * 2**20)
 
 
 def check_motion_size(n_frames: int, n_points: int, path, values_per_frame: int = 0) -> None:

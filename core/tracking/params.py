@@ -255,7 +255,7 @@ PARAMETERS = {
     },
     "partitioning": {
         "scheme": Param(
-            _Choice(SCHEMES),
+            _Choice(tuple(SCHEMES)),
             summary="search-space partitioning",
             choice_needs={"custom": "partitions"},
             help="``global``: all DOFs at once; ``thesis``: fig. 4.8, the torso with upper arms and thighs "

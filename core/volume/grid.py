@@ -19,13 +19,13 @@ comparable, hashable); :class:`VoxelGrid` is a lattice plus its occupancy.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
 
 from core.errors import WombatError
+from core.fileio import env_limit
 
 
 class GridError(WombatError, ValueError):
@@ -55,16 +55,7 @@ def max_voxels(value=None) -> int:
     (a bad variable is a mistake to report, not to ignore: it was set to lift a limit).
     """
     if value is None:
-        text = os.environ.get("WOMBAT_MAX_VOXELS", "").strip()
-        if not text:
-            return DEFAULT_MAX_VOXELS
-        try:
-            number = float(text)  # "200000000", "200_000_000" and "2e8" alike
-        except ValueError:
-            number = math.nan
-        if not (math.isfinite(number) and number >= 1 and number == int(number)):
-            raise GridError(f"WOMBAT_MAX_VOXELS must be a positive whole number of voxels, got {text!r}")
-        return int(number)
+        return env_limit("WOMBAT_MAX_VOXELS", DEFAULT_MAX_VOXELS, "voxels", whole=True, error=GridError)
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
         raise GridError(f"max_voxels must be a positive whole number, got {value!r}")
     return int(value)

@@ -14,18 +14,9 @@ TINY = ["--particles", "20", "--layers", "3"]
 
 
 @pytest.fixture(scope="module")
-def scene(tmp_path_factory):
+def scene(make_walk_scene):
     """Eight frames of the default model's walk as a scene folder (4 cm voxels, 4 small cameras)."""
-    from core.model.default import default_body
-    from core.model.kinematics import forward_kinematics_batch
-    from core.model.motion import synthetic_walk
-    from core.volume.scene import SceneOptions, scene_from_joints
-
-    body = default_body()
-    _, J = forward_kinematics_batch(body, synthetic_walk(body, 8))
-    folder = tmp_path_factory.mktemp("cli") / "walk"
-    scene_from_joints(J, 30.0, folder, SceneOptions(voxel_size=0.04, n_cameras=4, image_size=(160, 120)))
-    return folder
+    return make_walk_scene(8, 0.04, (160, 120))[0]
 
 
 @pytest.fixture(scope="module")
@@ -533,3 +524,36 @@ def test_init_and_adapt_choices_are_the_registries(capsys):
     assert "--init {" + ",".join(START_MODES) + "}" in out
     assert "--adapt {" + ",".join(ADAPTATIONS) + "}" in out
     assert "truth+shapes also moves the trunk's shapes" in out
+
+
+def test_a_truth_that_does_not_fit_is_not_evaluated_and_no_traceback(scene, tmp_path, capsys):
+    """Started from rest, the run needs no truth; the one found beside the volumes is shorter than the run."""
+    import shutil
+
+    from core.mocap.truth import save_truth_npz
+
+    folder = tmp_path / "walk"
+    shutil.copytree(scene, folder)
+    t = load_truth_npz(folder / "truth.npz")
+    save_truth_npz(folder / "truth.npz", t.positions[:2], t.names, t.fps)
+    out = tmp_path / "r.npz"
+    args = ["track", "--volumes", str(folder), "--out", str(out), "--frames", "0:4", "--init", "rest"]
+    assert main([*args, "--adapt", "none", *TINY]) == 0
+    printed = capsys.readouterr().out
+    assert "tracked 4 frames" in printed and "mean joint error" in printed  # the frames past it unknown
+    assert len(TrackResult.load(out)) == 4
+
+
+def test_resuming_a_file_that_is_no_tracking_run_is_refused(scene, tmp_path, capsys):
+    out = tmp_path / "r.npz"
+    assert main(["track", "--volumes", str(scene), "--out", str(out), "--frames", "0:2", "--adapt", "none", *TINY]) == 0
+    res = TrackResult.load(out)
+    del res.meta["rng_state"]
+    res.save(out)
+    capsys.readouterr()
+    rc = main(
+        ["track", "--volumes", str(scene), "--out", str(out), "--frames", "0:4", "--adapt", "none", "--resume", *TINY]
+    )
+    assert rc == 1
+    err = capsys.readouterr().err
+    assert "is not a tracking run that can be continued (no rng_state in it)" in err and "Traceback" not in err
