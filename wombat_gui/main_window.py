@@ -12,7 +12,8 @@ from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QVBoxLayout, QWi
 
 from core.app.document import Document
 from wombat_gui.dialogs import Dialogs
-from wombat_gui.docks import LayersPanel, ProjectTree, Timeline
+from wombat_gui.docks import LayersPanel, ProjectTree
+from wombat_gui.timeline import Timeline
 from wombat_gui.filter_panel import FilterPanel
 from wombat_gui.posing import PosePanel
 from wombat_gui.run_plots import RunPlots
