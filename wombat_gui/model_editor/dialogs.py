@@ -30,5 +30,16 @@ class EditorDialogs:
             path += ".xml"
         return path or None
 
+    def ask_other_dofs(self, parent, message: str) -> str:
+        """Saving over the project's model with other DOFs: ``"save_as"`` (the default) or ``"cancel"``."""
+        box = QMessageBox(
+            QMessageBox.Icon.Warning, "wombat model editor", message, QMessageBox.StandardButton.NoButton, parent
+        )
+        save_as = box.addButton("Save as another file…", QMessageBox.ButtonRole.AcceptRole)
+        box.addButton(QMessageBox.StandardButton.Cancel)
+        box.setDefaultButton(save_as)
+        box.exec()
+        return "save_as" if box.clickedButton() is save_as else "cancel"
+
     def error(self, parent, message: str) -> None:
         QMessageBox.critical(parent, "wombat model editor", message)

@@ -5,22 +5,72 @@ user finishes an entry (Enter, leaving the field, an arrow step), the panel
 sends it through the session, and the panel then sets the field back from the
 draft. A refused entry marks the field red with the reason as its tooltip,
 until the next accepted edit clears every mark.
+
+Undo and redo belong to the window, not to a field: the fields leave the
+window's Undo/Redo keys (:data:`UNDO_KEYS`, :data:`REDO_KEYS`) to its Edit
+menu, so Ctrl+Z undoes the last edit of the model wherever the focus is. One
+exception: a field with an unfinished entry (typed, not yet committed with
+Enter or by leaving the field) takes the first Ctrl+Z itself and drops that
+entry, showing the model's value again; the next Ctrl+Z undoes the model's
+last step. A redo key drops an unfinished entry and redoes the model's next step.
 """
 
 from __future__ import annotations
 
 import math
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QEvent, Qt, Signal
+from PySide6.QtGui import QKeySequence
 from PySide6.QtWidgets import QDoubleSpinBox, QLabel, QLineEdit
 
 REFUSED_STYLE = "border: 1px solid #d33; background: #4a2020;"
 
+#: the editor window's Undo and Redo keys (its Edit menu binds them; the fields leave them to it)
+UNDO_KEYS = ("Ctrl+Z",)
+REDO_KEYS = ("Ctrl+Shift+Z", "Ctrl+Y")
+
+
+def _key_of(event) -> str:
+    """``"undo"``, ``"redo"`` or ``""``: what the window's keys make of a key event."""
+    combo = QKeySequence(event.keyCombination())
+    if any(combo == QKeySequence(k) for k in UNDO_KEYS):
+        return "undo"
+    if any(combo == QKeySequence(k) for k in REDO_KEYS):
+        return "redo"
+    return ""
+
 
 class _Refusable:
-    """Mixin: ``mark_refused(reason)`` and ``clear_mark()``."""
+    """Mixin: ``mark_refused(reason)`` and ``clear_mark()``; the window's Undo/Redo keys (see the module)."""
 
     refused_reason: str | None = None
+
+    def has_unfinished_entry(self) -> bool:
+        """True while the field shows typed text that is not the model's value."""
+        return False
+
+    def drop_entry(self) -> None:
+        """Show the model's value again, forgetting what was typed."""
+
+    def event(self, event) -> bool:
+        if event.type() == QEvent.Type.ShortcutOverride:
+            key = _key_of(event)
+            if key == "undo" and self.has_unfinished_entry():
+                event.accept()  # the key press comes to the field: it drops the entry (keyPressEvent)
+                return True
+            if key:
+                if self.has_unfinished_entry():
+                    self.drop_entry()
+                event.ignore()  # not the field's key: the window's shortcut fires
+                return False
+        return super().event(event)
+
+    def keyPressEvent(self, event) -> None:
+        if _key_of(event) == "undo":
+            self.drop_entry()
+            event.accept()
+            return
+        super().keyPressEvent(event)
 
     def mark_refused(self, reason: str) -> None:
         self.refused_reason = reason
@@ -64,6 +114,12 @@ class NumberField(_Refusable, QDoubleSpinBox):
         self.setValue(float(value) if math.isfinite(value) else 0.0)
         self.blockSignals(False)
 
+    def has_unfinished_entry(self) -> bool:
+        return self.cleanText() != self.textFromValue(self.value())
+
+    def drop_entry(self) -> None:
+        self.show_value(self.value())
+
     def enter(self, value: float) -> None:
         """Type ``value`` as a user would and press Enter (scripts and tests)."""
         self.blockSignals(True)
@@ -96,6 +152,12 @@ class NameField(_Refusable, QLineEdit):
         self.blockSignals(True)
         self.setText(text)
         self.blockSignals(False)
+
+    def has_unfinished_entry(self) -> bool:
+        return self.text() != self._shown
+
+    def drop_entry(self) -> None:
+        self.show_text(self._shown)
 
     def _finish(self) -> None:
         if self.text() != self._shown:

@@ -53,7 +53,12 @@ class EditorSession(QObject):
         self.path: str | None = None
         self.last_refusal = ""
         self.undo_stack = QUndoStack(self)
-        self.undo_stack.cleanChanged.connect(lambda clean: self.dirty_changed.emit(not clean))
+        # a method of this object, not a lambda: Qt drops the connection when the session is destroyed, before
+        # its undo stack (a child) is, whose clearing would otherwise emit into a deleted signal source
+        self.undo_stack.cleanChanged.connect(self._on_clean_changed)
+
+    def _on_clean_changed(self, clean: bool) -> None:
+        self.dirty_changed.emit(not clean)
 
     # -- reading -------------------------------------------------------------------
     @property
@@ -148,6 +153,20 @@ class EditorSession(QObject):
         self._set_path(str(path))
         self.apply(Draft.from_body(body), None)
         self.undo_stack.setClean()
+
+    def revert(self) -> None:
+        """Back to the model as last saved or opened (the steps after it stay redoable), or to an empty model."""
+        clean = self.undo_stack.cleanIndex()
+        if clean >= 0:
+            self.undo_stack.setIndex(clean)
+            return
+        if self.path is not None:
+            try:
+                self.open(self.path)
+                return
+            except ModelError:
+                pass
+        self.new()
 
     def save(self, path=None) -> str:
         """Write the draft to ``path`` (default: its file); ModelError if it cannot be."""

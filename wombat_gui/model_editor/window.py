@@ -6,14 +6,20 @@ preview with the test pose on the right. Every edit is one step on the
 session's undo stack; the title shows ``*`` while there are unsaved changes,
 and New, Open and closing the window ask first. ``model_saved(path)`` is
 emitted after every successful save, so that the workbench can pick the model up.
+
+Opened for a project (:meth:`ModelEditorWindow.set_project_model`), the editor
+never writes the project's model file with a model whose DOFs differ from
+those the project's gold poses and runs were made for: such a save asks, and
+offers another file instead. The default size fits the screen
+(:func:`fit_to_screen`).
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QAction, QKeySequence, QPainter
+from PySide6.QtCore import QRect, QSize, Qt, Signal
+from PySide6.QtGui import QAction, QGuiApplication, QKeySequence, QPainter
 from PySide6.QtWidgets import (
     QFormLayout,
     QGridLayout,
@@ -31,12 +37,48 @@ from core.model.default import DEFAULT_MODEL_PATH
 from core.model.edit import Draft
 from core.model.xml import load_body
 from wombat_gui.model_editor.dialogs import EditorDialogs
-from wombat_gui.model_editor.fields import NameField, message_label
+from wombat_gui.model_editor.fields import REDO_KEYS, UNDO_KEYS, NameField, message_label
 from wombat_gui.model_editor.panels import SegmentPanel
 from wombat_gui.model_editor.preview import PreviewPanel
 from wombat_gui.model_editor.session import EditorSession
 from wombat_gui.model_editor.shape_panel import PointsPanel, ShapesPanel
 from wombat_gui.model_editor.tree import SegmentTree
+
+#: the size the editor asks for on a screen large enough
+DEFAULT_SIZE = QSize(1500, 940)
+#: kept free around the window on a smaller screen (window frame, title bar)
+SCREEN_MARGIN = 32
+
+
+def fit_to_screen(wanted: QSize, available: QRect, margin: int = SCREEN_MARGIN) -> QRect:
+    """The window's geometry: ``wanted`` shrunk to ``available`` less ``margin`` on each side, centred there."""
+    w = max(1, min(wanted.width(), available.width() - 2 * margin))
+    h = max(1, min(wanted.height(), available.height() - 2 * margin))
+    rect = QRect(0, 0, w, h)
+    rect.moveCenter(available.center())
+    return rect
+
+
+def dof_difference(wanted, have, shown: int = 4) -> str:
+    """How the DOF names ``have`` differ from ``wanted``, in words ("" when they are the same list)."""
+    wanted, have = list(wanted), list(have)
+    if wanted == have:
+        return ""
+
+    def names(items):
+        more = f" and {len(items) - shown} more" if len(items) > shown else ""
+        return ", ".join(items[:shown]) + more
+
+    removed = [n for n in wanted if n not in have]
+    added = [n for n in have if n not in wanted]
+    parts = []
+    if removed:
+        parts.append(f"removed {len(removed)}: {names(removed)}")
+    if added:
+        parts.append(f"added {len(added)}: {names(added)}")
+    if not parts:
+        parts.append("the same DOFs in another order")
+    return "; ".join(parts)
 
 
 class ModelEditorWindow(QMainWindow):
@@ -56,6 +98,9 @@ class ModelEditorWindow(QMainWindow):
         self.setObjectName("wombat-model-editor")
         self.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose, False)
         self.dialogs = dialogs or EditorDialogs()
+        self.project_model: str | None = None
+        self.project_dofs: tuple[str, ...] | None = None
+        self.project_name = ""
         self.session = s = EditorSession(self)
         self.tree = SegmentTree(s)
         self.segment_panel = SegmentPanel(s)
@@ -110,7 +155,11 @@ class ModelEditorWindow(QMainWindow):
         s.refused.connect(self._on_refused)
         s.accepted.connect(lambda: self.message.setText(""))
         s.accepted.connect(self.model_name.clear_mark)
-        self.resize(1500, 940)
+        screen = QGuiApplication.primaryScreen()
+        if screen is not None:
+            self.setGeometry(fit_to_screen(DEFAULT_SIZE, screen.availableGeometry()))
+        else:
+            self.resize(DEFAULT_SIZE)
         self._update()
         self._update_title()
 
@@ -118,7 +167,11 @@ class ModelEditorWindow(QMainWindow):
     def _action(self, menu, text, slot, shortcut=None, tip: str = "") -> QAction:
         a = QAction(text, self)
         if shortcut is not None:
-            a.setShortcuts([QKeySequence(k) for k in (shortcut if isinstance(shortcut, list) else [shortcut])])
+            keys = []
+            for k in shortcut if isinstance(shortcut, list) else [shortcut]:
+                # a standard key: every binding the platform has for it (Close: Ctrl+W and Ctrl+F4)
+                keys += QKeySequence.keyBindings(k) if isinstance(k, QKeySequence.StandardKey) else [QKeySequence(k)]
+            a.setShortcuts(keys)
             a.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
         if tip:
             a.setStatusTip(tip)
@@ -142,10 +195,10 @@ class ModelEditorWindow(QMainWindow):
         self._action(f, "&Close", self.close, QKeySequence.StandardKey.Close)
         e = bar.addMenu("&Edit")
         self.act_undo = self.session.undo_stack.createUndoAction(self, "&Undo")
-        self.act_undo.setShortcuts([QKeySequence("Ctrl+Z")])
+        self.act_undo.setShortcuts([QKeySequence(k) for k in UNDO_KEYS])
         self.act_redo = self.session.undo_stack.createRedoAction(self, "&Redo")
-        self.act_redo.setShortcuts([QKeySequence("Ctrl+Shift+Z"), QKeySequence("Ctrl+Y")])
-        for a in (self.act_undo, self.act_redo):
+        self.act_redo.setShortcuts([QKeySequence(k) for k in REDO_KEYS])
+        for a in (self.act_undo, self.act_redo):  # the fields leave these keys to the window (fields.py)
             a.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
             e.addAction(a)
             self.addAction(a)
@@ -291,6 +344,9 @@ class ModelEditorWindow(QMainWindow):
         return path is not None and self._write(path)
 
     def _write(self, path) -> bool:
+        path = self._check_project_model(path)
+        if path is False:
+            return False
         try:
             if path is None:
                 self.session.draft.to_body()  # says why an empty model cannot be saved
@@ -303,6 +359,61 @@ class ModelEditorWindow(QMainWindow):
         self.model_saved.emit(str(written))
         return True
 
+    # -- the project's model -------------------------------------------------------------
+    def set_project_model(self, path: str | None, dof_names: list[str] | None, project_name: str = "") -> None:
+        """The project's model file and the DOF names its gold poses and runs need (None: no constraint).
+
+        A save (Save or Save as) to that file with a model whose DOF names
+        differ is never done: the editor says which DOFs differ and offers to
+        save as another file instead (:meth:`EditorDialogs.ask_other_dofs`).
+        """
+        if dof_names is not None and not all(isinstance(n, str) for n in dof_names):
+            raise TypeError(f"dof_names must be a list of DOF names (str), got {dof_names!r}")
+        self.project_model = None if path is None else str(path)
+        self.project_dofs = None if dof_names is None else tuple(dof_names)
+        self.project_name = project_name
+
+    def is_project_model(self, path) -> bool:
+        """True when ``path`` is the project's model file (the same file, however it is spelt)."""
+        if path is None or self.project_model is None:
+            return False
+        try:
+            return Path(path).resolve() == Path(self.project_model).resolve()
+        except OSError:
+            return False
+
+    def _other_dofs(self, path) -> str:
+        """Why the draft must not be written to ``path`` (the project's model, with other DOFs), or ""."""
+        if self.project_dofs is None or not self.is_project_model(path) or self.session.draft.is_empty:
+            return ""
+        try:
+            have = self.session.draft.to_body().dof_names
+        except ModelError:
+            return ""  # an invalid draft is refused by the save itself, with its reason
+        return dof_difference(self.project_dofs, have)
+
+    def _check_project_model(self, path):
+        """The file to write: ``path``, or another one the user chose when ``path`` is the project's model and the
+        draft's DOFs differ from the project's; False when the user cancelled."""
+        while True:
+            diff = self._other_dofs(path)
+            if not diff:
+                return path
+            n = len(self.session.draft.to_body().dof_names)
+            project = f"the project {self.project_name}" if self.project_name else "the open project"
+            message = (
+                f"{Path(path).name} is the model of {project}: its gold poses and runs were made for "
+                f"its {len(self.project_dofs)} DOFs. This model has {n} DOFs ({diff}).\n\n"
+                "Saving it over the project's model would leave the project unable to use its gold poses and runs, "
+                "so it is not saved there. Save it as another file?"
+            )
+            if self.dialogs.ask_other_dofs(self, message) != "save_as":
+                self.statusBar().showMessage(f"Not saved: the project's model keeps its DOFs ({diff})", 20000)
+                return False
+            path = self.dialogs.save_model(self, str(Path(path).parent))
+            if path is None:
+                return False
+
     def _folder(self) -> str:
         return str(Path(self.session.path).parent) if self.session.path else ""
 
@@ -310,6 +421,8 @@ class ModelEditorWindow(QMainWindow):
         if not self.maybe_save():
             event.ignore()
             return
+        if self.session.dirty:  # discarded: a later show (the workbench keeps the window) starts from the file
+            self.session.revert()
         self.preview.close_vtk()
         event.accept()
 
