@@ -165,14 +165,76 @@ class Project:
             )
 
     def set_gold(self, frame: int, state) -> None:
-        """Store a gold pose and save the project at once (a crash loses nothing)."""
+        """Store the gold pose of ``frame`` and write it to the file at once (a crash loses nothing).
+
+        Only the file's ``"gold"`` entry changes (:meth:`write_gold`): other changes made to this
+        copy and not yet saved stay unsaved, and the rest of the file stays as it is.
+        """
         if int(frame) < 0:
             raise ValueError(f"a gold pose needs a frame >= 0, got {frame}")
-        values = [float(x) for x in np.asarray(state, dtype=float)]
-        if not all(math.isfinite(x) for x in values):
-            raise ValueError("a gold pose must be finite numbers")
-        self.gold[str(int(frame))] = values
-        self.save()
+        values = [float(x) for x in np.asarray(state, dtype=float).ravel()]
+        if not values or not all(math.isfinite(x) for x in values):
+            raise ValueError("a gold pose must be a non-empty list of finite numbers")
+        self.write_gold(int(frame), values)
+
+    def delete_gold(self, frame: int) -> bool:
+        """Remove the gold pose of ``frame`` from this copy and the file (as :meth:`set_gold` writes);
+        ``False`` if it has none."""
+        if str(int(frame)) not in self.gold:
+            return False
+        self.write_gold(int(frame), None)
+        return True
+
+    def write_gold(self, frame: int, values: list[float] | None) -> None:
+        """Set (``values``) or remove (``None``) one gold pose in the file on disk, then in this copy.
+
+        The file is read again and only its ``"gold"`` entry is changed (the other gold poses
+        there are kept), then written atomically, through a symbolic link as :meth:`save` does.
+        :class:`ProjectFileError` naming the file, with nothing changed, when the file cannot be
+        read as a project, names other volumes or another model than this copy (an unsaved model
+        change: the gold pose would not fit the file's model), or cannot be written.
+        """
+        key = str(int(frame))
+        what = "store" if values is not None else "delete"
+        try:
+            disk = load_project(self.path)
+            raw = json.loads(read_regular_bytes(self.path, ProjectFileError, "project file").decode("utf-8-sig"))
+        except ProjectFileError as exc:
+            raise ProjectFileError(
+                f"cannot {what} the gold pose of frame {key}: the file on disk cannot be read as a project "
+                f"({exc}); save the project to write it again",
+                self.path,
+            ) from None
+        for attr in ("volumes", "model"):
+            ours, theirs = getattr(self, attr), getattr(disk, attr)
+            same = (ours is None) == (theirs is None) and (
+                ours is None or Path(os.path.abspath(self.resolve(ours))) == Path(os.path.abspath(disk.resolve(theirs)))
+            )
+            if not same:
+                raise ProjectFileError(
+                    f"cannot {what} the gold pose of frame {key}: the file names {attr} {theirs or '(default)'}, "
+                    f"this project {ours or '(default)'} (not saved yet); save the project first",
+                    self.path,
+                )
+        gold = dict(disk.gold)
+        if values is None:
+            gold.pop(key, None)
+        else:
+            gold[key] = values
+        gold = {k: gold[k] for k in sorted(gold, key=int)}
+        if gold:
+            raw["gold"] = gold
+        else:
+            raw.pop("gold", None)
+        target = Path(os.path.realpath(self.path)) if os.path.islink(self.path) else self.path
+        try:
+            atomic_write_text(target, json.dumps(raw, indent=2) + "\n")
+        except OSError as exc:
+            raise ProjectFileError(f"cannot write the project ({exc.strerror or exc})", self.path) from None
+        if values is None:
+            self.gold.pop(key, None)
+        else:
+            self.gold[key] = values
 
     # -- parameter sets ------------------------------------------------------------------
     def set_parameter_set(self, name: str, params: FilterParams) -> None:

@@ -195,18 +195,95 @@ def test_a_tracked_run_is_shown_with_its_adapted_model(walk_scene, tmp_path):
     assert doc.body is doc.project_body
 
 
-def test_storing_a_gold_pose_writes_the_project_and_clears_dirty(project_file):
+def test_storing_a_gold_pose_writes_only_its_entry_and_keeps_other_changes_unsaved(project_file):
     from core.project.file import load_project
     from core.tracking.params import FilterParams
 
     doc = Document()
     assert doc.open_project(project_file)
+    before = json.loads(project_file.read_text())
     doc.set_parameters(FilterParams().with_annealing(particles=42))
     assert doc.dirty
+    doc.set_frame(2)
+    gold = doc.state
+    gold[doc.body.dof("elbow_l.rx")] = 0.5
+    doc.set_state(gold)
     assert doc.save_gold()
-    assert not doc.dirty  # the whole project went to disk ...
+    assert doc.dirty  # the parameters are still unsaved ...
+    after = json.loads(project_file.read_text())
+    assert after.pop("gold") == {"2": pytest.approx(list(gold))}
+    assert after == before  # ... and the file changed in its gold entry only
+    assert doc.pose_source == "gold" and doc.edited_frames == []
     again = load_project(project_file)
-    assert again.parameters.annealing.particles == 42  # ... the parameters with the gold pose
-    assert str(doc.frame) in again.gold
-    assert doc.delete_gold(doc.frame) and not doc.dirty
-    assert str(doc.frame) not in load_project(project_file).gold
+    assert again.parameters.annealing.particles != 42
+    assert doc.delete_gold(2) and doc.dirty
+    assert json.loads(project_file.read_text()) == before
+    assert doc.pose_source == "truth (IK)"
+
+
+def test_gold_pose_is_shown_at_its_frame_before_a_run(project_with_run):
+    path, name = project_with_run
+    doc = Document()
+    assert doc.open_project(path)
+    assert doc.pose_source == f"run {name}"
+    gold = doc.state
+    gold[doc.body.dof("knee_r.rx")] = -1.0
+    doc.set_state(gold)
+    assert doc.save_gold()
+    doc.set_frame(3)
+    doc.set_frame(0)
+    assert doc.pose_source == "gold" and np.array_equal(doc.state, gold)
+    other = Document()  # as it opens again
+    assert other.open_project(path)
+    assert other.frame == 0 and other.pose_source == "gold"
+
+
+def test_hand_edits_are_kept_per_frame_and_count_as_unsaved(project_file):
+    doc = Document()
+    assert doc.open_project(project_file)
+    changed = []
+    doc.edits_changed.connect(lambda: changed.append(doc.edited_frames))
+    doc.set_frame(1)
+    truth = doc.state
+    q = truth.copy()
+    q[doc.body.dof("shoulder_l.rx")] = 1.0
+    doc.set_state(q)
+    assert doc.dirty and doc.edited_frames == [1] and changed == [[1]]
+    doc.set_frame(4)
+    assert doc.pose_source == "truth (IK)"
+    doc.set_frame(1)
+    assert doc.pose_source == "edited" and np.array_equal(doc.state, q)
+    assert np.array_equal(doc.edited_state(1), q) and doc.edited_state(4) is None
+    doc.set_state(truth)  # back to the frame's own pose: no edit, nothing unsaved
+    assert doc.pose_source == "truth (IK)" and doc.edited_frames == [] and not doc.dirty
+    doc.set_state(q)
+    assert doc.discard_edit(1) and not doc.discard_edit(1)
+    assert np.array_equal(doc.state, truth) and not doc.dirty
+    doc.set_state(q)
+    assert doc.open_project(project_file)  # another copy of the project: its edits start afresh
+    assert doc.edited_frames == [] and not doc.dirty
+
+
+def test_gold_poses_need_a_file_and_a_readable_one(walk_scene, project_file, tmp_path):
+    doc = Document()
+    assert doc.new_project(walk_scene[0])
+    assert not doc.save_gold() and "Save As" in doc.last_error
+    assert doc.open_project(project_file)
+    project_file.write_text("{broken")
+    assert not doc.save_gold()
+    assert str(project_file) in doc.last_error and "cannot be read as a project" in doc.last_error
+    assert doc.gold_frames == []
+
+
+def test_show_gold_goes_to_the_frame_and_replaces_its_edits(project_file):
+    doc = Document()
+    assert doc.open_project(project_file)
+    doc.set_frame(3)
+    gold = doc.state
+    gold[0] += 0.05
+    assert doc.save_gold(state=gold)
+    doc.set_state(gold * 0.5)
+    doc.set_frame(0)
+    assert doc.show_gold(3)
+    assert doc.frame == 3 and doc.pose_source == "gold" and np.array_equal(doc.state, gold)
+    assert not doc.show_gold(4)

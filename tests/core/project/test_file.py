@@ -484,3 +484,47 @@ def test_find_project_file(folder, tmp_path):
     new_project(folder / "b.wombat.json", folder / "scenes" / "walk")
     with pytest.raises(ProjectFileError, match="2 project files .*a.wombat.json, b.wombat.json"):
         find_project_file(folder)
+
+
+def test_gold_poses_write_only_the_gold_entry_and_keep_unsaved_changes(folder):
+    proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
+    d = json.loads(proj.path.read_text())
+    d["future_key"] = {"kept": True}
+    _write(proj.path, d)
+    proj = load_project(proj.path)
+    proj.parameters = proj.parameters.with_annealing(particles=7)  # an unsaved change
+    proj.set_gold(4, [0.25, 0.5])
+    proj.set_gold(2, [1.0, 2.0])
+    on_disk = json.loads(proj.path.read_text())
+    assert on_disk.pop("gold") == {"2": [1.0, 2.0], "4": [0.25, 0.5]}
+    assert on_disk == d  # the rest of the file as it was: the parameters unsaved, the unknown key kept
+    assert proj.parameters.annealing.particles == 7 and set(proj.gold) == {"2", "4"}
+    assert proj.delete_gold(4) and not proj.delete_gold(4)
+    assert json.loads(proj.path.read_text())["gold"] == {"2": [1.0, 2.0]}
+    assert proj.delete_gold(2)
+    assert json.loads(proj.path.read_text()) == d  # no gold left: no "gold" entry
+    assert proj.gold == {}
+    assert [p.name for p in folder.iterdir() if p.name.startswith(".")] == [], "no temporary files left"
+
+
+def test_gold_poses_refuse_a_file_that_is_no_project_and_change_nothing(folder):
+    proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
+    proj.set_gold(1, [0.5])
+    proj.path.write_text('{"format": "something else"}')
+    with pytest.raises(ProjectFileError, match="cannot be read as a project") as e:
+        proj.set_gold(3, [0.0])
+    assert str(proj.path) in str(e.value)
+    with pytest.raises(ProjectFileError, match="cannot delete the gold pose of frame 1"):
+        proj.delete_gold(1)
+    assert proj.path.read_text() == '{"format": "something else"}' and set(proj.gold) == {"1"}
+    proj.path.unlink()
+    with pytest.raises(ProjectFileError, match="no such project file"):
+        proj.set_gold(3, [0.0])
+
+
+def test_gold_poses_refuse_a_file_naming_another_model(folder):
+    proj = new_project(folder / "p.wombat.json", folder / "scenes" / "walk")
+    proj.model = "models/other.xml"  # changed in memory, not saved: a pose for it would not fit the file's model
+    with pytest.raises(ProjectFileError, match="names model .default.*save the project first"):
+        proj.set_gold(0, [0.0])
+    assert proj.gold == {} and "gold" not in json.loads(proj.path.read_text())
