@@ -19,22 +19,24 @@ tracking; the frames finished are kept.
 
 from __future__ import annotations
 
+import html
 import os
 import sys
 
-from PySide6.QtCore import QThread, QTimer, Signal
+from PySide6.QtCore import Qt, QThread, QTimer, Signal
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
-    QFrame,
     QGridLayout,
     QGroupBox,
     QHBoxLayout,
+    QHeaderView,
     QLabel,
     QProgressBar,
     QPushButton,
-    QScrollArea,
+    QSizePolicy,
     QSpinBox,
+    QToolButton,
     QVBoxLayout,
     QWidget,
 )
@@ -51,6 +53,19 @@ PG_TYPES = {"int": "int", "float": "float", "bool": "bool", "choice": "list", "t
 #: wait up to one interval to get it back, so a redraw of a few hundred calls would take seconds
 #: at the default. The worker loses a few per cent of its speed to the extra switches.
 RUN_SWITCH_INTERVAL = 0.0005
+
+#: The groups of the tree shown open; the others start folded (a click opens them, and they stay as the
+#: user leaves them): the annealing's particles, layers, survival rate and seed are what a user changes
+#: most, and with the others folded they are in view without scrolling in a dock of 340 x 400 px.
+EXPANDED_GROUPS = ("annealing",)
+
+#: The tree's least height (px) and the width of its value column (px; the titles take the rest).
+TREE_MIN_HEIGHT = 120
+VALUE_COLUMN_WIDTH = 120
+
+#: The progress bar's text while frames are tracked, and while the run prepares (busy, no range).
+PROGRESS_FORMAT = "%v / %m frames"
+PREPARING_FORMAT = "preparing…"
 
 #: The Start choice: "auto", then the start modes in the order "auto" tries them.
 INIT_CHOICES = (("auto", "auto"), *((m.name, m.label) for m in by_priority()))
@@ -81,6 +96,7 @@ def _tree_options(field) -> dict:
         "type": PG_TYPES[field.kind],
         "value": field.value,
         "tip": field.tip,
+        "default": None,  # no reset button per row: it would reset to the value the tree was built with
     }
     if field.kind == "choice":
         opts["limits"] = list(field.choices)
@@ -90,6 +106,23 @@ def _tree_options(field) -> dict:
         opts["step"] = 0.01 if abs(float(field.value)) < 1 else 0.1
         opts["decimals"] = 4
     return opts
+
+
+#: The status line's note once *Follow* let go of the run.
+LET_GO_NOTE = "Follow off: you moved the frame"
+
+
+def _rate(job) -> str:
+    """A run's speed for the status line: :func:`core.app.runs.frames_per_second` (as the table of runs
+    shows it), and the wall time since it began, preparation included."""
+    return f"{job.frames_per_second():.2f} frames/s (tracking; {job.elapsed():.1f} s in all)"
+
+
+def _group_title(key: str, title: str, items) -> str:
+    """A group's title; the rasterisation's says the voxel size, so it is read with the group folded."""
+    if key == "rasterisation" and items and items[0].value != "–":
+        return f"{title} ({items[0].value} voxels)"
+    return title
 
 
 class FilterPanel(QWidget):
@@ -104,53 +137,67 @@ class FilterPanel(QWidget):
         self.worker: RunWorker | None = None
         self._syncing = False
         self._project = None
+        self._let_go = False  # Follow was unticked because the user moved the frame during the run
         self.last_job = None  # the last run that ended (for its figures)
-        top = QVBoxLayout(self)
-        top.setContentsMargins(0, 0, 0, 0)
-        # everything scrolls, so the dock's minimum size (and the window's) stays small
-        self.scroll = QScrollArea()
-        self.scroll.setWidgetResizable(True)
-        self.scroll.setFrameShape(QFrame.Shape.NoFrame)
-        top.addWidget(self.scroll)
-        content = QWidget()
-        outer = QVBoxLayout(content)
+        # no scroll area around the panel: the tree takes the height left and scrolls by itself, the
+        # sets and the Run box below it keep their (small) height, so Run is always in view
+        outer = QVBoxLayout(self)
         outer.setContentsMargins(4, 4, 4, 4)
+        outer.setSpacing(4)
 
         self.params = Parameter.create(name="filter", type="group", children=[])
         self.tree = ParameterTree(showHeader=False)
-        self.tree.setMinimumHeight(160)
+        self.tree.setMinimumHeight(TREE_MIN_HEIGHT)
+        self.tree.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+        header = self.tree.header()
+        header.setStretchLastSection(False)
+        header.setSectionResizeMode(0, QHeaderView.ResizeMode.Stretch)  # long titles elide; the tip says all
+        header.setSectionResizeMode(1, QHeaderView.ResizeMode.Fixed)
+        header.resizeSection(1, VALUE_COLUMN_WIDTH)
         self.tree.setParameters(self.params, showTop=False)
         outer.addWidget(self.tree, 1)
         self.message = QLabel()
         self.message.setWordWrap(True)
         self.message.setStyleSheet("color: #b00020;")
+        self.message.setVisible(False)
         outer.addWidget(self.message)
 
         sets = QGroupBox("Parameter sets (stored in the project)")
         grid = QGridLayout(sets)
         grid.setContentsMargins(4, 2, 4, 2)
+        grid.setVerticalSpacing(2)
+        self.active_label = QLabel()
+        self.active_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)  # never widens
+        self.active_label.setToolTip("the parameter set the current parameters equal")
+        grid.addWidget(self.active_label, 0, 0, 1, 4)
         self.set_combo = QComboBox()
         self.set_combo.setEditable(True)
-        self.set_combo.setToolTip("pick a set to load, or type a new name to store the current parameters")
-        self.save_set_button = QPushButton("Store")
-        self.load_set_button = QPushButton("Load")
-        self.delete_set_button = QPushButton("Delete")
-        grid.addWidget(self.set_combo, 0, 0)
-        grid.addWidget(self.save_set_button, 0, 1)
-        grid.addWidget(self.load_set_button, 0, 2)
-        grid.addWidget(self.delete_set_button, 0, 3)
+        # as wide as the dock allows, never wider: a long name is cut, and the tooltip shows it whole
+        self.set_combo.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.set_combo.setMinimumContentsLength(8)
+        self.set_combo.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Fixed)
+        # tool buttons: narrower than push buttons, so the combo box keeps the room for a set's name
+        self.save_set_button, self.load_set_button, self.delete_set_button = (
+            QToolButton(text=t) for t in ("Store", "Load", "Delete")
+        )
+        self.save_set_button.setToolTip("store the current parameters under the name typed (in the project file)")
+        self.load_set_button.setToolTip("make the set picked the current parameters")
+        self.delete_set_button.setToolTip("remove the set picked from the project (the presets stay)")
+        grid.addWidget(self.set_combo, 1, 0)
+        grid.addWidget(self.load_set_button, 1, 1)
+        grid.addWidget(self.save_set_button, 1, 2)
+        grid.addWidget(self.delete_set_button, 1, 3)
         grid.setColumnStretch(0, 1)
-        for b in (self.save_set_button, self.load_set_button, self.delete_set_button):
-            b.setMaximumWidth(64)
         self.save_set_button.clicked.connect(lambda: self.save_set(self.set_combo.currentText()))
         self.load_set_button.clicked.connect(lambda: self.load_set(self.set_combo.currentText()))
         self.delete_set_button.clicked.connect(lambda: self.delete_set(self.set_combo.currentText()))
-        self.set_combo.currentTextChanged.connect(lambda _t: self._update_buttons())
+        self.set_combo.currentTextChanged.connect(self._on_set_text)
         outer.addWidget(sets)
 
         run = QGroupBox("Run")
         grid = QGridLayout(run)
         grid.setContentsMargins(4, 2, 4, 2)
+        grid.setVerticalSpacing(2)
         self.from_spin, self.to_spin = QSpinBox(), QSpinBox()
         self.from_spin.setToolTip("first frame of the run")
         self.to_spin.setToolTip("last frame of the run (included)")
@@ -177,7 +224,10 @@ class FilterPanel(QWidget):
         )
         self.follow_check = QCheckBox("Follow")
         self.follow_check.setChecked(True)
-        self.follow_check.setToolTip("show each frame in the 3-D view as it is finished")
+        self.follow_check.setToolTip(
+            "show each frame in the 3-D view as it is finished (moving the frame yourself during a run turns it off)"
+        )
+        self.follow_check.toggled.connect(self._on_follow_toggled)
         row = QHBoxLayout()
         row.addWidget(QLabel("Start"))
         row.addWidget(self.init_combo, 1)
@@ -195,13 +245,15 @@ class FilterPanel(QWidget):
         row.addWidget(self.cancel_button, 1)
         grid.addLayout(row, 2, 0, 1, 2)
         self.progress = QProgressBar()
-        self.progress.setFormat("%v / %m frames")
+        self.progress.setFormat(PROGRESS_FORMAT)
+        self.progress.setMaximumHeight(18)
+        self.progress.setVisible(False)  # shown from the first run on
         grid.addWidget(self.progress, 3, 0, 1, 2)
         self.status = QLabel("")
         self.status.setWordWrap(True)
+        self.status.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         grid.addWidget(self.status, 4, 0, 1, 2)
         outer.addWidget(run)
-        self.scroll.setWidget(content)
 
         # a finished frame is taken in from a timer, not straight from the worker's queued signal:
         # frames that finish while the window is busy are taken in together, and the redraws they
@@ -221,16 +273,43 @@ class FilterPanel(QWidget):
 
     # -- parameters --------------------------------------------------------------------
     def refresh_parameters(self) -> None:
-        """Rebuild the tree from the document's parameters (signals blocked: no feedback)."""
+        """Show the document's parameters (signals blocked: no feedback).
+
+        When the groups and fields are those shown, the values are set in place, so
+        the groups stay open or folded as the user left them and the tree keeps its
+        scroll position; otherwise the tree is built again (:data:`EXPANDED_GROUPS`
+        open, the rest folded, a group the user opened or folded kept so).
+        """
         doc = self.doc
+        groups = []
+        if doc.project is not None:
+            vs = None if doc.grid is None else doc.grid.voxel_size
+            groups = parameter_groups(doc.project.parameters, vs)
+        shape = [(key, [f.name for f in items]) for key, _t, items in groups]
+        shown = [(g.name(), [c.name() for c in g.children()]) for g in self.params.children()]
         self._syncing = True
         try:
-            self.params.clearChildren()
-            if doc.project is not None:
-                vs = None if doc.grid is None else doc.grid.voxel_size
-                for key, title, items in parameter_groups(doc.project.parameters, vs):
+            if shape == shown and groups:
+                for key, title, items in groups:
+                    group = self.params.child(key)
+                    group.setOpts(title=_group_title(key, title, items))
+                    for f in items:
+                        item = group.child(f.name)
+                        if item.value() != f.value:
+                            item.setValue(f.value)
+            else:
+                expanded = {g.name(): g.opts.get("expanded", True) for g in self.params.children()}
+                self.params.clearChildren()
+                for key, title, items in groups:
                     self.params.addChild(
-                        {"name": key, "title": title, "type": "group", "children": [_tree_options(f) for f in items]}
+                        {
+                            "name": key,
+                            "title": _group_title(key, title, items),
+                            "type": "group",
+                            "expanded": expanded.get(key, key in EXPANDED_GROUPS),
+                            "syncExpanded": True,  # the user's folding is kept in the parameter's opts
+                            "children": [_tree_options(f) for f in items],
+                        }
                     )
         finally:
             self._syncing = False
@@ -257,13 +336,18 @@ class FilterPanel(QWidget):
             try:
                 new = with_value(self.doc.project.parameters, parent.name(), param.name(), value)
             except ValueError as exc:
-                self.message.setText(f"Refused: {exc}")
+                self._say(f"Refused: {exc}")
                 self.message.setToolTip(str(exc))
                 QTimer.singleShot(0, self, self._revert)  # not inside pyqtgraph's own change handling; never once gone
                 return
-            self.message.setText("")
+            self._say("")
             if new != self.doc.project.parameters:
                 self.doc.set_parameters(new)
+
+    def _say(self, text: str) -> None:
+        """Show ``text`` under the tree in red (``""``: nothing, and the line takes no room)."""
+        self.message.setText(text)
+        self.message.setVisible(bool(text))
 
     def _revert(self) -> None:
         """Put the tree back to the document's (last valid) parameters, keeping the message."""
@@ -288,12 +372,36 @@ class FilterPanel(QWidget):
         self.set_combo.addItems(self.doc.parameter_sets)
         self.set_combo.setEditText(text if text else "")
         self.set_combo.blockSignals(False)
+        self._on_set_text(self.set_combo.currentText())
+        self._show_active_set()
+
+    def _show_active_set(self) -> None:
+        """The label over the sets: which set the current parameters equal, or the one they were changed from."""
+        doc = self.doc
+        text = doc.parameter_set_text
+        if not text:
+            self.active_label.setText("")
+            self.active_label.setToolTip("")
+            return
+        if doc.active_parameter_set is not None:
+            tip = f"the current parameters are the set {text!r}"
+        elif doc.modified_from is not None:
+            tip = f"the current parameters are the set {doc.modified_from!r} with changes (Store keeps them)"
+        else:
+            tip = "the current parameters equal no stored set and no preset (Store keeps them)"
+        self.active_label.setText(f"Current: <b>{html.escape(text)}</b>")
+        self.active_label.setToolTip(tip)
+
+    def _on_set_text(self, text: str) -> None:
+        self.set_combo.setToolTip(
+            (f"{text}\n" if text else "") + "pick a set to load, or type a new name to store the current parameters"
+        )
         self._update_buttons()
 
     def save_set(self, name: str) -> bool:
         name = name.strip()
         if not name:
-            self.message.setText("Type a name for the parameter set first.")
+            self._say("Type a name for the parameter set first.")
             return False
         ok = self.doc.save_parameter_set(name)
         if ok:
@@ -304,7 +412,7 @@ class FilterPanel(QWidget):
     def load_set(self, name: str) -> bool:
         ok = self.doc.load_parameter_set(name.strip())
         if ok:
-            self.message.setText("")
+            self._say("")
             self.status.setText(f"loaded the parameter set {name.strip()!r} (unsaved until File > Save)")
         return ok
 
@@ -327,7 +435,7 @@ class FilterPanel(QWidget):
             self.to_spin.setValue(max(0, n - 1))
             self.adapt_check.setChecked(self.doc.truth is not None)
             self.adapt_check.setEnabled(self.doc.truth is not None)
-            self.message.setText("")
+            self._say("")
         self.refresh_parameters()
 
     def range_from_current(self) -> None:
@@ -365,9 +473,11 @@ class FilterPanel(QWidget):
         self.worker = RunWorker(job, self)
         self.worker.frame_done.connect(self._on_frame_done)
         self.worker.finished.connect(self._on_worker_finished)
-        self.progress.setRange(0, last - first + 1)
-        self.progress.setValue(0)
-        self.status.setText(f"{job.name}: preparing (model, first pose, rasterising)…")
+        self._frames = last - first + 1
+        self._let_go = False
+        self.progress.setVisible(True)
+        self._set_busy(True)  # until the first frame: preparing takes seconds and shows no count
+        self.status.setText(f"{job.name}: preparing… (the model, the first pose, rasterising)")
         self._update_buttons()
         self._clock.start()
         self._switch_interval = sys.getswitchinterval()
@@ -408,18 +518,56 @@ class FilterPanel(QWidget):
         self.doc.follow_run(show=self.follow_check.isChecked())
         self._show_progress()
 
+    def _set_busy(self, busy: bool) -> None:
+        """The progress bar busy (no range: it moves to and fro) while the run prepares, else counting frames."""
+        if busy:
+            self.progress.setRange(0, 0)
+            self.progress.setFormat(PREPARING_FORMAT)
+        else:
+            self.progress.setRange(0, getattr(self, "_frames", 0))
+            self.progress.setFormat(PROGRESS_FORMAT)
+
+    @property
+    def preparing(self) -> bool:
+        """A run is going and has not finished its first frame yet (the progress bar is busy)."""
+        return self.worker is not None and self.worker.job.done == 0
+
     def _show_progress(self) -> None:
         if self.worker is None:
             return
         job = self.worker.job
         done = job.done
-        self.progress.setValue(done)
         if done == 0:
+            secs = job.elapsed()
+            if secs >= 1 and not job.cancel_requested:
+                self.status.setText(f"{job.name}: preparing… ({secs:.0f} s; the model, the first pose, rasterising)")
             return
+        if self.progress.maximum() == 0:
+            self._set_busy(False)
+        self.progress.setValue(done)
         snap = self.doc.runs.get(job.name)
         last = "" if snap is None or len(snap) == 0 else f", at frame {int(snap.frames[-1])}"
         state = "cancelling after this frame" if job.cancel_requested else "running"
-        self.status.setText(f"{job.name}: {state}{last}, {job.frames_per_second():.2f} frames/s")
+        note = f" — {LET_GO_NOTE}" if self._let_go else ""
+        self.status.setText(f"{job.name}: {state}{last}, {_rate(job)}{note}")
+
+    def let_go(self) -> bool:
+        """The user moved the frame during a run: untick *Follow* (for this run), so that the next
+        finished frame does not take the view back; ``False`` when there is nothing to let go of.
+
+        The window calls this when the user moves the timeline or steps the frame.
+        *Follow* comes back ticked for the next run.
+        """
+        if self.worker is None or not self.follow_check.isChecked():
+            return False
+        self._let_go = True
+        self.follow_check.setChecked(False)
+        self.status.setText(f"{self.worker.job.name}: {LET_GO_NOTE}")
+        return True
+
+    def _on_follow_toggled(self, on: bool) -> None:
+        if on:
+            self._let_go = False
 
     def _on_worker_finished(self) -> None:
         worker, self.worker = self.worker, None
@@ -432,16 +580,18 @@ class FilterPanel(QWidget):
         job = worker.job
         self.doc.finish_run(show=self.follow_check.isChecked())
         worker.deleteLater()
-        done, fps = job.done, job.frames_per_second()
+        done = job.done
+        self._set_busy(False)
         self.progress.setValue(done)
+        if self._let_go:  # unticked by a move of the frame during this run only
+            self._let_go = False
+            self.follow_check.setChecked(True)
         if job.status == "failed":
             self.status.setText(f"{job.name}: failed — {job.error}")
         elif done == 0:
             self.status.setText(f"{job.name}: {job.status} before the first frame (nothing stored)")
         else:
-            self.status.setText(
-                f"{job.name}: {job.status}, {done} of {job.total} frames, {fps:.2f} frames/s — stored in the project"
-            )
+            self.status.setText(f"{job.name}: {job.status}, {done} of {job.total} frames, {_rate(job)} — stored")
         self._update_buttons()
         self.run_ended.emit(job.status)
 

@@ -15,12 +15,20 @@ The arrays come from :func:`core.app.runs.layer_series` and
 
 from __future__ import annotations
 
+import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer
+from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (
+    QAbstractItemView,
     QComboBox,
     QHBoxLayout,
+    QInputDialog,
     QLabel,
+    QLineEdit,
+    QMenu,
+    QMessageBox,
+    QPushButton,
     QSizePolicy,
     QTableWidget,
     QTableWidgetItem,
@@ -34,6 +42,18 @@ from core.app.runs import COMPARISON_COLUMNS, comparison_rows, layer_series, seq
 MAIN, OTHER = "#1f5fa8", "#e07b00"
 NONE = "(none)"
 REDRAW_DELAY_MS = 25
+
+
+def frame_span(frames, n_frames: int) -> tuple[float, float]:
+    """The x-range of the per-frame plots: the frames of the runs drawn (``frames``: arrays of frame
+    numbers), from the first to the last of any of them; the whole sequence when none is drawn. A
+    single frame gets half a frame either side."""
+    frames = [np.asarray(f) for f in frames if f is not None and len(f)]
+    if not frames:
+        return 0.0, float(max(1, n_frames - 1))
+    lo = float(min(int(f.min()) for f in frames))
+    hi = float(max(int(f.max()) for f in frames))
+    return (lo - 0.5, hi + 0.5) if hi == lo else (lo, hi)
 
 
 def _pen(colour, dashed=False, width=2):
@@ -83,10 +103,42 @@ class RunPlots(QWidget):
         self.graphics.setBackground("w")
         self.graphics.setMinimumHeight(160)
         self.tabs.addTab(self.graphics, "Plots")
+        self.table_page = QWidget()
+        page = QVBoxLayout(self.table_page)
+        page.setContentsMargins(0, 2, 0, 0)
+        page.setSpacing(2)
         self.table = QTableWidget(0, len(COMPARISON_COLUMNS))
         self.table.setHorizontalHeaderLabels([h for _k, h in COMPARISON_COLUMNS])
         self.table.verticalHeader().setVisible(False)
-        self.tabs.addTab(self.table, "Compare runs")
+        self.table.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
+        self.table.setSelectionMode(QAbstractItemView.SelectionMode.SingleSelection)
+        # in the project's order (oldest first) until a click on a header sorts by it (numbers as numbers)
+        self.table.horizontalHeader().setSortIndicator(-1, Qt.SortOrder.AscendingOrder)
+        self.table.setSortingEnabled(True)
+        self.table.horizontalHeader().setSortIndicatorShown(True)
+        self.table.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
+        self.table.customContextMenuRequested.connect(self._table_menu)
+        self.table.itemSelectionChanged.connect(self._update_run_buttons)
+        self.table.cellDoubleClicked.connect(lambda row, _c: self._show_row(row))
+        self.table.setToolTip("click a header to sort; double-click a run to show it; right-click to rename or delete")
+        page.addWidget(self.table, 1)
+        row = QHBoxLayout()
+        self.rename_button = QPushButton("Rename…")
+        self.rename_button.setToolTip("give the selected run another name (its file is renamed with it)")
+        self.delete_button = QPushButton("Delete…")
+        self.delete_button.setToolTip("remove the selected run from the project, with or without its file")
+        self.rename_button.clicked.connect(lambda: self.rename_run(self.selected_run()))
+        self.delete_button.clicked.connect(lambda: self.delete_run(self.selected_run()))
+        row.addWidget(self.rename_button)
+        row.addWidget(self.delete_button)
+        row.addStretch(1)
+        page.addLayout(row)
+        self.tabs.addTab(self.table_page, "Compare runs")
+        #: the questions the table asks, replaceable (tests answer them without a modal dialog):
+        #: ``ask_text(title, label, text) -> str | None`` (``None``: cancelled) and
+        #: ``ask_choice(title, text, choices) -> str | None`` (one of ``choices``, ``None``: cancelled)
+        self.ask_text = self._ask_text
+        self.ask_choice = self._ask_choice
         self._make_plots()
         self.run_combo.currentTextChanged.connect(self._pick_run)
         self.compare_combo.currentTextChanged.connect(self._pick_compare)
@@ -239,10 +291,12 @@ class RunPlots(QWidget):
         self.error_plot.setTitle(
             "Joint error per frame" if truth else "Joint error per frame (no truth)", size="8pt", color="#222"
         )
+        series = [(suffix, self._series(name)) for suffix, name in (("", self.doc.run_name), ("2", self.compare_name))]
+        lo, hi = frame_span([s["frames"] for _x, s in series if s is not None], n)
         for p in (self.weight_plot, self.error_plot):
-            p.setXRange(0, max(1, n - 1), padding=0.02)
-        for suffix, name in (("", self.doc.run_name), ("2", self.compare_name)):
-            s = self._series(name)
+            p.setXRange(lo, hi, padding=0.02)
+        self.x_range = (lo, hi)
+        for suffix, s in series:
             for key, col in (("weight", "weights"), ("error", "error_cm")):
                 curve = self.curves[key + suffix]
                 if s is None:
@@ -302,31 +356,49 @@ class RunPlots(QWidget):
 
     # -- the comparison table ---------------------------------------------------------------------
     def _refresh_table_if_shown(self) -> None:
-        if self._table_stale and self.tabs.currentWidget() is self.table:
+        if self._table_stale and self.tabs.currentWidget() is self.table_page:
             self.refresh_table()
 
     def refresh_table(self) -> list[dict]:
-        """Fill the table from :func:`comparison_rows` of the document's runs; returns the rows."""
-        rows = comparison_rows(self.doc.runs, self.doc.truth)
-        self.table.setSortingEnabled(False)
+        """Fill the table from :func:`comparison_rows` of the document's runs; returns the rows.
+
+        The table keeps the column it is sorted by, and the selected run."""
+        rows = comparison_rows(self.doc.runs, self.doc.truth, self.doc.run_statuses)
+        selected = self.selected_run()
+        header = self.table.horizontalHeader()
+        column, order = header.sortIndicatorSection(), header.sortIndicatorOrder()
+        self.table.setSortingEnabled(False)  # (an item set while sorting is on moves its row)
         self.table.setRowCount(len(rows))
         for i, r in enumerate(rows):
             for j, (key, _h) in enumerate(COMPARISON_COLUMNS):
                 v = r[key]
                 text = "–" if v is None else (f"{v:.2f}" if isinstance(v, float) else str(v))
-                item = QTableWidgetItem(text)
+                item = _Cell(text)
                 item.setData(Qt.ItemDataRole.UserRole, v)
                 item.setFlags(item.flags() & ~Qt.ItemFlag.ItemIsEditable)
                 if isinstance(v, (int, float)) and not isinstance(v, bool):
                     item.setTextAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+                if key == "status" and v in STATUS_COLOURS:
+                    item.setForeground(QColor(STATUS_COLOURS[v]))
                 self.table.setItem(i, j, item)
+        self.table.setSortingEnabled(True)
+        if 0 <= column < self.table.columnCount():
+            self.table.sortItems(column, order)
         self.table.resizeColumnsToContents()
+        self._select(selected)
         self._table_stale = False
         self.rows = rows
+        self._update_run_buttons()
         return rows
 
+    def sort_by(self, key: str, descending: bool = False) -> None:
+        """Sort the table by the column ``key`` of :data:`COMPARISON_COLUMNS` (as a click on its header does)."""
+        column = [k for k, _h in COMPARISON_COLUMNS].index(key)
+        order = Qt.SortOrder.DescendingOrder if descending else Qt.SortOrder.AscendingOrder
+        self.table.sortItems(column, order)
+
     def table_values(self) -> list[dict]:
-        """The table's cells as ``{column key: value}`` per row (the values behind the text)."""
+        """The table's cells as ``{column key: value}`` per row (the values behind the text), in the rows' order."""
         out = []
         for i in range(self.table.rowCount()):
             out.append(
@@ -336,3 +408,125 @@ class RunPlots(QWidget):
                 }
             )
         return out
+
+    def _row_name(self, row: int) -> str | None:
+        item = self.table.item(row, 0) if row >= 0 else None
+        return None if item is None else item.data(Qt.ItemDataRole.UserRole)
+
+    def selected_run(self) -> str | None:
+        """The run of the table's selected row (``None``: none selected)."""
+        rows = {i.row() for i in self.table.selectedItems()}
+        return self._row_name(min(rows)) if rows else None
+
+    def select_run(self, name: str) -> bool:
+        """Select the row of run ``name`` (the table is filled first if it is stale); ``False`` if it has none."""
+        if self._table_stale:
+            self.refresh_table()
+        return self._select(name)
+
+    def _select(self, name: str | None) -> bool:
+        for i in range(self.table.rowCount()):
+            if name is not None and self._row_name(i) == name:
+                self.table.selectRow(i)
+                return True
+        self.table.clearSelection()
+        return False
+
+    def _show_row(self, row: int) -> None:
+        name = self._row_name(row)
+        if name is not None and name in self.doc.runs and name != self.doc.run_name:
+            self.doc.set_run(name)
+
+    def _update_run_buttons(self) -> None:
+        name = self.selected_run()
+        going = self.doc.active_run is not None and self.doc.active_run.name == name
+        for b in (self.rename_button, self.delete_button):
+            b.setEnabled(name is not None and not going)
+
+    def _table_menu(self, pos) -> None:
+        row = self.table.rowAt(pos.y())
+        name = self._row_name(row)
+        if name is None:
+            return
+        self.table.selectRow(row)
+        going = self.doc.active_run is not None and self.doc.active_run.name == name
+        menu = QMenu(self.table)
+        show = menu.addAction("Show")
+        show.setEnabled(name in self.doc.runs and name != self.doc.run_name)
+        show.triggered.connect(lambda: self._show_row(row))
+        rename = menu.addAction("Rename…")
+        rename.triggered.connect(lambda: self.rename_run(name))
+        delete = menu.addAction("Delete…")
+        delete.triggered.connect(lambda: self.delete_run(name))
+        for action in (rename, delete):
+            action.setEnabled(not going)
+        self.table_menu = menu  # (tests look at it)
+        menu.popup(self.table.viewport().mapToGlobal(pos))
+
+    def rename_run(self, name: str | None) -> bool:
+        """Ask for a new name of run ``name`` and rename it (:meth:`Document.rename_run`); ``False`` when
+        cancelled or refused (the document says why)."""
+        if name is None:
+            return False
+        new = self.ask_text("Rename run", f"New name of the run {name!r}:", name)
+        if new is None or new.strip() == name:
+            return False
+        new = new.strip()
+        ok = self.doc.rename_run(name, new)
+        if ok:
+            if self.compare_name == name:
+                self.compare_name = new
+            self.flush()
+            self.select_run(new)
+        return ok
+
+    def delete_run(self, name: str | None) -> bool:
+        """Ask whether to delete run ``name`` with its file or keep the file, and do it
+        (:meth:`Document.delete_run`); ``False`` when cancelled or refused."""
+        if name is None or self.doc.project is None:
+            return False
+        entry = self.doc.project.run_entry(name)
+        file = "" if entry is None else entry["file"]
+        answer = self.ask_choice(
+            "Delete run",
+            f"Delete the run {name!r} from the project?\nIts file: {file}",
+            list(DELETE_CHOICES),
+        )
+        if answer is None or answer == DELETE_CHOICES[2]:
+            return False
+        return self.doc.delete_run(name, delete_file=answer == DELETE_CHOICES[0])
+
+    def _ask_text(self, title: str, label: str, text: str) -> str | None:
+        value, ok = QInputDialog.getText(self, title, label, QLineEdit.EchoMode.Normal, text)
+        return value if ok else None
+
+    def _ask_choice(self, title: str, text: str, choices: list[str]) -> str | None:
+        box = QMessageBox(QMessageBox.Icon.Question, title, text, QMessageBox.StandardButton.NoButton, self)
+        buttons = {}
+        roles = QMessageBox.ButtonRole
+        for k, choice in enumerate(choices):
+            last = k == len(choices) - 1
+            role = roles.RejectRole if last else (roles.DestructiveRole if k == 0 else roles.AcceptRole)
+            buttons[box.addButton(choice, role)] = choice
+        box.exec()
+        return buttons.get(box.clickedButton())
+
+
+#: The answers of the question before a run is deleted: with its file, keeping it, or not at all.
+DELETE_CHOICES = ("Delete the run and its file", "Remove from the project, keep the file", "Cancel")
+
+#: The Status column's colours (finished runs in the text's own colour).
+STATUS_COLOURS = {"running": "#1f5fa8", "stopped": "#a05a00", "failed": "#b00020"}
+
+
+class _Cell(QTableWidgetItem):
+    """A table cell that sorts by its value: numbers as numbers, text as text, empty cells last."""
+
+    def __lt__(self, other) -> bool:
+        a = self.data(Qt.ItemDataRole.UserRole)
+        b = other.data(Qt.ItemDataRole.UserRole)
+        if a is None or b is None:  # empty cells last, either way round
+            return a is not None
+        if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+            return a < b
+        return str(a) < str(b)

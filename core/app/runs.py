@@ -324,11 +324,14 @@ class FilterRun:
         return self._live.snapshot()
 
     def frames_per_second(self) -> float:
-        """Frames finished per second of wall time since :meth:`execute` began (set-up included)."""
+        """The run's speed so far as :func:`frames_per_second` defines it (``0.0`` before its first frame)."""
+        return frames_per_second(self.snapshot()) or 0.0
+
+    def elapsed(self) -> float:
+        """Seconds of wall time since :meth:`execute` began, preparation included (``0.0`` before)."""
         if self.started is None:
             return 0.0
-        end = self.ended if self.ended is not None else time.perf_counter()
-        return self.done / max(end - self.started, 1e-9)
+        return (self.ended if self.ended is not None else time.perf_counter()) - self.started
 
     # -- in the worker ---------------------------------------------------------------------
     def execute(self, on_frame=None) -> TrackResult | None:
@@ -390,9 +393,48 @@ class FilterRun:
 
 # -- comparison and plot data ---------------------------------------------------------------------
 
+
+def frames_per_second(result: TrackResult | None) -> float | None:
+    """How fast a run tracks: frames tracked per second of tracking time, ``None`` without frames.
+
+    The tracking time is the sum of the frames' own wall times (``result.seconds``:
+    the filter's search of each frame), so preparing the run (opening the volumes,
+    placing the first pose, adapting and rasterising the model, compiling the
+    kernels on a first run) and writing the file are not counted: the figure
+    compares runs of different lengths and parameters, a 5-frame run with a
+    60-frame one. The workbench's status line and its table of runs both show
+    this figure.
+    """
+    if result is None or len(result) == 0:
+        return None
+    seconds = float(np.sum(result.seconds))
+    return len(result) / seconds if seconds > 0 else None
+
+
+#: What the table of runs says of a run, from its project entry (:func:`run_status`).
+RUN_STATES = ("running", "finished", "stopped", "failed")
+
+
+def run_status(entry: dict | None, running: bool = False) -> str | None:
+    """A run's state for the table: ``running`` (``running``: the run going in this program), else its
+    project entry's status — ``failed`` for a run that stopped on an error, as its note records;
+    ``None`` without an entry."""
+    from core.project.file import run_status as entry_status
+
+    if running:
+        return "running"
+    if entry is None:
+        return None
+    status = entry_status(entry)
+    if status == "stopped" and str(entry.get("note", "")).startswith("failed"):
+        return "failed"
+    return status
+
+
 #: Columns of :func:`comparison_rows`: (key, header).
 COMPARISON_COLUMNS = (
     ("name", "run"),
+    ("status", "status"),
     ("frames", "frames"),
     ("mean_cm", "mean (cm)"),
     ("p95_cm", "p95 (cm)"),
@@ -446,14 +488,16 @@ def _layers(result: TrackResult, a):
     return a.layers
 
 
-def comparison_rows(runs: dict, truth) -> list[dict]:
+def comparison_rows(runs: dict, truth, statuses: dict | None = None) -> list[dict]:
     """One row per run (``{name: TrackResult}``, in order), keyed by :data:`COMPARISON_COLUMNS`.
 
     Errors (cm, over all frames and joints, from :func:`run_errors`) are
     ``None`` without truth; ``seconds`` is the tracking time summed over the
-    frames and ``fps`` the frames per second of it.
+    frames and ``fps`` :func:`frames_per_second`. ``status`` comes from
+    ``statuses`` (name -> :func:`run_status`; ``None`` where it has none).
     """
     rows = []
+    statuses = statuses or {}
     for name, res in runs.items():
         table = run_errors(res, truth)
         seconds = float(np.sum(res.seconds)) if len(res) else 0.0
@@ -462,12 +506,13 @@ def comparison_rows(runs: dict, truth) -> list[dict]:
         rows.append(
             {
                 "name": name,
+                "status": statuses.get(name),
                 "frames": len(res),
                 "mean_cm": None if table is None else table["mean_cm"],
                 "p95_cm": None if table is None else table["p95_cm"],
                 "max_cm": None if table is None else table["max_cm"],
                 "seconds": round(seconds, 3),
-                "fps": round(len(res) / seconds, 3) if seconds > 0 else None,
+                "fps": frames_per_second(res),
                 "particles": None if a is None else a.particles,
                 "layers": _layers(res, a),
                 "survival": None if a is None else a.survival,

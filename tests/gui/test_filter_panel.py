@@ -260,7 +260,7 @@ def test_two_runs_overlaid_and_compared(window, small_project, qtbot):
     np.testing.assert_array_equal(c["best2"].getData()[1], a.diagnostics[2][:, 0])
     np.testing.assert_array_equal(c["weight2"].getData()[0], a.frames)
     np.testing.assert_array_equal(c["weight2"].getData()[1], a.weights)
-    plots.tabs.setCurrentWidget(plots.table)  # the table fills when shown
+    plots.tabs.setCurrentWidget(plots.table_page)  # the table fills when shown
     values = plots.table_values()
     assert [v["name"] for v in values] == [name_a, name_b]
     truth = doc.truth
@@ -269,7 +269,7 @@ def test_two_runs_overlaid_and_compared(window, small_project, qtbot):
         assert (v["mean_cm"], v["p95_cm"], v["max_cm"]) == (t["mean_cm"], t["p95_cm"], t["max_cm"])
         assert v["frames"] == 3
     assert values[0]["particles"] == 16 and values[1]["particles"] == 24 and values[1]["seed"] == 7
-    assert plots.table.item(0, 2).text() == f"{values[0]['mean_cm']:.2f}"  # shown in cm, 2 decimals
+    assert plots.table.item(0, 3).text() == f"{values[0]['mean_cm']:.2f}"  # shown in cm, 2 decimals
     plots.set_compare(None)
     assert c["best2"].getData()[1] is None or len(c["best2"].getData()[1]) == 0
     plots.run_combo.setCurrentText(name_a)  # pick the shown run

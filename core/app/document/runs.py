@@ -1,7 +1,9 @@
-"""Filter runs in the document: the running run followed frame by frame, recorded, opened and shown."""
+"""Filter runs in the document: the running run followed frame by frame, recorded, opened, shown,
+renamed and deleted."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -230,3 +232,114 @@ class RunsMixin:
                 cached = base
             self._run_bodies[name] = cached
         return cached
+
+    # -- the project's runs: state, rename, delete ----------------------------------------
+    @property
+    def run_statuses(self) -> dict[str, str]:
+        """``{name: state}`` of the project's runs (:func:`core.app.runs.run_status`: running, finished,
+        stopped or failed); the run going in this program is ``running``."""
+        from core.app.runs import run_status
+
+        if self.project is None:
+            return {}
+        going = None if self.active_run is None else self.active_run.name
+        return {r["name"]: run_status(r, running=r["name"] == going) for r in self.project.runs}
+
+    def _check_run_change(self, name: str, what: str) -> str | None:
+        """Why run ``name`` cannot be renamed or deleted now (``None``: it can)."""
+        if self.project is None:
+            return f"There is no project to {what} a run in."
+        if self.untitled:
+            return f"The project has no file yet: use Save As before you {what} a run."
+        if self.project.run_entry(name) is None:
+            return f"There is no run named {name!r} in the project."
+        if self.active_run is not None and self.active_run.name == name:
+            return f"The run {name!r} is going: cancel it and let it end before you {what} it."
+        return None
+
+    def rename_run(self, old: str, new: str) -> bool:
+        """Give run ``old`` the name ``new``; the project is saved at once.
+
+        ``new`` must be a valid run name (:func:`core.project.file.check_run_name`)
+        that no other run has. The run's file is renamed with it (``runs/<new>.npz``)
+        when it lies in the project's folder and is named after the run; a file
+        elsewhere keeps its name. ``False`` (and :attr:`error`) when refused.
+        """
+        from core.project.file import check_run_name
+
+        why = self._check_run_change(old, "rename")
+        if why is not None:
+            return self._fail(why)
+        if new == old:
+            return True
+        try:
+            check_run_name(new)
+        except ValueError as exc:
+            return self._fail(f"Cannot rename the run: {exc}")
+        if self.project.run_entry(new) is not None:
+            return self._fail(f"Cannot rename the run: there is a run named {new!r} already.")
+        entry = self.project.run_entry(old)
+        path = self.project.resolve(entry["file"])
+        target = None
+        if self.project.inside(path) and path.stem == old and path.is_file():
+            target = path.with_name(f"{new}.npz")
+            if os.path.lexists(target):
+                return self._fail(f"Cannot rename the run: {target} exists already (not a run of the project).")
+        old_file = entry["file"]
+        try:
+            if target is not None:
+                os.rename(path, target)
+                entry["file"] = self.project.relative(target)
+            entry["name"] = new
+            self.project.save()
+        except (WombatError, OSError) as exc:
+            entry["name"], entry["file"] = old, old_file
+            if target is not None and target.exists() and not path.exists():
+                os.rename(target, path)
+            return self._fail(f"Cannot rename the run {old!r}: {exc}")
+        self._set_dirty(False)  # the whole project was just written
+        self.runs = {(new if k == old else k): v for k, v in self.runs.items()}
+        if old in self._run_bodies:
+            self._run_bodies[new] = self._run_bodies.pop(old)
+        if self.run_name == old:
+            self.run_name = new
+            self._update_pose()  # the pose source names the run
+        self.runs_changed.emit()
+        return True
+
+    def delete_run(self, name: str, delete_file: bool) -> bool:
+        """Remove run ``name`` from the project (saved at once); with ``delete_file`` its file too.
+
+        A file is deleted only when it lies in the project's folder (a run read from
+        elsewhere is refused with ``delete_file``); without, the file is kept. The
+        shown run, if it was this one, becomes the latest other run. ``False`` (and
+        :attr:`error`) when refused.
+        """
+        why = self._check_run_change(name, "delete")
+        if why is not None:
+            return self._fail(why)
+        path = self.project.resolve(self.project.run_entry(name)["file"])
+        if delete_file and os.path.lexists(path) and not self.project.inside(path):
+            return self._fail(
+                f"Cannot delete the file of the run {name!r}: {path} lies outside the project's folder "
+                "(remove the run from the project and keep its file, or delete the file yourself)."
+            )
+        entries = list(self.project.runs)
+        try:
+            self.project.remove_run(name)
+        except (WombatError, OSError) as exc:
+            self.project.runs = entries  # as it was (the file was not written)
+            return self._fail(f"Cannot delete the run {name!r}: {exc}")
+        self._set_dirty(False)  # the whole project was just written
+        if delete_file and os.path.lexists(path):
+            try:
+                path.unlink()
+            except OSError as exc:
+                self._fail(f"The run {name!r} is out of the project, but its file {path} stays: {exc.strerror or exc}")
+        self.runs.pop(name, None)
+        self._run_bodies.pop(name, None)
+        if self.run_name == name:
+            self.set_run(list(self.runs)[-1] if self.runs else None)  # emits runs_changed
+        else:
+            self.runs_changed.emit()
+        return True
