@@ -8,6 +8,7 @@ from PySide6.QtWidgets import (
     QComboBox,
     QGridLayout,
     QLabel,
+    QMenu,
     QSlider,
     QTreeWidget,
     QTreeWidgetItem,
@@ -29,8 +30,10 @@ LAYER_LABELS = {
 class ProjectTree(QTreeWidget):
     """Model, volumes, truth, gold poses and runs of the open project.
 
-    Double-clicking a gold pose jumps to its frame; a run item makes it the
-    source of the shown poses.
+    Double-clicking a gold pose jumps to its frame and shows the pose there; its
+    context menu shows or deletes it (through the window's Pose tab when there is
+    one, so that both are undoable steps of the frame's history). A run item makes
+    it the source of the shown poses.
     """
 
     def __init__(self, document, parent=None):
@@ -39,7 +42,10 @@ class ProjectTree(QTreeWidget):
         self.setHeaderLabels(["Item", "Details"])
         self.setColumnWidth(0, 130)
         self.itemDoubleClicked.connect(self._activate)
+        self.setContextMenuPolicy(Qt.ContextMenuPolicy.CustomContextMenu)
+        self.customContextMenuRequested.connect(self._context_menu)
         document.project_changed.connect(self.refresh)
+        document.gold_changed.connect(self.refresh)
         document.path_changed.connect(lambda _p: self.refresh())
         self.refresh()
 
@@ -64,9 +70,11 @@ class ProjectTree(QTreeWidget):
         )
         QTreeWidgetItem(self, ["Truth", "none" if doc.truth is None else f"{p.truth}: {doc.truth.n_frames} frames"])
         gold = QTreeWidgetItem(self, ["Gold poses", str(len(p.gold))])
+        gold.setToolTip(0, "Hand-made poses, one per frame; double-click one to show it")
         for k in sorted(p.gold_states()):
             item = QTreeWidgetItem(gold, [f"frame {k}", ""])
             item.setData(0, Qt.ItemDataRole.UserRole, ("frame", k))
+            item.setToolTip(0, f"Gold pose of frame {k}: double-click to show it; right-click to show or delete it")
         runs = QTreeWidgetItem(self, ["Runs", str(len(p.runs))])
         for r in p.runs:
             res = doc.runs.get(r["name"])
@@ -91,10 +99,51 @@ class ProjectTree(QTreeWidget):
             return
         kind, value = data
         if kind == "frame":
-            self.doc.set_frame(value)
+            self.show_gold(value)
         elif kind == "run" and value in self.doc.runs:
             self.doc.set_run(None if self.doc.run_name == value else value)
             self.refresh()
+
+    def item_for_gold(self, frame: int) -> QTreeWidgetItem | None:
+        """The item of the gold pose of ``frame`` (``None`` if it has none)."""
+        stack = [self.invisibleRootItem()]
+        while stack:
+            item = stack.pop()
+            if item.data(0, Qt.ItemDataRole.UserRole) == ("frame", int(frame)):
+                return item
+            stack.extend(item.child(i) for i in range(item.childCount()))
+        return None
+
+    def _pose_panel(self):
+        from wombat_gui.posing import PosePanel
+
+        return self.window().findChild(PosePanel)
+
+    def show_gold(self, frame: int) -> bool:
+        """Go to ``frame`` and show its gold pose."""
+        panel = self._pose_panel()
+        return panel.show_gold(frame) if panel is not None else self.doc.show_gold(frame)
+
+    def delete_gold(self, frame: int) -> bool:
+        """Delete the gold pose of ``frame`` (undoable in the Pose tab's history of that frame)."""
+        panel = self._pose_panel()
+        return panel.delete_gold(frame) if panel is not None else self.doc.delete_gold(frame)
+
+    def gold_menu(self, frame: int) -> QMenu:
+        """The context menu of a gold pose's item: *Show*, *Delete*."""
+        menu = QMenu(self)
+        show = menu.addAction("Show", lambda: self.show_gold(frame))
+        show.setToolTip(f"Go to frame {frame} and show its gold pose")
+        delete = menu.addAction("Delete", lambda: self.delete_gold(frame))
+        delete.setToolTip(f"Delete the gold pose of frame {frame} (Edit → Undo at that frame brings it back)")
+        menu.setToolTipsVisible(True)
+        return menu
+
+    def _context_menu(self, pos) -> None:
+        item = self.itemAt(pos)
+        data = None if item is None else item.data(0, Qt.ItemDataRole.UserRole)
+        if data and data[0] == "frame":
+            self.gold_menu(data[1]).exec(self.viewport().mapToGlobal(pos))
 
 
 class LayersPanel(QWidget):

@@ -26,8 +26,9 @@ def test_panel_has_a_row_per_dof_in_units(window, project_file):
     doc, panel = window.doc, window.pose_panel
     assert len(panel.spins) == len(panel.sliders) == doc.body.n_dofs
     i = panel.dof_index("knee_l.rx")
-    assert panel.spins[i].minimum() == pytest.approx(math.degrees(doc.body.lower[i]), abs=0.05)
-    assert panel.spins[i].maximum() == pytest.approx(math.degrees(doc.body.upper[i]), abs=0.05)
+    assert panel.spins[i].lower == pytest.approx(math.degrees(doc.body.lower[i]), abs=0.05)
+    assert panel.spins[i].upper == pytest.approx(math.degrees(doc.body.upper[i]), abs=0.05)
+    assert panel.sliders[i].minimum() == round(math.degrees(doc.body.lower[i]) * 10)
     t = panel.dof_index("root.tz")
     assert panel.spins[t].suffix() == " m"
     assert panel.spins[t].value() == pytest.approx(doc.state[t], abs=1e-3)
@@ -44,10 +45,13 @@ def test_editing_a_dof_sets_the_state_within_limits(window, project_file):
     assert np.allclose(np.delete(q, i), np.delete(before, i))
     assert doc.pose_source == "edited"
     assert panel.sliders[i].value() == 300  # the slider followed, 0.1° steps
-    panel.spins[i].setValue(400.0)  # beyond the limit: clamped
+    panel.spins[i].setValue(400.0)  # beyond the limit: refused, the value kept
+    assert doc.state[i] == pytest.approx(math.radians(30.0))
+    assert not panel.set_dof(i, -400.0)
+    assert doc.state[i] == pytest.approx(math.radians(30.0))
+    assert panel.spins[i].value() == pytest.approx(30.0)
+    panel.spins[i].setValue(math.degrees(doc.body.upper[i]))  # the limit itself is fine
     assert doc.state[i] == pytest.approx(doc.body.upper[i], abs=1e-3)
-    panel.set_dof(i, -400.0)
-    assert doc.state[i] == pytest.approx(doc.body.lower[i])
     assert doc.body.within_limits(doc.state)
     panel.sliders[i].setValue(450)  # the slider writes through too
     assert doc.state[i] == pytest.approx(math.radians(45.0))
@@ -75,6 +79,12 @@ def test_widgets_follow_the_document_and_undo(window, project_file):
     assert doc.state[i] == pytest.approx(math.radians(25.0))
     doc.set_frame(4)
     assert panel.undo_stack.count() == 0  # edits belong to their frame
+    assert doc.pose_source == "truth (IK)"
+    doc.set_frame(3)  # ... and come back with it, with their history
+    assert doc.pose_source == "edited" and doc.state[i] == pytest.approx(math.radians(25.0))
+    assert panel.undo_stack.count() == 1 and panel.undo_group.activeStack() is panel.undo_stack
+    panel.undo_group.undo()
+    assert np.allclose(doc.state, start) and doc.pose_source == "truth (IK)" and doc.edited_frames == []
 
 
 def test_gold_pose_is_saved_and_copied(window, project_file):
