@@ -378,3 +378,78 @@ def test_the_document_registers_a_run_as_it_starts(project, scene):
     (entry,) = load_project(project.path).runs
     assert entry["status"] == "finished"
     assert doc.start_run(0, 2, name=job.name) is None and "exists already" in doc.last_error
+
+
+# -- which set the parameters are ----------------------------------------------------------------
+
+
+def test_the_active_parameter_set_is_the_set_the_parameters_equal(project):
+    from core.tracking.params import preset
+
+    doc = Document()
+    assert doc.open_project(project.path)
+    assert doc.project.parameters == SMALL  # no set
+    assert doc.active_parameter_set is None and doc.modified_from is None
+    assert doc.parameter_set_text == "not a stored set"
+    assert doc.load_parameter_set("wombat (preset)")
+    assert doc.active_parameter_set == "wombat (preset)" == doc.parameter_set_text
+    doc.set_parameters(preset("wombat").with_annealing(particles=30))
+    assert doc.active_parameter_set is None and doc.modified_from == "wombat (preset)"
+    assert doc.parameter_set_text == "modified from wombat (preset)"
+    assert doc.save_parameter_set("thirty")
+    assert doc.active_parameter_set == "thirty" and doc.modified_from is None
+    doc.set_parameters(preset("wombat"))  # edited back to the preset's values: that set again
+    assert doc.active_parameter_set == "wombat (preset)"
+    doc.set_parameters(preset("thesis"))
+    assert doc.active_parameter_set == "thesis (preset)"
+    assert doc.save_parameter_set("same as thesis")  # two sets of the same values: the one stored
+    assert doc.active_parameter_set == "same as thesis"
+    assert doc.load_parameter_set("thesis (preset)") and doc.active_parameter_set == "thesis (preset)"
+    doc.set_parameters(SMALL)
+    assert doc.modified_from == "thesis (preset)"
+    assert doc.load_parameter_set("thirty")
+    doc.set_parameters(SMALL)
+    assert doc.delete_parameter_set("thirty")  # the set changed from is gone
+    assert doc.modified_from is None and doc.parameter_set_text == "not a stored set"
+    again = Document()  # a project opened on a stored set's values names it
+    assert again.open_project(project.path)
+    again.set_parameters(preset("thesis"))
+    assert again.active_parameter_set == "same as thesis"  # the stored sets come first
+    doc.discard_changes()
+    again.discard_changes()
+    assert Document().active_parameter_set is None
+
+
+# -- how fast a run is, and its state ----------------------------------------------------------------
+
+
+def test_frames_per_second_is_frames_over_tracking_time(project, scene):
+    from core.app.runs import frames_per_second
+
+    truth = load_truth_npz(scene / "truth.npz")
+    res = _fake_run(np.zeros((6, 4)), truth.positions, np.zeros(3), range(4), seconds=0.25)
+    assert frames_per_second(res) == pytest.approx(4.0)
+    assert frames_per_second(None) is None
+    assert frames_per_second(TrackResult.empty(4, 15, 2, {})) is None
+    assert comparison_rows({"a": res}, truth)[0]["fps"] == frames_per_second(res)
+    job = FilterRun(project, SMALL, 0, 3, truth=truth)
+    assert job.frames_per_second() == 0.0 and job.elapsed() == 0.0
+    job.execute()
+    # the run's own figure is its result's (preparation not counted), as the table shows it
+    assert job.frames_per_second() == pytest.approx(frames_per_second(job.result))
+    assert job.frames_per_second() == comparison_rows({job.name: job.result}, truth)[0]["fps"]
+    assert job.elapsed() > float(np.sum(job.result.seconds))  # the wall time includes preparing
+
+
+def test_the_status_column_comes_from_the_project_entries(scene):
+    from core.app.runs import run_status
+
+    truth = load_truth_npz(scene / "truth.npz")
+    res = _fake_run(np.zeros((6, 4)), truth.positions, np.zeros(3), range(2))
+    assert run_status({"name": "a"}) == "finished"  # entries older than run states
+    assert run_status({"name": "a", "status": "stopped", "note": "cancelled: frames 0-1"}) == "stopped"
+    assert run_status({"name": "a", "status": "stopped", "note": "failed: frames 0-1"}) == "failed"
+    assert run_status({"name": "a", "status": "stopped"}, running=True) == "running"
+    assert run_status(None) is None
+    rows = comparison_rows({"a": res, "b": res}, None, {"a": "stopped"})
+    assert [r["status"] for r in rows] == ["stopped", None]
