@@ -303,14 +303,17 @@ class PosePanel(QWidget):
         with its own adapted model), and start afresh otherwise.
         """
         body = self.doc.body
+        # the document keeps a project's edits while its copy in memory is the same (told by the gold
+        # poses' dict, which a model change keeps): the histories follow the same rule
+        gold = None if self.doc.project is None else self.doc.project.gold
         same = (
-            self.doc.project is not None
-            and self.doc.project is self._project
+            gold is not None
+            and gold is self._project
             and body is not None
             and self._body is not None
             and body.dof_names == self._body.dof_names
         )
-        self._project = self.doc.project
+        self._project = gold
         if not same:
             self._clear_history()
         self._body = body

@@ -248,3 +248,21 @@ def test_the_weight_and_gold_buttons_stay_out_of_the_scrolling_list(window, proj
     panel.scroll.verticalScrollBar().setValue(panel.scroll.verticalScrollBar().maximum())
     assert panel.save_button.isVisible() and panel.weight_label.isVisible()
     assert panel.minimumSizeHint().width() <= 200
+
+
+def test_edits_and_their_history_outlive_a_model_change_but_not_a_reopen(window, project_file, tmp_path):
+    from core.model.xml import save_body
+
+    window.open_project(project_file)
+    doc, panel = window.doc, window.pose_panel
+    doc.set_frame(2)
+    i = panel.dof_index("hip_r.rx")
+    panel.set_dof(i, 15.0)
+    save_body(doc.body, tmp_path / "same.xml")  # the same DOFs
+    assert doc.set_model(tmp_path / "same.xml")
+    assert doc.frame == 2 and doc.pose_source == "edited" and doc.edited_frames == [2]
+    assert panel.undo_stack.count() == 1
+    doc.discard_changes()
+    assert doc.open_project(project_file)  # opened again (after discarding): edits and history go
+    doc.set_frame(2)
+    assert doc.edited_frames == [] and doc.pose_source == "truth (IK)" and panel.undo_stack.count() == 0
