@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 from psygnal import Signal
 
+from core.app.document import ik
 from core.app.document.layers import DEFAULT_LAYERS, LAYERS, MODEL_COLOURINGS, VOXEL_STYLES, LayerState, LayersMixin
 from core.app.document.parameters import PRESET_SETS, ParametersMixin
 from core.app.document.poses import PosesMixin
@@ -203,6 +204,7 @@ class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
         if self.run_going:
             raise WombatError("a filter run is going: cancel it and wait for it to end first")
         self._close_files()
+        self._ik_cache = ik.replace(self._ik_cache)  # stops the background IK
         self.project = self.body = self.truth = self.rig = None
         self.runs, self.run_name, self.untitled, self.warnings = {}, None, False, []
         self._frame, self._grid, self._state, self._T, self._P = 0, None, None, None, None
@@ -327,7 +329,7 @@ class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
         self.untitled = untitled
         self.warnings = warnings
         self.last_error = None
-        self._ik_cache = {}
+        self._ik_cache = ik.replace(self._ik_cache)  # the old project's background IK stops
         self._scorer = None
         self._frame = 0
         self._set_dirty(False)

@@ -157,9 +157,12 @@ class PosesMixin:
         return True
 
     def _edit_table(self) -> dict[int, np.ndarray]:
-        """Frame -> edited state, of the open project (another project, or none, starts afresh)."""
-        if getattr(self, "_edits_of", None) is not self.project or not hasattr(self, "_edits"):
-            self._edits, self._edits_of = {}, self.project
+        """Frame -> edited state, of the open project's copy in memory: another project, the same one
+        opened again, or none starts afresh. The copy is told by its gold poses' dict, which a model
+        change (:meth:`set_model`, a shallow copy of the project) keeps, so edits outlive it."""
+        owner = None if self.project is None else self.project.gold
+        if getattr(self, "_edits_of", None) is not owner or not hasattr(self, "_edits"):
+            self._edits, self._edits_of = {}, owner
         return self._edits
 
     def _edits_settled(self) -> None:
@@ -300,20 +303,16 @@ class PosesMixin:
         return self.body.rest_state(), "rest"
 
     def _ik(self, k: int, joints) -> np.ndarray:
-        from core.model.ik import solve_ik
+        """The truth's pose at frame ``k``: from :class:`~core.app.document.ik.TruthPoses`, which solves
+        every frame in the background outwards from the one shown (a frame not reached yet is solved
+        here, warm-started from a solved neighbour)."""
+        from core.app.document.ik import TruthPoses, replace
 
-        if k in self._ik_cache:
-            return self._ik_cache[k]
-        near = min(self._ik_cache, key=lambda j: abs(j - k), default=None)
-        result = None
-        if near is not None and abs(near - k) <= 5:
-            result = solve_ik(self.body, joints, x0=self._ik_cache[near], restarts=0)
-            if result.max_error > 0.02:
-                result = None
-        if result is None:
-            result = solve_ik(self.body, joints)
-        self._ik_cache[k] = result.state
-        return result.state
+        cache = self._ik_cache
+        if not isinstance(cache, TruthPoses) or cache.body is not self.body or cache.stopped:
+            replace(cache)  # a new model (a run's) or a new truth: its poses anew
+            cache = self._ik_cache = TruthPoses(self.body, self.truth.positions, focus=k, owner=self)
+        return cache.get(k, joints)
 
     def _set_pose(self, state, source: str) -> None:
         from core.model.kinematics import forward_kinematics_numpy
