@@ -4,6 +4,11 @@ Orbit / pan / zoom with the standard trackball camera (left / middle or
 shift-left / wheel or right drag). VTK's own single-key commands (``q``/``e``
 quit, ``w``/``s`` wireframe, ...) are switched off: the workbench's shortcuts
 belong to the main window.
+
+An axes triad (x red, y green, z blue; a ``vtkOrientationMarkerWidget`` in the
+bottom-left corner, turning with the camera) and the legend of the colours in
+use (top left; :meth:`View3D.legend_entries`) are drawn into the render window
+itself, so that captures and screenshots show them.
 """
 
 from __future__ import annotations
@@ -15,9 +20,14 @@ from PySide6.QtWidgets import QVBoxLayout, QWidget
 from vtkmodules.qt.QVTKRenderWindowInteractor import QVTKRenderWindowInteractor
 from vtkmodules.util import numpy_support
 from vtkmodules.vtkInteractionStyle import vtkInteractorStyleTrackballCamera
+from vtkmodules.vtkInteractionWidgets import vtkOrientationMarkerWidget
+from vtkmodules.vtkRenderingAnnotation import vtkAxesActor
 from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
 
 from wombat_gui.scene3d import Scene3D
+
+#: render windows that draw in software (OSMesa): drawn without multisampling
+SOFTWARE_WINDOWS = ("vtkOSOpenGLRenderWindow",)
 
 
 def capture_window(render_window) -> np.ndarray:
@@ -60,6 +70,8 @@ class View3D(QWidget):
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addWidget(self.vtk_widget)
         self.render_window = self.vtk_widget.GetRenderWindow()
+        if self.render_window.GetClassName() in SOFTWARE_WINDOWS:
+            self.render_window.SetMultiSamples(0)  # 4x multisampling doubles a software render's time
         self.render_window.AddRenderer(self.scene.renderer)
         style = vtkInteractorStyleTrackballCamera()
         style.AddObserver("CharEvent", lambda *_: None)  # no VTK single-key commands
@@ -69,12 +81,55 @@ class View3D(QWidget):
         self.interactor = self.render_window.GetInteractor()
         self.interactor.SetInteractorStyle(style)
         self.interactor.Initialize()
+        self.triad = self._make_triad()
         document.project_changed.connect(self._on_project)
         document.frame_changed.connect(self._on_frame)
         document.pose_changed.connect(self._on_pose)
         document.layer_changed.connect(self._on_layer)
         if document.project is not None:
             self._on_project()
+
+    def _make_triad(self) -> vtkOrientationMarkerWidget:
+        axes = vtkAxesActor()
+        axes.SetShaftTypeToCylinder()
+        axes.SetTotalLength(1.0, 1.0, 1.0)
+        for caption in (axes.GetXAxisCaptionActor2D(), axes.GetYAxisCaptionActor2D(), axes.GetZAxisCaptionActor2D()):
+            caption.GetCaptionTextProperty().SetFontSize(14)
+            caption.GetCaptionTextProperty().ShadowOff()
+        widget = vtkOrientationMarkerWidget()
+        widget.SetOrientationMarker(axes)
+        widget.SetInteractor(self.interactor)
+        widget.SetDefaultRenderer(self.scene.renderer)
+        widget.SetViewport(0.0, 0.0, 0.14, 0.24)
+        widget.SetEnabled(1)
+        widget.InteractiveOff()
+        return widget
+
+    # -- overlays ---------------------------------------------------------------
+    @property
+    def legend_visible(self) -> bool:
+        return self.scene.legend_visible
+
+    @property
+    def triad_visible(self) -> bool:
+        return bool(self.triad.GetEnabled())
+
+    def set_legend_visible(self, visible: bool) -> None:
+        """Show or hide the legend of the colours (top left; on by default)."""
+        self.scene.set_legend_visible(visible)
+        self.render()
+
+    def set_triad_visible(self, visible: bool) -> None:
+        """Show or hide the axes triad (bottom left; on by default)."""
+        self.triad.SetEnabled(1 if visible else 0)
+        if visible:
+            self.triad.InteractiveOff()
+        self.render()
+
+    def legend_entries(self, shown_only: bool = True) -> list[tuple[str, tuple[float, float, float]]]:
+        """The legend's rows ``(label, rgb)`` for the model colouring and the layers in use (every
+        part by name; ``shown_only=False``: for every layer)."""
+        return self.scene.legend_entries(shown_only)
 
     # -- picking ----------------------------------------------------------------
     def _on_press(self, style, _event) -> None:
@@ -97,7 +152,7 @@ class View3D(QWidget):
         self.render()
 
     def _on_frame(self, _k: int) -> None:
-        self.scene.update_frame()
+        self.scene.update_frame(pose=False)  # the pose came with the pose event the frame change emitted
         self.render()
 
     def _on_pose(self) -> None:
@@ -141,4 +196,5 @@ class View3D(QWidget):
         return rgb_image(self.capture())
 
     def close_vtk(self) -> None:
+        self.triad.SetEnabled(0)
         self.vtk_widget.close()
