@@ -36,18 +36,21 @@ def make_settings(path=None):
     return QSettings(str(path), QSettings.Format.IniFormat) if path else default_settings()
 
 
-def run_gui(project=None, frame=None, screenshot=None, settings=None, dialogs=None) -> int:
+def run_gui(project=None, frame=None, screenshot=None, settings=None, dialogs=None, size=None) -> int:
     """Open the workbench on ``project`` at ``frame``.
 
     With ``screenshot`` the window is rendered offscreen-capable, the PNG written,
     the window closed, and the function returns (0, or 1 when the project or the
     PNG failed) with no event loop left running. Otherwise it runs the event loop
-    until the window closes.
+    until the window closes. ``size`` ``(w, h)`` lays the window out as on a screen of that size
+    (a screenshot at 1366 x 768 shows what a laptop shows).
     """
     app = _app()
     from wombat_gui.main_window import MainWindow
 
     window = MainWindow(settings=settings if settings is not None else make_settings(), dialogs=dialogs)
+    if size is not None:
+        window.fit_screen(*size)
     errors: list[str] = []
     if screenshot is not None:
         from wombat_gui.dialogs import Dialogs, quiet

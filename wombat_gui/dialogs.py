@@ -7,17 +7,8 @@ modal dialog ever blocks a headless run.
 
 from __future__ import annotations
 
-from PySide6.QtWidgets import (
-    QDialog,
-    QDialogButtonBox,
-    QFileDialog,
-    QFormLayout,
-    QHBoxLayout,
-    QLineEdit,
-    QMessageBox,
-    QPushButton,
-    QWidget,
-)
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QDialog, QDialogButtonBox, QFileDialog, QMessageBox, QTextBrowser, QVBoxLayout
 
 PROJECT_FILTER = "wombat projects (*.wombat.json *.json);;All files (*)"
 
@@ -40,7 +31,7 @@ def ask_unsaved(parent, what: str) -> str:
 
 def quiet(dialogs_class, errors: list):
     """An instance of ``dialogs_class`` for batch runs (``--screenshot``): no modal boxes; errors are
-    collected in ``errors`` and unsaved changes discarded."""
+    collected in ``errors``, unsaved changes discarded and other questions answered with no (``None``)."""
 
     class Quiet(dialogs_class):
         def error(self, parent, message):
@@ -48,6 +39,12 @@ def quiet(dialogs_class, errors: list):
 
         def ask_unsaved(self, parent, title):
             return "discard"
+
+        def ask(self, parent, title, text, choices, default):
+            return None  # nothing is done that would need an answer
+
+        def show_text(self, parent, title, text):
+            pass
 
     return Quiet()
 
@@ -89,9 +86,40 @@ class Dialogs:
         return path or None
 
     def new_project(self, parent, folder: str = "") -> dict | None:
-        """``{"volumes", "model", "truth"}`` for a new project (model and truth may be None), or cancel."""
+        """What the New dialog chose (:meth:`wombat_gui.new_project.NewProjectDialog.values`), or ``None``."""
+        from wombat_gui.new_project import NewProjectDialog
+
         dlg = NewProjectDialog(parent, folder)
         return dlg.values() if dlg.exec() == QDialog.DialogCode.Accepted else None
+
+    def ask(self, parent, title: str, text: str, choices: tuple[str, ...], default: str) -> str | None:
+        """Ask a question with the answers ``choices`` (button texts); the one chosen, ``None`` if closed."""
+        box = QMessageBox(QMessageBox.Icon.Question, title, text, QMessageBox.StandardButton.NoButton, parent)
+        buttons = {}
+        for choice in choices:
+            role = QMessageBox.ButtonRole.RejectRole if choice == "Cancel" else QMessageBox.ButtonRole.AcceptRole
+            buttons[box.addButton(choice, role)] = choice
+        for button, choice in buttons.items():
+            if choice == default:
+                box.setDefaultButton(button)
+        box.exec()
+        return buttons.get(box.clickedButton())
+
+    def show_text(self, parent, title: str, text: str) -> None:
+        """Show a page of rich text (the Help menu's pages), not modal."""
+        dlg = QDialog(parent)
+        dlg.setWindowTitle(title)
+        lay = QVBoxLayout(dlg)
+        view = QTextBrowser()
+        view.setHtml(text)
+        view.setOpenExternalLinks(True)
+        lay.addWidget(view)
+        close = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)
+        close.rejected.connect(dlg.close)
+        lay.addWidget(close)
+        dlg.resize(560, 520)
+        dlg.setAttribute(Qt.WidgetAttribute.WA_DeleteOnClose)
+        dlg.show()
 
     def sweep_summary(self, parent, folder: str = "") -> str | None:
         path, _ = QFileDialog.getOpenFileName(parent, "Open sweep summary", folder, "Sweep summaries (summary.csv)")
@@ -105,74 +133,3 @@ class Dialogs:
 
     def error(self, parent, message: str) -> None:
         QMessageBox.critical(parent, "wombat", message)
-
-
-class NewProjectDialog(QDialog):
-    """Choose the volumes (scene folder, .h5 sequence or plain .npz), and optionally a model and truth."""
-
-    def __init__(self, parent=None, folder: str = ""):
-        super().__init__(parent)
-        self.setWindowTitle("New project")
-        self.folder = folder
-        form = QFormLayout(self)
-        self.volumes = self._row(
-            form,
-            "Volumes",
-            "scene folder, .h5 or .npz (required)",
-            [("Folder…", self._pick_folder), ("File…", self._pick_volume_file)],
-        )
-        self.model = self._row(form, "Model", "default model", [("File…", self._pick_model)])
-        self.truth = self._row(form, "Truth joints", "the scene's truth.npz, if any", [("File…", self._pick_truth)])
-        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
-        buttons.accepted.connect(self._accept)
-        buttons.rejected.connect(self.reject)
-        form.addRow(buttons)
-        self.ok_button = buttons.button(QDialogButtonBox.StandardButton.Ok)
-
-    def _row(self, form, label, placeholder, pickers):
-        edit = QLineEdit()
-        edit.setPlaceholderText(placeholder)
-        row = QWidget()
-        lay = QHBoxLayout(row)
-        lay.setContentsMargins(0, 0, 0, 0)
-        lay.addWidget(edit, 1)
-        for text, slot in pickers:
-            b = QPushButton(text)
-            b.clicked.connect(slot)
-            lay.addWidget(b)
-        form.addRow(label, row)
-        return edit
-
-    def _pick_folder(self):
-        p = QFileDialog.getExistingDirectory(self, "Scene folder", self.folder)
-        if p:
-            self.volumes.setText(p)
-
-    def _pick_volume_file(self):
-        p, _ = QFileDialog.getOpenFileName(self, "Volume sequence", self.folder, "Volumes (*.h5 *.npz);;All files (*)")
-        if p:
-            self.volumes.setText(p)
-
-    def _pick_model(self):
-        p, _ = QFileDialog.getOpenFileName(self, "Body model", self.folder, "Models (*.xml);;All files (*)")
-        if p:
-            self.model.setText(p)
-
-    def _pick_truth(self):
-        p, _ = QFileDialog.getOpenFileName(self, "Truth joints", self.folder, "Joints (*.npz);;All files (*)")
-        if p:
-            self.truth.setText(p)
-
-    def _accept(self):
-        if not self.volumes.text().strip():
-            self.volumes.setFocus()
-            self.volumes.setStyleSheet("border: 1px solid #c33;")
-            return
-        self.accept()
-
-    def values(self) -> dict:
-        return {
-            "volumes": self.volumes.text().strip(),
-            "model": self.model.text().strip() or None,
-            "truth": self.truth.text().strip() or None,
-        }

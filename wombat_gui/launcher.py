@@ -2,7 +2,7 @@
 
 :func:`main` is :func:`core.cli.main` given :data:`FRONT_END`, the functions that carry out
 the three commands core's parser declares for the workbench: ``wombat gui [PROJECT]
-[--frame K] [--screenshot FILE.png] [--settings FILE.ini]`` (also ``wombat`` alone) opens
+[--frame K] [--screenshot FILE.png] [--size WxH] [--settings FILE.ini]`` (also ``wombat`` alone) opens
 the workbench window (the bundled demo project when none is named and none was open
 before; PROJECT may be a folder holding one ``*.wombat.json``); ``wombat model-editor
 [FILE] [--screenshot FILE.png]`` opens the body model editor; ``wombat bench --gui`` times
@@ -111,7 +111,9 @@ def gui(args) -> int:
     if project is None:  # the last project if it is still there, else the bundled demo
         last = (settings if settings is not None else make_settings()).value("last_project")
         project = str(last) if last and Path(str(last)).is_file() else str(DEMO_PROJECT)
-    return int(run_gui(project=project, frame=args.frame, screenshot=args.screenshot, settings=settings) or 0)
+    return int(
+        run_gui(project=project, frame=args.frame, screenshot=args.screenshot, settings=settings, size=args.size) or 0
+    )
 
 
 def model_editor(args) -> int:

@@ -6,9 +6,18 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from PySide6.QtCore import QByteArray, QSettings, Qt
-from PySide6.QtGui import QAction, QKeySequence, QPainter
-from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow, QVBoxLayout, QWidget
+from PySide6.QtCore import QByteArray, QEvent, QEventLoop, QObject, QRect, QSettings, QSize, Qt
+from PySide6.QtGui import QAction, QGuiApplication, QKeySequence, QPainter
+from PySide6.QtWidgets import (
+    QAbstractSpinBox,
+    QApplication,
+    QDockWidget,
+    QLabel,
+    QMainWindow,
+    QProgressDialog,
+    QVBoxLayout,
+    QWidget,
+)
 
 from core.app.document import Document
 from wombat_gui.dialogs import Dialogs
@@ -21,9 +30,59 @@ from wombat_gui.view3d import View3D
 
 MAX_RECENT = 8
 
+#: The window's size when there is room for it (smaller screens get what fits, see :func:`fit_size`).
+DEFAULT_SIZE = QSize(1400, 900)
+
+#: Below this available height the left docks share one column of tabs and the plots start lower.
+COMPACT_HEIGHT = 900
+
 
 #: bump when docks are added or removed, so that an older saved layout is not restored
 LAYOUT_VERSION = 3
+
+
+def fit_size(wanted: QSize, available: QRect | None, margin: int = 24) -> QSize:
+    """``wanted``, made smaller where the ``available`` screen area (less ``margin`` each side for the
+    window's frame) is smaller; ``wanted`` as it is without a screen."""
+    if available is None or available.isEmpty():
+        return QSize(wanted)
+    return QSize(
+        max(320, min(wanted.width(), available.width() - 2 * margin)),
+        max(240, min(wanted.height(), available.height() - 2 * margin)),
+    )
+
+
+def available_geometry(widget=None) -> QRect | None:
+    """The area of the screen (of ``widget``, else the primary one) that windows may use."""
+    screen = (widget.screen() if widget is not None else None) or QGuiApplication.primaryScreen()
+    return None if screen is None else screen.availableGeometry()
+
+
+class UndoKeysToWindow(QObject):
+    """Lets Undo and Redo reach a window's Edit menu while a number field of that window has the focus.
+
+    A spin box takes Ctrl+Z for undoing its own typing (it accepts the shortcut-override event), so
+    the window's Undo never fired from one. Filtering that event out for number fields — whose typing
+    is one value, put back by the Edit menu's Undo as well — lets the window's shortcut fire. Text
+    fields keep their own text undo.
+    """
+
+    KEYS = (QKeySequence.StandardKey.Undo, QKeySequence.StandardKey.Redo)
+
+    def __init__(self, window):
+        super().__init__(window)
+        self._window = window
+        QApplication.instance().installEventFilter(self)
+
+    def eventFilter(self, obj, event) -> bool:
+        if (
+            event.type() == QEvent.Type.ShortcutOverride
+            and isinstance(obj, QAbstractSpinBox)
+            and obj.window() is self._window
+            and any(event.matches(k) for k in self.KEYS)
+        ):
+            return True  # not accepted by the field: the window's shortcut fires
+        return False
 
 
 def default_settings() -> QSettings:
@@ -86,19 +145,50 @@ class MainWindow(QMainWindow):
         for w in (self.status_frame, self.status_voxels, self.status_weight):
             self.statusBar().addPermanentWidget(w)
         self._make_actions()
+        self._undo_keys = UndoKeysToWindow(self)
         self.doc.project_changed.connect(self._on_project)
         self.doc.path_changed.connect(self._on_path)
         self.doc.dirty_changed.connect(lambda _d: self._update_title())
         self.doc.frame_changed.connect(lambda _k: self._update_status())
         self.doc.pose_changed.connect(self._update_status)
         self.doc.error.connect(self._on_error)
-        self.resize(1400, 900)
-        self.resizeDocks([self.project_dock, self.layers_dock], [340, 340], Qt.Orientation.Horizontal)
-        self.resizeDocks([self.project_dock, self.layers_dock], [420, 260], Qt.Orientation.Vertical)
-        self.resizeDocks([self.plots_dock], [290], Qt.Orientation.Vertical)  # the 3-D view keeps the most
+        self._default_layout(available_geometry())
         self._restore()
+        self._restore_layers()
+        self.doc.layer_changed.connect(self._store_layer)
         self._update_title()
         self._update_status()
+
+    def fit_screen(self, width: int, height: int) -> None:
+        """Lay the window out as on a screen of ``width`` x ``height`` pixels, filling it."""
+        self._default_layout(QRect(0, 0, int(width), int(height)), margin=0)
+
+    def _default_layout(self, available: QRect | None, margin: int = 24) -> None:
+        """Size the window and its docks for the screen: 1400 x 900 where it fits, else the screen's
+        available area; on a screen under :data:`COMPACT_HEIGHT` high the Layers dock joins the left tabs
+        (the Pose and Filter tabs get the column's full height) and the plots start lower."""
+        size = fit_size(DEFAULT_SIZE if margin else QSize(16384, 16384), available, margin)
+        self.resize(size)
+        if available is not None:
+            self.move(
+                available.x() + (available.width() - size.width()) // 2,
+                available.y() + (available.height() - size.height()) // 2,
+            )
+        left = min(340, max(280, size.width() // 4))
+        self.compact = available is not None and available.height() < COMPACT_HEIGHT
+        if self.compact:
+            self.tabifyDockWidget(self.filter_dock, self.layers_dock)
+            self.project_dock.raise_()
+            self.resizeDocks([self.project_dock], [left], Qt.Orientation.Horizontal)
+        else:
+            if self.layers_dock in self.tabifiedDockWidgets(self.project_dock):  # laid out compact before
+                self.removeDockWidget(self.layers_dock)
+                self.addDockWidget(Qt.DockWidgetArea.LeftDockWidgetArea, self.layers_dock)
+                self.layers_dock.show()  # (added again it goes below the tabs; splitDockWidget would tab it)
+            self.resizeDocks([self.project_dock, self.layers_dock], [left, left], Qt.Orientation.Horizontal)
+            self.resizeDocks([self.project_dock, self.layers_dock], [420, 260], Qt.Orientation.Vertical)
+        # the 3-D view keeps the most
+        self.resizeDocks([self.plots_dock], [min(290, size.height() * 26 // 100)], Qt.Orientation.Vertical)
 
     def _dock(self, title, widget, area) -> QDockWidget:
         dock = QDockWidget(title, self)
@@ -132,6 +222,16 @@ class MainWindow(QMainWindow):
         self.act_screenshot = self._action(f, "Save screens&hot…", self.save_screenshot_dialog)
         f.addSeparator()
         self._action(f, "&Quit", self.close, QKeySequence.StandardKey.Quit)
+        e = bar.addMenu("&Edit")
+        # the pose edits' undo history (the current frame's); the shortcuts work wherever the focus is
+        history = getattr(self.pose_panel, "undo_group", None) or self.pose_panel.undo_stack
+        self.act_undo = history.createUndoAction(self, "&Undo")
+        self.act_redo = history.createRedoAction(self, "&Redo")
+        for a, keys in ((self.act_undo, QKeySequence.StandardKey.Undo), (self.act_redo, QKeySequence.StandardKey.Redo)):
+            a.setShortcuts(QKeySequence.keyBindings(keys))
+            a.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
+            e.addAction(a)
+            self.addAction(a)
         v = bar.addMenu("&View")
         self.act_reset = self._action(v, "&Reset view", self.view.reset_view, "R")
         for axis, key in (("x", "1"), ("y", "2"), ("z", "3"), ("-x", "Shift+1"), ("-y", "Shift+2"), ("-z", "Shift+3")):
@@ -147,19 +247,91 @@ class MainWindow(QMainWindow):
         v.addAction(self.pose_dock.toggleViewAction())
         v.addAction(self.filter_dock.toggleViewAction())
         v.addAction(self.plots_dock.toggleViewAction())
+        v.addSeparator()
+        self.act_legend = self._toggle(v, "&Legend in the 3-D view", "set_legend_visible")
+        self.act_triad = self._toggle(v, "&Axes triad", "set_triad_visible")
         p = bar.addMenu("&Playback")
         self.act_play = self._action(p, "&Play / pause", self.timeline.toggle_play, "Space")
-        self.act_next = self._action(p, "&Next frame", self.doc.next_frame, "Right")
-        self.act_prev = self._action(p, "P&revious frame", self.doc.prev_frame, "Left")
-        self._action(p, "&First frame", lambda: self.doc.set_frame(0), "Home")
-        self._action(p, "&Last frame", lambda: self.doc.set_frame(self.doc.n_frames - 1), "End")
+        self.act_next = self._action(p, "&Next frame", lambda: self.user_frame(self.doc.frame + 1), "Right")
+        self.act_prev = self._action(p, "P&revious frame", lambda: self.user_frame(self.doc.frame - 1), "Left")
+        self._action(p, "&First frame", lambda: self.user_frame(0), "Home")
+        self._action(p, "&Last frame", lambda: self.user_frame(self.doc.n_frames - 1), "End")
         r = bar.addMenu("&Run")
         self.act_run = self._action(r, "&Run the filter", self.start_run, "Ctrl+R")
         self.act_cancel = self._action(r, "&Cancel the run", self.cancel_run, "Esc")
         self.act_cancel.setEnabled(False)
         t = bar.addMenu("&Tools")
         self.act_model_editor = self._action(t, "&Model editor…", self.open_model_editor, "Ctrl+E")
+        h = bar.addMenu("&Help")
+        self.act_shortcuts = self._action(
+            h, "&Keyboard shortcuts…", self.show_shortcuts, QKeySequence.StandardKey.HelpContents
+        )
+        self.act_legend_page = self._action(h, "&Legend…", self.show_legend)
+        h.addSeparator()
+        self.act_about = self._action(h, "&About wombat…", self.show_about)
         self._fill_recent()
+
+    def _toggle(self, menu, text, setter) -> QAction:
+        """A checkable View action over ``View3D.<setter>(bool)``, on by default, remembered."""
+        key = f"view/{setter}"
+        on = str(self.settings.value(key, "true")).lower() in ("true", "1")
+        a = QAction(text, self, checkable=True)
+        a.setChecked(on)
+        show = getattr(self.view, setter, None)
+
+        def toggled(checked: bool) -> None:
+            self.settings.setValue(key, bool(checked))
+            if show is not None:
+                show(bool(checked))
+
+        a.toggled.connect(toggled)
+        if show is not None:
+            show(on)
+        a.setEnabled(show is not None)
+        menu.addAction(a)
+        return a
+
+    # -- help ------------------------------------------------------------------------
+    #: keys the views handle themselves (not menu actions), for the shortcuts page
+    VIEW_KEYS = (
+        ("left drag", "3-D view: rotate"),
+        ("right drag / wheel", "3-D view: zoom"),
+        ("middle drag / Shift+left drag", "3-D view: pan"),
+        ("click on a part", "3-D view: select it and show its DOFs in the Pose tab"),
+        ("Up / Down in a DOF field", "Pose tab: nudge the value by one step"),
+    )
+
+    def show_shortcuts(self) -> str:
+        from wombat_gui.help import shortcuts_html
+
+        text = shortcuts_html(self.menuBar(), self.VIEW_KEYS)
+        self.dialogs.show_text(self, "Keyboard shortcuts — wombat", text)
+        return text
+
+    def show_legend(self) -> str:
+        from wombat_gui.help import legend_html
+
+        entries = self.view.legend_entries() if hasattr(self.view, "legend_entries") else ()
+        text = legend_html(entries)
+        self.dialogs.show_text(self, "Legend — wombat", text)
+        return text
+
+    def show_about(self) -> str:
+        from wombat_gui.help import about_html
+
+        text = about_html()
+        self.dialogs.show_text(self, "About wombat", text)
+        return text
+
+    def user_frame(self, k: int) -> None:
+        """The user asked for frame ``k`` (keys, timeline): a followed run lets go, and the frame is shown."""
+        self._let_go()
+        self.doc.set_frame(k)
+
+    def _let_go(self, *_args) -> None:
+        let_go = getattr(self.filter_panel, "let_go", None)
+        if self.filter_panel.running and let_go is not None:
+            let_go()
 
     # -- model editor -----------------------------------------------------------------
     def open_model_editor(self):
@@ -178,22 +350,76 @@ class MainWindow(QMainWindow):
                 editor.new_from_default()
         else:
             editor.show()
+        self._tell_editor()
         editor.raise_()
         editor.activateWindow()
         return editor
 
+    def _project_model_path(self) -> str | None:
+        proj = self.doc.project
+        return str(proj.resolve(proj.model)) if proj is not None and proj.model else None
+
+    def _tell_editor(self) -> None:
+        """Tell an open model editor which file is the project's model and which DOFs its gold poses and runs
+        need, so that it never overwrites that file with a model of other DOFs."""
+        editor = getattr(self, "model_editor", None)
+        if editor is None or not hasattr(editor, "set_project_model"):
+            return
+        proj = self.doc.project
+        needs = proj is not None and bool(proj.gold or proj.runs) and self.doc.project_body is not None
+        editor.set_project_model(
+            self._project_model_path(),
+            list(self.doc.project_body.dof_names) if needs else None,
+            self.doc.title if proj is not None else "",
+        )
+
     def _on_model_saved(self, path: str) -> None:
-        """The editor saved a model: the open project uses it from now on (refused, with the reason, when its
-        gold poses were made for a model with other DOFs)."""
-        if self.doc.project is not None and self.doc.set_model(path):
-            self.statusBar().showMessage(f"The project now uses the model {path}", 10000)
+        """The editor saved a model. Saved over the project's own model file, the project reloads it; saved
+        elsewhere, the user is asked whether the project should use it from now on (refused, with the reason,
+        when its gold poses were made for a model with other DOFs)."""
+        if self.doc.project is None:
+            return
+        own = self._project_model_path()
+        if own is None or Path(own).resolve() != Path(path).resolve():
+            answer = self.dialogs.ask(
+                self,
+                "Use the model?",
+                f"The model was saved as {path}.\n\nShould the project {self.doc.title} use it from now on? "
+                f"(It uses {own or 'the default model'} now; that file is left as it is.)",
+                ("Use it for the project", "Keep the project's model"),
+                "Use it for the project",
+            )
+            if answer != "Use it for the project":
+                self.statusBar().showMessage(f"The project keeps its model; saved {path}", 10000)
+                return
+        if self.doc.set_model(path):
+            self.statusBar().showMessage(f"The project now uses the model {path} (unsaved until File > Save)", 10000)
+        self._tell_editor()
 
     # -- filter runs ----------------------------------------------------------------
     def start_run(self) -> bool:
-        """Run the filter over the Filter tab's frame range (Ctrl+R)."""
+        """Run the filter over the Filter tab's frame range (Ctrl+R); an untitled project is offered Save As
+        first (a run is stored beside the project file)."""
         self.filter_dock.show()
         self.filter_dock.raise_()
+        if self.doc.project is None or not self.ensure_file("A run"):
+            return False
         return self.filter_panel.start()
+
+    def ensure_file(self, what: str) -> bool:
+        """``True`` when the project has a file; an untitled one is offered Save As first (``what`` needs it)."""
+        if self.doc.project is None:
+            return False
+        if not self.doc.untitled:
+            return True
+        answer = self.dialogs.ask(
+            self,
+            "Save the project first",
+            f"{what} is stored with the project, which has no file yet. Save the project now?",
+            ("Save As…", "Cancel"),
+            "Save As…",
+        )
+        return answer == "Save As…" and self.save_as() and not self.doc.untitled
 
     def cancel_run(self) -> bool:
         """Stop the run going after its current frame (Esc); the frames finished are kept."""
@@ -274,12 +500,87 @@ class MainWindow(QMainWindow):
         return ok
 
     def new_project(self) -> bool:
+        """File > New: ask what the project is (name, folder, preset, volumes or a scene made from motion
+        capture), make the scene if asked, write the project file and open it."""
+        from core.errors import WombatError
+        from core.project.file import new_project
+        from core.tracking.params import preset
+        from wombat_gui.new_project import check_choice, project_file
+
+        if self.doc.run_going:
+            self.dialogs.error(self, "A filter run is going: cancel it before creating a project.")
+            return False
         if not self.maybe_save():
             return False
         choice = self.dialogs.new_project(self, self._last_folder())
-        return choice is not None and self.doc.new_project(
-            choice["volumes"], model=choice.get("model"), truth=choice.get("truth")
-        )
+        if choice is None:
+            return False
+        problems = check_choice(choice)
+        if problems:
+            self.dialogs.error(self, "Cannot create the project:\n" + "\n".join(problems))
+            return False
+        volumes, truth = choice.get("volumes"), choice.get("truth")
+        if choice.get("mocap"):
+            volumes = self.make_scene(choice["mocap"])
+            if volumes is None:
+                return False
+        path = project_file(choice["folder"], choice["name"])
+        try:
+            new_project(path, volumes, model=choice.get("model"), truth=truth, parameters=preset(choice["preset"]))
+        except (WombatError, OSError, ValueError) as exc:
+            self.dialogs.error(self, f"Cannot create the project: {exc}")
+            return False
+        return self.open_project_file(path)
+
+    def open_project_file(self, path) -> bool:
+        """Open ``path`` without asking about unsaved changes (the caller has)."""
+        ok = self.doc.open_project(path)
+        if ok:
+            self._add_recent(path)
+        return ok
+
+    def make_scene(self, mocap: dict) -> str | None:
+        """Make a scene folder from motion capture (:class:`wombat_gui.new_project.SceneBuilder`), with a
+        progress dialog and Cancel; the folder, or ``None`` when it failed (the reason shown) or was cancelled."""
+        from wombat_gui.new_project import SceneBuilder
+
+        builder = SceneBuilder(mocap, self)
+        dialog = QProgressDialog(f"Making the scene from {Path(mocap['file']).name}…", "Cancel", 0, 0, self)
+        dialog.setWindowTitle("New project")
+        dialog.setWindowModality(Qt.WindowModality.WindowModal)
+        dialog.setMinimumDuration(0)
+        dialog.canceled.connect(builder.cancel)
+        self.scene_progress = dialog  # for tests: cancel it as a user would
+
+        def step(done: int, total: int) -> None:
+            if dialog.wasCanceled():
+                builder.cancel()
+                return
+            dialog.setMaximum(total + 1)  # full only when the scene is written: no auto-reset before
+            dialog.setValue(done)
+            dialog.setLabelText(f"Making the scene from {Path(mocap['file']).name}: frame {done} of {total}")
+
+        builder.progress.connect(step)
+        loop = QEventLoop()
+        builder.finished.connect(loop.quit)
+        dialog.show()
+        builder.start()
+        if not builder.isFinished():
+            loop.exec()
+        builder.wait()
+        dialog.close()
+        self.scene_progress = None
+        builder.deleteLater()
+        scene = Path(mocap["scene"])
+        if builder.cancelled or builder.error:
+            if scene.is_dir() and not any(scene.iterdir()):
+                scene.rmdir()  # nothing half made is left behind
+            if builder.error:
+                self.dialogs.error(self, builder.error)
+            else:
+                self.statusBar().showMessage("Cancelled: no scene and no project made", 10000)
+            return None
+        return str(scene)
 
     def save(self) -> bool:
         if self.doc.project is None:
@@ -331,6 +632,47 @@ class MainWindow(QMainWindow):
         state = self.settings.value("window/state")
         if isinstance(state, QByteArray):
             self.restoreState(state, LAYOUT_VERSION)  # a layout saved before a dock was added is ignored
+        available = available_geometry(self)
+        if available is not None and not self.isMaximized():  # saved on a larger screen: fit this one
+            size = fit_size(self.size(), available, margin=0)
+            if size != self.size():
+                self.resize(size)
+                self.move(available.topLeft())
+
+    # -- layer settings (remembered between sessions) ----------------------------------------
+    def _restore_layers(self) -> None:
+        """Show the layers as the user left them (visibility, opacity, voxel style, model colours)."""
+        from core.app.document import LAYERS, MODEL_COLOURINGS, VOXEL_STYLES
+
+        def flag(value):
+            return value if isinstance(value, bool) else str(value).lower() in ("true", "1", "yes")
+
+        for name in LAYERS:
+            visible = self.settings.value(f"layers/{name}/visible")
+            opacity = self.settings.value(f"layers/{name}/opacity")
+            try:
+                if visible is not None:
+                    self.doc.set_visible(name, flag(visible))
+                if opacity is not None:
+                    self.doc.set_opacity(name, min(1.0, max(0.0, float(opacity))))
+            except (TypeError, ValueError):
+                continue  # a hand-edited settings file: keep the default
+        style = self.settings.value("layers/voxel_style")
+        if style in VOXEL_STYLES:
+            self.doc.set_voxel_style(style)
+        colouring = self.settings.value("layers/model_colouring")
+        if colouring in MODEL_COLOURINGS:
+            self.doc.set_model_colouring(colouring)
+
+    def _store_layer(self, name: str) -> None:
+        from core.app.document import LAYERS
+
+        if name in LAYERS:
+            state = self.doc.layer(name)
+            self.settings.setValue(f"layers/{name}/visible", bool(state.visible))
+            self.settings.setValue(f"layers/{name}/opacity", float(state.opacity))
+        self.settings.setValue("layers/voxel_style", self.doc.voxel_style)
+        self.settings.setValue("layers/model_colouring", self.doc.model_colouring)
 
     def closeEvent(self, event) -> None:
         if not self.maybe_save():

@@ -4,7 +4,7 @@
 
     wombat                         the workbench window (as ``wombat gui``; core alone: the demo)
     wombat --version               wombat's version, and Python's, numpy's and numba's
-    wombat gui [PROJECT] [--frame K] [--screenshot FILE.png] [--settings FILE.ini]   the workbench window
+    wombat gui [PROJECT] [--frame K] [--screenshot FILE.png] [--size WxH] [--settings FILE.ini]   the workbench
     wombat model-editor [FILE] [--screenshot FILE.png]                              the body model editor
     wombat demo [--frames N]       headless demo of the body model
     wombat model check FILE [--json]
@@ -260,6 +260,17 @@ def version_text() -> str:
     return f"wombat {_version()}\nPython {platform.python_version()}, numpy {np.__version__}, numba {numba}"
 
 
+def window_size(text: str) -> tuple[int, int]:
+    """``"1366x768"`` as ``(1366, 768)``; argparse's error for anything else or a size out of 320..16384."""
+    try:
+        w, h = (int(v) for v in str(text).lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give the size as WIDTHxHEIGHT, e.g. 1366x768") from None
+    if not (320 <= w <= 16384 and 240 <= h <= 16384):
+        raise argparse.ArgumentTypeError(f"{text!r}: width 320..16384 and height 240..16384 pixels")
+    return w, h
+
+
 class _VersionAction(argparse.Action):
     """``--version``: print :func:`version_text` and exit (the versions are looked up only then)."""
 
@@ -286,6 +297,12 @@ def _add_front_end_parsers(sub) -> None:
     gui.add_argument("--frame", type=int, help="frame to show")
     gui.add_argument("--screenshot", metavar="FILE.png", help="render the window at --frame into this PNG and exit")
     gui.add_argument("--settings", metavar="FILE.ini", help="keep the window's settings in this file")
+    gui.add_argument(
+        "--size",
+        type=window_size,
+        metavar="WxH",
+        help="lay the window out for a screen of this size, e.g. 1366x768 (default: the screen's)",
+    )
     editor = sub.add_parser(
         "model-editor",
         help="the body model editor",

@@ -39,7 +39,12 @@ def window(qtbot, settings, dialogs):
     from wombat_gui.main_window import MainWindow
 
     w = MainWindow(settings=settings, dialogs=dialogs)
-    qtbot.addWidget(w)
+
+    def quietly(window) -> None:  # pytest-qt closes it before this fixture's teardown: never ask then
+        window.filter_panel.shutdown()
+        window.doc.discard_changes()
+
+    qtbot.addWidget(w, before_close_func=quietly)
     w.resize(1000, 700)
     w.show()
     qtbot.waitExposed(w)

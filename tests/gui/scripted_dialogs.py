@@ -17,10 +17,11 @@ class ScriptedDialogs(Dialogs):
 
     default_unsaved = None
 
-    def __init__(self, unsaved=(), open_paths=(), save_paths=(), volumes=()):
+    def __init__(self, unsaved=(), open_paths=(), save_paths=(), volumes=(), answers=()):
         self.unsaved, self.open_paths = list(unsaved), list(open_paths)
         self.save_paths, self.volume_paths = list(save_paths), list(volumes)
-        self.asked, self.errors = [], []
+        self.answers = list(answers)  # for ask(), in order; a question with none scripted fails the test
+        self.asked, self.errors, self.questions, self.pages = [], [], [], []
 
     def ask_unsaved(self, parent, title):
         self.asked.append(title)
@@ -42,6 +43,17 @@ class ScriptedDialogs(Dialogs):
 
     def error(self, parent, message):
         self.errors.append(message)
+
+    def ask(self, parent, title, text, choices, default):
+        self.questions.append((title, text))
+        if not self.answers:
+            raise AssertionError(f"an unexpected question: {title}: {text}")
+        answer = self.answers.pop(0)
+        assert answer is None or answer in choices, f"{answer!r} is not one of {choices}"
+        return answer
+
+    def show_text(self, parent, title, text):
+        self.pages.append((title, text))
 
 
 class QuietDialogs(ScriptedDialogs):

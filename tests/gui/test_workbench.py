@@ -176,8 +176,10 @@ def test_unsaved_changes_guard(window, project_file, walk_scene, tmp_path):
     dialogs.unsaved = ["cancel"]
     assert window.isVisible()  # close refused
     dialogs.unsaved = ["discard"]
-    dialogs.volume_paths = [{"volumes": str(walk_scene[0]), "model": None, "truth": None}]
-    window.act_new.trigger()  # New: discard, then an untitled project
+    dialogs.volume_paths = [new_choice(walk_scene[0], tmp_path, "fresh")]
+    window.act_new.trigger()  # New: discard, then the new project, written at once
+    assert window.doc.path == tmp_path / "fresh.wombat.json" and not window.doc.dirty
+    assert window.doc.new_project(walk_scene[0])  # an untitled project (as `wombat gui FOLDER` makes)
     assert window.doc.untitled and window.doc.dirty
     dialogs.unsaved = ["save"]
     dialogs.save_paths = [str(tmp_path / "new.wombat.json")]
@@ -239,10 +241,13 @@ def test_run_gui_writes_a_screenshot(project_with_run, tmp_path, settings):
 
     path, _ = project_with_run
     shot = tmp_path / "shot.png"
-    rc = main(["gui", str(path), "--frame", "2", "--screenshot", str(shot), "--settings", str(tmp_path / "s.ini")])
+    settings_file = str(tmp_path / "s.ini")
+    rc = main(
+        ["gui", str(path), "--frame", "2", "--screenshot", str(shot), "--settings", settings_file, "--size", "1366x768"]
+    )
     assert rc == 0
     img = QImage(str(shot))
-    assert img.width() >= 800 and img.height() >= 600
+    assert (img.width(), img.height()) == (1366, 768)  # laid out as on a laptop's screen
     rgb = img.convertToFormat(QImage.Format.Format_RGB888)
     a = np.frombuffer(rgb.constBits(), np.uint8).reshape(rgb.height(), rgb.bytesPerLine())
     a = a[:, : 3 * rgb.width()].reshape(rgb.height(), rgb.width(), 3)
@@ -252,15 +257,29 @@ def test_run_gui_writes_a_screenshot(project_with_run, tmp_path, settings):
     assert main([str(bad), "--screenshot", str(tmp_path / "no.png"), "--settings", str(tmp_path / "s.ini")]) == 1
 
 
+def new_choice(volumes, folder, name="study", **more) -> dict:
+    """What the New dialog gives for a project ``FOLDER/NAME.wombat.json`` over ``volumes``."""
+    return {
+        "name": name,
+        "folder": str(folder),
+        "preset": "wombat",
+        "volumes": None if volumes is None else str(volumes),
+        "truth": None,
+        "model": None,
+        "mocap": None,
+        **more,
+    }
+
+
 def test_new_project_from_plain_npz_with_truth(qtbot, walk_scene, settings, tmp_path):
     """New project over volumes in the plain .npz interchange format, with truth chosen separately."""
     from core.volume.npz import export_sequence_to_npz
-    from wombat_gui.dialogs import NewProjectDialog
+    from wombat_gui.new_project import NewProjectDialog
 
     folder = walk_scene[0]
     npz = tmp_path / "walk.npz"
     export_sequence_to_npz(folder / "volumes.h5", npz)
-    choice = {"volumes": str(npz), "model": None, "truth": str(folder / "truth.npz")}
+    choice = new_choice(npz, tmp_path / "projects", "gait", truth=str(folder / "truth.npz"))
     dialogs = ScriptedDialogs(volumes=[choice])
     window = MainWindow(dialogs=dialogs, settings=settings)
     qtbot.addWidget(window)
@@ -269,13 +288,13 @@ def test_new_project_from_plain_npz_with_truth(qtbot, walk_scene, settings, tmp_
     assert window.new_project()
     assert window.doc.project is not None and window.doc.n_frames == 6
     assert window.doc.truth is not None
-    assert window.doc.dirty  # untitled until saved
-    window.doc.discard_changes()  # never ask on teardown
+    assert window.doc.path == tmp_path / "projects" / "gait.wombat.json" and not window.doc.dirty  # written
     window.close()
-    dlg = NewProjectDialog()
+    dlg = NewProjectDialog(folder=str(tmp_path))
     qtbot.addWidget(dlg)
+    dlg.name.setText("gait")
     dlg.volumes.setText(str(npz))
-    assert dlg.values() == {"volumes": str(npz), "model": None, "truth": None}
+    assert dlg.values() == new_choice(npz, tmp_path, "gait")
 
 
 def test_sweep_summary_opens_and_loads_a_run(qtbot, window, walk_scene, tmp_path):
