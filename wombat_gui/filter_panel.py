@@ -130,6 +130,7 @@ class FilterPanel(QWidget):
 
     run_started = Signal()
     run_ended = Signal(str)  # the run's status: finished, cancelled, failed
+    needs_file = Signal(str)  # the project has no file yet, which the named action needs: the window offers Save As
 
     def __init__(self, document, parent=None):
         super().__init__(parent)
@@ -455,6 +456,9 @@ class FilterPanel(QWidget):
     def start(self) -> bool:
         """Start a run over the frame range with the current parameters; ``False`` if it cannot start."""
         if self.running or self.doc.project is None:
+            return False
+        if self.doc.untitled:  # a run is stored beside the project file: the window offers Save As
+            self.needs_file.emit("run the filter")
             return False
         first, last = self.from_spin.value(), self.to_spin.value()
         if last < first:

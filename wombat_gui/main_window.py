@@ -136,6 +136,9 @@ class MainWindow(QMainWindow):
         self.plots_dock.setObjectName("dock-run-plots")
         self.filter_panel.run_started.connect(self._on_run_started)
         self.filter_panel.run_ended.connect(self._on_run_ended)
+        self.filter_panel.needs_file.connect(lambda what: self.ensure_file(what) and self.filter_panel.start())
+        self.pose_panel.needs_file.connect(lambda what: self.ensure_file(what) and self.pose_panel.save_gold())
+        self.timeline.user_moved.connect(self._let_go)
         self.doc.runs_changed.connect(self._on_runs_changed)
         self.doc.body_changed.connect(self._on_body_changed)
         self.view.part_clicked.connect(self.select_part)
@@ -224,7 +227,7 @@ class MainWindow(QMainWindow):
         self._action(f, "&Quit", self.close, QKeySequence.StandardKey.Quit)
         e = bar.addMenu("&Edit")
         # the pose edits' undo history (the current frame's); the shortcuts work wherever the focus is
-        history = getattr(self.pose_panel, "undo_group", None) or self.pose_panel.undo_stack
+        history = self.pose_panel.undo_group
         self.act_undo = history.createUndoAction(self, "&Undo")
         self.act_redo = history.createRedoAction(self, "&Redo")
         for a, keys in ((self.act_undo, QKeySequence.StandardKey.Undo), (self.act_redo, QKeySequence.StandardKey.Redo)):
@@ -277,17 +280,14 @@ class MainWindow(QMainWindow):
         on = str(self.settings.value(key, "true")).lower() in ("true", "1")
         a = QAction(text, self, checkable=True)
         a.setChecked(on)
-        show = getattr(self.view, setter, None)
+        show = getattr(self.view, setter)
 
         def toggled(checked: bool) -> None:
             self.settings.setValue(key, bool(checked))
-            if show is not None:
-                show(bool(checked))
+            show(bool(checked))
 
         a.toggled.connect(toggled)
-        if show is not None:
-            show(on)
-        a.setEnabled(show is not None)
+        show(on)
         menu.addAction(a)
         return a
 
@@ -311,8 +311,7 @@ class MainWindow(QMainWindow):
     def show_legend(self) -> str:
         from wombat_gui.help import legend_html
 
-        entries = self.view.legend_entries() if hasattr(self.view, "legend_entries") else ()
-        text = legend_html(entries)
+        text = legend_html(self.view.legend_entries())
         self.dialogs.show_text(self, "Legend — wombat", text)
         return text
 
@@ -329,9 +328,8 @@ class MainWindow(QMainWindow):
         self.doc.set_frame(k)
 
     def _let_go(self, *_args) -> None:
-        let_go = getattr(self.filter_panel, "let_go", None)
-        if self.filter_panel.running and let_go is not None:
-            let_go()
+        if self.filter_panel.running:
+            self.filter_panel.let_go()
 
     # -- model editor -----------------------------------------------------------------
     def open_model_editor(self):
@@ -363,7 +361,7 @@ class MainWindow(QMainWindow):
         """Tell an open model editor which file is the project's model and which DOFs its gold poses and runs
         need, so that it never overwrites that file with a model of other DOFs."""
         editor = getattr(self, "model_editor", None)
-        if editor is None or not hasattr(editor, "set_project_model"):
+        if editor is None:
             return
         proj = self.doc.project
         needs = proj is not None and bool(proj.gold or proj.runs) and self.doc.project_body is not None
@@ -402,12 +400,13 @@ class MainWindow(QMainWindow):
         first (a run is stored beside the project file)."""
         self.filter_dock.show()
         self.filter_dock.raise_()
-        if self.doc.project is None or not self.ensure_file("A run"):
+        if self.doc.project is None or not self.ensure_file("run the filter"):
             return False
         return self.filter_panel.start()
 
     def ensure_file(self, what: str) -> bool:
-        """``True`` when the project has a file; an untitled one is offered Save As first (``what`` needs it)."""
+        """``True`` when the project has a file; an untitled one is offered Save As first (to do ``what``,
+        e.g. "run the filter")."""
         if self.doc.project is None:
             return False
         if not self.doc.untitled:
@@ -415,7 +414,7 @@ class MainWindow(QMainWindow):
         answer = self.dialogs.ask(
             self,
             "Save the project first",
-            f"{what} is stored with the project, which has no file yet. Save the project now?",
+            f"The project has no file yet: save it to {what}? (Runs and gold poses are stored with it.)",
             ("Save As…", "Cancel"),
             "Save As…",
         )

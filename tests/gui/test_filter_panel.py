@@ -279,5 +279,7 @@ def test_two_runs_overlaid_and_compared(window, small_project, qtbot):
 def test_runs_need_a_saved_project(window, walk_scene, qtbot):
     folder, _, _ = walk_scene
     assert window.doc.new_project(folder)  # untitled
-    assert not window.start_run()
-    assert "Save As" in window.dialogs.errors[-1]
+    window.dialogs.answers = ["Cancel"]
+    assert not window.filter_panel.start()  # the window offers Save As (cancelled here): nothing runs
+    assert window.dialogs.questions[-1][0] == "Save the project first"
+    assert window.doc.start_run(0, 2) is None and "Save As" in window.doc.last_error  # the document refuses too

@@ -251,3 +251,31 @@ def test_a_model_saved_elsewhere_is_used_only_when_the_user_says_so(window, proj
     window.dialogs.answers = ["Use it for the project"]
     window._on_model_saved(str(other))
     assert window.doc.project.model == "other.xml" and window.doc.dirty
+
+
+def test_untitled_project_offers_save_as_before_storing_a_gold_pose(window, walk_scene, tmp_path):
+    assert window.doc.new_project(walk_scene[0])  # untitled
+    target = tmp_path / "annotated.wombat.json"
+    window.dialogs.answers = ["Save As…"]
+    window.dialogs.save_paths = [str(target)]
+    window.pose_panel.save_button.click()
+    assert target.is_file() and not window.doc.untitled
+    assert window.doc.gold_frames == [window.doc.frame]  # stored once the project had its file
+    window.dialogs.answers = []
+    assert window.doc.new_project(walk_scene[0])
+    window.dialogs.answers = ["Cancel"]
+    window.filter_panel.run_button.click()  # the Run button asks too; cancelled: nothing runs
+    assert not window.filter_panel.running and window.doc.untitled
+
+
+def test_moving_the_frame_during_a_run_lets_follow_go(window, project_file, qtbot):
+    window.open_project(project_file)
+    panel = window.filter_panel
+    panel.set_range(0, 5)
+    panel.set_parameter("annealing", "particles", 8)
+    panel.set_parameter("annealing", "layers", 1)
+    assert window.start_run()
+    window.act_next.trigger()  # the user steps a frame (Right)
+    assert not panel.follow_check.isChecked()
+    panel.wait()
+    panel.shutdown()
