@@ -172,8 +172,8 @@ def test_save_gold_writes_only_the_gold_entry_and_keeps_other_changes_unsaved(wi
     assert "Stored the gold pose of frame 0" in panel.message_label.text()
 
 
-def test_an_untitled_project_asks_for_a_file_before_storing_gold(window, walk_scene, tmp_path, qtbot):
-    doc, panel = window.doc, window.pose_panel
+def test_an_untitled_project_asks_for_a_file_before_storing_gold(host, walk_scene, tmp_path):
+    _w, doc, panel = host  # (the workbench answers needs_file with Save As: its own tests)
     assert doc.new_project(walk_scene[0])
     asked = []
     panel.needs_file.connect(asked.append)
