@@ -144,7 +144,7 @@ class ModelEditorWindow(QMainWindow):
         split.setStretchFactor(0, 0)
         split.setStretchFactor(1, 0)
         split.setStretchFactor(2, 1)
-        split.setSizes([330, 540, 630])
+        split.setSizes([330, 540, 630])  # on a smaller screen the preview gives up the width (its stretch)
         self.setCentralWidget(split)
         self._make_actions(buttons)
 
