@@ -86,13 +86,30 @@ class DofSpinBox(QDoubleSpinBox):
     and Redo keys are left to the window (the pose history), not the field's text.
     """
 
-    def __init__(self, lower: float, upper: float, circular: bool = False, parent=None):
+    def __init__(
+        self, lower: float, upper: float, circular: bool = False, decimals: int = 1, suffix: str = "°", parent=None
+    ):
         super().__init__(parent)
         self.lower, self.upper, self.circular = float(lower), float(upper), bool(circular)
+        self.setDecimals(decimals)
+        self.setSuffix(suffix)
+        # sized for the limits' numbers, not for the wide range below
+        sizing = QDoubleSpinBox()
+        sizing.setDecimals(decimals)
+        sizing.setSuffix(suffix)
+        sizing.setRange(self.lower, self.upper)
+        self._hint, self._min_hint = sizing.sizeHint(), sizing.minimumSizeHint()
+        sizing.deleteLater()
         self.setRange(self.lower - TYPED_REACH, self.upper + TYPED_REACH)
         self.setKeyboardTracking(False)
         self.setFocusPolicy(Qt.FocusPolicy.StrongFocus)
         self.setAccelerated(True)
+
+    def sizeHint(self):
+        return self._hint
+
+    def minimumSizeHint(self):
+        return self._min_hint
 
     def within(self, value: float) -> bool:
         """Whether ``value`` (shown units) lies within the limits (always, for a DOF that wraps)."""
@@ -336,10 +353,8 @@ class PosePanel(QWidget):
                 lo, hi = body.lower[i] * scale, body.upper[i] * scale
                 slider = DofSlider()
                 slider.setRange(round(lo * steps), round(hi * steps))
-                spin = DofSpinBox(lo, hi, bool(body.circular[i]))
-                spin.setDecimals(3 if steps == TRANS_STEPS else 1)
+                spin = DofSpinBox(lo, hi, bool(body.circular[i]), 3 if steps == TRANS_STEPS else 1, self._unit(i))
                 spin.setSingleStep(0.01 if steps == TRANS_STEPS else 1.0)
-                spin.setSuffix(self._unit(i))
                 tip = f"{name}: {lo:.4g} … {hi:.4g}{self._unit(i).strip()}{' (wraps)' if body.circular[i] else ''}"
                 spin.setToolTip(tip)
                 slider.setToolTip(tip)
