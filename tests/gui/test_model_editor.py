@@ -397,7 +397,8 @@ def test_launcher_opens_the_editor(tmp_path, capsys):
 
 
 def test_keys_typed_into_fields_stay_in_the_fields(editor, qtbot):
-    """Del, R and Ctrl+Z in a text field edit the text; they do not delete the segment or reset the view."""
+    """Del and R in a text field edit the text; they do not delete the segment or reset the view (Ctrl+Z goes to
+    the window's Undo: test_model_editor_keys.py)."""
     w, s = editor, editor.session
     build_three(w)
     s.select("shank_l")

@@ -57,6 +57,7 @@ def editor(qtbot, project_model):
     qtbot.addWidget(w)
     assert w.open_model(str(path))
     w.set_project_model(str(path), dofs, "walk")
+    assert "model.xml (the model of the project walk)" in w.windowTitle()
     w.show()
     qtbot.waitExposed(w)
     yield w

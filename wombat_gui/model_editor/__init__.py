@@ -2,7 +2,10 @@
 
 ``wombat model-editor [FILE]`` opens it as its own window; the workbench opens
 it with :func:`open_model_editor` and listens to
-:attr:`ModelEditorWindow.model_saved`.
+:attr:`ModelEditorWindow.model_saved`; it tells the editor which file is the
+project's model and which DOFs the project needs
+(:meth:`ModelEditorWindow.set_project_model`), and the editor never writes
+that file with a model of other DOFs.
 
 Modules: :mod:`.session` (the draft, selection, file and undo stack; no
 widgets), :mod:`.commands` (the undo step), :mod:`.tree` (scene graph),

@@ -372,6 +372,7 @@ class ModelEditorWindow(QMainWindow):
         self.project_model = None if path is None else str(path)
         self.project_dofs = None if dof_names is None else tuple(dof_names)
         self.project_name = project_name
+        self._update_title()
 
     def is_project_model(self, path) -> bool:
         """True when ``path`` is the project's model file (the same file, however it is spelt)."""
@@ -447,8 +448,11 @@ class ModelEditorWindow(QMainWindow):
             self.selection_label.setText(f"<b>{sel}</b> — {len(d.subtree(sel)) - 1} segment(s) below")
 
     def _update_title(self) -> None:
+        own = ""
+        if self.is_project_model(self.session.path):
+            own = f" (the model of the project {self.project_name})" if self.project_name else " (the project's model)"
         self.setWindowTitle(
-            f"{self.session.draft.name} — {self.session.title}{' *' if self.session.dirty else ''}"
+            f"{self.session.draft.name} — {self.session.title}{own}{' *' if self.session.dirty else ''}"
             " — wombat model editor"
         )
 
