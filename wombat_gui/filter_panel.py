@@ -44,6 +44,7 @@ from pyqtgraph.parametertree import Parameter, ParameterTree
 
 from core.app.modes import by_priority
 from core.app.runs import parameter_groups, with_value
+from wombat_gui.run_plots import TURNS
 
 #: pyqtgraph parameter types of the schema's field kinds
 PG_TYPES = {"int": "int", "float": "float", "bool": "bool", "choice": "list", "text": "str", "info": "str"}
@@ -262,7 +263,9 @@ class FilterPanel(QWidget):
         self._follow = QTimer(self)
         self._follow.setSingleShot(True)
         self._follow.setInterval(1)
-        self._follow.timeout.connect(self._take_frames)
+        # and in a turn of the event loop of its own (:data:`wombat_gui.run_plots.TURNS`): not in the same
+        # turn as the 3-D view's render or the plots' redraw, so that input is served in between
+        self._follow.timeout.connect(lambda: TURNS.call(self, self._take_frames))
         self._clock = QTimer(self)  # the elapsed time and rate while a run is going
         self._clock.setInterval(500)
         self._clock.timeout.connect(self._show_progress)
@@ -476,7 +479,7 @@ class FilterPanel(QWidget):
             return False
         self.worker = RunWorker(job, self)
         self.worker.frame_done.connect(self._on_frame_done)
-        self.worker.finished.connect(self._on_worker_finished)
+        self.worker.finished.connect(self._worker_ended)
         self._frames = last - first + 1
         self._let_go = False
         self.progress.setVisible(True)
@@ -513,7 +516,7 @@ class FilterPanel(QWidget):
             self._on_worker_finished()
 
     def _on_frame_done(self, _k: int) -> None:
-        if self.worker is not None and not self._follow.isActive():
+        if self.worker is not None and not self._follow.isActive() and not TURNS.pending(self._take_frames):
             self._follow.start()
 
     def _take_frames(self) -> None:
@@ -573,12 +576,18 @@ class FilterPanel(QWidget):
         if on:
             self._let_go = False
 
+    def _worker_ended(self) -> None:
+        """The worker's thread ended: record the run in a turn of the event loop of its own, after the
+        frames taken in last and their redraws, with input served in between."""
+        TURNS.call(self, self._on_worker_finished)
+
     def _on_worker_finished(self) -> None:
         worker, self.worker = self.worker, None
         if worker is None:
             return
         self._clock.stop()
         self._follow.stop()
+        TURNS.cancel(self._take_frames)
         self.last_job = worker.job
         sys.setswitchinterval(getattr(self, "_switch_interval", sys.getswitchinterval()))
         job = worker.job

@@ -15,8 +15,12 @@ The arrays come from :func:`core.app.runs.layer_series` and
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
+
 import numpy as np
 import pyqtgraph as pg
+import shiboken6
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (
@@ -54,6 +58,101 @@ def frame_span(frames, n_frames: int) -> tuple[float, float]:
     lo = float(min(int(f.min()) for f in frames))
     hi = float(max(int(f.max()) for f in frames))
     return (lo - 0.5, hi + 0.5) if hi == lo else (lo, hi)
+
+
+#: A run's arrays with one entry per frame (the others, e.g. ``partition_of_layer``, are per layer).
+PER_FRAME = ("frames", "states", "points", "weights", "diagnostics", "evaluations", "seconds", "recovered")
+
+
+class OnePerTurn:
+    """Runs the jobs given to it (the windows' costly redraws and take-ins) one per turn of the event loop.
+
+    A job is a callable with the widget it belongs to (a job whose widget was deleted is dropped); one
+    given again while it waits keeps its place. Each job runs from a 0 ms timer, and the timer, started
+    again from within, waits for the loop's next pass: timers due (a 10 ms tick, the 3-D view's
+    render) and input are served between two jobs, so the window's longest stall is its slowest job,
+    not the sum of the jobs that fell due together.
+    """
+
+    def __init__(self):
+        self._queue: list = []  # (owner, job)
+        self._timer: QTimer | None = None
+
+    def call(self, owner, job) -> None:
+        """Run ``job()`` in a turn of its own (after the jobs waiting), unless it waits already."""
+        if all(j != job for _o, j in self._queue):
+            self._queue.append((owner, job))
+        if self._timer is None:
+            self._timer = QTimer()
+            self._timer.setSingleShot(True)
+            self._timer.setInterval(0)
+            self._timer.timeout.connect(self._next)
+        if not self._timer.isActive():
+            self._timer.start()
+
+    def cancel(self, job) -> None:
+        """Drop ``job`` if it waits."""
+        self._queue = [(o, j) for o, j in self._queue if j != job]
+
+    def pending(self, job) -> bool:
+        return any(j == job for _o, j in self._queue)
+
+    def _next(self) -> None:
+        while self._queue:
+            owner, job = self._queue.pop(0)
+            if shiboken6.isValid(owner):
+                job()
+                break
+        if self._queue:
+            self._timer.start()
+
+
+#: The jobs of the Run plots and the Filter panel, one per turn of the event loop.
+TURNS = OnePerTurn()
+
+
+def nice_range(values) -> tuple[float, float] | None:
+    """The y-range of a plot of ``values`` (arrays): their least and greatest finite value rounded out to
+    a step of half a power of ten of their span (weights 0.62-0.81: 0.6-0.85); ``None`` without values."""
+    parts = [np.ravel(np.asarray(v, dtype=float)) for v in values if v is not None]
+    v = np.concatenate(parts) if parts else np.zeros(0)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return None
+    lo, hi = float(v.min()), float(v.max())
+    span = hi - lo if hi > lo else max(abs(hi), 1.0) * 0.1
+    step = 10.0 ** math.floor(math.log10(span)) / 2
+    lo, hi = math.floor(lo / step) * step, math.ceil(hi / step) * step
+    return (lo, hi + step) if hi <= lo else (lo, hi)
+
+
+def _frames_from(result, n: int):
+    """``result`` from its ``n``-th frame on, as a result of its own."""
+    return replace(result, **{f: getattr(result, f)[n:] for f in PER_FRAME})
+
+
+def _extends(new, old) -> bool:
+    """Whether ``new`` is ``old``, perhaps with frames added at the end (the same frames, points and
+    weights as far as ``old`` goes)."""
+    n = len(old)
+    return (
+        0 < n <= len(new)
+        and np.array_equal(old.frames, new.frames[:n])
+        and np.array_equal(old.points, new.points[:n])
+        and np.array_equal(old.weights, new.weights[:n])
+    )
+
+
+def _layer_key(series: dict) -> tuple:
+    """What a frame's layer curves are drawn from, to tell whether they changed (a few hundred bytes)."""
+    return tuple(np.ascontiguousarray(series[k]).tobytes() for k in ("best", "mean", "std", "beta", "alpha"))
+
+
+def _same(a: tuple, b: tuple) -> bool:
+    """Whether two tuples hold the same things: the same objects (identity: results are never compared by
+    value), or equal numbers, bytes, text or ``None``."""
+    plain = (int, float, str, bytes, type(None))
+    return len(a) == len(b) and all(x is y or (type(x) in plain and type(y) in plain and x == y) for x, y in zip(a, b))
 
 
 def _pen(colour, dashed=False, width=2):
@@ -150,7 +249,12 @@ class RunPlots(QWidget):
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.setInterval(REDRAW_DELAY_MS)
-        self._timer.timeout.connect(self._redraw)
+        # the redraw itself waits for a turn of the event loop of its own (:data:`TURNS`): when the window
+        # is slow, the 3-D view's render and the Filter panel's taking in of a frame, due at about the same
+        # time, and this redraw run in different turns, with input and timers served in between
+        self._timer.timeout.connect(lambda: TURNS.call(self, self._redraw))
+        self._drawn: dict = {}  # curve -> what it shows (a redraw leaves a curve whose data did not change)
+        self._rows: dict = {}  # run name -> (what its row was made from, the row)
         document.project_changed.connect(lambda: self._schedule("all"))
         document.runs_changed.connect(lambda: self._schedule("all"))
         document.frame_changed.connect(lambda _k: self._schedule("frame"))
@@ -173,6 +277,7 @@ class RunPlots(QWidget):
         """Draw what is scheduled now (tests, screenshots)."""
         if self._pending is not None:
             self._timer.stop()
+            TURNS.cancel(self._redraw)
             self._redraw()
 
     # -- building -----------------------------------------------------------------------
@@ -201,6 +306,11 @@ class RunPlots(QWidget):
         self.alpha_plot.enableAutoRange(y=False)
         self.weight_plot = self._plot(3, "Weight per frame", "weight", "frame")
         self.error_plot = self._plot(4, "Joint error per frame", "mean error (cm)", "frame")
+        # the other plots' y-ranges are set from their data, rounded out (:func:`nice_range`): a new frame
+        # rarely changes them, and the axes (costly to lay out again) stay as they are
+        for p in (self.layer_plot, self.beta_plot, self.weight_plot, self.error_plot):
+            p.enableAutoRange(y=False)
+        self._y_ranges: dict = {}
         c = self.curves = {}
         # the shown run: solid
         c["upper"] = pg.PlotDataItem(pen=pg.mkPen(None))
@@ -254,16 +364,27 @@ class RunPlots(QWidget):
         self.refresh_plots()
 
     def _series(self, name):
-        """The sequence series of run ``name``, cached while the run is unchanged."""
+        """The sequence series of run ``name``, cached while the run is unchanged; a run that grew (the run
+        going, at each frame) has only its new frames evaluated (the errors of a frame are its own)."""
         res = self.doc.runs.get(name) if name else None
         if res is None:
             return None
-        key = (name, id(res), len(res), id(self.doc.truth))
+        truth = self.doc.truth
         hit = self._cache.get(name)
-        if hit is None or hit[0] != key:
-            hit = (key, sequence_series(res, self.doc.truth))
-            self._cache[name] = hit
-        return hit[1]
+        if hit is not None and hit[0] is res and hit[1] is truth:
+            return hit[2]
+        series = None
+        if hit is not None and hit[1] is truth and hit[2] is not None and _extends(res, hit[0]):
+            if len(res) == len(hit[0]):  # the same frames (the run going, stored when it ended)
+                series = hit[2]
+            else:
+                tail = sequence_series(_frames_from(res, len(hit[0])), truth)
+                if tail is not None:
+                    series = {k: np.concatenate([hit[2][k], tail[k]]) for k in hit[2]}
+        if series is None:
+            series = sequence_series(res, truth)
+        self._cache[name] = (res, truth, series)
+        return series
 
     def refresh(self) -> None:
         """The runs changed (or the project): combos, plots and the table."""
@@ -285,58 +406,105 @@ class RunPlots(QWidget):
         self.refresh_plots()
         self._refresh_table_if_shown()
 
+    def _set_curve(self, key: str, source: tuple, x=None, y=None, **kw) -> None:
+        """Give curve ``key`` the data ``x, y`` (none: empty), unless it shows ``source`` already (the
+        objects it was drawn from, compared by identity): an unchanged curve is not set again."""
+        old = self._drawn.get(key)
+        if old is not None and _same(old, source):
+            return
+        self._drawn[key] = source
+        if x is None:
+            self.curves[key].setData([], [])
+        else:
+            self.curves[key].setData(x, y, **kw)
+
+    def _planned(self, names) -> list:
+        """The frames the run going will track, if it is one of ``names`` (the plots keep its whole range)."""
+        job = self.doc.active_run
+        if job is None or job.name not in names:
+            return []
+        stop = job.stop if job.stop is not None else self.doc.n_frames
+        return [np.array([job.start, max(job.start, stop - 1)])]
+
     def refresh_plots(self) -> None:
+        """The per-frame plots of the shown run and the compared one, over their frames; then :meth:`refresh_frame`."""
         n = self.doc.n_frames
         truth = self.doc.truth is not None
-        self.error_plot.setTitle(
-            "Joint error per frame" if truth else "Joint error per frame (no truth)", size="8pt", color="#222"
-        )
-        series = [(suffix, self._series(name)) for suffix, name in (("", self.doc.run_name), ("2", self.compare_name))]
-        lo, hi = frame_span([s["frames"] for _x, s in series if s is not None], n)
-        for p in (self.weight_plot, self.error_plot):
-            p.setXRange(lo, hi, padding=0.02)
-        self.x_range = (lo, hi)
+        self._set_title(self.error_plot, "Joint error per frame" if truth else "Joint error per frame (no truth)")
+        names = (self.doc.run_name, self.compare_name)
+        series = [(suffix, self._series(name)) for suffix, name in zip(("", "2"), names)]
+        frames = [s["frames"] for _x, s in series if s is not None]
+        lo, hi = frame_span(frames + (self._planned(names) if frames else []), n)
+        if getattr(self, "x_range", None) != (lo, hi):  # (a new range lays the axes out again)
+            for p in (self.weight_plot, self.error_plot):
+                p.setXRange(lo, hi, padding=0.02)
+            self.x_range = (lo, hi)
         for suffix, s in series:
             for key, col in (("weight", "weights"), ("error", "error_cm")):
-                curve = self.curves[key + suffix]
                 if s is None:
-                    curve.setData([], [])
+                    self._set_curve(key + suffix, (None,))
                 else:
-                    curve.setData(s["frames"].astype(float), s[col], connect="finite")
+                    self._set_curve(key + suffix, (s,), s["frames"].astype(float), s[col], connect="finite")
+        shown = [s for _x, s in series if s is not None]
+        self._set_y_range(self.weight_plot, [s["weights"] for s in shown])
+        self._set_y_range(self.error_plot, [s["error_cm"] for s in shown])
         self.refresh_frame()
+
+    def _set_title(self, plot, title: str) -> None:
+        """Title ``plot`` (unless it has that title: a new one lays the plot out again)."""
+        if plot.titleLabel.text != title:
+            plot.setTitle(title, size="8pt", color="#222")
+
+    def _set_y_range(self, plot, values) -> None:
+        """Give ``plot`` the y-range :func:`nice_range` of ``values`` (kept when they have no finite value)."""
+        r = nice_range(values)
+        if r is not None and self._y_ranges.get(id(plot)) != r:
+            plot.setYRange(*r, padding=0.02)
+            self._y_ranges[id(plot)] = r
 
     def refresh_frame(self) -> None:
         """The current frame changed: the layer plots and the frame markers."""
         k = self.doc.frame
         for line in self.markers:
             line.setValue(k)
-        c = self.curves
         main = self.doc.runs.get(self.doc.run_name) if self.doc.run_name else None
         other = self.doc.runs.get(self.compare_name) if self.compare_name else None
         a = layer_series(main, k)
         b = layer_series(other, k)
-        self.layer_plot.setTitle(f"Weights per layer, frame {k}", size="8pt", color="#222")
+        self._set_title(self.layer_plot, f"Weights per layer, frame {k}")
+        source = (None,) if a is None else _layer_key(a)
         if a is None:
             for key in ("best", "mean", "upper", "lower", "beta", "alpha"):
-                c[key].setData([], [])
+                self._set_curve(key, source)
         else:
             x = a["layer"].astype(float)
-            c["best"].setData(x, a["best"])
-            c["mean"].setData(x, a["mean"])
-            c["upper"].setData(x, a["mean"] + a["std"])
-            c["lower"].setData(x, a["mean"] - a["std"])
-            c["beta"].setData(x, a["beta"])
-            c["alpha"].setData(x, a["alpha"])
+            for key, y in (
+                ("best", a["best"]),
+                ("mean", a["mean"]),
+                ("upper", a["mean"] + a["std"]),
+                ("lower", a["mean"] - a["std"]),
+                ("beta", a["beta"]),
+                ("alpha", a["alpha"]),
+            ):
+                self._set_curve(key, source, x, y)
+        source = (None,) if b is None else _layer_key(b)
         for key in ("best", "mean", "beta", "alpha"):
             if b is None:
-                c[key + "2"].setData([], [])
+                self._set_curve(key + "2", source)
             else:
-                c[key + "2"].setData(b["layer"].astype(float), b[key])
+                self._set_curve(key + "2", source, b["layer"].astype(float), b[key])
         target = None if main is None else _survival(main)
         self.alpha_target.setVisible(target is not None)
         if target is not None:
             self.alpha_target.setValue(target)
         self.std_fill.setVisible(a is not None)
+        drawn = []  # what the layer plot draws: both runs' best and mean, the shown one's ± std
+        if a is not None:
+            drawn += [a["best"], a["mean"] + a["std"], a["mean"] - a["std"]]
+        if b is not None:
+            drawn += [b["best"], b["mean"]]
+        self._set_y_range(self.layer_plot, drawn)
+        self._set_y_range(self.beta_plot, [x["beta"] for x in (a, b) if x is not None])
         text = []
         if main is not None:
             text.append(
@@ -363,7 +531,7 @@ class RunPlots(QWidget):
         """Fill the table from :func:`comparison_rows` of the document's runs; returns the rows.
 
         The table keeps the column it is sorted by, and the selected run."""
-        rows = comparison_rows(self.doc.runs, self.doc.truth, self.doc.run_statuses)
+        rows = self._comparison_rows()
         selected = self.selected_run()
         header = self.table.horizontalHeader()
         column, order = header.sortIndicatorSection(), header.sortIndicatorOrder()
@@ -389,6 +557,21 @@ class RunPlots(QWidget):
         self._table_stale = False
         self.rows = rows
         self._update_run_buttons()
+        return rows
+
+    def _comparison_rows(self) -> list[dict]:
+        """:func:`comparison_rows` of the document's runs, each row made again only when its run changed
+        (a run going changes at each frame; the others' errors are not evaluated again)."""
+        truth, statuses = self.doc.truth, self.doc.run_statuses
+        rows, cache = [], {}
+        for name, res in self.doc.runs.items():
+            source = (res, len(res), truth, statuses.get(name))
+            hit = self._rows.get(name)
+            if hit is None or not _same(hit[0], source):
+                hit = (source, comparison_rows({name: res}, truth, statuses)[0])
+            cache[name] = hit
+            rows.append(hit[1])
+        self._rows = cache
         return rows
 
     def sort_by(self, key: str, descending: bool = False) -> None:
