@@ -15,6 +15,17 @@ finished frame :meth:`Document.follow_run` shows it (so the 3-D view and the
 plots follow the run), and when the thread ends :meth:`Document.finish_run`
 stores the run in the project. Cancel (Esc) stops the run after the frame it is
 tracking; the frames finished are kept.
+
+The layout fits a laptop's screen (a dock of about 340 x 400 px): the tree takes
+the height left and scrolls by itself, with the annealing group open and the
+others folded (:data:`EXPANDED_GROUPS`), so particles, layers, α and the seed are
+in view; the parameter sets and the Run box keep their small height below it, so
+Run and Cancel are always in view. A label says which set the parameters are
+(:attr:`Document.parameter_set_text`: a preset, a stored set, or "modified from"
+one). Until a run's first frame the progress bar is busy and the status line
+says "preparing…"; the frames/s shown is :func:`core.app.runs.frames_per_second`,
+the figure the Run plots' table shows. The window calls :meth:`FilterPanel.let_go`
+when the user moves the frame during a run: *Follow* is unticked for that run.
 """
 
 from __future__ import annotations

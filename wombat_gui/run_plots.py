@@ -9,8 +9,20 @@ dashed in the same plots. The table lists every run of the project with its
 errors (:func:`core.app.runs.comparison_rows`, i.e. :func:`error_table`), frames,
 time and key parameters.
 
+The per-frame plots span the frames of the runs drawn (a run going: the frames
+it will track), not the whole sequence. The table sorts by any column (numbers as
+numbers), shows each run's state (running, finished, stopped, failed: from the
+project's run entries) and renames or deletes the selected run (buttons, or the
+context menu) through :meth:`Document.rename_run` and :meth:`Document.delete_run`;
+the questions it asks are :attr:`RunPlots.ask_text` and :attr:`RunPlots.ask_choice`,
+replaceable (the tests answer them without a modal dialog).
+
 The arrays come from :func:`core.app.runs.layer_series` and
-:func:`core.app.runs.sequence_series`; this module only draws them.
+:func:`core.app.runs.sequence_series`; this module only draws them. While a run is
+followed the redraw is kept short: only curves whose data changed are set, a
+growing run has only its new frames evaluated, the y-ranges are rounded out (the
+axes are laid out again only when the data leaves them), and the redraw waits for a
+turn of the event loop of its own (:data:`TURNS`).
 """
 
 from __future__ import annotations
@@ -46,6 +58,8 @@ from core.app.runs import COMPARISON_COLUMNS, comparison_rows, layer_series, seq
 MAIN, OTHER = "#1f5fa8", "#e07b00"
 NONE = "(none)"
 REDRAW_DELAY_MS = 25
+#: The width of the plots' left axes, px (the tick labels and the axis title).
+LEFT_AXIS_WIDTH = 48
 
 
 def frame_span(frames, n_frames: int) -> tuple[float, float]:
@@ -292,6 +306,8 @@ class RunPlots(QWidget):
             axis.setTextPen("#222")
             axis.setPen("#666")
             axis.enableAutoSIPrefix(False)  # weights read 0.7, not 700 "(x0.001)"
+        # a fixed width: tick labels of another width ("0.8", "0.75") do not lay the plots out again
+        p.getAxis("left").setWidth(LEFT_AXIS_WIDTH)
         if legend is not None:
             p.addLegend(
                 offset=legend, labelTextColor="#222", labelTextSize="7pt", verSpacing=-6
@@ -471,7 +487,10 @@ class RunPlots(QWidget):
         other = self.doc.runs.get(self.compare_name) if self.compare_name else None
         a = layer_series(main, k)
         b = layer_series(other, k)
-        self._set_title(self.layer_plot, f"Weights per layer, frame {k}")
+        # the number padded with figure spaces (as wide as a digit): the title keeps its width from frame to
+        # frame, and the plots are not laid out again at each frame of a followed run
+        number = str(k).rjust(len(str(max(0, self.doc.n_frames - 1))), "\u2007")
+        self._set_title(self.layer_plot, f"Weights per layer, frame {number}")
         source = (None,) if a is None else _layer_key(a)
         if a is None:
             for key in ("best", "mean", "upper", "lower", "beta", "alpha"):
