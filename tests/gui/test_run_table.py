@@ -261,3 +261,48 @@ def test_moving_the_frame_lets_go_of_a_followed_run(window, small_project, qtbot
     qtbot.waitUntil(lambda: not panel.running, timeout=120_000)
     assert doc.frame == 5
     assert panel.follow_check.isChecked()  # back for the next run
+
+
+def test_the_windows_jobs_run_one_per_turn_of_the_event_loop(qtbot):
+    """The plots' redraw, a frame's take-in and a run's recording wait for a turn of their own: given
+    together, they run in order, each once, with the loop's timers served between two of them."""
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QWidget
+
+    from wombat_gui.run_plots import OnePerTurn
+
+    turns = OnePerTurn()
+    owner, gone = QWidget(), QWidget()
+    ran = []
+    ticks = []
+    tick = QTimer()
+    tick.setInterval(0)
+    tick.timeout.connect(lambda: ticks.append(len(ran)))
+
+    def a():
+        ran.append("a")
+
+    def b():
+        ran.append("b")
+
+    def c():
+        ran.append("c")
+
+    def d():
+        ran.append("d")
+
+    tick.start()
+    turns.call(owner, a)
+    turns.call(owner, b)
+    turns.call(owner, a)  # waits already: keeps its place, runs once
+    turns.call(gone, d)
+    gone.deleteLater()  # its widget gone before its turn: dropped
+    turns.call(owner, c)
+    turns.cancel(c)
+    assert turns.pending(a) and turns.pending(d) and not turns.pending(c)
+    qtbot.waitUntil(lambda: not turns.pending(d))
+    qtbot.wait(50)
+    tick.stop()
+    assert ran == ["a", "b"]
+    assert 1 in ticks  # a timer's turn came between the two jobs
+    owner.deleteLater()
