@@ -143,7 +143,6 @@ class MainWindow(QMainWindow):
         self.doc.body_changed.connect(self._on_body_changed)
         self.view.part_clicked.connect(self.select_part)
         self.project_dock.raise_()
-        self.doc.gold_changed.connect(self.project_tree.refresh)
         self.status_frame, self.status_voxels, self.status_weight = QLabel(), QLabel(), QLabel()
         for w in (self.status_frame, self.status_voxels, self.status_weight):
             self.statusBar().addPermanentWidget(w)
@@ -478,7 +477,21 @@ class MainWindow(QMainWindow):
 
     # -- projects -----------------------------------------------------------------
     def maybe_save(self) -> bool:
-        """Ask about unsaved changes; ``True`` when it is fine to go on (saved or discarded)."""
+        """Ask about unsaved changes; ``True`` when it is fine to go on (saved or discarded). Hand edits of
+        poses not stored as gold poses are asked about first (saving the project does not store them)."""
+        edits = self.doc.edited_frames
+        if edits:
+            shown = ", ".join(str(k) for k in edits[:8]) + (", …" if len(edits) > 8 else "")
+            answer = self.dialogs.ask(
+                self,
+                "Unsaved pose edits",
+                f"{'Frames' if len(edits) > 1 else 'Frame'} {shown}: pose edits not stored as gold poses "
+                "(Save as gold pose stores the shown frame's). Discard them?",
+                ("Discard the edits", "Cancel"),
+                "Cancel",
+            )
+            if answer != "Discard the edits":
+                return False
         if not self.doc.dirty:
             return True
         answer = self.dialogs.ask_unsaved(self, self.doc.title)

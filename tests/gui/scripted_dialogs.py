@@ -57,6 +57,13 @@ class ScriptedDialogs(Dialogs):
 
 
 class QuietDialogs(ScriptedDialogs):
-    """Every unsaved-changes question answered with *discard*; errors recorded."""
+    """Every unsaved-changes question answered with *discard* (also a question offering to discard, e.g.
+    pose edits); errors recorded."""
 
     default_unsaved = "discard"
+
+    def ask(self, parent, title, text, choices, default):
+        if self.answers:
+            return super().ask(parent, title, text, choices, default)
+        self.questions.append((title, text))
+        return next((c for c in choices if c.startswith("Discard")), None)

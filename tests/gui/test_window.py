@@ -279,3 +279,19 @@ def test_moving_the_frame_during_a_run_lets_follow_go(window, project_file, qtbo
     assert not panel.follow_check.isChecked()
     panel.wait()
     panel.shutdown()
+
+
+def test_unsaved_pose_edits_are_asked_about_even_after_a_save(window, project_file):
+    window.open_project(project_file)
+    panel = window.pose_panel
+    panel.set_dof(panel.dof_index("knee_r.rx"), -40.0)
+    assert window.save()  # the project file saved: the hand edit is still no gold pose
+    assert window.doc.edited_frames == [0] and not window.doc.dirty
+    window.dialogs.answers = ["Cancel"]
+    assert not window.open_project(project_file)
+    title, text = window.dialogs.questions[-1]
+    assert title == "Unsaved pose edits" and "Frame 0" in text
+    assert window.doc.edited_frames == [0]  # kept
+    window.dialogs.answers = ["Discard the edits"]
+    assert window.open_project(project_file)
+    assert window.doc.edited_frames == []

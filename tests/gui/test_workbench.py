@@ -225,12 +225,12 @@ def test_geometry_and_last_project_are_remembered(qtbot, settings, project_file)
     qtbot.addWidget(w)
     w.show()
     w.open_project(project_file)
-    w.resize(720, 520)
+    w.resize(780, 560)  # (within the offscreen test screen of 800 x 800)
     w.close()
     again = MainWindow(settings=settings, dialogs=ScriptedDialogs())
     qtbot.addWidget(again)
     assert again.last_project() == str(project_file.resolve())
-    assert again.size().width() == 720 and again.size().height() == 520
+    assert again.size().width() == 780 and again.size().height() == 560
     again.close()
 
 
@@ -400,7 +400,9 @@ def test_model_editor_from_the_workbench(window, project_file, tmp_path, qtbot):
     assert editor.session.draft.names[0] == "pelvis" and len(editor.session.draft.names) == 18
     editor.session.select("shank_l")
     editor.segment_panel.anchor_t[2].enter(-0.47)  # a longer thigh
+    window.dialogs.answers = ["Use it for the project"]  # saved as another file: asked before it is used
     assert editor.save_as()
+    assert window.dialogs.questions[-1][0] == "Use the model?"
     proj = window.doc.project
     assert proj.resolve(proj.model).resolve() == (tmp_path / "longer.xml").resolve()
     i = window.doc.body.segment_index("shank_l")

@@ -13,11 +13,11 @@ propagate out of :meth:`Document.open_project`: it returns ``False``, keeps the
 project that was open, stores the message in :attr:`Document.last_error` and emits
 :attr:`Document.error`.
 
-The pose shown at a frame comes, in this order, from the shown run (by default the
-latest run of the project) if it has that frame, else from the truth joints through
-inverse kinematics (cached per frame, warm-started from a neighbouring frame so
-that stepping costs a few ms instead of a cold solve's ~0.3 s), else the body's rest
-pose. :attr:`Document.pose_source` says which.
+The pose shown at a frame comes, in this order, from the frame's unsaved hand edit,
+else its gold pose, else the shown run (by default the latest run of the project) if
+it has that frame, else the truth joints through inverse kinematics (solved for
+every frame in a background thread, :mod:`.ik`), else the body's rest pose.
+:attr:`Document.pose_source` says which (:mod:`.poses` says why gold comes first).
 
 Runs made in the workbench (:meth:`Document.start_run`) are a
 :class:`core.app.runs.FilterRun` whose :meth:`~core.app.runs.FilterRun.execute` the GUI
@@ -63,6 +63,7 @@ class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
     layer_changed(str)      a layer's visibility or opacity, or "voxel_style"
     dirty_changed(bool)     unsaved changes appeared or were saved
     gold_changed()          a gold pose was stored or deleted (saved to the project at once)
+    edits_changed()         the frames with unsaved hand edits of the pose changed (:attr:`edited_frames`)
     body_changed()          the shown model changed as a running run became the shown one (its model
                             is adapted to the subject); the project is the same otherwise
     parameters_changed()    the filter parameters or the named parameter sets changed
@@ -259,7 +260,10 @@ class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
         self._set_dirty(True)
 
     def discard_changes(self) -> None:
-        """Forget that there are unsaved changes (the project is closed without saving: nothing asks)."""
+        """Forget the unsaved changes, the hand edits of poses included (the project is closed without
+        saving: nothing asks)."""
+        for k in self.edited_frames:
+            self.discard_edit(k)
         self._set_dirty(False)
 
     # -- internals -----------------------------------------------------------------
