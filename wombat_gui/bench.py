@@ -8,6 +8,13 @@ docs/performance.md, never asserted. Sections:
 ``frame``   changing frame: the document and the 3-D scene taking in the frame's
             voxels and pose, then the render; and a frame whose pose is not
             cached yet (warm-started inverse kinematics of the truth).
+            ``frame_change_ms``: the whole change (set_frame and the render) with
+            the truth's poses not solved yet (each solved on demand, no
+            background IK) and solved (the background IK done), and where the
+            time goes: the volume read, the IK, the weight, the scene's update
+            per layer, the render.
+``playback``  *Play* in the timeline for a few seconds: frames shown per second of
+            wall time (``playback_fps``), frames skipped to keep time, the fps.
 ``pose``    a Pose-tab slider step: the state, the weight and the widgets, then
             the render.
 ``run``     a filter run from the Filter tab (frames 1-4, 40 particles x 6
@@ -37,7 +44,7 @@ import tempfile
 import time
 from pathlib import Path
 
-SECTIONS = ("frame", "pose", "run", "editor")
+SECTIONS = ("frame", "playback", "pose", "run", "editor")
 
 #: the filter run the ``run`` section times: frames that take about as long as the window's redraw
 #: of one (software rendering), not a run faster than any display
@@ -81,6 +88,27 @@ def _wait_until(app, condition, timeout_s: float) -> bool:
     return True
 
 
+def _spin(seconds: float, until=None) -> None:
+    """Run the event loop for ``seconds`` (or until ``until()`` is true, checked every 20 ms), as the
+    window's own loop runs: ``QEventLoop.exec`` lets other threads have the GIL while it waits, which
+    ``QTest.qWait`` does not (a background thread would crawl)."""
+    from PySide6.QtCore import QEventLoop, QTimer
+
+    loop = QEventLoop()
+    end = time.perf_counter() + seconds
+
+    def check():
+        if time.perf_counter() >= end or (until is not None and until()):
+            loop.quit()
+
+    poll = QTimer()
+    poll.setInterval(20)
+    poll.timeout.connect(check)
+    poll.start()
+    loop.exec()
+    poll.stop()
+
+
 def _show(widget, size) -> None:
     from PySide6.QtTest import QTest
 
@@ -112,7 +140,7 @@ def bench_frame(window, passes: int = 1) -> dict:
             total.append((t2 - t0) * 1000)
         doc.set_frame(0)
     uncached = []
-    doc._ik_cache.clear()
+    _on_demand_ik(doc)
     for k in range(1, doc.n_frames):  # pose not cached: warm-started IK each step
         t0 = time.perf_counter()
         doc.set_frame(k)
@@ -126,6 +154,147 @@ def bench_frame(window, passes: int = 1) -> dict:
         "take_in": _stats(take),
         "render": _stats(render),
         "uncached_pose": _stats(uncached),
+        "frame_change_ms": {
+            "ik_not_cached": _frame_changes(window, cached=False),
+            "ik_cached": _cached_changes(window),
+        },
+        "background_ik": bench_background_ik(window),
+    }
+
+
+#: the steps of a frame change timed apart: (label, object path, method)
+_STEPS = (
+    ("volume_read", "volumes", "frame"),
+    ("ik", "doc", "_ik"),
+    ("weight", "doc", "_weigh"),
+    ("scene_voxels", "scene", "_update_voxels"),
+    ("scene_pose", "scene", "update_pose"),  # the parts' matrices and colours, the evaluation points
+    ("scene_spheres", "scene", "_set_points"),  # evaluation points (within scene_pose) and truth joints
+)
+
+
+def _on_demand_ik(doc) -> None:
+    """Forget the truth's poses and solve them on demand only (no background worker)."""
+    from core.app.document.ik import TruthPoses, replace
+
+    replace(doc._ik_cache)
+    if doc.truth is not None:
+        doc._ik_cache = TruthPoses(doc.body, doc.truth.positions, start=False, owner=doc)
+
+
+def _cached_changes(window) -> dict:
+    """The truth's poses solved in the background first, then the frame changes timed."""
+    from core.app.document.ik import TruthPoses
+
+    doc = window.doc
+    if doc.truth is not None:
+        poses = TruthPoses(doc.body, doc.truth.positions, focus=doc.frame, owner=doc)
+        doc._ik_cache = poses
+        poses.wait(300)
+    return _frame_changes(window, cached=True)
+
+
+def _frame_changes(window, cached: bool) -> dict:
+    """Frame changes 1..n-1 (set_frame, then the render the view asked for), with where the time goes."""
+    doc, view = window.doc, window.view
+    scene = view.scene
+    owners = {"doc": doc, "scene": scene, "volumes": doc.volumes}
+    if not cached:
+        _on_demand_ik(doc)
+    spans: dict[str, list] = {label: [] for label, _, _ in _STEPS}
+    for label, owner, name in _STEPS:
+        _timed(owners[owner], name, spans[label])
+    total, steps, render = [], {label: [] for label in spans}, []
+    doc.set_frame(0)
+    view.render_now()
+    try:
+        for k in range(1, doc.n_frames):
+            marks = {label: len(v) for label, v in spans.items()}
+            t0 = time.perf_counter()
+            doc.set_frame(k)
+            t1 = time.perf_counter()
+            view.render_now()  # the redraw the frame change asked for
+            t2 = time.perf_counter()
+            total.append((t2 - t0) * 1000)
+            render.append((t2 - t1) * 1000)
+            for label, v in spans.items():
+                steps[label].append(sum(b - a for a, b in v[marks[label] :]) * 1000)
+    finally:
+        for _label, owner, name in _STEPS:
+            delattr(owners[owner], name)
+    out = {"total": _stats(total), "render": _stats(render)}
+    for label, ms in steps.items():
+        out[label] = {"median_ms": round(statistics.median(ms), 1), "max_ms": round(max(ms), 1), "n": len(ms)}
+    out["ik_solved_before"] = cached
+    return out
+
+
+def bench_background_ik(window) -> dict:
+    """The truth's poses solved anew in the background while the event loop idles: how long all frames
+    take, and the event loop's longest gap (a 10 ms timer) meanwhile."""
+    from PySide6.QtCore import QTimer
+
+    from core.app.document.ik import TruthPoses
+
+    doc = window.doc
+    if doc.truth is None:
+        return {}
+    _spin(0.3)  # the redraws asked for before are done
+    gaps, last = [], [time.perf_counter()]
+
+    def tick():
+        now = time.perf_counter()
+        gaps.append((last[0], now))
+        last[0] = now
+
+    timer = QTimer()
+    timer.setInterval(10)
+    timer.timeout.connect(tick)
+    timer.start()
+    t0 = last[0] = time.perf_counter()
+    poses = TruthPoses(doc.body, doc.truth.positions, focus=doc.frame, owner=doc)
+    doc._ik_cache = poses
+    _spin(600, until=lambda: not poses.running)
+    wall = time.perf_counter() - t0
+    timer.stop()
+    return {
+        "frames": len(poses),
+        "seconds": round(wall, 2),
+        "ticks": len(gaps),
+        "longest_stall_ms": _longest(gaps),
+    }
+
+
+def bench_playback(app, window, seconds: float = 3.0) -> dict:
+    """*Play* in the timeline for ``seconds`` (the truth's poses solved first): frames shown per second of
+    wall time, frames skipped to keep time."""
+    from PySide6.QtTest import QTest
+
+    doc, timeline = window.doc, window.timeline
+    poses = doc._ik_cache
+    if hasattr(poses, "wait"):
+        poses.wait(300)
+    doc.set_frame(0)
+    QTest.qWait(200)
+    renders = []
+    _timed(window.view, "render_now", renders)
+    try:
+        timeline.toggle_play()
+        t0 = time.perf_counter()
+        _spin(seconds)
+        wall = time.perf_counter() - t0
+        shown, skipped, rate_text = timeline.shown, timeline.skipped, timeline.rate_label.text()
+        timeline.toggle_play()
+    finally:
+        delattr(window.view, "render_now")
+    return {
+        "seconds": round(wall, 2),
+        "fps": doc.fps,
+        "frames_shown": shown,
+        "frames_skipped": skipped,
+        "playback_fps": round(shown / wall, 1),
+        "renders": len(renders),
+        "label": rate_text,
     }
 
 
@@ -288,6 +457,7 @@ def run_gui_bench(
     project=None,
     frame_passes: int = 1,
     pose_moves: int = 30,
+    playback_seconds: float = 3.0,
     run_frames=(1, 4),
     run_adapt: bool | None = None,
     editor_moves: int = 20,
@@ -314,6 +484,7 @@ def run_gui_bench(
             project,
             frame_passes,
             pose_moves,
+            playback_seconds,
             run_frames,
             run_adapt,
             editor_moves,
@@ -342,6 +513,7 @@ def _run_sections(
     project,
     frame_passes,
     pose_moves,
+    playback_seconds,
     run_frames,
     run_adapt,
     editor_moves,
@@ -362,7 +534,7 @@ def _run_sections(
             shutil.copytree(DEMO_PROJECT.parent, Path(tmp) / "demo")
             project = Path(tmp) / "demo" / DEMO_PROJECT.name
         settings = QSettings(str(Path(tmp) / "settings.ini"), QSettings.Format.IniFormat)
-        if {"frame", "pose", "run"} & set(sections):
+        if {"frame", "playback", "pose", "run"} & set(sections):
             window = MainWindow(settings=settings, dialogs=quiet(Dialogs, errors))
             try:
                 _show(window, (1000, 700))
@@ -372,6 +544,8 @@ def _run_sections(
                 result["render_window"] = window.view.render_window.GetClassName()
                 if "frame" in sections:
                     result["frame"] = bench_frame(window, frame_passes)
+                if "playback" in sections:
+                    result["playback"] = bench_playback(app, window, playback_seconds)
                 if "pose" in sections:
                     window.doc.set_frame(0)
                     result["pose"] = bench_pose(window, pose_moves)
@@ -419,6 +593,27 @@ def format_result(r: dict) -> str:
             f"    of it taking in the frame {ms(f['take_in'])}, the render {ms(f['render'])}",
             f"  frame change, pose not cached (warm-started IK, no render): {ms(f['uncached_pose'])}",
         ]
+    if "frame" in r and "frame_change_ms" in r["frame"]:
+        for key, what in (("ik_not_cached", "truth's IK not solved yet"), ("ik_cached", "truth's IK solved")):
+            c = r["frame"]["frame_change_ms"][key]
+            parts = ", ".join(
+                f"{label} {c[label]['median_ms']:.1f}"
+                for label in ("volume_read", "ik", "weight", "scene_voxels", "scene_pose", "scene_spheres", "render")
+            )
+            lines.append(f"  frame change with the render, {what}: {ms(c['total'])}; medians: {parts} ms")
+    if "frame" in r and r["frame"].get("background_ik"):
+        b = r["frame"]["background_ik"]
+        lines.append(
+            f"  the truth's IK of all {b['frames']} frames in the background: {b['seconds']:.1f} s, the event "
+            f"loop's longest gap meanwhile {b['longest_stall_ms']:.0f} ms ({b['ticks']} ticks of a 10 ms timer)"
+        )
+    if "playback" in r:
+        b = r["playback"]
+        lines.append(
+            f"  playback: {b['playback_fps']:.1f} frames shown a second of {b['fps']:g} fps over {b['seconds']:.1f} s "
+            f"({b['frames_shown']} shown, {b['frames_skipped']} skipped, {b['renders']} renders; "
+            f"the timeline said {b['label']!r})"
+        )
     if "pose" in r:
         p = r["pose"]
         lines += [
@@ -452,7 +647,7 @@ def format_result(r: dict) -> str:
 
 
 def main(argv=None) -> int:
-    """``wombat bench --gui [--json] [--sections frame,pose,run,editor] [--project FILE]``."""
+    """``wombat bench --gui [--json] [--sections frame,playback,pose,run,editor] [--project FILE]``."""
     parser = argparse.ArgumentParser(
         prog="wombat bench --gui", description="time the workbench's interactive steps on the bundled demo"
     )

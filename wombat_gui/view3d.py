@@ -177,9 +177,14 @@ class View3D(QWidget):
         """Ask for a redraw; the changes of one event-loop turn (frame, pose, layers) draw once."""
         if not self._render_pending:
             self._render_pending = True
-            QTimer.singleShot(self.render_delay_ms, self, self.render_now)  # no call once the view is gone
+            QTimer.singleShot(self.render_delay_ms, self, self._render_due)  # no call once the view is gone
+
+    def _render_due(self) -> None:
+        if self._render_pending:  # not drawn meanwhile by render_now
+            self.render_now()
 
     def render_now(self) -> None:
+        """Draw now (a redraw asked for and not yet drawn is then dropped)."""
         self._render_pending = False
         if self.vtk_widget.isVisible():
             self.render_window.Render()

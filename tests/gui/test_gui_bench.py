@@ -25,6 +25,7 @@ def test_every_section_measures_on_a_project(qtbot, project_file):
     r = run_gui_bench(
         project=project_file,
         pose_moves=3,
+        playback_seconds=1.0,
         run_frames=(1, 2),
         run_adapt=False,
         editor_moves=2,
@@ -36,6 +37,14 @@ def test_every_section_measures_on_a_project(qtbot, project_file):
     assert f["frames"] == 6 and f["voxels_mean"] > 1000 and f["voxel_size_m"] == pytest.approx(0.02)
     for key in ("frame_change", "take_in", "render", "uncached_pose"):
         assert _is_stat(f[key], 5), key
+    for key in ("ik_not_cached", "ik_cached"):
+        c = f["frame_change_ms"][key]
+        assert _is_stat(c["total"], 5) and _is_stat(c["render"], 5) and c["ik_solved_before"] == (key == "ik_cached")
+        assert c["volume_read"]["median_ms"] > 0 and c["scene_voxels"]["median_ms"] > 0
+    assert f["background_ik"]["frames"] == 6 and f["background_ik"]["ticks"] > 0
+    b = r["playback"]
+    assert b["fps"] == 30.0 and b["frames_shown"] > 0 and b["frames_skipped"] >= 0 and b["playback_fps"] > 0
+    assert b["label"].startswith("playing")
     assert all(_is_stat(r["pose"][key], 3) for key in ("slider_step", "document", "render"))
     run = r["run"]
     assert run["particles"] == 40 and run["layers"] == 6 and run["adapt"] is False
@@ -46,7 +55,7 @@ def test_every_section_measures_on_a_project(qtbot, project_file):
     assert e["dof"] == "knee_r.rx" and _is_stat(e["slider_step"], 2) and _is_stat(e["field_edit"], 2)
     assert e["voxels_at_2cm"] > 1000 and _is_stat(e["slider_step_with_voxels"], 1)
     text = format_result(r)
-    assert "frame change" in text and "filter run" in text and "model editor" in text
+    assert "frame change" in text and "playback" in text and "filter run" in text and "model editor" in text
     assert r["qt_platform"] == "offscreen" and r["render_window"] == "vtkOSOpenGLRenderWindow"
 
 

@@ -10,9 +10,13 @@ thread (:meth:`TruthPoses.get`), the same way, and the worker moves its focus
 there.
 
 The solver (:func:`core.model.ik.solve_ik`) poses its Jacobian batches with the
-serial forward-kinematics kernel, compiled ``nogil``; the rest is numpy, so the
-worker shares the GIL with the GUI thread in short slices (the interpreter's
-switch interval) and the GUI stays responsive while it works.
+serial forward-kinematics kernel, compiled ``nogil``, but the rest is numpy on
+small arrays and Python, so the worker holds the GIL most of the time. Every call
+of the GUI thread into Qt or VTK gives the GIL up and must wait up to one switch
+interval to get it back (0.005 s by default: a redraw of a few hundred calls
+would take seconds), so while a worker runs the interval is lowered to
+:data:`SWITCH_INTERVAL`, as during a filter run, and put back when the last
+worker ends.
 
 A warm start that ends further than :data:`WARM_ACCEPT` metres from the truth is
 solved again cold (random restarts), as :meth:`Document._ik` always did.
@@ -20,6 +24,7 @@ solved again cold (random restarts), as :meth:`Document._ik` always did.
 
 from __future__ import annotations
 
+import sys
 import threading
 import weakref
 
@@ -29,6 +34,32 @@ import numpy as np
 WARM_REACH = 5
 #: metres: a warm-started fit with a larger point error is solved again from cold
 WARM_ACCEPT = 0.02
+
+#: Python's thread switch interval while a worker runs, seconds
+SWITCH_INTERVAL = 0.0005
+
+_switch_lock = threading.Lock()
+_switch_users = 0
+_switch_saved: float | None = None
+
+
+def _switch_enter() -> None:
+    global _switch_users, _switch_saved
+    with _switch_lock:
+        if _switch_users == 0:
+            _switch_saved = sys.getswitchinterval()
+            sys.setswitchinterval(min(_switch_saved, SWITCH_INTERVAL))
+        _switch_users += 1
+
+
+def _switch_leave() -> None:
+    global _switch_users
+    with _switch_lock:
+        _switch_users -= 1
+        if _switch_users == 0 and _switch_saved is not None:
+            if sys.getswitchinterval() == min(_switch_saved, SWITCH_INTERVAL):  # nobody else changed it since
+                sys.setswitchinterval(_switch_saved)
+
 
 #: owner (a document) -> its live TruthPoses: a new one for the same owner stops the one before
 _LIVE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -96,6 +127,7 @@ class TruthPoses:
                 return
             self._thread_done = False
             self._thread = threading.Thread(target=self._work, name="wombat-truth-ik", daemon=True)
+            _switch_enter()
             self._thread.start()
 
     def stop(self, wait: bool = True, timeout: float | None = 10.0) -> None:
@@ -208,6 +240,12 @@ class TruthPoses:
         return k, self._warm_start(k)
 
     def _work(self) -> None:
+        try:  # the switch interval was lowered by start()
+            self._solve_all()
+        finally:
+            _switch_leave()
+
+    def _solve_all(self) -> None:
         while True:
             with self._lock:
                 job = self._next()

@@ -146,3 +146,17 @@ def test_closing_or_replacing_the_project_stops_the_worker(project_file, walk_sc
     doc.close_project()
     assert second.stopped and not second.running
     assert not any(t.name == "wombat-truth-ik" and t.is_alive() for t in threading.enumerate())
+
+
+def test_switch_interval_lowered_while_a_worker_runs(walk):
+    import sys
+
+    from core.app.document.ik import SWITCH_INTERVAL
+
+    body, _, J = walk
+    before = sys.getswitchinterval()
+    poses = TruthPoses(body, J)
+    seen = sys.getswitchinterval()
+    assert poses.wait(120)
+    assert seen == pytest.approx(min(before, SWITCH_INTERVAL))  # the GUI thread gets the GIL back soon
+    assert sys.getswitchinterval() == before  # and the interval is put back
