@@ -1,8 +1,11 @@
 """Joint position errors against truth (thesis 5.3.2) and volumetric comparison with gold poses (5.3.1).
 
 Errors are Euclidean distances per frame and joint. A joint is *lost* where
-its error exceeds 15 cm for more than 10 frames in a row; ``lost_frames``
-lists every frame in which some joint is lost.
+its error exceeds 15 cm for more than 10 frames in a row (given the frame rate:
+for more than 1/3 s, :mod:`core.evaluate.lost`, which is the same at 30 fps);
+``lost_frames`` lists every frame in which some joint is lost. The evaluation
+protocol (raw, offset-corrected and aligned errors, joint angles, lost seconds)
+is :mod:`core.evaluate.protocol`.
 """
 
 from __future__ import annotations
@@ -24,8 +27,18 @@ def joint_errors(estimate, truth) -> np.ndarray:
     return np.linalg.norm(e - t, axis=2)
 
 
-def lost_mask(errors, threshold: float = LOST_THRESHOLD, min_frames: int = LOST_MIN_FRAMES) -> np.ndarray:
-    """``(T, J)`` bool: frames of runs of more than ``min_frames`` frames with error above ``threshold``."""
+def lost_mask(
+    errors, threshold: float = LOST_THRESHOLD, min_frames: int = LOST_MIN_FRAMES, *, fps: float | None = None
+) -> np.ndarray:
+    """``(T, J)`` bool: frames of runs of more than ``min_frames`` frames with error above ``threshold``.
+
+    With ``fps``, ``min_frames`` is the frame rate's (:func:`core.evaluate.lost.lost_min_frames`:
+    a run longer than 1/3 s is lost).
+    """
+    if fps is not None:
+        from core.evaluate.lost import lost_min_frames
+
+        min_frames = lost_min_frames(fps)
     err = np.asarray(errors, dtype=float)
     above = np.nan_to_num(err, nan=0.0) > threshold
     out = np.zeros_like(above)
@@ -58,8 +71,10 @@ def _stats_cm(x) -> dict:
     }
 
 
-def error_table(estimate, truth, names, frames=None) -> dict:
+def error_table(estimate, truth, names, frames=None, fps: float | None = None) -> dict:
     """The evaluation of a run: overall, per joint and per frame, in centimetres.
+
+    With ``fps``, a joint is lost after 1/3 s rather than after 10 frames (the same at 30 fps).
 
     Keys: ``mean_cm``, ``median_cm``, ``p95_cm``, ``max_cm``, ``per_joint_cm``
     (name -> mean/median/p95/max), ``per_frame_cm`` (mean over joints),
@@ -69,7 +84,7 @@ def error_table(estimate, truth, names, frames=None) -> dict:
     err = joint_errors(estimate, truth)
     frames = np.arange(len(err)) if frames is None else np.asarray(frames)
     overall = _stats_cm(err)
-    lost = lost_mask(err)
+    lost = lost_mask(err, fps=fps)
     with warnings.catch_warnings():  # a frame without any known joint is NaN, not a "Mean of empty slice" warning
         warnings.simplefilter("ignore", RuntimeWarning)
         per_frame = np.nanmean(err, axis=1) * 100.0
