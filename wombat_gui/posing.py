@@ -260,7 +260,7 @@ class PosePanel(QWidget):
         self.scroll = QScrollArea()
         self.scroll.setWidgetResizable(True)
         outer.addWidget(self.scroll, 1)
-        document.project_changed.connect(self.rebuild)
+        document.project_changed.connect(self._on_project_changed)
         document.frame_changed.connect(self._on_frame)
         document.pose_changed.connect(self.refresh)
         document.gold_changed.connect(self._refresh_gold)
@@ -533,8 +533,10 @@ class PosePanel(QWidget):
     def refresh(self) -> None:
         """Show the document's pose in the widgets (signals blocked: no feedback)."""
         if self.doc.body is not self._body:
-            self.rebuild()
-            return
+            if not self._same_dofs(self.doc.body):
+                self.rebuild()
+                return
+            self._body = self.doc.body  # e.g. a run's adapted model: the same DOFs and limits, the widgets fit
         state = self.doc.state
         for i, (slider, spin) in enumerate(zip(self.sliders, self.spins)):
             slider.blockSignals(True)
@@ -553,6 +555,32 @@ class PosePanel(QWidget):
         )
         if (state is None) == self.save_button.isEnabled():  # a pose came or went
             self._refresh_gold()
+
+    def _on_project_changed(self) -> None:
+        """Another project, or the same project's model changed (a run shown with its adapted model):
+        the widgets are made again only when the DOFs differ."""
+        if self.doc.body is not self._body and self._same_dofs(self.doc.body):
+            self._body = self.doc.body
+            self.refresh()
+            self._refresh_gold()
+            return
+        self.rebuild()
+
+    def _same_dofs(self, body) -> bool:
+        """Whether ``body`` has the shown widgets' DOFs, limits and wrapping (of the same project): then
+        the widgets stay and only their values change (a rebuild takes a few hundred ms)."""
+        old = self._body
+        project_gold = None if self.doc.project is None else self.doc.project.gold
+        return (
+            body is not None
+            and old is not None
+            and project_gold is self._project
+            and body.dof_names == old.dof_names
+            and np.array_equal(body.lower, old.lower)
+            and np.array_equal(body.upper, old.upper)
+            and np.array_equal(body.circular, old.circular)
+            and np.array_equal(body.dof_axis, old.dof_axis)
+        )
 
     def _refresh_gold(self) -> None:
         doc = self.doc
