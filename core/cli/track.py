@@ -310,33 +310,96 @@ def _record_stop(proj, name, out, exc, new: bool) -> int:
 
 
 def cmd_eval(args) -> int:
-    from core.evaluate.joints import error_table, format_table
+    """``wombat eval R1.npz [R2.npz ...]``: each run's evaluation report and, for several, the spread over them."""
+    from core.evaluate.protocol import format_report, format_spread, spread
+
+    json_out = args.json
+    if json_out not in (None, "-") and Path(json_out).suffix.lower() == ".npz":
+        raise ValueError(
+            f"--json {json_out}: writes a JSON report, and {json_out} looks like a tracking result; "
+            "put --json after the results, or give it a .json file"
+        )
+    if args.calibration is not None and not (np.isfinite(args.calibration) and args.calibration >= 0):
+        raise ValueError(f"--calibration must be a non-negative number of seconds, got {args.calibration}")
+    docs = [_eval_one(path, args) for path in args.result]
+    several = len(docs) > 1
+    doc = docs[0] if not several else {"runs": docs, "spread": spread([d for d in docs if "raw" in d])}
+    if json_out not in (None, "-"):
+        from core.fileio import atomic_write_text
+
+        Path(json_out).parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(Path(json_out), json.dumps(doc, indent=2) + "\n")
+    if json_out == "-":
+        print(json.dumps(doc, indent=2))
+        return 0
+    for d in docs:
+        if several:
+            print(f"== {d['result']}")
+        if "raw" in d:
+            print(format_report(d))
+        if "gold" in d:
+            print(_format_gold(d["gold"]))
+    if several and doc["spread"]:
+        print(format_spread(doc["spread"]))
+    if json_out not in (None, "-"):
+        print(f"wrote {json_out}")
+    return 0
+
+
+def _eval_one(path, args) -> dict:
+    """One result's report: :func:`core.evaluate.protocol.evaluate_run` with the old table's keys beside it."""
+    from core.evaluate.joints import error_table
+    from core.evaluate.protocol import evaluate_run
     from core.mocap import load_truth_npz
     from core.tracking.result import TrackResult
 
-    result = TrackResult.load(args.result)
+    result = TrackResult.load(path)
     gold = _gold_table(result, args.project) if args.project else None
     truth_path = args.truth or result.meta.get("truth")
     if not truth_path:
         if gold is not None:
-            print(json.dumps({"gold": gold}, indent=2) if args.json else _format_gold(gold))
-            return 0
-        raise ValueError("the result names no truth; give --truth T.npz")
+            return {"result": str(path), "gold": gold}
+        raise ValueError(f"{path}: the result names no truth; give --truth T.npz")
     t = load_truth_npz(truth_path)
     if int(result.frames.max(initial=-1)) >= t.n_frames:
         raise ValueError(
-            f"{truth_path}: the truth has {t.n_frames} frames, the result reaches frame {int(result.frames.max())}"
+            f"{truth_path}: the truth has {t.n_frames} frames, the result {path} reaches frame "
+            f"{int(result.frames.max())}"
         )
-    tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames)
+    if list(t.names) != result.point_names:
+        raise ValueError(
+            f"{truth_path}: the truth's joints ({', '.join(t.names)}) are not the evaluation points of {path} "
+            f"({', '.join(result.point_names)})"
+        )
+    body = _result_body(result, path)
+    tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames, fps=t.fps)
+    report = evaluate_run(
+        result,
+        t.positions,
+        body,
+        t.fps,
+        calibration_s=1.0 if args.calibration is None else args.calibration,
+        angles=not args.no_angles,
+        source=str(truth_path),
+    )
+    doc = {**tab, **report, "result": str(path), "truth": str(truth_path)}
     if gold is not None:
-        tab["gold"] = gold
-    if args.json:
-        print(json.dumps(tab, indent=2))
-    else:
-        print(format_table(tab, result.point_names))
-        if gold is not None:
-            print(_format_gold(gold))
-    return 0
+        doc["gold"] = gold
+    return doc
+
+
+def _result_body(result, path):
+    """The model a result was tracked with: its own (``model_xml``), else the default one if it fits."""
+    from core.model.default import default_body
+    from core.model.xml import loads_body
+
+    xml = result.meta.get("model_xml")
+    if xml:
+        return loads_body(xml.encode("utf-8"), f"the model of {path}")
+    body = default_body()
+    if result.states.shape[1] != body.n_dofs or (result.dof_names and result.dof_names != list(body.dof_names)):
+        raise ValueError(f"{path}: the result holds no model and its DOFs are not the default model's")
+    return body
 
 
 def _gold_table(result, project_path) -> list[dict]:
@@ -526,10 +589,35 @@ def add_parsers(sub) -> None:
     )
     t.set_defaults(func=cmd_track)
 
-    e = sub.add_parser("eval", help="joint errors of a tracking result against truth")
-    e.add_argument("result")
-    e.add_argument("--truth", help="truth joints .npz (default: the one the run used)")
-    e.add_argument("--json", action="store_true")
+    e = sub.add_parser(
+        "eval",
+        help="joint errors of tracking results against truth: raw, offset-corrected, aligned, joint angles, lost",
+        description="The evaluation report of each result: per joint the raw error, the error after one constant "
+        "offset per joint in its segment's frame (fitted on the calibration window, which is then not scored) and "
+        "after a rigid alignment per frame; the joint angles against the truth's inverse kinematics; the seconds "
+        "each joint is lost (over 15 cm for more than 1/3 s). With several results (e.g. a run per seed), also "
+        "the spread of each overall figure over them.",
+    )
+    e.add_argument("result", nargs="+", help="tracking results (.npz)")
+    e.add_argument("--truth", help="truth joints .npz (default: the one each run used)")
+    e.add_argument(
+        "--json",
+        nargs="?",
+        const="-",
+        metavar="FILE",
+        help="the report as JSON: alone, printed instead of the table; with FILE, written there (after the results)",
+    )
+    e.add_argument(
+        "--calibration",
+        type=float,
+        metavar="SECONDS",
+        help="seconds at each run's start on which the per-joint offsets are fitted (default: 1)",
+    )
+    e.add_argument(
+        "--no-angles",
+        action="store_true",
+        help="skip the joint angles (the truth's inverse kinematics takes tens of milliseconds a frame)",
+    )
     e.add_argument("--project", help="project whose gold poses to compare with (weight relative to the gold pose's)")
     e.set_defaults(func=cmd_eval)
 
