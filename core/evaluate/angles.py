@@ -7,11 +7,15 @@ frame before (as the workbench's background IK does: a warm fit further than
 then compared with those states per DOF: rotations in degrees (circular DOFs
 the shorter way round, :meth:`Body.difference`), translations in centimetres.
 
-A DOF that moves no evaluation point (in the default model the wrists' and
-ankles' rotations) is not determined by the truth's joints: its IK value is
-whatever the solver left, so it is reported but marked ``determined: False``
-and left out of the overall figure. The IK fit's own residual is reported too:
-an angle error is no smaller than what the truth's joints allow the model.
+A DOF that moves no evaluation point is not determined by the truth's joints:
+its IK value is whatever the solver left. In each frame, a rotation DOF whose
+step of one degree moves no evaluation point by :data:`DETERMINED_MM` or more
+at the truth's pose (a translation: a step of one centimetre), is left out of
+that frame's comparison: in the default model the wrists' and ankles'
+rotations always, and e.g. the neck's twist while the head point sits on its
+axis. ``frames`` per DOF says how many frames were compared; a DOF compared in
+none is marked ``determined: False``. The IK fit's own residual is reported
+too: an angle error is no smaller than what the truth's joints allow the model.
 """
 
 from __future__ import annotations
@@ -22,6 +26,9 @@ import numpy as np
 
 #: metres: a warm-started truth fit with a larger point error is solved again from cold
 WARM_ACCEPT = 0.02
+
+#: millimetres a step of one degree (one centimetre) must move some evaluation point for the DOF to count
+DETERMINED_MM = 1.0
 
 #: DOFs listed first (the flexions of knees, hips and elbows in the default model)
 FLEXION = ("knee_l.rx", "knee_r.rx", "hip_l.rx", "hip_r.rx", "elbow_l.rx", "elbow_r.rx")
@@ -65,20 +72,23 @@ def truth_states(body, joints):
     return states, errors
 
 
-def determined_dofs(body, tries: int = 4, seed: int = 0) -> np.ndarray:
-    """``(D,)`` bool: the DOFs that move some evaluation point (in the rest pose or a few random ones)."""
-    from core.model.kinematics import forward_kinematics_numpy
+def determined(body, states) -> np.ndarray:
+    """``(T, D)`` bool: the DOFs a step of one degree (one centimetre) moves some evaluation point
+    by :data:`DETERMINED_MM` or more, at each of ``states (T, D)`` (False for NaN states)."""
+    from core.model.kinematics import forward_kinematics_batch
 
-    rng = np.random.default_rng(seed)
-    bases = np.vstack([body.rest_state()[None], body.random_states(rng, tries)])
-    moves = np.zeros(body.n_dofs, bool)
-    step = np.where(body.is_rotation(), 1e-3, 1e-4)
-    for q in bases:
-        batch = np.repeat(q[None], body.n_dofs + 1, axis=0)
-        batch[np.arange(1, body.n_dofs + 1), np.arange(body.n_dofs)] += step
-        _, P = forward_kinematics_numpy(body, batch)
-        moves |= np.abs(P[1:] - P[0]).max(axis=(1, 2)) > 1e-7
-    return moves
+    states = np.asarray(states, dtype=float)
+    out = np.zeros(states.shape, bool)
+    step = np.where(body.is_rotation(), np.radians(1.0), 0.01)
+    D = body.n_dofs
+    for k, q in enumerate(states):
+        if not np.isfinite(q).all():
+            continue
+        batch = np.repeat(q[None], D + 1, axis=0)
+        batch[np.arange(1, D + 1), np.arange(D)] += step
+        _, P = forward_kinematics_batch(body, batch)
+        out[k] = np.linalg.norm(P[1:] - P[0], axis=2).max(axis=1) >= DETERMINED_MM / 1000.0
+    return out
 
 
 def dof_order(body) -> list[int]:
@@ -109,7 +119,8 @@ def angle_errors(body, states, joints) -> dict:
         centimetres for translations), ``unit`` and ``determined``, in
         :func:`dof_order`; ``rotations_deg``: ``mae``/``rms``/``max`` over the
         determined rotations; ``translations_cm``: the same over the
-        translations (the root's); ``ik_error_cm``: ``mean``/``max`` of the
+        translations (the root's); ``frames`` per DOF: the frames it was
+        compared in (determined there); ``ik_error_cm``: ``mean``/``max`` of the
         truth fit's point error; ``frames``: frames compared; ``seconds``: the
         time the IK took.
     """
@@ -125,15 +136,21 @@ def angle_errors(body, states, joints) -> dict:
     if ok.any():
         diff[ok] = body.difference(states[ok], ik[ok])
     rot = body.is_rotation()
-    det = determined_dofs(body)
+    det = determined(body, ik)
+    diff[~det] = np.nan
     per_dof = {}
     for i in dof_order(body):
         scale, unit = (np.degrees(1.0), "deg") if rot[i] else (100.0, "cm")
-        per_dof[body.dof_names[i]] = {**_abs_stats(diff[:, i], scale), "unit": unit, "determined": bool(det[i])}
+        per_dof[body.dof_names[i]] = {
+            **_abs_stats(diff[:, i], scale),
+            "unit": unit,
+            "frames": int(det[:, i].sum()),
+            "determined": bool(det[:, i].any()),
+        }
     finite_err = ik_err[np.isfinite(ik_err)] * 100.0
     return {
         "per_dof": per_dof,
-        "rotations_deg": _abs_stats(diff[:, rot & det], np.degrees(1.0)),
+        "rotations_deg": _abs_stats(diff[:, rot], np.degrees(1.0)),
         "translations_cm": _abs_stats(diff[:, ~rot], 100.0),
         "ik_error_cm": {
             "mean": round(float(finite_err.mean()), 3) if finite_err.size else None,

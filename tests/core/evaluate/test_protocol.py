@@ -126,7 +126,9 @@ def test_report_keys_and_format(walk_scene, body):
     assert ang["per_dof"]["knee_l.rx"]["mae"] == pytest.approx(10.0, abs=0.5)
     assert ang["per_dof"]["knee_r.rx"]["mae"] < 0.5
     assert ang["per_dof"]["root.tx"]["unit"] == "cm" and ang["per_dof"]["knee_l.rx"]["unit"] == "deg"
-    assert not ang["per_dof"]["wrist_l.rx"]["determined"]  # moves no evaluation point
+    wrist = ang["per_dof"]["wrist_l.rx"]
+    assert not wrist["determined"] and wrist["frames"] == 0 and wrist["mae"] is None  # moves no evaluation point
+    assert ang["per_dof"]["knee_l.rx"]["frames"] == 6
     assert ang["frames"] == 6 and ang["ik_error_cm"]["max"] < 0.2
     # the calibration window (the first second) holds every frame: nothing corrected to score
     assert rep["corrected"]["overall"]["mean"] is None and "every frame" in rep["notes"]["corrected"]
