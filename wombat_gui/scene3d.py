@@ -47,6 +47,9 @@ POINT_RADIUS = 0.018
 TRUTH_RADIUS = 0.028
 #: the part rows the legend overlay lists at most; more parts are summed up by side
 LEGEND_PART_ROWS = 8
+#: the legend's row height and (average) character width, pixels
+LEGEND_ROW_PX = 15
+LEGEND_CHAR_PX = 5.6
 
 # part colours: trunk warm, left limbs red, right limbs blue (the subject's left/right)
 _PART_COLOURS = {
@@ -165,15 +168,22 @@ def _actor(source_or_port, colour, mapper=None) -> vtkActor:
     return actor
 
 
-def _disc() -> vtkPolyData:
-    """A filled disc, the legend's symbol."""
+def _disc(rgb) -> vtkPolyData:
+    """A filled disc coloured ``rgb`` (cell scalars), a legend row's symbol."""
     from vtkmodules.vtkFiltersSources import vtkRegularPolygonSource
 
     src = vtkRegularPolygonSource()
     src.SetNumberOfSides(16)
     src.SetRadius(1.0)
     src.Update()
-    return src.GetOutput()
+    disc = vtkPolyData()
+    disc.DeepCopy(src.GetOutput())
+    colours = vtkUnsignedCharArray()
+    colours.SetNumberOfComponents(3)
+    for _ in range(disc.GetNumberOfCells()):
+        colours.InsertNextTuple3(*(round(255 * float(c)) for c in rgb))
+    disc.GetCellData().SetScalars(colours)
+    return disc
 
 
 #: public names of the two helpers above, for other scenes (the model editor's preview)
@@ -216,8 +226,8 @@ class Scene3D:
         self.legend.GetPositionCoordinate().SetCoordinateSystemToNormalizedViewport()
         self.legend.GetPosition2Coordinate().SetCoordinateSystemToNormalizedViewport()
         self.legend.SetPickable(False)
-        self._legend_symbol = _disc()
         self.legend_visible = True
+        self.view_size = (640, 400)
         self.rebuild()
 
     # -- building -------------------------------------------------------------
@@ -552,12 +562,21 @@ class Scene3D:
         legend = self.legend
         legend.SetNumberOfEntries(len(rows))
         for i, (label, rgb) in enumerate(rows):
-            legend.SetEntry(i, self._legend_symbol, label, tuple(float(c) for c in rgb))
+            # the text in the text property's light grey, the symbol in the row's colour (its scalars)
+            legend.SetEntry(i, _disc(rgb), " " + label, (-1.0, -1.0, -1.0))
         legend.SetVisibility(bool(rows))
-        height = min(0.9, 0.045 * len(rows) + 0.02)
-        width = min(0.45, 0.01 + 0.0085 * max((len(r[0]) for r in rows), default=0))
+        # the box's size in pixels (the text is scaled to fill it), as a share of the view
+        W, H = (max(1, int(v)) for v in self.view_size)
+        height = min(0.9, (LEGEND_ROW_PX * len(rows) + 8) / H)
+        width = min(0.6, (LEGEND_CHAR_PX * max((len(r[0]) + 1 for r in rows), default=0) + 28) / W)
         legend.GetPositionCoordinate().SetValue(0.005, 0.995 - height)
         legend.GetPosition2Coordinate().SetValue(width, height)
+
+    def set_view_size(self, width: int, height: int) -> None:
+        """The view's size in pixels: the legend keeps its size in pixels."""
+        if (int(width), int(height)) != tuple(self.view_size):
+            self.view_size = (int(width), int(height))
+            self._update_legend()
 
     # -- camera ---------------------------------------------------------------
     def reset_view(self, axis: str | None = None) -> None:

@@ -105,6 +105,10 @@ class View3D(QWidget):
         widget.InteractiveOff()
         return widget
 
+    def resizeEvent(self, event) -> None:
+        super().resizeEvent(event)
+        self.scene.set_view_size(self.vtk_widget.width(), self.vtk_widget.height())
+
     # -- overlays ---------------------------------------------------------------
     @property
     def legend_visible(self) -> bool:
