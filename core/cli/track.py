@@ -366,13 +366,14 @@ def _eval_one(path, args) -> dict:
             f"{truth_path}: the truth has {t.n_frames} frames, the result {path} reaches frame "
             f"{int(result.frames.max())}"
         )
-    if list(t.names) != result.point_names:
+    body = _result_body(result, path)
+    names = result.point_names or list(body.point_names)
+    if list(t.names) != names:
         raise ValueError(
             f"{truth_path}: the truth's joints ({', '.join(t.names)}) are not the evaluation points of {path} "
-            f"({', '.join(result.point_names)})"
+            f"({', '.join(names)})"
         )
-    body = _result_body(result, path)
-    tab = error_table(result.points, t.positions[result.frames], result.point_names, result.frames, fps=t.fps)
+    tab = error_table(result.points, t.positions[result.frames], names, result.frames, fps=t.fps)
     report = evaluate_run(
         result,
         t.positions,

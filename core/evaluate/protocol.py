@@ -266,9 +266,10 @@ def format_report(report: dict, top: int = 8) -> str:
     if ang is not None:
         r, t = ang["rotations_deg"], ang["translations_cm"]
         if r["mae"] is not None:
+            moved = f"root translation {t['mae']:.1f} cm; " if t["mae"] is not None else ""
             lines.append(
                 f"angles over {ang['frames']} frames: {r['mae']:.1f} deg mean absolute, {r['rms']:.1f} RMS; "
-                f"root translation {t['mae']:.1f} cm; truth IK fit {ang['ik_error_cm']['mean']:.2f} cm"
+                f"{moved}truth IK fit {ang['ik_error_cm']['mean']:.2f} cm"
             )
             dofs = [(k, v) for k, v in ang["per_dof"].items() if v["unit"] == "deg" and v["determined"]]
             for k, v in dofs[:top]:

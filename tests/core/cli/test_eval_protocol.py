@@ -110,3 +110,20 @@ def test_a_truth_of_another_length_is_refused(scene, runs, tmp_path, capsys):
 def test_bad_options_are_refused(runs, capsys):
     _fails(["eval", "--json", str(runs[0]), str(runs[1])], capsys, "looks like a tracking result")
     _fails(["eval", str(runs[0]), "--calibration", "-1"], capsys, "--calibration")
+
+
+def test_a_project_run_without_its_model_is_evaluated_on_the_default_model(walk_scene, project_with_run, capsys):
+    """The fixture's run holds the walk's joints as points and its states shifted 10 cm in x."""
+    from core.project.file import load_project
+
+    folder, _, _ = walk_scene
+    pfile, name = project_with_run
+    proj = load_project(pfile)
+    run = proj.resolve(proj.run_entry(name)["file"])
+    capsys.readouterr()
+    assert main(["eval", str(run), "--truth", str(folder / "truth.npz"), "--calibration", "0.05", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["frames"] == 3 and doc["raw"]["overall"]["max"] == pytest.approx(0.0, abs=1e-6)
+    tx = doc["angles"]["per_dof"]["root.tx"]
+    assert tx["unit"] == "cm" and tx["mae"] == pytest.approx(10.0, abs=0.05)
+    assert doc["angles"]["per_dof"]["knee_l.rx"]["mae"] < 0.5
