@@ -310,7 +310,7 @@ class MainWindow(QMainWindow):
     def show_legend(self) -> str:
         from wombat_gui.help import legend_html
 
-        text = legend_html(self.view.legend_entries())
+        text = legend_html(self.view.legend_entries(shown_only=False))  # every part by name
         self.dialogs.show_text(self, "Legend — wombat", text)
         return text
 

@@ -562,8 +562,8 @@ class Scene3D:
         legend = self.legend
         legend.SetNumberOfEntries(len(rows))
         for i, (label, rgb) in enumerate(rows):
-            # the text in the text property's light grey, the symbol in the row's colour (its scalars)
-            legend.SetEntry(i, _disc(rgb), " " + label, (-1.0, -1.0, -1.0))
+            # text and symbol in the row's colour (a negative colour draws the text near black under OSMesa)
+            legend.SetEntry(i, _disc(rgb), "  " + label, tuple(float(c) for c in rgb))
         legend.SetVisibility(bool(rows))
         # the box's size in pixels (the text is scaled to fill it), as a share of the view
         W, H = (max(1, int(v)) for v in self.view_size)

@@ -96,10 +96,7 @@ def test_the_view_draws_voxels_and_model(window, project_file):
 
 def _drawn_voxels(view) -> int:
     """Occupied voxels in the 3-D view's voxel cubes (what the next render draws)."""
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-
-    cells, _ = view.scene._voxel_cubes
-    return int(vtk_to_numpy(cells.GetCellData().GetScalars()).astype(bool).sum())
+    return view.scene.drawn_voxels
 
 
 def test_frame_change_redraws_once_in_the_next_turn(window, project_file, walk_scene, qtbot):
