@@ -133,7 +133,7 @@ def model_editor(args) -> int:
 
 
 def bench_gui(args) -> int:
-    """``wombat bench --gui [--json] [--sections frame,pose,run,editor] [--project FILE]``, parsed."""
+    """``wombat bench --gui [--json] [--sections frame,playback,pose,run,editor] [--project FILE]``, parsed."""
     if _gui_missing("bench --gui"):
         return 1
     from wombat_gui.bench import SECTIONS, format_result, run_gui_bench
