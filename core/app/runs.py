@@ -23,7 +23,10 @@ tested without Qt:
   lists it, unfinished, and ``wombat track PROJECT --resume --name NAME``
   continues it.
 * **Comparison.** :func:`run_errors` and :func:`comparison_rows` evaluate runs
-  against the truth with :func:`core.evaluate.joints.error_table`;
+  against the truth with :func:`core.evaluate.joints.error_table` (the raw
+  error) and :func:`run_protocol` with the evaluation protocol
+  (:func:`core.evaluate.protocol.evaluate_run`: corrected and aligned errors,
+  seconds lost; never joint angles);
   :func:`layer_series` and :func:`sequence_series` are the arrays the live plots
   draw (thesis figs. 5.2, 5.6, 5.7).
 """
@@ -431,14 +434,20 @@ def run_status(entry: dict | None, running: bool = False) -> str | None:
     return status
 
 
+#: Seconds at a run's start on which the table's corrected error fits its offsets (``evaluate_run``'s default).
+CALIBRATION_S = 1.0
+
 #: Columns of :func:`comparison_rows`: (key, header).
 COMPARISON_COLUMNS = (
     ("name", "run"),
     ("status", "status"),
     ("frames", "frames"),
-    ("mean_cm", "mean (cm)"),
+    ("mean_cm", "raw mean (cm)"),
     ("p95_cm", "p95 (cm)"),
     ("max_cm", "max (cm)"),
+    ("corrected_cm", "corrected (cm)"),
+    ("aligned_cm", "aligned (cm)"),
+    ("lost_s", "lost (s)"),
     ("seconds", "time (s)"),
     ("fps", "frames/s"),
     ("particles", "particles"),
@@ -448,6 +457,80 @@ COMPARISON_COLUMNS = (
     ("scheme", "partitions"),
     ("seed", "seed"),
 )
+
+
+#: What each error column of :data:`COMPARISON_COLUMNS` means, one sentence each (the headers' tooltips).
+COLUMN_TIPS = {
+    "mean_cm": "Raw error: the mean distance between the tracked and the true joints over every frame and joint.",
+    "p95_cm": "Raw error: the 95th percentile of the distances between the tracked and the true joints.",
+    "max_cm": "Raw error: the largest distance between a tracked and a true joint.",
+    "corrected_cm": (
+        "Corrected error: the mean distance after one constant offset per joint in its segment's frame, "
+        f"fitted on the run's first {CALIBRATION_S:g} s and not scored there (definition taken apart from tracking)."
+    ),
+    "aligned_cm": (
+        "Aligned error: the mean distance after moving the tracked joints rigidly onto the truth in each frame "
+        "(the error of the pose's shape, wherever it stands)."
+    ),
+    "lost_s": "Seconds with some joint lost: more than 15 cm off for longer than 1/3 s.",
+}
+
+
+def _padded_truth(result: TrackResult, truth) -> np.ndarray:
+    """The truth's joints indexed by frame number up to the run's last frame (NaN past the truth's end)."""
+    n = max(int(np.max(result.frames)) + 1, truth.n_frames)
+    t = np.full((n, *truth.positions.shape[1:]), np.nan)
+    t[: truth.n_frames] = truth.positions
+    return t
+
+
+def run_protocol(result: TrackResult, truth, body, calibration_s: float = CALIBRATION_S) -> tuple[dict, dict]:
+    """The protocol's figures of a run for the table: ``corrected_cm``, ``aligned_cm`` (overall means) and
+    ``lost_s`` (seconds with some joint lost), and for each figure that is ``None`` the reason.
+
+    :func:`core.evaluate.protocol.evaluate_run` without angles, on ``body`` (the run's own model) at the
+    truth's frame rate; frames past the truth's end count as unknown.
+
+    Returns
+    -------
+    figures, notes : dict, dict
+        ``{key: value or None}`` and ``{key: why it is None}``.
+    """
+    from core.evaluate.protocol import evaluate_run
+
+    keys = ("corrected_cm", "aligned_cm", "lost_s")
+    if truth is None:
+        return dict.fromkeys(keys), dict.fromkeys(keys, "no truth: the project names no truth file")
+    if result is None or len(result) == 0:
+        return dict.fromkeys(keys), dict.fromkeys(keys, "the run has no frames")
+    if result.point_names and tuple(result.point_names) != tuple(truth.names):
+        return dict.fromkeys(keys), dict.fromkeys(keys, "the run's evaluation points are not the truth's joints")
+    if body is None:
+        return dict.fromkeys(keys), dict.fromkeys(keys, "the run's model is not known: its states fit no model")
+    try:
+        report = evaluate_run(
+            result, _padded_truth(result, truth), body, truth.fps, calibration_s=calibration_s, angles=False
+        )
+    except ValueError as exc:
+        return dict.fromkeys(keys), dict.fromkeys(keys, f"not evaluated: {exc}")
+    figures = {
+        "corrected_cm": report["corrected"]["overall"]["mean"],
+        "aligned_cm": report["aligned"]["overall"]["mean"],
+        "lost_s": round(float(report["lost"]["seconds_lost"]), 3),
+    }
+    notes = {}
+    if figures["corrected_cm"] is None:
+        cal = report["calibration"]
+        if cal["frames"] == len(result):
+            notes["corrected_cm"] = (
+                f"the run's {len(result)} frames lie within the {cal['seconds']:g} s calibration window "
+                f"(frames f - f0 < {cal['seconds'] * report['fps']:g}) that fits the offsets: nothing left to score"
+            )
+        else:
+            notes["corrected_cm"] = "no known truth after the calibration window"
+    if figures["aligned_cm"] is None:
+        notes["aligned_cm"] = "no frame with three known joints"
+    return figures, notes
 
 
 def run_errors(result: TrackResult, truth) -> dict | None:
@@ -488,18 +571,46 @@ def _layers(result: TrackResult, a):
     return a.layers
 
 
-def comparison_rows(runs: dict, truth, statuses: dict | None = None) -> list[dict]:
-    """One row per run (``{name: TrackResult}``, in order), keyed by :data:`COMPARISON_COLUMNS`.
+def run_body(result: TrackResult):
+    """The model a run tracked with: its own (``model_xml``), else the default model (``None``: neither fits)."""
+    from core.errors import WombatError
+    from core.model.default import default_body
+    from core.model.xml import loads_body
 
-    Errors (cm, over all frames and joints, from :func:`run_errors`) are
-    ``None`` without truth; ``seconds`` is the tracking time summed over the
-    frames and ``fps`` :func:`frames_per_second`. ``status`` comes from
-    ``statuses`` (name -> :func:`run_status`; ``None`` where it has none).
+    xml = result.meta.get("model_xml")
+    if xml:
+        try:
+            return loads_body(xml.encode("utf-8"), "the run's model")
+        except WombatError:
+            return None
+    body = default_body()
+    return body if result.states.shape[1] == body.n_dofs else None
+
+
+def comparison_rows(runs: dict, truth, statuses: dict | None = None, bodies: dict | None = None) -> list[dict]:
+    """One row per run (``{name: TrackResult}``, in order), keyed by :data:`COMPARISON_COLUMNS`, and ``notes``.
+
+    Raw errors (cm, over all frames and joints, from :func:`run_errors`) are
+    ``None`` without truth; ``corrected_cm``, ``aligned_cm`` and ``lost_s`` are
+    :func:`run_protocol`'s on the run's model (``bodies``: name -> the model;
+    a run not in it: :func:`run_body`), ``None`` without truth or, for
+    ``corrected_cm``, when the run lies within the calibration window;
+    ``notes`` says why a cell is empty (key -> text). ``seconds`` is the
+    tracking time summed over the frames and ``fps`` :func:`frames_per_second`.
+    ``status`` comes from ``statuses`` (name -> :func:`run_status`; ``None``
+    where it has none).
     """
     rows = []
     statuses = statuses or {}
+    bodies = bodies or {}
     for name, res in runs.items():
         table = run_errors(res, truth)
+        if truth is None or len(res) == 0:
+            figures, notes = run_protocol(res, truth, None)
+        else:
+            figures, notes = run_protocol(res, truth, bodies[name] if name in bodies else run_body(res))
+        if table is None and truth is None:
+            notes.update(dict.fromkeys(("mean_cm", "p95_cm", "max_cm"), notes["corrected_cm"]))
         seconds = float(np.sum(res.seconds)) if len(res) else 0.0
         p = _params_of(res)
         a = None if p is None else p.annealing
@@ -511,6 +622,7 @@ def comparison_rows(runs: dict, truth, statuses: dict | None = None) -> list[dic
                 "mean_cm": None if table is None else table["mean_cm"],
                 "p95_cm": None if table is None else table["p95_cm"],
                 "max_cm": None if table is None else table["max_cm"],
+                **figures,
                 "seconds": round(seconds, 3),
                 "fps": frames_per_second(res),
                 "particles": None if a is None else a.particles,
@@ -519,6 +631,7 @@ def comparison_rows(runs: dict, truth, statuses: dict | None = None) -> list[dic
                 "diffusion": None if a is None else a.diffusion,
                 "scheme": None if p is None else p.partitioning.scheme,
                 "seed": None if a is None else a.seed,
+                "notes": notes,
             }
         )
     return rows

@@ -220,7 +220,7 @@ def test_comparison_rows_are_error_table(scene):
     b = _fake_run(Q, J, np.array([0.0, 0.0, 0.08]), range(2, 5), seconds=0.5, params=SMALL.with_annealing(particles=40))
     rows = comparison_rows({"a": a, "b": b}, truth)
     assert [r["name"] for r in rows] == ["a", "b"]
-    assert set(rows[0]) == {k for k, _h in COMPARISON_COLUMNS}
+    assert set(rows[0]) == {k for k, _h in COMPARISON_COLUMNS} | {"notes"}
     for r, res in zip(rows, (a, b)):
         t = error_table(res.points, J[res.frames], list(truth.names), frames=res.frames)
         assert (r["mean_cm"], r["p95_cm"], r["max_cm"]) == (t["mean_cm"], t["p95_cm"], t["max_cm"])
@@ -230,6 +230,10 @@ def test_comparison_rows_are_error_table(scene):
     assert rows[1]["fps"] == pytest.approx(2.0)
     no_truth = comparison_rows({"a": a}, None)
     assert no_truth[0]["mean_cm"] is None and no_truth[0]["frames"] == 6
+    for key in ("mean_cm", "corrected_cm", "aligned_cm", "lost_s"):  # empty, and the tooltip says why
+        assert no_truth[0][key] is None and "no truth" in no_truth[0]["notes"][key]
+    # these 4-DOF states fit no model: the protocol's cells are empty and say so
+    assert rows[0]["corrected_cm"] is None and "fit no model" in rows[0]["notes"]["corrected_cm"]
     assert rows[0]["layers"] == SMALL.annealing.layers
     a.partition_of_layer = np.array([0, 0, 0, 0, 1, 1])  # a trunk that annealed longer
     assert comparison_rows({"a": a}, None)[0]["layers"] == f"{SMALL.annealing.layers} (trunk 4)"
@@ -453,3 +457,68 @@ def test_the_status_column_comes_from_the_project_entries(scene):
     assert run_status(None) is None
     rows = comparison_rows({"a": res, "b": res}, None, {"a": "stopped"})
     assert [r["status"] for r in rows] == ["stopped", None]
+
+
+def test_comparison_rows_hold_the_protocols_figures():
+    """A 45-frame run (1.5 s at 30 fps) whose joints sit 4 cm off the truth, fixed in each joint's segment:
+    raw about 4 cm, corrected about 0 after the 1 s calibration window, aligned the rigid fit's rest."""
+    from core.evaluate.protocol import evaluate_run, segment_rotations
+    from core.mocap.motion import MotionData
+    from core.model.default import default_body
+    from core.model.kinematics import forward_kinematics_batch
+    from core.model.motion import synthetic_walk
+
+    body = default_body()
+    Q = synthetic_walk(body, 60)
+    _, J = forward_kinematics_batch(body, Q)
+    truth = MotionData(np.asarray(J), tuple(body.point_names), 30.0)
+    offset = np.array([0.0, 0.04, 0.0])  # in each point's segment frame
+    moved = J - np.einsum("tjik,k->tji", segment_rotations(body, Q), offset)  # truth - estimate = R @ offset
+    res = TrackResult.empty(Q.shape[1], J.shape[1], 1, {"fps": 30.0})
+    for k in range(5, 50):
+        res.append(k, _frame(Q[k], moved[k]))
+    (row,) = comparison_rows({"walk": res}, truth, bodies={"walk": body})
+    report = evaluate_run(res, J, body, 30.0, angles=False)
+    assert row["mean_cm"] == pytest.approx(4.0, abs=1e-6)
+    assert row["corrected_cm"] == report["corrected"]["overall"]["mean"]
+    assert row["aligned_cm"] == report["aligned"]["overall"]["mean"]
+    assert row["lost_s"] == report["lost"]["seconds_lost"] == 0.0
+    assert row["corrected_cm"] == pytest.approx(0.0, abs=1e-3)  # the segment-fixed offset is taken out exactly
+    assert 0.0 < row["aligned_cm"] < 4.0  # a rigid move takes part of it out, not all: the segments turn apart
+    assert row["notes"] == {}
+    # without a model given, the run is evaluated on its own (here the default) model: the same figures
+    assert comparison_rows({"walk": res}, truth)[0]["corrected_cm"] == row["corrected_cm"]
+    # frames past the truth's end count as unknown
+    short = MotionData(np.asarray(J[:40]), tuple(body.point_names), 30.0)
+    (cut,) = comparison_rows({"walk": res}, short, bodies={"walk": body})
+    assert cut["corrected_cm"] == pytest.approx(0.0, abs=1e-3) and cut["aligned_cm"] is not None
+    # a run within the calibration window: corrected empty, with the reason
+    first = TrackResult.empty(Q.shape[1], J.shape[1], 1, {"fps": 30.0})
+    for k in range(10):
+        first.append(k, _frame(Q[k], moved[k]))
+    (row,) = comparison_rows({"first": first}, truth, bodies={"first": body})
+    assert row["corrected_cm"] is None and "calibration window" in row["notes"]["corrected_cm"]
+    assert row["aligned_cm"] is not None and row["mean_cm"] == pytest.approx(4.0, abs=1e-6)
+    # lost: a joint 30 cm off for 15 frames (0.5 s > 1/3 s) of the 45
+    far = TrackResult.empty(Q.shape[1], J.shape[1], 1, {"fps": 30.0})
+    for k in range(5, 50):
+        p = J[k].copy()
+        if 20 <= k < 35:
+            p[3] += [0.3, 0.0, 0.0]
+        far.append(k, _frame(Q[k], p))
+    (row,) = comparison_rows({"far": far}, truth, bodies={"far": body})
+    assert row["lost_s"] == pytest.approx(15 / 30.0)
+
+
+def _frame(q, points):
+    import types
+
+    return types.SimpleNamespace(
+        state=q,
+        points=points,
+        weight=0.5,
+        diagnostics=np.zeros((1, 7)),
+        partition_of_layer=[0],
+        evaluations=1,
+        seconds=0.01,
+    )
