@@ -55,7 +55,7 @@ from pyqtgraph.parametertree import Parameter, ParameterTree
 
 from core.app.modes import by_priority
 from core.app.runs import parameter_groups, with_value
-from wombat_gui.run_plots import TURNS
+from wombat_gui.turns import TURNS
 
 #: pyqtgraph parameter types of the schema's field kinds
 PG_TYPES = {"int": "int", "float": "float", "bool": "bool", "choice": "list", "text": "str", "info": "str"}

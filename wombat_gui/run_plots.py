@@ -6,7 +6,9 @@ survival rate achieved against the one asked for (fig. 5.7). Over the sequence:
 the weight per frame and, with truth, the mean joint error per frame in cm, with
 a line at the current frame. A second run picked under "Compare with" is drawn
 dashed in the same plots. The table lists every run of the project with its
-errors (:func:`core.app.runs.comparison_rows`, i.e. :func:`error_table`), frames,
+errors (:func:`core.app.runs.comparison_rows`: the raw error of :func:`error_table`, the
+corrected and aligned errors and the seconds lost of the evaluation protocol on the run's
+own model, each header's tooltip saying what it measures, an empty cell's why), frames,
 time and key parameters.
 
 The per-frame plots span the frames of the runs drawn (a run going: the frames
@@ -32,7 +34,6 @@ from dataclasses import replace
 
 import numpy as np
 import pyqtgraph as pg
-import shiboken6
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (
@@ -53,7 +54,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from core.app.runs import COMPARISON_COLUMNS, comparison_rows, layer_series, sequence_series
+from core.app.runs import COLUMN_TIPS, COMPARISON_COLUMNS, comparison_rows, layer_series, sequence_series
+from wombat_gui.turns import TURNS
 
 MAIN, OTHER = "#1f5fa8", "#e07b00"
 NONE = "(none)"
@@ -76,53 +78,6 @@ def frame_span(frames, n_frames: int) -> tuple[float, float]:
 
 #: A run's arrays with one entry per frame (the others, e.g. ``partition_of_layer``, are per layer).
 PER_FRAME = ("frames", "states", "points", "weights", "diagnostics", "evaluations", "seconds", "recovered")
-
-
-class OnePerTurn:
-    """Runs the jobs given to it (the windows' costly redraws and take-ins) one per turn of the event loop.
-
-    A job is a callable with the widget it belongs to (a job whose widget was deleted is dropped); one
-    given again while it waits keeps its place. Each job runs from a 0 ms timer, and the timer, started
-    again from within, waits for the loop's next pass: timers due (a 10 ms tick, the 3-D view's
-    render) and input are served between two jobs, so the window's longest stall is its slowest job,
-    not the sum of the jobs that fell due together.
-    """
-
-    def __init__(self):
-        self._queue: list = []  # (owner, job)
-        self._timer: QTimer | None = None
-
-    def call(self, owner, job) -> None:
-        """Run ``job()`` in a turn of its own (after the jobs waiting), unless it waits already."""
-        if all(j != job for _o, j in self._queue):
-            self._queue.append((owner, job))
-        if self._timer is None:
-            self._timer = QTimer()
-            self._timer.setSingleShot(True)
-            self._timer.setInterval(0)
-            self._timer.timeout.connect(self._next)
-        if not self._timer.isActive():
-            self._timer.start()
-
-    def cancel(self, job) -> None:
-        """Drop ``job`` if it waits."""
-        self._queue = [(o, j) for o, j in self._queue if j != job]
-
-    def pending(self, job) -> bool:
-        return any(j == job for _o, j in self._queue)
-
-    def _next(self) -> None:
-        while self._queue:
-            owner, job = self._queue.pop(0)
-            if shiboken6.isValid(owner):
-                job()
-                break
-        if self._queue:
-            self._timer.start()
-
-
-#: The jobs of the Run plots and the Filter panel, one per turn of the event loop.
-TURNS = OnePerTurn()
 
 
 def nice_range(values) -> tuple[float, float] | None:
@@ -222,6 +177,9 @@ class RunPlots(QWidget):
         page.setSpacing(2)
         self.table = QTableWidget(0, len(COMPARISON_COLUMNS))
         self.table.setHorizontalHeaderLabels([h for _k, h in COMPARISON_COLUMNS])
+        for j, (key, _h) in enumerate(COMPARISON_COLUMNS):
+            if key in COLUMN_TIPS:
+                self.table.horizontalHeaderItem(j).setToolTip(COLUMN_TIPS[key])
         self.table.verticalHeader().setVisible(False)
         self.table.setSelectionBehavior(QAbstractItemView.SelectionBehavior.SelectRows)
         self.table.setSelectionMode(QAbstractItemView.SelectionMode.SingleSelection)
@@ -567,6 +525,8 @@ class RunPlots(QWidget):
                     item.setTextAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
                 if key == "status" and v in STATUS_COLOURS:
                     item.setForeground(QColor(STATUS_COLOURS[v]))
+                if key in r.get("notes", {}):
+                    item.setToolTip(r["notes"][key])  # why the cell is empty
                 self.table.setItem(i, j, item)
         self.table.setSortingEnabled(True)
         if 0 <= column < self.table.columnCount():
@@ -580,14 +540,16 @@ class RunPlots(QWidget):
 
     def _comparison_rows(self) -> list[dict]:
         """:func:`comparison_rows` of the document's runs, each row made again only when its run changed
-        (a run going changes at each frame; the others' errors are not evaluated again)."""
+        (a run going changes at each frame; the others' errors are not evaluated again), its model or the
+        truth; the protocol's errors without joint angles, which would take tenths of a second a frame."""
         truth, statuses = self.doc.truth, self.doc.run_statuses
         rows, cache = [], {}
         for name, res in self.doc.runs.items():
-            source = (res, len(res), truth, statuses.get(name))
+            body = self.doc._body_for(name)  # the run's own model (the document keeps it), else the project's
+            source = (res, len(res), truth, statuses.get(name), body)
             hit = self._rows.get(name)
             if hit is None or not _same(hit[0], source):
-                hit = (source, comparison_rows({name: res}, truth, statuses)[0])
+                hit = (source, comparison_rows({name: res}, truth, statuses, bodies={name: body})[0])
             cache[name] = hit
             rows.append(hit[1])
         self._rows = cache

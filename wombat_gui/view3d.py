@@ -25,6 +25,7 @@ from vtkmodules.vtkRenderingAnnotation import vtkAxesActor
 from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
 
 from wombat_gui.scene3d import Scene3D
+from wombat_gui.turns import TURNS
 
 #: render windows that draw in software (OSMesa): drawn without multisampling
 SOFTWARE_WINDOWS = ("vtkOSOpenGLRenderWindow",)
@@ -181,7 +182,9 @@ class View3D(QWidget):
         """Ask for a redraw; the changes of one event-loop turn (frame, pose, layers) draw once."""
         if not self._render_pending:
             self._render_pending = True
-            QTimer.singleShot(self.render_delay_ms, self, self._render_due)  # no call once the view is gone
+            # no call once the view is gone; the render in a turn of the event loop of its own (TURNS), not in
+            # the one where the plots redraw or a followed run's frame is taken in
+            QTimer.singleShot(self.render_delay_ms, self, lambda: TURNS.call(self, self._render_due))
 
     def _render_due(self) -> None:
         if self._render_pending:  # not drawn meanwhile by render_now

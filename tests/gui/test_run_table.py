@@ -142,6 +142,54 @@ def test_the_table_sorts_numbers_as_numbers_and_shows_the_states(window, runs_pr
     assert [v["frames"] for v in plots.table_values()] == frames
 
 
+def test_the_table_shows_the_protocols_errors_of_each_run(window, scene60, tmp_path):
+    """A 45-frame run whose joints sit 4 cm off the truth, fixed in each joint's segment: raw 4 cm, corrected
+    about 0 after the 1 s calibration window; a 5-frame run lies within the window: its corrected cell is empty."""
+    from core.app.runs import COLUMN_TIPS
+    from core.evaluate.protocol import evaluate_run, segment_rotations
+    from core.model.default import default_body
+
+    folder, Q, J = scene60
+    body = default_body()
+    moved = J - np.einsum("tjik,k->tji", segment_rotations(body, Q), [0.0, 0.04, 0.0])
+    proj = new_project(tmp_path / "walk60.wombat.json", folder)
+    _add_run(proj, Q, moved, "long", range(5, 50))
+    _add_run(proj, Q, moved, "short", range(10, 15))
+    doc, plots = window.doc, window.run_plots
+    assert window.open_project(proj.path)
+    values = {v["name"]: v for v in _table(plots)}
+    for name in ("long", "short"):
+        report = evaluate_run(doc.runs[name], doc.truth.positions, body, doc.truth.fps, angles=False)
+        v = values[name]
+        assert v["mean_cm"] == pytest.approx(4.0, abs=1e-6)
+        assert v["corrected_cm"] == report["corrected"]["overall"]["mean"]
+        assert v["aligned_cm"] == report["aligned"]["overall"]["mean"]
+        assert v["lost_s"] == report["lost"]["seconds_lost"] == 0.0
+    assert values["long"]["corrected_cm"] == pytest.approx(0.0, abs=1e-3)
+    assert 0.0 < values["long"]["aligned_cm"] < 4.0
+    # the short run: an empty cell, and its tooltip says why
+    row = [v["name"] for v in plots.table_values()].index("short")
+    cell = plots.table.item(row, _column("corrected_cm"))
+    assert values["short"]["corrected_cm"] is None and cell.text() == "–"
+    assert "calibration window" in cell.toolTip()
+    assert plots.table.item(row, _column("aligned_cm")).text() == f"{values['short']['aligned_cm']:.2f}"
+    # each error column's header explains it
+    for key in ("mean_cm", "p95_cm", "max_cm", "corrected_cm", "aligned_cm", "lost_s"):
+        assert plots.table.horizontalHeaderItem(_column(key)).toolTip() == COLUMN_TIPS[key]
+    # the new columns sort as numbers, the empty cell last
+    plots.sort_by("corrected_cm")
+    assert [v["name"] for v in plots.table_values()] == ["long", "short"]
+    plots.sort_by("aligned_cm", descending=True)
+    got = [v["aligned_cm"] for v in plots.table_values()]
+    assert got == sorted(got, reverse=True)
+    # a refresh with nothing changed evaluates no run again
+    before = {r["name"]: r for r in plots.rows}
+    doc.runs_changed.emit()
+    plots.flush()
+    rows = plots.refresh_table()
+    assert len(rows) == 2 and all(r is before[r["name"]] for r in rows)
+
+
 def test_a_run_is_renamed_and_deleted_from_the_table(window, runs_project):
     doc, plots = window.doc, window.run_plots
     assert window.open_project(runs_project)
@@ -269,7 +317,7 @@ def test_the_windows_jobs_run_one_per_turn_of_the_event_loop(qtbot):
     from PySide6.QtCore import QTimer
     from PySide6.QtWidgets import QWidget
 
-    from wombat_gui.run_plots import OnePerTurn
+    from wombat_gui.turns import OnePerTurn
 
     turns = OnePerTurn()
     owner, gone = QWidget(), QWidget()
