@@ -11,7 +11,9 @@ pytest.importorskip("pytestqt")
 
 from PySide6.QtCore import QTimer  # noqa: E402
 
+from core.app.runs import COMPARISON_COLUMNS, run_body  # noqa: E402
 from core.evaluate.joints import error_table  # noqa: E402
+from core.evaluate.protocol import evaluate_run  # noqa: E402
 from core.project.file import load_project  # noqa: E402
 from core.tracking.params import FilterParams  # noqa: E402
 from core.tracking.result import TrackResult  # noqa: E402
@@ -268,8 +270,14 @@ def test_two_runs_overlaid_and_compared(window, small_project, qtbot):
         t = error_table(res.points, truth.positions[res.frames], list(truth.names), res.frames)
         assert (v["mean_cm"], v["p95_cm"], v["max_cm"]) == (t["mean_cm"], t["p95_cm"], t["max_cm"])
         assert v["frames"] == 3
+        report = evaluate_run(res, truth.positions, run_body(res), truth.fps, angles=False)
+        assert v["aligned_cm"] == report["aligned"]["overall"]["mean"]
+        assert v["lost_s"] == report["lost"]["seconds_lost"]
+        assert v["corrected_cm"] is None  # 3 frames lie within the 1 s calibration window
     assert values[0]["particles"] == 16 and values[1]["particles"] == 24 and values[1]["seed"] == 7
     assert plots.table.item(0, 3).text() == f"{values[0]['mean_cm']:.2f}"  # shown in cm, 2 decimals
+    corrected = [k for k, _h in COMPARISON_COLUMNS].index("corrected_cm")
+    assert "calibration window" in plots.table.item(0, corrected).toolTip()
     plots.set_compare(None)
     assert c["best2"].getData()[1] is None or len(c["best2"].getData()[1]) == 0
     plots.run_combo.setCurrentText(name_a)  # pick the shown run
