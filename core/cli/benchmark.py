@@ -50,9 +50,24 @@ def error_plot(result, truth, title: str):
     return line_plot(series, title=title, hlines={"15 cm (lost)": 15.0})
 
 
+def _mean(summary: dict) -> str:
+    v = summary["overall"]["mean"]
+    return "-" if v is None else f"{v:.2f}"
+
+
+def protocol_line(report: dict) -> str:
+    """One line of the report: the raw, corrected and aligned mean errors (cm) and the seconds lost."""
+    return (
+        f"mean error (cm): raw {_mean(report['raw'])}, corrected {_mean(report['corrected'])}, "
+        f"aligned {_mean(report['aligned'])}; lost {report['lost']['seconds_lost']:.2f} s "
+        f"(calibration: the first {report['calibration']['seconds']:g} s, not in 'corrected')"
+    )
+
+
 def cmd_accuracy(args) -> int:
     from core.app import RunSpec, run
-    from core.cli.track import _params
+    from core.cli.track import _params, _result_body
+    from core.evaluate.protocol import evaluate_run
     from core.evaluate.joints import error_table
     from core.mocap import load_truth_npz
     from core.tracking.params import preset
@@ -78,6 +93,15 @@ def cmd_accuracy(args) -> int:
     tab["params"] = params.to_dict()
     tab["source"] = str(Path(args.file).resolve())
     (out / "errors.json").write_text(json.dumps(tab, indent=2) + "\n")
+    report = evaluate_run(
+        result,
+        truth.positions,
+        _result_body(result, out / "run.npz"),
+        truth.fps,
+        angles=args.angles,
+        source=str(scene / "truth.npz"),
+    )
+    (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     rec = f", recovery {params.partitioning.recovery:g}" if params.partitioning.recovery else ""
     layers = np.bincount(np.asarray(result.partition_of_layer, np.int64))  # as the run searched
     first = "the trunk" if params.partitioning.scheme == "hierarchical" else "the first partition"
@@ -89,7 +113,8 @@ def cmd_accuracy(args) -> int:
     (out / "table.md").write_text(markdown_table(tab, names, title))
     save_png(out / "errors.png", error_plot(result, truth, f"joint error (cm) over frames: {Path(args.file).name}"))
     print(open(out / "table.md").read())
-    print(f"wrote {out}/errors.json, table.md, errors.png")
+    print(protocol_line(report))
+    print(f"wrote {out}/errors.json, report.json, table.md, errors.png")
     return 0
 
 
@@ -168,6 +193,11 @@ def add_parser(sub) -> None:
     a.add_argument("file", help="mocap file (e.g. ../shared/data/mocap/cmu_bvh_131/131_01.bvh)")
     a.add_argument("--frames", type=int, help="frames at 30 fps (default: all)")
     a.add_argument("--out", required=True, help="folder for the scene, run, table and plot")
+    a.add_argument(
+        "--angles",
+        action="store_true",
+        help="also compare joint angles in report.json (the truth's IK: about 0.2 s a frame)",
+    )
     add_filter_options(a)
     a.set_defaults(func=cmd_accuracy)
     st = bsub.add_parser("studies", help="the thesis's component studies (fig. 5.2-5.7) over seeds, table and plots")
