@@ -54,7 +54,14 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from core.app.runs import COLUMN_TIPS, COMPARISON_COLUMNS, comparison_rows, layer_series, sequence_series
+from core.app.runs import (
+    COLUMN_TIPS,
+    COMPARISON_COLUMNS,
+    PROTOCOL_KEYS,
+    comparison_rows,
+    layer_series,
+    sequence_series,
+)
 from wombat_gui.turns import TURNS
 
 MAIN, OTHER = "#1f5fa8", "#e07b00"
@@ -122,6 +129,27 @@ def _same(a: tuple, b: tuple) -> bool:
     value), or equal numbers, bytes, text or ``None``."""
     plain = (int, float, str, bytes, type(None))
     return len(a) == len(b) and all(x is y or (type(x) in plain and type(y) in plain and x == y) for x, y in zip(a, b))
+
+
+#: A run going has its protocol errors evaluated again in the table once it has grown by this part of the
+#: frames they were evaluated over (and when it ends).
+PROTOCOL_GROWTH = 0.1
+
+
+def _grows(hit: tuple, source: tuple) -> bool:
+    """Whether a cached row (``(source, row, protocol, frames evaluated)``) may keep its protocol errors for
+    ``source``: the same run still going, with the same truth and model, grown by less than
+    :data:`PROTOCOL_GROWTH`."""
+    old, evaluated = hit[0], hit[3]
+    n, status = source[1], source[3]
+    if status != "running" or old[3] != "running" or not _same(old[2:], source[2:]):
+        return False
+    return evaluated <= n < evaluated + max(1, math.ceil(PROTOCOL_GROWTH * evaluated))
+
+
+def _protocol_of(row: dict) -> tuple[dict, dict]:
+    """A row's protocol figures and their notes, as :func:`core.app.runs.run_protocol` gives them."""
+    return {k: row[k] for k in PROTOCOL_KEYS}, {k: v for k, v in row["notes"].items() if k in PROTOCOL_KEYS}
 
 
 def _pen(colour, dashed=False, width=2):
@@ -541,7 +569,9 @@ class RunPlots(QWidget):
     def _comparison_rows(self) -> list[dict]:
         """:func:`comparison_rows` of the document's runs, each row made again only when its run changed
         (a run going changes at each frame; the others' errors are not evaluated again), its model or the
-        truth; the protocol's errors without joint angles, which would take tenths of a second a frame."""
+        truth. The protocol's errors come without joint angles (tenths of a second a frame); a run going has
+        them evaluated again only when it has grown by :data:`PROTOCOL_GROWTH` of its frames (its per-frame
+        rigid alignments cost about 0.15 ms a frame) or ends, so that a long run costs a few ms a frame."""
         truth, statuses = self.doc.truth, self.doc.run_statuses
         rows, cache = [], {}
         for name, res in self.doc.runs.items():
@@ -549,7 +579,17 @@ class RunPlots(QWidget):
             source = (res, len(res), truth, statuses.get(name), body)
             hit = self._rows.get(name)
             if hit is None or not _same(hit[0], source):
-                hit = (source, comparison_rows({name: res}, truth, statuses, bodies={name: body})[0])
+                given = None
+                if hit is not None and _grows(hit, source):
+                    figures, notes = hit[2]
+                    later = f"over the first {hit[3]} frames: evaluated again as the run grows, and when it ends"
+                    given = {name: (figures, {**{k: later for k in PROTOCOL_KEYS}, **notes})}
+                    evaluated = hit[3]
+                else:
+                    evaluated = len(res)
+                row = comparison_rows({name: res}, truth, statuses, bodies={name: body}, protocol=given)[0]
+                protocol = hit[2] if given else _protocol_of(row)
+                hit = (source, row, protocol, evaluated)
             cache[name] = hit
             rows.append(hit[1])
         self._rows = cache

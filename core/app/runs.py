@@ -484,6 +484,10 @@ def _padded_truth(result: TrackResult, truth) -> np.ndarray:
     return t
 
 
+#: The keys of :func:`run_protocol`'s figures, columns of :data:`COMPARISON_COLUMNS`.
+PROTOCOL_KEYS = ("corrected_cm", "aligned_cm", "lost_s")
+
+
 def run_protocol(result: TrackResult, truth, body, calibration_s: float = CALIBRATION_S) -> tuple[dict, dict]:
     """The protocol's figures of a run for the table: ``corrected_cm``, ``aligned_cm`` (overall means) and
     ``lost_s`` (seconds with some joint lost), and for each figure that is ``None`` the reason.
@@ -498,7 +502,7 @@ def run_protocol(result: TrackResult, truth, body, calibration_s: float = CALIBR
     """
     from core.evaluate.protocol import evaluate_run
 
-    keys = ("corrected_cm", "aligned_cm", "lost_s")
+    keys = PROTOCOL_KEYS
     if truth is None:
         return dict.fromkeys(keys), dict.fromkeys(keys, "no truth: the project names no truth file")
     if result is None or len(result) == 0:
@@ -587,7 +591,9 @@ def run_body(result: TrackResult):
     return body if result.states.shape[1] == body.n_dofs else None
 
 
-def comparison_rows(runs: dict, truth, statuses: dict | None = None, bodies: dict | None = None) -> list[dict]:
+def comparison_rows(
+    runs: dict, truth, statuses: dict | None = None, bodies: dict | None = None, protocol: dict | None = None
+) -> list[dict]:
     """One row per run (``{name: TrackResult}``, in order), keyed by :data:`COMPARISON_COLUMNS`, and ``notes``.
 
     Raw errors (cm, over all frames and joints, from :func:`run_errors`) are
@@ -595,22 +601,27 @@ def comparison_rows(runs: dict, truth, statuses: dict | None = None, bodies: dic
     :func:`run_protocol`'s on the run's model (``bodies``: name -> the model;
     a run not in it: :func:`run_body`), ``None`` without truth or, for
     ``corrected_cm``, when the run lies within the calibration window;
-    ``notes`` says why a cell is empty (key -> text). ``seconds`` is the
+    ``notes`` says why a cell is empty (key -> text). ``protocol`` (name ->
+    ``(figures, notes)`` as :func:`run_protocol` returns them) gives a run's
+    figures instead of evaluating it (a view that evaluates a growing run only
+    now and then). ``seconds`` is the
     tracking time summed over the frames and ``fps`` :func:`frames_per_second`.
     ``status`` comes from ``statuses`` (name -> :func:`run_status`; ``None``
     where it has none).
     """
     rows = []
     statuses = statuses or {}
-    bodies = bodies or {}
+    bodies, protocol = bodies or {}, protocol or {}
     for name, res in runs.items():
         table = run_errors(res, truth)
-        if truth is None or len(res) == 0:
+        if name in protocol:
+            figures, notes = dict(protocol[name][0]), dict(protocol[name][1])
+        elif truth is None or len(res) == 0:
             figures, notes = run_protocol(res, truth, None)
         else:
             figures, notes = run_protocol(res, truth, bodies[name] if name in bodies else run_body(res))
         if table is None and truth is None:
-            notes.update(dict.fromkeys(("mean_cm", "p95_cm", "max_cm"), notes["corrected_cm"]))
+            notes.update(dict.fromkeys(("mean_cm", "p95_cm", "max_cm"), "no truth: the project names no truth file"))
         seconds = float(np.sum(res.seconds)) if len(res) else 0.0
         p = _params_of(res)
         a = None if p is None else p.annealing

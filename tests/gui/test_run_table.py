@@ -14,7 +14,8 @@ pytest.importorskip("pytestqt")
 from PySide6.QtCore import QPoint, Qt  # noqa: E402
 from PySide6.QtTest import QTest  # noqa: E402
 
-from core.app.runs import COMPARISON_COLUMNS, frames_per_second  # noqa: E402
+from core.app.runs import COMPARISON_COLUMNS, frames_per_second, run_body  # noqa: E402
+from core.evaluate.protocol import evaluate_run  # noqa: E402
 from core.project.file import load_project, new_project  # noqa: E402
 from core.tracking.params import FilterParams  # noqa: E402
 from core.tracking.result import TrackResult  # noqa: E402
@@ -146,7 +147,7 @@ def test_the_table_shows_the_protocols_errors_of_each_run(window, scene60, tmp_p
     """A 45-frame run whose joints sit 4 cm off the truth, fixed in each joint's segment: raw 4 cm, corrected
     about 0 after the 1 s calibration window; a 5-frame run lies within the window: its corrected cell is empty."""
     from core.app.runs import COLUMN_TIPS
-    from core.evaluate.protocol import evaluate_run, segment_rotations
+    from core.evaluate.protocol import segment_rotations
     from core.model.default import default_body
 
     folder, Q, J = scene60
@@ -285,6 +286,13 @@ def test_a_cancelled_run_is_stopped_in_the_table(window, small_project, qtbot):
     plots.flush()
     (row,) = [v for v in plots.table_values() if v["name"] == job.name]
     assert row["status"] == "stopped"
+    # the protocol's errors evaluated again over all the frames kept, once the run ended
+    res = doc.runs[job.name]
+    report = evaluate_run(res, doc.truth.positions, run_body(res), doc.truth.fps, angles=False)
+    assert row["aligned_cm"] == report["aligned"]["overall"]["mean"]
+    assert row["lost_s"] == report["lost"]["seconds_lost"]
+    i = [v["name"] for v in plots.table_values()].index(job.name)
+    assert "evaluated again" not in plots.table.item(i, _column("aligned_cm")).toolTip()
     assert load_project(small_project).run_entry(job.name)["status"] == "stopped"
 
 
