@@ -1,8 +1,11 @@
 """``wombat benchmark accuracy``: reproduce a tracking accuracy figure on a scene from real mocap.
 
 Builds the scene (``scene from-mocap`` defaults: 8 cameras, 2 cm, 30 fps) unless it exists, tracks it
-initialised and adapted from truth at frame 0, and writes ``errors.json``, ``table.md`` (per joint)
-and ``errors.png`` (error over frames) into ``--out``.
+initialised and adapted from truth at frame 0 once per seed (``--seeds``, ``--seed-base``), optionally
+from several start frames drawn at random (``--starts``), and writes each run (``run-seedK.npz``,
+``run-startF-seedK.npz``; ``run.npz`` is the first), ``report.json`` (the first run's report, every
+run's and their spread), and ``errors.json``, ``table.md`` (per joint) and ``errors.png`` (error over
+frames) of the first run into ``--out``.
 """
 
 from __future__ import annotations
@@ -64,48 +67,132 @@ def protocol_line(report: dict) -> str:
     )
 
 
+#: Without ``--frames``, the frames a drawn start leaves after it at least, in seconds: the calibration
+#: window (1 s) and one scored second.
+START_MIN_SECONDS = 2.0
+
+
+def check_runs(seeds: int, starts: int) -> None:
+    """Refuse a number of seeds or of start frames that names no run (``ValueError``)."""
+    if seeds < 1:
+        raise ValueError(f"--seeds must be at least 1 (one tracking run per seed), got {seeds}")
+    if starts < 0:
+        raise ValueError(f"--starts must be 0 (start at the first frame) or more, got {starts}")
+
+
+def draw_starts(n_frames: int, count: int, length: int, seed: int) -> list[int]:
+    """``count`` distinct start frames, drawn at random (seeded) from those with ``length`` frames from them on.
+
+    The candidates are ``0 .. n_frames - length``; the starts come back sorted. ``ValueError`` when the
+    sequence is too short for ``count`` of them.
+    """
+    if length > n_frames:
+        raise ValueError(
+            f"--starts needs {length} frames from each start frame, but the scene has {n_frames} frames: "
+            "give a smaller --frames (or make the scene from more of the file)"
+        )
+    candidates = n_frames - length + 1
+    if count > candidates:
+        raise ValueError(
+            f"--starts {count}: the scene's {n_frames} frames leave only {candidates} start frames with "
+            f"{length} frames after them; ask for at most {candidates} starts or a smaller --frames"
+        )
+    rng = np.random.default_rng(seed)
+    return sorted(int(f) for f in rng.choice(candidates, size=count, replace=False))
+
+
+def _run_name(start: int | None, seed: int) -> str:
+    return f"run-seed{seed}.npz" if start is None else f"run-start{start}-seed{seed}.npz"
+
+
 def cmd_accuracy(args) -> int:
+    import shutil
+    from dataclasses import replace
+
     from core.app import RunSpec, run
     from core.cli.track import _params, _result_body
-    from core.evaluate.protocol import evaluate_run
+    from core.evaluate.protocol import evaluate_run, format_spread, spread
     from core.evaluate.joints import error_table
     from core.mocap import load_truth_npz
     from core.tracking.params import preset
     from core.volume.scene import scene_from_mocap
     from core.volume.snapshot import save_png
 
+    n_seeds, n_starts = int(args.seeds), int(args.starts)
+    check_runs(n_seeds, n_starts)
+    if args.frames is not None and args.frames < 1:
+        raise ValueError(f"--frames must be at least 1, got {args.frames}")
+    params = _params(preset(args.preset or "wombat"), args)
+    if args.seed_base is not None and args.seed is not None and args.seed_base != args.seed:
+        raise ValueError("--seed and --seed-base both name the first seed: give one of them")
+    seed_base = int(args.seed_base if args.seed_base is not None else params.annealing.seed)
+    if seed_base < 0:
+        raise ValueError(f"--seed-base must be 0 or more, got {seed_base}")
+    seeds = list(range(seed_base, seed_base + n_seeds))
+
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     scene = out / "scene"
     if not (scene / "scene.json").is_file():
         bar = ProgressBar(0, "scene")
-        scene_from_mocap(args.file, scene, frames=args.frames, progress=bar)
+        # drawn starts need room: the whole file, each run then tracks --frames of it
+        scene_from_mocap(args.file, scene, frames=None if n_starts else args.frames, progress=bar)
         bar.close()
-    params = _params(preset(args.preset or "wombat"), args)
-    bar = ProgressBar(0, "tracking")
-    result = run(RunSpec(scene, out / "run.npz", params), progress=bar)
-    bar.close()
     truth = load_truth_npz(scene / "truth.npz")
+    n_frames = len(truth.positions)
+    if n_starts:
+        length = args.frames if args.frames is not None else int(round(START_MIN_SECONDS * truth.fps))
+        starts = draw_starts(n_frames, n_starts, length, seed_base)
+        plan = [(s, s + args.frames if args.frames is not None else None) for s in starts]
+    else:
+        plan = [(None, args.frames)]
+
+    runs, reports, first = [], [], None
+    total = len(plan) * len(seeds)
+    for start, stop in plan:
+        for seed in seeds:
+            k = len(runs) + 1
+            where = f"start {start}, " if start is not None else ""
+            bar = ProgressBar(0, f"run {k}/{total} ({where}seed {seed})")
+            path = out / _run_name(start, seed)
+            p = replace(params, annealing=replace(params.annealing, seed=seed))
+            result = run(RunSpec(scene, path, p, start=start or 0, stop=stop), progress=bar)
+            bar.close()
+            report = evaluate_run(
+                result,
+                truth.positions,
+                _result_body(result, path),
+                truth.fps,
+                angles=args.angles,
+                source=str(scene / "truth.npz"),
+            )
+            reports.append(report)
+            first_frame = int(result.frames[0])
+            runs.append({"seed": seed, "start": first_frame, "result": path.name, **report})
+            if first is None:
+                first = (result, path)
+                shutil.copyfile(path, out / "run.npz")  # the first run, where readers of one run look
+
+    result, path = first
     names = result.point_names
     tab = error_table(result.points, truth.positions[result.frames], names, result.frames)
     fps = len(result) / result.seconds.sum()
     tab["frames_per_s"] = round(float(fps), 2)
-    tab["params"] = params.to_dict()
+    tab["params"] = replace(params, annealing=replace(params.annealing, seed=seeds[0])).to_dict()
     tab["source"] = str(Path(args.file).resolve())
     (out / "errors.json").write_text(json.dumps(tab, indent=2) + "\n")
-    report = evaluate_run(
-        result,
-        truth.positions,
-        _result_body(result, out / "run.npz"),
-        truth.fps,
-        angles=args.angles,
-        source=str(scene / "truth.npz"),
-    )
+    report = dict(reports[0])
+    report["runs"] = runs
+    report["spread"] = spread(reports)
+    if n_starts:
+        report["per_start"] = {
+            str(s): spread([r for r, run_ in zip(reports, runs) if run_["start"] == s]) for s in starts
+        }
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     rec = f", recovery {params.partitioning.recovery:g}" if params.partitioning.recovery else ""
     layers = np.bincount(np.asarray(result.partition_of_layer, np.int64))  # as the run searched
-    first = "the trunk" if params.partitioning.scheme == "hierarchical" else "the first partition"
-    trunk = f" ({layers[0]} for {first})" if len(layers) > 1 and layers[0] != layers[-1] else ""
+    part = "the trunk" if params.partitioning.scheme == "hierarchical" else "the first partition"
+    trunk = f" ({layers[0]} for {part})" if len(layers) > 1 and layers[0] != layers[-1] else ""
     title = (
         f"{Path(args.file).name}, {len(result)} frames, {params.annealing.particles} particles x "
         f"{params.annealing.layers} layers{trunk}, {params.partitioning.scheme} search{rec}, {fps:.1f} frames/s"
@@ -113,8 +200,17 @@ def cmd_accuracy(args) -> int:
     (out / "table.md").write_text(markdown_table(tab, names, title))
     save_png(out / "errors.png", error_plot(result, truth, f"joint error (cm) over frames: {Path(args.file).name}"))
     print(open(out / "table.md").read())
-    print(protocol_line(report))
-    print(f"wrote {out}/errors.json, report.json, table.md, errors.png")
+    print(f"first run ({runs[0]['result']}): " + protocol_line(reports[0]))
+    if len(runs) > 1:
+        at = f" x {len(plan)} start frames ({', '.join(str(s) for s in starts)})" if n_starts else ""
+        print(f"\nspread over {len(runs)} runs: seeds {seeds[0]}..{seeds[-1]}{at}")
+        print(format_spread(report["spread"]))
+        if n_starts:
+            for s in starts:
+                sp = report["per_start"][str(s)].get("raw.mean_cm")
+                if sp is not None:
+                    print(f"  start {s}: raw mean {sp['mean']:.2f} cm (min {sp['min']:.2f}, max {sp['max']:.2f})")
+    print(f"wrote {out}/errors.json, report.json, table.md, errors.png, " + ", ".join(r["result"] for r in runs))
     return 0
 
 
@@ -191,8 +287,30 @@ def add_parser(sub) -> None:
     bsub = b.add_subparsers(dest="benchmark_command", required=True)
     a = bsub.add_parser("accuracy", help="scene from a mocap file, track from truth at frame 0, error table")
     a.add_argument("file", help="mocap file (e.g. ../shared/data/mocap/cmu_bvh_131/131_01.bvh)")
-    a.add_argument("--frames", type=int, help="frames at 30 fps (default: all)")
+    a.add_argument("--frames", type=int, help="frames at 30 fps (default: all); with --starts, the frames of each run")
     a.add_argument("--out", required=True, help="folder for the scene, run, table and plot")
+    a.add_argument(
+        "--seeds",
+        type=int,
+        default=5,
+        help="tracking runs, one per seed, over the same scene and frames (default 5; 1: one run); "
+        "report.json gives each run and the spread (mean, min, max) of each overall figure",
+    )
+    a.add_argument(
+        "--seed-base",
+        type=int,
+        help="the first seed (default: --seed, else the preset's); the runs take seeds S..S+N-1, and "
+        "it also seeds the draw of --starts",
+    )
+    a.add_argument(
+        "--starts",
+        type=int,
+        default=0,
+        help="start frames drawn at random (reproducibly, by --seed-base) from those that leave --frames "
+        "frames after them (without --frames: 2 s, each run then goes to the end); every start is "
+        "tracked for every seed, started and adapted from truth at its frame, and the scene is made "
+        "from the whole file (default 0: start at the first frame)",
+    )
     a.add_argument(
         "--angles",
         action="store_true",

@@ -26,7 +26,8 @@ def _scene(out, frames: int):
 
 
 def _accuracy(out, *extra) -> int:
-    return main(["benchmark", "accuracy", "walk.bvh", "--out", str(out), "--particles", "8", "--layers", "2", *extra])
+    args = ["benchmark", "accuracy", "walk.bvh", "--out", str(out), "--particles", "8", "--layers", "2", "--seeds", "1"]
+    return main([*args, *extra])
 
 
 def test_accuracy_writes_the_protocols_report(tmp_path, capsys):
@@ -41,7 +42,8 @@ def test_accuracy_writes_the_protocols_report(tmp_path, capsys):
     for key in ("mean_cm", "median_cm", "p95_cm", "max_cm", "per_joint_cm", "lost_frames", "frames_per_s"):
         assert key in errors
     report = json.loads((out / "report.json").read_text())
-    assert tuple(report) == REPORT_KEYS
+    assert tuple(report) == (*REPORT_KEYS, "runs", "spread")  # the first run's report, then every run's
+    assert len(report["runs"]) == 1 and report["runs"][0]["result"] == "run-seed0.npz"
     assert report["frames"] == 34 and report["fps"] == 30.0
     assert report["calibration"]["frames"] == 30
     assert report["raw"]["overall"]["mean"] == pytest.approx(errors["mean_cm"], abs=1e-3)
