@@ -360,7 +360,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="time the workbench window instead (frame change, pose slider, a filter run, the "
         "model editor) on a copy of the bundled demo",
     )
-    bench.add_argument("--sections", help="with --gui: comma-separated, from frame, playback, pose, run, editor (default: all)")
+    bench.add_argument(
+        "--sections", help="with --gui: comma-separated, from frame, playback, pose, run, editor (default: all)"
+    )
     bench.add_argument(
         "--project",
         help="with --gui: time this project instead of a copy of the bundled demo "
