@@ -38,12 +38,30 @@ from PySide6.QtWidgets import (
 #: colours of the marks: gold poses, the shown run's frames
 GOLD_COLOUR = QColor(235, 190, 40)
 RUN_COLOUR = QColor(80, 150, 235)
+#: colours of the marks: frames with unsaved hand edits, frames where the shown run is unsure
+EDIT_COLOUR = QColor(245, 130, 40)
+UNSURE_COLOUR = QColor(225, 50, 50)
+#: a frame of the shown run is marked unsure where some joint's confidence is below this
+UNSURE_BELOW = 0.5
 #: pixels from a gold mark within which a click goes to it
 CLICK_REACH_PX = 5
 
 
+def unsure_frames(result, below: float = UNSURE_BELOW) -> np.ndarray:
+    """The frames of ``result`` where some joint's confidence is below ``below`` (none without confidence)."""
+    conf = getattr(result, "confidence", None)
+    if conf is None or len(result) == 0:
+        return np.zeros(0, int)
+    conf = np.asarray(conf, dtype=float).reshape(len(result), -1)
+    with np.errstate(invalid="ignore"):
+        low = np.nanmin(np.where(np.isfinite(conf), conf, np.inf), axis=1) < below
+    return np.unique(np.asarray(result.frames, int)[low])
+
+
 class FrameMarks(QWidget):
-    """A thin strip above the slider: a tick at every gold frame, a bar under the shown run's frames.
+    """A thin strip above the slider: a tick at every gold frame, a bar under the shown run's frames, red
+    ticks on it where the run is unsure of a joint (its confidence below :data:`UNSURE_BELOW`), and short
+    orange ticks at the frames with unsaved hand edits.
 
     Clicking at (or within :data:`CLICK_REACH_PX` of) a gold tick emits ``clicked(frame)``.
     """
@@ -57,9 +75,11 @@ class FrameMarks(QWidget):
         self.gold: list[int] = []
         self.run_frames = np.zeros(0, int)
         self.run_name: str | None = None
+        self.unsure = np.zeros(0, int)
+        self.edited: list[int] = []
         self.setFixedHeight(9)
         self.setMouseTracking(True)
-        for signal in (document.gold_changed, document.project_changed, document.runs_changed):
+        for signal in (document.gold_changed, document.project_changed, document.runs_changed, document.edits_changed):
             signal.connect(self.refresh)
         self.refresh()
 
@@ -69,6 +89,8 @@ class FrameMarks(QWidget):
         run = doc.runs.get(doc.run_name) if doc.run_name else None
         self.run_name = doc.run_name if run is not None else None
         self.run_frames = np.zeros(0, int) if run is None else np.unique(np.asarray(run.frames, int))
+        self.unsure = np.zeros(0, int) if run is None else unsure_frames(run)
+        self.edited = list(doc.edited_frames)
         self.setToolTip(self.describe())
         self.update()
 
@@ -85,6 +107,15 @@ class FrameMarks(QWidget):
             lines.append(f"Blue bar: the frames of the shown run {self.run_name!r}: {spans}.")
         else:
             lines.append("A blue bar marks the frames of the shown run (no run is shown).")
+        if len(self.unsure):
+            shown = ", ".join(str(k) for k in self.unsure[:30]) + (" …" if len(self.unsure) > 30 else "")
+            lines.append(
+                f"Red ticks: {len(self.unsure)} frame(s) where the run is unsure of a joint "
+                f"(confidence below {UNSURE_BELOW:g}), worth checking by hand: {shown}."
+            )
+        if self.edited:
+            shown = ", ".join(str(k) for k in self.edited[:30]) + (" …" if len(self.edited) > 30 else "")
+            lines.append(f"Orange ticks: unsaved hand edits (not stored as gold poses) at frames {shown}.")
         return "\n".join(lines)
 
     def spans(self) -> list[tuple[int, int]]:
@@ -127,10 +158,18 @@ class FrameMarks(QWidget):
         for a, b in self.spans():
             xa, xb = self.x_of(a), self.x_of(b)
             p.fillRect(QRect(xa - 1, h - 3, max(2, xb - xa + 2), 3), RUN_COLOUR)
+        p.setPen(QPen(UNSURE_COLOUR, 2))
+        for k in self.unsure:
+            x = self.x_of(int(k))
+            p.drawLine(x, h - 4, x, h - 1)
         p.setPen(QPen(GOLD_COLOUR, 2))
         for k in self.gold:
             x = self.x_of(k)
             p.drawLine(x, 0, x, h - 1)
+        p.setPen(QPen(EDIT_COLOUR, 2))
+        for k in self.edited:
+            x = self.x_of(k)
+            p.drawLine(x, 0, x, 3)
         p.end()
 
     def mousePressEvent(self, event) -> None:

@@ -1,0 +1,49 @@
+"""The timeline's strip marks the frames where the shown run is unsure of a joint and the frames with
+unsaved hand edits, with tooltips saying what they mean."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("PySide6")
+
+from wombat_gui.timeline import UNSURE_BELOW, unsure_frames  # noqa: E402
+
+
+def test_unsure_frames_are_where_a_joint_is_below_the_threshold():
+    conf = np.full((5, 15), 0.9)
+    conf[1, 3] = UNSURE_BELOW - 0.01
+    conf[3, :] = np.nan  # unknown: not unsure
+    conf[4, 0] = 0.1
+    result = _Result(np.array([10, 11, 12, 13, 14]), conf)
+    assert unsure_frames(result).tolist() == [11, 14]
+    assert unsure_frames(_Result(np.array([1, 2]), None)).tolist() == []  # a result without confidence
+
+
+class _Result:
+    def __init__(self, frames, confidence):
+        self.frames, self.confidence = frames, confidence
+
+    def __len__(self):
+        return len(self.frames)
+
+
+def test_the_strip_marks_unsure_run_frames_and_unsaved_edits(window, project_with_run):
+    path, name = project_with_run
+    assert window.open_project(path)
+    doc, marks = window.doc, window.timeline.marks
+    run = doc.runs[name]
+    conf = np.full((len(run), 15), 0.95)
+    conf[1, 7] = 0.2
+    run.confidence = conf  # as a run whose tracker gave a confidence
+    doc.set_run(name)
+    assert marks.unsure.tolist() == [int(run.frames[1])]
+    assert "unsure" in marks.toolTip()
+    panel = window.pose_panel
+    doc.set_frame(4)  # not a frame of the run: an edit is kept
+    panel.set_dof(panel.dof_index("knee_r.rx"), -30.0)
+    assert marks.edited == [4] and "unsaved hand edits" in marks.toolTip()
+    window.grab()  # paints with every kind of mark
+    doc.discard_changes()
+    assert marks.edited == []
