@@ -321,6 +321,9 @@ def cmd_eval(args) -> int:
         )
     if args.calibration is not None and not (np.isfinite(args.calibration) and args.calibration >= 0):
         raise ValueError(f"--calibration must be a non-negative number of seconds, got {args.calibration}")
+    plot = getattr(args, "plot", None)
+    if plot is not None and Path(plot).suffix.lower() not in (".png", ".svg", ".pdf"):
+        raise ValueError(f"--plot {plot}: give a .png, .svg or .pdf file")
     docs = [_eval_one(path, args) for path in args.result]
     several = len(docs) > 1
     doc = docs[0] if not several else {"runs": docs, "spread": spread([d for d in docs if "raw" in d])}
@@ -329,6 +332,15 @@ def cmd_eval(args) -> int:
 
         Path(json_out).parent.mkdir(parents=True, exist_ok=True)
         atomic_write_text(Path(json_out), json.dumps(doc, indent=2) + "\n")
+    plots = []
+    if plot is not None:
+        from core.evaluate.figures import save_report_figure
+
+        for k, d in enumerate(x for x in docs if "raw" in x):
+            target = (
+                Path(plot) if not several else Path(plot).with_name(f"{Path(plot).stem}-{k + 1}{Path(plot).suffix}")
+            )
+            plots.append(save_report_figure(d, target, title=Path(d["result"]).name))
     if json_out == "-":
         print(json.dumps(doc, indent=2))
         return 0
@@ -343,6 +355,8 @@ def cmd_eval(args) -> int:
         print(format_spread(doc["spread"]))
     if json_out not in (None, "-"):
         print(f"wrote {json_out}")
+    for written in plots:
+        print(f"wrote {written}")
     return 0
 
 
@@ -613,6 +627,12 @@ def add_parsers(sub) -> None:
         type=float,
         metavar="SECONDS",
         help="seconds at each run's start on which the per-joint offsets are fitted (default: 1)",
+    )
+    e.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="draw the report (errors per joint, seconds lost, the confidence's reliability) into this picture; "
+        "with several results FILE-1.png, FILE-2.png, ...",
     )
     e.add_argument(
         "--no-angles",
