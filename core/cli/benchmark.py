@@ -89,7 +89,7 @@ def draw_starts(n_frames: int, count: int, length: int, seed: int) -> list[int]:
     if length > n_frames:
         raise ValueError(
             f"--starts needs {length} frames from each start frame, but the scene has {n_frames} frames: "
-            "give a smaller --frames (or make the scene from more of the file)"
+            "give a smaller --frames"
         )
     candidates = n_frames - length + 1
     if count > candidates:
@@ -142,7 +142,10 @@ def cmd_accuracy(args) -> int:
     n_frames = len(truth.positions)
     if n_starts:
         length = args.frames if args.frames is not None else int(round(START_MIN_SECONDS * truth.fps))
-        starts = draw_starts(n_frames, n_starts, length, seed_base)
+        try:
+            starts = draw_starts(n_frames, n_starts, length, seed_base)
+        except ValueError as exc:
+            raise ValueError(f"{exc} (the scene in {scene}; another --out makes one from the whole file)") from None
         plan = [(s, s + args.frames if args.frames is not None else None) for s in starts]
     else:
         plan = [(None, args.frames)]
