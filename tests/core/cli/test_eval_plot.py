@@ -17,15 +17,15 @@ def run(make_walk_scene, tmp_path_factory):
 
 
 def test_the_report_is_drawn(run, tmp_path, capsys):
-    from PySide6.QtGui import QImage
+    import cv2
 
     out = tmp_path / "plots" / "report.png"
     capsys.readouterr()
     assert main(["eval", str(run), "--no-angles", "--calibration", "0.1", "--plot", str(out)]) == 0
     assert f"wrote {out}" in capsys.readouterr().out
-    image = QImage(str(out))  # a reader that is not matplotlib's
-    assert image.width() > 800 and image.height() > 500
-    colours = {image.pixel(x, y) for x in range(0, image.width(), 7) for y in range(0, image.height(), 7)}
+    image = cv2.imread(str(out))  # a reader that is not matplotlib's
+    assert image is not None and image.shape[1] > 800 and image.shape[0] > 500
+    colours = {tuple(p) for p in image[::7, ::7].reshape(-1, 3)}
     assert len(colours) > 20  # drawn, not blank
 
 
