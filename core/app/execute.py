@@ -240,7 +240,7 @@ def execute(
     took it); ``should_stop()`` is asked between frames. ``result.meta["finished"]`` says whether
     the whole range was tracked.
     """
-    from core.tracking.tracker import Tracker
+    from core.tracking.tracker import CONFIDENCE_WINDOW, Tracker
 
     sink = Sink() if sink is None else sink
     spec, frames = prepared.spec, prepared.volumes.frames
@@ -250,6 +250,7 @@ def execute(
         # continue the random stream where the interrupted run left it: bit for bit the same result
         tracker.rng.bit_generator.state = prepared.rng_state
         tracker.reference_shares = dict(prepared.reference_shares)
+        tracker.recent_weights = [float(w) for w in result.weights[-CONFIDENCE_WINDOW:]]
     total = prepared.total
     sink.start(prepared)
 

@@ -27,20 +27,23 @@ Each comes as mean, median, p95 and max in centimetres, per joint and overall.
 Frames where a truth joint is unknown (NaN) are skipped for that joint.
 :func:`evaluate_run` gathers them with the joint angles
 (:mod:`core.evaluate.angles`) and the lost joints (:mod:`core.evaluate.lost`)
-into one report of stable keys; :func:`format_report` prints it.
+into one report of stable keys; :func:`format_report` prints it. When the
+result carries the tracker's per-joint confidence, ``confidence`` scores it
+against the raw error (:func:`core.evaluate.confidence.score_confidence`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from core.evaluate.confidence import format_confidence, score_confidence
 from core.evaluate.joints import _stats_cm, joint_errors
 from core.evaluate.lost import lost_summary
 
 #: the report's keys, in order
 REPORT_KEYS = ("frames", "fps", "calibration", "raw", "corrected", "aligned", "angles", "lost", "confidence", "notes")
 
-CONFIDENCE_NOTE = "the tracker gives no per-joint confidence yet: nothing to score"
+CONFIDENCE_NOTE = "the result holds no per-joint confidence (tracked before it was recorded): nothing to score"
 
 
 def segment_rotations(body, states) -> np.ndarray:
@@ -155,7 +158,9 @@ def evaluate_run(
         ``raw_overall``: the raw error over the same frames),
         ``angles`` (:func:`core.evaluate.angles.angle_errors` or ``None``),
         ``lost`` (:func:`core.evaluate.lost.lost_summary` of the raw errors),
-        ``confidence`` (``None``) and ``notes``.
+        ``confidence`` (:func:`core.evaluate.confidence.score_confidence` of the
+        result's ``confidence`` against the raw error; ``None`` when the result
+        has none) and ``notes``.
     """
     fps = float(fps)
     if not (np.isfinite(fps) and fps > 0):
@@ -164,7 +169,7 @@ def evaluate_run(
     names = list(body.point_names)
     est = np.asarray(result.points, float)
     frames = np.asarray(result.frames)
-    notes = {"confidence": CONFIDENCE_NOTE}
+    notes = {}
 
     raw = joint_errors(est, truth)
     R = segment_rotations(body, result.states)
@@ -196,6 +201,12 @@ def evaluate_run(
         }
     )
     aligned = error_summary(joint_errors(aligned_estimate(est, truth), truth), names)
+    conf = getattr(result, "confidence", None)
+    confidence = None if conf is None or np.shape(conf) != raw.shape else score_confidence(conf, raw)
+    if confidence is None:
+        notes["confidence"] = CONFIDENCE_NOTE
+    elif confidence["note"] is not None:
+        notes["confidence"] = confidence["note"]
 
     angle_report = None
     if angles:
@@ -219,7 +230,7 @@ def evaluate_run(
         "aligned": aligned,
         "angles": angle_report,
         "lost": lost_summary(raw, fps, names, frames=frames),
-        "confidence": None,
+        "confidence": confidence,
         "notes": notes,
     }
 
@@ -276,6 +287,8 @@ def format_report(report: dict, top: int = 8) -> str:
                 lines.append(f"  {k:<14}{v['mae']:7.1f}{v['rms']:7.1f}  deg (mean abs, RMS)")
     if report.get("confidence") is None:
         lines.append(f"confidence: {report['notes'].get('confidence', 'none')}")
+    else:
+        lines.append(format_confidence(report["confidence"]))
     return "\n".join(lines)
 
 
@@ -296,6 +309,8 @@ def spread(reports) -> dict:
             add("angles.mae_deg", r["angles"]["rotations_deg"]["mae"])
             add("angles.rms_deg", r["angles"]["rotations_deg"]["rms"])
             add("angles.translation_mae_cm", r["angles"]["translations_cm"]["mae"])
+        if r.get("confidence") is not None:
+            add("confidence.auc", r["confidence"]["auc"])
     return {
         k: {"mean": round(float(np.mean(v)), 3), "min": round(min(v), 3), "max": round(max(v), 3), "runs": len(v)}
         for k, v in figures.items()

@@ -40,6 +40,7 @@ class FrameResult:
     evaluations: int
     seconds: float
     recovered: int = 0  # limbs recovered by a wide search in this frame
+    confidence: np.ndarray | None = None  # (J,) in [0, 1] per evaluation point (Tracker.confidence)
 
 
 class Refinement(Protocol):

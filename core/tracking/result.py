@@ -2,7 +2,8 @@
 layer diagnostics; plus the parameters, seed, model and software version.
 
 Stored as ``.npz`` (arrays; loaded with ``allow_pickle=False``) whose
-``meta`` entry is a JSON string. A run saves after every few frames
+``meta`` entry is a JSON string. ``confidence`` (:data:`OPTIONAL`) may be
+missing from a file written before it existed: it loads as NaN. A run saves after every few frames
 (atomically), so an interrupted run keeps the frames it finished and
 :func:`core.tracking.run.track` can resume it. Files are written only where
 :func:`prepare_output` allows: the folder is created (with its parents) and
@@ -42,6 +43,8 @@ ARRAYS = (
     "seconds",
     "recovered",
 )
+#: Arrays a result file may lack (written by older versions): loaded as NaN of their shape.
+OPTIONAL = ("confidence",)
 
 
 def prepare_output(path, what: str = "result file") -> Path:
@@ -95,6 +98,8 @@ class TrackResult:
     evaluations : (T,) int     weight evaluations per frame
     seconds : (T,)             wall time per frame
     recovered : (T,) int       limbs recovered by a wide search in each frame
+    confidence : (T, J)        per evaluation point, in [0, 1] (:meth:`core.tracking.tracker.Tracker.confidence`);
+                               NaN where unknown (a file or poses without it)
     meta : dict                dof_names, point_names, fps, params, seed, software, model_xml, init, adapt, ...
     """
 
@@ -108,6 +113,11 @@ class TrackResult:
     seconds: np.ndarray
     recovered: np.ndarray
     meta: dict = field(default_factory=dict)
+    confidence: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.confidence is None:  # not given (poses that were not tracked, an older file): unknown
+            self.confidence = np.full(np.shape(self.points)[:2], np.nan)
 
     @classmethod
     def empty(cls, n_dofs: int, n_points: int, n_layers: int, meta: dict) -> "TrackResult":
@@ -122,6 +132,7 @@ class TrackResult:
             np.zeros(0),
             np.zeros(0, np.int64),
             meta,
+            np.zeros((0, n_points)),
         )
 
     def __len__(self) -> int:
@@ -138,6 +149,9 @@ class TrackResult:
         self.evaluations = np.append(self.evaluations, int(r.evaluations))
         self.seconds = np.append(self.seconds, float(r.seconds))
         self.recovered = np.append(self.recovered, int(getattr(r, "recovered", 0)))
+        conf = getattr(r, "confidence", None)
+        conf = np.full(len(r.points), np.nan) if conf is None else np.asarray(conf, float)
+        self.confidence = np.concatenate([self.confidence.reshape(-1, len(conf)), conf[None]])
 
     @property
     def point_names(self) -> list[str]:
@@ -155,7 +169,7 @@ class TrackResult:
     def save(self, path) -> None:
         """Write the result atomically (``.npz``); :class:`ResultFileError` naming ``path`` if it cannot be."""
         buf = io.BytesIO()
-        arrays = {k: getattr(self, k) for k in ARRAYS}
+        arrays = {k: getattr(self, k) for k in ARRAYS + OPTIONAL}
         meta = {"format": FORMAT, "version": VERSION, **self.meta}
         np.savez_compressed(buf, meta=np.array(json.dumps(meta)), **arrays)
         if Path(path).is_dir():
@@ -177,7 +191,7 @@ class TrackResult:
                 missing = [k for k in ARRAYS + ("meta",) if k not in data.files]
                 if missing:
                     raise ResultFileError(f"not a wombat result: missing {', '.join(missing)}", path)
-                arrays = {k: np.asarray(data[k]) for k in ARRAYS}
+                arrays = {k: np.asarray(data[k]) for k in ARRAYS + OPTIONAL if k in data.files}
                 meta = json.loads(str(data["meta"]))
         except ResultFileError:
             raise
@@ -211,6 +225,12 @@ class TrackResult:
             a = arrays[k]
             if a.ndim != nd or a.shape[0] != T or a.dtype.kind not in "fiu":
                 raise ResultFileError(f"{k} has shape {a.shape} / dtype {a.dtype}, inconsistent with {T} frames", path)
+        conf = arrays.get("confidence")
+        if conf is not None and (conf.shape != arrays["points"].shape[:2] or conf.dtype.kind != "f"):
+            raise ResultFileError(
+                f"confidence has shape {conf.shape} / dtype {conf.dtype}, expected {arrays['points'].shape[:2]}",
+                path,
+            )
         return cls(**arrays, meta=meta)
 
     # -- exports ----------------------------------------------------------------------
@@ -242,6 +262,7 @@ class TrackResult:
                     "evaluations": self.evaluations,
                     "seconds": self.seconds,
                     "recovered": self.recovered,
+                    "confidence": self.confidence,
                     "dof_names": np.array(self.dof_names, dtype=object),
                     "point_names": np.array(self.point_names, dtype=object),
                     "fps": self.fps,
@@ -271,6 +292,7 @@ class TrackResult:
                 "evaluations": self.evaluations.tolist(),
                 "seconds": self.seconds.tolist(),
                 "recovered": self.recovered.tolist(),
+                "confidence": [[None if not np.isfinite(v) else float(v) for v in row] for row in self.confidence],
                 "diagnostics_columns": ["best", "mean", "std", "beta", "alpha", "evaluations", "seconds"],
                 "diagnostics": self.diagnostics.tolist(),
             }

@@ -7,7 +7,9 @@ from the joint limits, the partitions from ``params.partitioning``'s scheme
 (:class:`core.measure.weight.Scorer`), the spreads between frames from the
 frame rate (thesis 4.4.4), the evaluation points by forward kinematics, and
 limb recovery (:mod:`core.tracking.recovery`) as a refinement step when
-``partitioning.recovery`` is on.
+``partitioning.recovery`` is on. Each frame's result also carries a
+per-joint confidence (:meth:`Tracker.confidence`), computed after the
+estimate and without changing it.
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ from core.tracking.params import FilterParams
 from core.tracking.recovery import LimbRecovery
 from core.tracking.schemes import Partition, parts_of, resolve_partitions, tree_partitions
 from core.tracking.search import SearchSpace
+
+#: Frames of recent whole-body weights a frame's weight is compared with (:meth:`Tracker.confidence`).
+CONFIDENCE_WINDOW = 15
 
 
 def transition_sigma(body: Body, params: FilterParams, fps: float) -> np.ndarray:
@@ -57,6 +62,8 @@ class Tracker(AnnealedParticleFilter):
             else LimbRecovery.for_body(body, partitions, np.diff(scorer.offsets), params)
         )
         self._reference: dict[str, float] = {}
+        #: the weights of the frames tracked so far (the last :data:`CONFIDENCE_WINDOW` are used)
+        self.recent_weights: list[float] = []
         super().__init__(
             SearchSpace(body.lower, body.upper, body.circular),
             scorer,
@@ -70,6 +77,40 @@ class Tracker(AnnealedParticleFilter):
     def observe(self, grid) -> Observation:
         """A frame's voxel grid as the scorer's observation (its region of interest)."""
         return Observation.from_grid(grid, self.params.weighting.roi_margin)
+
+    def track_frame(self, obs, previous: np.ndarray, before: np.ndarray | None = None) -> FrameResult:
+        """:meth:`AnnealedParticleFilter.track_frame`, its result with :meth:`confidence` added."""
+        r = super().track_frame(obs, previous, before)
+        r.confidence = self.confidence(obs, r.state, r.weight)
+        return r
+
+    def confidence(self, obs: Observation, state: np.ndarray, weight: float) -> np.ndarray:
+        """How sure the estimate ``state`` (weighing ``weight``) is, per evaluation point: ``(J,)`` in [0, 1].
+
+        For each point, the share of model points lying on observed voxels
+        (:meth:`PartCounts.part_scores`, each part's points counted whether or not another
+        part claims the voxel) averaged over the segment carrying the point and its parent
+        (the point is a joint between them; the root's point: the root alone); times the
+        whole-body weight's fall, ``min(1, weight / median)`` over the last
+        :data:`CONFIDENCE_WINDOW` frames' weights (1 at a run's first frame). A limb off its
+        voxels, or a frame whose weight drops suddenly, scores low. The weight is appended to
+        :attr:`recent_weights`.
+
+        One count of the estimate by the scorer (a copy of ``state``; no random numbers, not in
+        the frame's ``evaluations``): the tracked states and weights are those without it.
+        """
+        counts = self.scorer.state_counts(obs, np.array(state, dtype=float)[None])
+        share = counts.part_scores(overlap_detection=False)[0]
+        share = np.where(np.isfinite(share), share, 1.0)  # parts without points say nothing
+        seg = self.body.point_segment
+        parent = self.body.parents[seg]
+        near = np.where(parent >= 0, 0.5 * (share[seg] + share[np.maximum(parent, 0)]), share[seg])
+        recent = self.recent_weights[-CONFIDENCE_WINDOW:]
+        ref = float(np.median(recent)) if recent else 0.0
+        fall = min(1.0, float(weight) / ref) if ref > 0 else 1.0
+        self.recent_weights.append(float(weight))
+        del self.recent_weights[:-CONFIDENCE_WINDOW]
+        return np.clip(near * fall, 0.0, 1.0)
 
     @property
     def reference_shares(self) -> dict[str, float]:
@@ -85,6 +126,7 @@ class Tracker(AnnealedParticleFilter):
 
 
 __all__ = [
+    "CONFIDENCE_WINDOW",
     "DIAGNOSTICS",
     "FrameResult",
     "Partition",
