@@ -13,7 +13,7 @@ picture of every seed's error per choice.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -71,9 +71,23 @@ class Choice:
     """One choice of a study over its seeds."""
 
     label: str
-    errors: dict  # seed -> mean joint error (cm)
+    errors: dict  # seed -> mean joint error (cm), raw
     lost: dict  # seed -> frames with a lost joint
     wins: int  # seeds in which this choice had the lowest error
+    corrected: dict = field(default_factory=dict)  # seed -> the protocol's offset-corrected mean (cm)
+    aligned: dict = field(default_factory=dict)  # seed -> the protocol's aligned mean (cm)
+
+    @staticmethod
+    def _mean(values: dict) -> float | None:
+        return float(np.mean(list(values.values()))) if values else None
+
+    @property
+    def corrected_mean(self) -> float | None:
+        return self._mean(self.corrected)
+
+    @property
+    def aligned_mean(self) -> float | None:
+        return self._mean(self.aligned)
 
     @property
     def mean(self) -> float:
@@ -93,17 +107,28 @@ def summarise(s: Study, rows: list[dict]) -> list[Choice]:
     ok = [r for r in rows if not r.get("error") and r.get("mean_cm") is not None]
     by: dict[str, dict] = {}
     lost: dict[str, dict] = {}
+    extra: dict[str, dict] = {"corrected_cm": {}, "aligned_cm": {}}
     for r in ok:
         lab = s.label(r)
         by.setdefault(lab, {})[int(r["seed"])] = float(r["mean_cm"])
         lost.setdefault(lab, {})[int(r["seed"])] = int(r.get("lost_frames") or 0)
+        for key, per in extra.items():
+            if r.get(key) not in (None, ""):
+                per.setdefault(lab, {})[int(r["seed"])] = float(r[key])
     seeds = sorted({seed for errs in by.values() for seed in errs})
     wins = dict.fromkeys(by, 0)
     for seed in seeds:
         have = {lab: errs[seed] for lab, errs in by.items() if seed in errs}
         if have:
             wins[min(have, key=have.get)] += 1
-    return [Choice(lab, by[lab], lost[lab], wins[lab]) for lab in by]
+    return [
+        Choice(lab, by[lab], lost[lab], wins[lab], extra["corrected_cm"].get(lab, {}), extra["aligned_cm"].get(lab, {}))
+        for lab in by
+    ]
+
+
+def _cm(value: float | None) -> str:
+    return "–" if value is None else f"{value:.2f}"
 
 
 def verdict(choices: list[Choice]) -> str:
@@ -124,7 +149,8 @@ def study_table(results: list[tuple[Study, list[Choice]]], scene: str, frames: d
     """Markdown: one row per study, every choice's mean (min-max) over seeds, and the winner."""
     lines = [
         f"Scene `{scene}`; frames {frames['study']} ({frames['budget']} for the budget study); "
-        "mean joint error in cm, mean over seeds (min-max).",
+        "mean joint error in cm, raw, mean over seeds (min-max); in brackets the evaluation protocol's "
+        "offset-corrected / aligned means.",
         "",
         "| study (thesis fig.) | choices | wins |",
         "|---|---|---|",
@@ -134,6 +160,8 @@ def study_table(results: list[tuple[Study, list[Choice]]], scene: str, frames: d
         cells = []
         for c in choices:
             txt = f"{c.label}: {c.mean:.2f} ({c.low:.2f}-{c.high:.2f})"
+            if c.corrected_mean is not None or c.aligned_mean is not None:
+                txt += f" [{_cm(c.corrected_mean)} / {_cm(c.aligned_mean)}]"
             cells.append(f"**{txt}**" if c.label == best else txt)
         lines.append(f"| {s.title} ({s.figure}) | {', '.join(cells)} | {verdict(choices)} |")
     return "\n".join(lines) + "\n"

@@ -252,7 +252,7 @@ def run_one(task: dict, threads: int | None = None) -> dict:
 
             numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
         from core.app import RunSpec, run
-        from core.app.runs import run_errors
+        from core.app.runs import run_body, run_errors, run_protocol
         from core.mocap import load_truth_npz
         from core.tracking.params import FilterParams
         from core.tracking.result import TrackResult
@@ -277,11 +277,14 @@ def run_one(task: dict, threads: int | None = None) -> dict:
             "seconds": round(float(result.seconds.sum()), 3),
             "error": "",
         }
-        tab = run_errors(result, load_truth_npz(result.meta["truth"])) if result.meta.get("truth") else None
+        truth = load_truth_npz(result.meta["truth"]) if result.meta.get("truth") else None
+        tab = run_errors(result, truth) if truth is not None else None
         if tab is not None:
             row.update(
                 mean_cm=tab["mean_cm"], p95_cm=tab["p95_cm"], max_cm=tab["max_cm"], lost_frames=len(tab["lost_frames"])
             )
+            figures, _notes = run_protocol(result, truth, run_body(result))  # the evaluation protocol's errors
+            row.update({k: ("" if v is None else v) for k, v in figures.items()})
         return row
     except Exception as exc:  # reported per run; the sweep goes on
         return {
@@ -367,7 +370,21 @@ def run_sweep(
     return rows
 
 
-COLUMNS_TAIL = ("mean_cm", "p95_cm", "max_cm", "lost_frames", "frames", "evaluations", "seconds", "error")
+#: the summary's columns after the swept parameters: the raw error (``mean_cm`` ...), the evaluation
+#: protocol's offset-corrected and aligned means and seconds lost (:func:`core.app.runs.run_protocol`)
+COLUMNS_TAIL = (
+    "mean_cm",
+    "p95_cm",
+    "max_cm",
+    "lost_frames",
+    "corrected_cm",
+    "aligned_cm",
+    "lost_s",
+    "frames",
+    "evaluations",
+    "seconds",
+    "error",
+)
 
 
 def write_summary(sweep: Sweep, rows: list[dict]) -> Path:
@@ -409,7 +426,20 @@ def _plots(sweep: Sweep, rows, swept) -> None:
 
 
 def format_rows(rows: list[dict], swept) -> str:
-    head = ["scene", "seed", *swept, "mean cm", "p95 cm", "max cm", "lost", "evals", "s", "error"]
+    head = [
+        "scene",
+        "seed",
+        *swept,
+        "mean cm",
+        "p95 cm",
+        "max cm",
+        "lost",
+        "corr. cm",
+        "align. cm",
+        "evals",
+        "s",
+        "error",
+    ]
     lines = ["  ".join(f"{h:>10}" for h in head)]
     for r in rows:
         vals = [
@@ -420,6 +450,8 @@ def format_rows(rows: list[dict], swept) -> str:
             r.get("p95_cm", ""),
             r.get("max_cm", ""),
             r.get("lost_frames", ""),
+            r.get("corrected_cm", ""),
+            r.get("aligned_cm", ""),
             r.get("evaluations", ""),
             r.get("seconds", ""),
             (r.get("error") or "")[:40],

@@ -118,3 +118,17 @@ def test_studies_command_refuses_bad_input(tmp_path, capsys):
         != 0
     )
     assert "unknown study 'nope'" in capsys.readouterr().err
+
+
+def test_the_table_shows_the_protocols_corrected_and_aligned_errors():
+    rows = _rows()
+    for r in rows[:6]:
+        r["corrected_cm"], r["aligned_cm"] = r["mean_cm"] - 1.0, r["mean_cm"] - 2.0
+    rows[0]["corrected_cm"] = ""  # a run too short for the calibration window: left out of the mean
+    s = study("diffusion")
+    choices = summarise(s, rows)
+    constant = choices[0]
+    assert constant.corrected_mean == pytest.approx(7.0) and constant.aligned_mean == pytest.approx(5.5)
+    md = study_table([(s, choices)], "scenes/walk", {"study": "0:90", "budget": "0:30"})
+    assert "**variance: 5.75 (5.00-6.50) [4.75 / 3.75]**" in md and "offset-corrected / aligned" in md
+    assert summarise(s, _rows())[0].corrected_mean is None  # rows without the protocol's figures

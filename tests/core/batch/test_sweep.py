@@ -41,6 +41,8 @@ def test_sweep_runs_retries_and_resumes(tmp_path, demo):
     with open(sweep.out / "summary.csv") as fh:
         table = list(csv.DictReader(fh))
     assert len(table) == 4 and {"annealing.survival", "mean_cm", "p95_cm", "lost_frames"} <= set(table[0])
+    assert {"corrected_cm", "aligned_cm", "lost_s"} <= set(table[0])  # the evaluation protocol's errors too
+    assert all(float(r["aligned_cm"]) >= 0 and float(r["lost_s"]) >= 0 for r in table)
     assert (sweep.out / "errors_annealing_survival.png").is_file()
     # a second run repeats nothing: the result files stay as they were
     files = sorted((sweep.out / "runs").glob("*.npz"))
