@@ -71,6 +71,16 @@ REDRAW_DELAY_MS = 25
 LEFT_AXIS_WIDTH = 48
 
 
+def _nice_step(raw: float) -> float:
+    """The smallest of 1, 2, 5, 10, 20, 50 ... at least ``raw`` (a tick spacing people read)."""
+    step = 1.0
+    while True:
+        for m in (1.0, 2.0, 5.0):
+            if step * m >= raw:
+                return step * m
+        step *= 10.0
+
+
 def frame_span(frames, n_frames: int) -> tuple[float, float]:
     """The x-range of the per-frame plots: the frames of the runs drawn (``frames``: arrays of frame
     numbers), from the first to the last of any of them; the whole sequence when none is drawn. A
@@ -294,6 +304,8 @@ class RunPlots(QWidget):
             axis.enableAutoSIPrefix(False)  # weights read 0.7, not 700 "(x0.001)"
         # a fixed width: tick labels of another width ("0.8", "0.75") do not lay the plots out again
         p.getAxis("left").setWidth(LEFT_AXIS_WIDTH)
+        # numbers at the major ticks only: on a narrow plot (1366 px wide window) the minor ticks' ran together
+        p.getAxis("bottom").setStyle(maxTextLevel=0, hideOverlappingLabels=True)
         if legend is not None:
             p.addLegend(
                 offset=legend, labelTextColor="#222", labelTextSize="7pt", verSpacing=-6
@@ -510,6 +522,12 @@ class RunPlots(QWidget):
             drawn += [b["best"], b["mean"]]
         self._set_y_range(self.layer_plot, drawn)
         self._set_y_range(self.beta_plot, [x["beta"] for x in (a, b) if x is not None])
+        layers = max((len(x["layer"]) for x in (a, b) if x is not None), default=0)
+        if layers != getattr(self, "_tick_layers", None):  # a few numbered layers, however many there are
+            self._tick_layers = layers
+            major = _nice_step(max(1, layers) / 4)
+            for plot in (self.layer_plot, self.beta_plot, self.alpha_plot):
+                plot.getAxis("bottom").setTickSpacing(major, max(1.0, major / 5))
         text = []
         if main is not None:
             text.append(
