@@ -49,7 +49,7 @@ def test_the_table(runs, capsys):
     assert len(lines[16].split()) == 5  # raw, corrected, aligned, lost seconds
     assert "the first 0.1 s (3 frames)" in out and "lost: 0 of 6 frames" in out
     assert "angles over 6 frames" in out and "knee_l.rx" in out
-    assert "confidence: the tracker gives no per-joint confidence" in out
+    assert "confidence: AUC" in out  # the tracker's per-joint confidence, scored against the error
 
 
 def test_json_file_calibration_and_no_angles(runs, tmp_path, capsys):
@@ -60,7 +60,7 @@ def test_json_file_calibration_and_no_angles(runs, tmp_path, capsys):
     doc = json.loads(report.read_text())
     for k in REPORT_KEYS:
         assert k in doc, k
-    assert doc["angles"] is None and doc["confidence"] is None
+    assert doc["angles"] is None and doc["confidence"] is not None and "auc" in doc["confidence"]
     assert doc["calibration"]["frames"] == 2 and doc["corrected"]["frames"] == 4 and doc["raw"]["frames"] == 6
     assert doc["fps"] == 30.0 and doc["frames"] == 6
     assert set(doc["corrected"]["offsets_cm"]) == set(doc["raw"]["per_joint"])
