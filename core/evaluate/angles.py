@@ -3,7 +3,8 @@
 The truth's joint positions are posed on the tracker's own body by
 :func:`core.model.ik.solve_ik`, frame after frame, each warm-started from the
 frame before (as the workbench's background IK does: a warm fit further than
-:data:`WARM_ACCEPT` from the truth is solved again cold). The tracked states are
+:data:`core.model.ik.WARM_ACCEPT` from the truth is solved again cold,
+:func:`core.model.ik.solve_ik_warm`). The tracked states are
 then compared with those states per DOF: rotations in degrees (circular DOFs
 the shorter way round, :meth:`Body.difference`), translations in centimetres.
 
@@ -24,8 +25,6 @@ import time
 
 import numpy as np
 
-#: metres: a warm-started truth fit with a larger point error is solved again from cold
-WARM_ACCEPT = 0.02
 
 #: millimetres a step of one degree (one centimetre) must move some evaluation point for the DOF to count
 DETERMINED_MM = 1.0
@@ -50,7 +49,7 @@ def truth_states(body, joints):
     errors : (T, J) ndarray
         The fit's distance from each truth joint, metres (NaN for skipped frames).
     """
-    from core.model.ik import solve_ik
+    from core.model.ik import solve_ik_warm
 
     joints = np.asarray(joints, dtype=float)
     states = np.full((len(joints), body.n_dofs), np.nan)
@@ -60,13 +59,7 @@ def truth_states(body, joints):
         if not np.isfinite(target).all():
             previous = None
             continue
-        fit = None
-        if previous is not None:
-            fit = solve_ik(body, target, x0=previous, restarts=0)
-            if fit.max_error > WARM_ACCEPT:
-                fit = None
-        if fit is None:
-            fit = solve_ik(body, target)
+        fit = solve_ik_warm(body, target, previous)
         states[k], errors[k] = fit.state, fit.errors
         previous = fit.state
     return states, errors

@@ -316,3 +316,18 @@ def solve_ik(
         if np.nanmax(err) < np.nanmax(best_err):
             best_q, best_err = q, err
     return IKResult(best_q, best_err, tries)
+
+
+#: metres: a warm-started fit (:func:`solve_ik_warm`) with a larger point error is solved again from cold
+WARM_ACCEPT = 0.02
+
+
+def solve_ik_warm(body: Body, targets, x0=None, accept: float = WARM_ACCEPT) -> IKResult:
+    """:func:`solve_ik` started from ``x0`` (a neighbouring frame's state) without restarts, solved again
+    cold (with restarts) when there is no ``x0`` or the warm fit ends more than ``accept`` metres off:
+    a sequence posed frame after frame costs a few ms a frame instead of a cold solve's ~0.3 s."""
+    if x0 is not None:
+        fit = solve_ik(body, targets, x0=x0, restarts=0)
+        if fit.max_error <= accept:
+            return fit
+    return solve_ik(body, targets)

@@ -18,8 +18,8 @@ would take seconds), so while a worker runs the interval is lowered to
 :data:`SWITCH_INTERVAL`, as during a filter run, and put back when the last
 worker ends.
 
-A warm start that ends further than :data:`WARM_ACCEPT` metres from the truth is
-solved again cold (random restarts), as :meth:`Document._ik` always did.
+A warm start that ends further than :data:`core.model.ik.WARM_ACCEPT` metres from the truth
+is solved again cold (random restarts): :func:`core.model.ik.solve_ik_warm`.
 """
 
 from __future__ import annotations
@@ -32,8 +32,6 @@ import numpy as np
 
 #: frames a warm start reaches: a frame further than this from every solved frame is solved cold
 WARM_REACH = 5
-#: metres: a warm-started fit with a larger point error is solved again from cold
-WARM_ACCEPT = 0.02
 
 #: Python's thread switch interval while a worker runs, seconds
 SWITCH_INTERVAL = 0.0005
@@ -67,16 +65,9 @@ _LIVE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 def solve_frame(body, joints, x0=None) -> np.ndarray:
     """The state of ``body`` whose evaluation points match ``joints`` (warm-started from ``x0`` if given)."""
-    from core.model.ik import solve_ik
+    from core.model.ik import solve_ik_warm
 
-    result = None
-    if x0 is not None:
-        result = solve_ik(body, joints, x0=x0, restarts=0)
-        if result.max_error > WARM_ACCEPT:
-            result = None
-    if result is None:
-        result = solve_ik(body, joints)
-    return result.state
+    return solve_ik_warm(body, joints, x0).state
 
 
 class TruthPoses:
