@@ -8,6 +8,21 @@ from __future__ import annotations
 from wombat_gui.dialogs import Dialogs
 
 
+def new_choice(volumes, folder, name="study", **more) -> dict:
+    """What the New dialog answers for a project ``FOLDER/NAME.wombat.json`` over ``volumes`` (``None``:
+    a scene made from motion capture, given as ``mocap=...``)."""
+    return {
+        "name": name,
+        "folder": str(folder),
+        "preset": "wombat",
+        "volumes": None if volumes is None else str(volumes),
+        "truth": None,
+        "model": None,
+        "mocap": None,
+        **more,
+    }
+
+
 class ScriptedDialogs(Dialogs):
     """Answers the window's questions from lists and records the errors shown (no dialog opens).
 

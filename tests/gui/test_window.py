@@ -13,20 +13,7 @@ pytest.importorskip("PySide6")
 from PySide6.QtCore import QRect, QSize  # noqa: E402
 
 from wombat_gui.main_window import DEFAULT_SIZE, MainWindow, fit_size  # noqa: E402
-from scripted_dialogs import ScriptedDialogs  # noqa: E402
-
-
-def choice(volumes, folder, name="study", **more) -> dict:
-    return {
-        "name": name,
-        "folder": str(folder),
-        "preset": "wombat",
-        "volumes": None if volumes is None else str(volumes),
-        "truth": None,
-        "model": None,
-        "mocap": None,
-        **more,
-    }
+from scripted_dialogs import ScriptedDialogs, new_choice  # noqa: E402
 
 
 def test_fit_size_keeps_the_window_on_the_screen():
@@ -141,7 +128,7 @@ def test_new_project_writes_the_file_with_the_preset_chosen(window, walk_scene, 
     from core.project.file import load_project
     from core.tracking.params import preset
 
-    window.dialogs.volume_paths = [choice(walk_scene[0], tmp_path / "lab", "subject 1", preset="thesis")]
+    window.dialogs.volume_paths = [new_choice(walk_scene[0], tmp_path / "lab", "subject 1", preset="thesis")]
     assert window.new_project()
     path = tmp_path / "lab" / "subject 1.wombat.json"
     assert window.doc.path == path and not window.doc.untitled and not window.doc.dirty
@@ -152,9 +139,9 @@ def test_new_project_writes_the_file_with_the_preset_chosen(window, walk_scene, 
 def test_new_project_refuses_a_bad_choice_naming_the_field(window, walk_scene, tmp_path):
     (tmp_path / "taken.wombat.json").write_text("{}")
     window.dialogs.volume_paths = [
-        choice(walk_scene[0], tmp_path, "taken"),
-        choice(tmp_path / "nowhere", tmp_path, "x"),
-        choice(walk_scene[0], tmp_path, ""),
+        new_choice(walk_scene[0], tmp_path, "taken"),
+        new_choice(tmp_path / "nowhere", tmp_path, "x"),
+        new_choice(walk_scene[0], tmp_path, ""),
     ]
     for expected in ("exists already", "does not exist", "Name: give the project a name"):
         assert not window.new_project()
@@ -176,7 +163,7 @@ def test_new_project_from_motion_capture(window, walk_scene, tmp_path, qtbot):
         "noise": 0.0,
         "seed": 0,
     }
-    window.dialogs.volume_paths = [choice(None, tmp_path, "from-mocap", mocap=mocap)]
+    window.dialogs.volume_paths = [new_choice(None, tmp_path, "from-mocap", mocap=mocap)]
     assert window.new_project()
     assert window.doc.n_frames == 3 and window.doc.truth is not None
     assert window.doc.grid.voxel_size == pytest.approx(0.04)
@@ -213,7 +200,7 @@ def test_making_a_scene_can_be_cancelled(window, walk_scene, tmp_path, monkeypat
         "noise": 0.0,
         "seed": 0,
     }
-    window.dialogs.volume_paths = [choice(None, tmp_path, "cancelled", mocap=mocap)]
+    window.dialogs.volume_paths = [new_choice(None, tmp_path, "cancelled", mocap=mocap)]
     assert not window.new_project()
     assert not (tmp_path / "never").exists()  # the empty folder is removed too
     assert not (tmp_path / "cancelled.wombat.json").exists()

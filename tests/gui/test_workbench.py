@@ -11,7 +11,7 @@ from PySide6.QtCore import Qt  # noqa: E402
 
 from wombat_gui import scene3d  # noqa: E402
 from wombat_gui.main_window import MainWindow  # noqa: E402
-from scripted_dialogs import ScriptedDialogs  # noqa: E402
+from scripted_dialogs import ScriptedDialogs, new_choice  # noqa: E402
 
 
 def colour_fraction(image: np.ndarray, colour, tol: float = 0.03) -> float:
@@ -252,20 +252,6 @@ def test_run_gui_writes_a_screenshot(project_with_run, tmp_path, settings):
     bad = tmp_path / "bad.wombat.json"
     bad.write_text("{")
     assert main([str(bad), "--screenshot", str(tmp_path / "no.png"), "--settings", str(tmp_path / "s.ini")]) == 1
-
-
-def new_choice(volumes, folder, name="study", **more) -> dict:
-    """What the New dialog gives for a project ``FOLDER/NAME.wombat.json`` over ``volumes``."""
-    return {
-        "name": name,
-        "folder": str(folder),
-        "preset": "wombat",
-        "volumes": None if volumes is None else str(volumes),
-        "truth": None,
-        "model": None,
-        "mocap": None,
-        **more,
-    }
 
 
 def test_new_project_from_plain_npz_with_truth(qtbot, walk_scene, settings, tmp_path):
