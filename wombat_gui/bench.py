@@ -173,6 +173,33 @@ _STEPS = (
 )
 
 
+class EventLoopGaps:
+    """The gaps between the ticks of a 10 ms timer, from now until :meth:`stop`: how long the event
+    loop was kept from serving input (the longest is the window's longest stall)."""
+
+    def __init__(self):
+        from PySide6.QtCore import QTimer
+
+        self.gaps: list[tuple[float, float]] = []
+        self._last = time.perf_counter()
+        self._timer = QTimer()
+        self._timer.setInterval(10)
+        self._timer.timeout.connect(self._tick)
+        self._timer.start()
+
+    def _tick(self) -> None:
+        now = time.perf_counter()
+        self.gaps.append((self._last, now))
+        self._last = now
+
+    def stop(self) -> None:
+        self._timer.stop()
+
+    def figures(self) -> dict:
+        """``ticks`` and ``longest_stall_ms``."""
+        return {"ticks": len(self.gaps), "longest_stall_ms": _longest(self.gaps)}
+
+
 def _on_demand_ik(doc) -> None:
     """Forget the truth's poses and solve them on demand only (no background worker)."""
     from core.app.document.ik import TruthPoses, replace
@@ -232,7 +259,6 @@ def _frame_changes(window, cached: bool) -> dict:
 def bench_background_ik(window) -> dict:
     """The truth's poses solved anew in the background while the event loop idles: how long all frames
     take, and the event loop's longest gap (a 10 ms timer) meanwhile."""
-    from PySide6.QtCore import QTimer
 
     from core.app.document.ik import TruthPoses
 
@@ -240,29 +266,14 @@ def bench_background_ik(window) -> dict:
     if doc.truth is None:
         return {}
     _spin(0.3)  # the redraws asked for before are done
-    gaps, last = [], [time.perf_counter()]
-
-    def tick():
-        now = time.perf_counter()
-        gaps.append((last[0], now))
-        last[0] = now
-
-    timer = QTimer()
-    timer.setInterval(10)
-    timer.timeout.connect(tick)
-    timer.start()
-    t0 = last[0] = time.perf_counter()
+    gaps = EventLoopGaps()
+    t0 = time.perf_counter()
     poses = TruthPoses(doc.body, doc.truth.positions, focus=doc.frame, owner=doc)
     doc._ik_cache = poses
     _spin(600, until=lambda: not poses.running)
     wall = time.perf_counter() - t0
-    timer.stop()
-    return {
-        "frames": len(poses),
-        "seconds": round(wall, 2),
-        "ticks": len(gaps),
-        "longest_stall_ms": _longest(gaps),
-    }
+    gaps.stop()
+    return {"frames": len(poses), "seconds": round(wall, 2), **gaps.figures()}
 
 
 def bench_playback(app, window, seconds: float = 3.0) -> dict:
@@ -338,12 +349,11 @@ def _longest(intervals) -> float:
 def _timed_run(app, window, first: int, last: int, follow: bool) -> dict:
     """Run frames ``first..last`` from the Filter tab, recording the event loop's gaps (a 10 ms timer),
     the 3-D renders and the steps that take in a frame."""
-    from PySide6.QtCore import QTimer
     from PySide6.QtTest import QTest
 
     panel, view, doc, plots = window.filter_panel, window.view, window.doc, window.run_plots
     panel.follow_check.setChecked(follow)
-    gaps, renders, steps, last_tick = [], [], [], [0.0]
+    renders, steps = [], []
     patched = [(view, "render_now", renders)] + [
         (obj, name, steps)
         for obj, name in ((doc, "follow_run"), (doc, "finish_run"), (plots, "refresh"), (plots, "refresh_frame"))
@@ -351,18 +361,10 @@ def _timed_run(app, window, first: int, last: int, follow: bool) -> dict:
     for obj, name, into in patched:
         _timed(obj, name, into)
 
-    def tick():
-        now = time.perf_counter()
-        gaps.append((last_tick[0], now))
-        last_tick[0] = now
-
-    timer = QTimer()
-    timer.setInterval(10)
-    timer.timeout.connect(tick)
     panel.set_range(first, last)
     QTest.qWait(300)  # the project's drawing is done: measure the run alone
-    timer.start()
-    t0 = last_tick[0] = time.perf_counter()
+    gaps = EventLoopGaps()
+    t0 = time.perf_counter()
     try:
         if not window.start_run():
             raise RuntimeError("the filter run did not start")
@@ -370,12 +372,12 @@ def _timed_run(app, window, first: int, last: int, follow: bool) -> dict:
             raise RuntimeError("the filter run did not finish in 10 minutes")
         wall = time.perf_counter() - t0
     finally:
-        timer.stop()
+        gaps.stop()
         for obj, name, _ in patched:
             delattr(obj, name)
     plots.flush()
     n = last - first + 1
-    out = {"frames": n, "seconds": round(wall, 2), "ticks": len(gaps), "longest_stall_ms": _longest(gaps)}
+    out = {"frames": n, "seconds": round(wall, 2), **gaps.figures()}
     if follow:
         out |= {"longest_take_in_ms": _longest(steps), "slowest_render_ms": _longest(renders), "renders": len(renders)}
     return out
