@@ -6,11 +6,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from PySide6.QtCore import QByteArray, QEvent, QEventLoop, QObject, QRect, QSettings, QSize, Qt
+from PySide6.QtCore import QByteArray, QEventLoop, QRect, QSettings, QSize, Qt
 from PySide6.QtGui import QAction, QGuiApplication, QKeySequence, QPainter
 from PySide6.QtWidgets import (
-    QAbstractSpinBox,
-    QApplication,
     QDockWidget,
     QLabel,
     QMainWindow,
@@ -23,6 +21,7 @@ from core.app.document import Document
 from wombat_gui.dialogs import Dialogs
 from wombat_gui.docks import LayersPanel, ProjectTree
 from wombat_gui.timeline import Timeline
+from wombat_gui.undo_keys import UndoKeysToWindow
 from wombat_gui.filter_panel import FilterPanel
 from wombat_gui.posing import PosePanel
 from wombat_gui.run_plots import RunPlots
@@ -56,33 +55,6 @@ def available_geometry(widget=None) -> QRect | None:
     """The area of the screen (of ``widget``, else the primary one) that windows may use."""
     screen = (widget.screen() if widget is not None else None) or QGuiApplication.primaryScreen()
     return None if screen is None else screen.availableGeometry()
-
-
-class UndoKeysToWindow(QObject):
-    """Lets Undo and Redo reach a window's Edit menu while a number field of that window has the focus.
-
-    A spin box takes Ctrl+Z for undoing its own typing (it accepts the shortcut-override event), so
-    the window's Undo never fired from one. Filtering that event out for number fields — whose typing
-    is one value, put back by the Edit menu's Undo as well — lets the window's shortcut fire. Text
-    fields keep their own text undo.
-    """
-
-    KEYS = (QKeySequence.StandardKey.Undo, QKeySequence.StandardKey.Redo)
-
-    def __init__(self, window):
-        super().__init__(window)
-        self._window = window
-        QApplication.instance().installEventFilter(self)
-
-    def eventFilter(self, obj, event) -> bool:
-        if (
-            event.type() == QEvent.Type.ShortcutOverride
-            and isinstance(obj, QAbstractSpinBox)
-            and obj.window() is self._window
-            and any(event.matches(k) for k in self.KEYS)
-        ):
-            return True  # not accepted by the field: the window's shortcut fires
-        return False
 
 
 def default_settings() -> QSettings:

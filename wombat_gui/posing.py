@@ -10,8 +10,8 @@ Hand edits belong to their frame: the document keeps each frame's unsaved edits
 (:attr:`Document.edited_frames`) and this panel keeps each frame's undo history, one
 :class:`QUndoStack` per frame in :attr:`PosePanel.undo_group`, whose active stack is
 the current frame's. The window's Edit menu makes its Undo/Redo actions from the group
-(with a window-wide shortcut), so the panel has no shortcuts of its own; the spin boxes
-let the Undo/Redo keys through to the window instead of undoing their text.
+(with a window-wide shortcut), so the panel has no shortcuts of its own; the window lets
+the Undo/Redo keys through its spin boxes (:mod:`wombat_gui.undo_keys`).
 
 A typed value outside a DOF's limits is refused with the reason, under the buttons, and
 the old value stays; the mouse wheel changes a field or slider only when it has the
@@ -29,8 +29,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from PySide6.QtCore import QEvent, Qt, Signal
-from PySide6.QtGui import QKeySequence, QUndoCommand, QUndoGroup, QUndoStack
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QUndoCommand, QUndoGroup, QUndoStack
 from PySide6.QtWidgets import (
     QDoubleSpinBox,
     QGridLayout,
@@ -57,13 +57,6 @@ def _is_translation(axis: int) -> bool:
     return int(axis) < 3
 
 
-def _passes_undo_keys(event) -> bool:
-    """A shortcut-override event for Undo or Redo: left unaccepted, the window's shortcut gets the key."""
-    return event.type() == QEvent.Type.ShortcutOverride and (
-        event.matches(QKeySequence.StandardKey.Undo) or event.matches(QKeySequence.StandardKey.Redo)
-    )
-
-
 class DofSlider(QSlider):
     """A DOF's slider: takes the focus by click or Tab, and the wheel only when focused."""
 
@@ -82,8 +75,7 @@ class DofSpinBox(QDoubleSpinBox):
     """A DOF's field in shown units that refuses typed values outside the limits instead of clamping.
 
     The field's own range reaches far past the limits, so what is typed arrives whole;
-    the arrow keys and the wheel (only when focused) step within the limits. The Undo
-    and Redo keys are left to the window (the pose history), not the field's text.
+    the arrow keys and the wheel (only when focused) step within the limits.
     """
 
     def __init__(
@@ -143,12 +135,6 @@ class DofSpinBox(QDoubleSpinBox):
         """Type ``text`` as a user would and press Enter (scripts and tests)."""
         self.lineEdit().setText(text)
         self.interpretText()
-
-    def event(self, event) -> bool:
-        if _passes_undo_keys(event):
-            event.ignore()
-            return True
-        return super().event(event)
 
     def wheelEvent(self, event) -> None:  # scrolling the panel must not change values in passing
         if self.hasFocus():

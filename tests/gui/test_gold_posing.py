@@ -25,8 +25,10 @@ QUIET_DIALOGS = True
 @pytest.fixture
 def host(qtbot, project_file):
     """A bare window holding only a Pose panel over its document, with the Edit menu's Undo/Redo as the
-    workbench makes them (from the panel's undo group, window-wide shortcuts)."""
+    workbench makes them (from the panel's undo group, window-wide shortcuts, the number fields letting
+    the keys through)."""
     from wombat_gui.posing import PosePanel
+    from wombat_gui.undo_keys import UndoKeysToWindow
 
     doc = Document()
     assert doc.open_project(project_file)
@@ -38,6 +40,7 @@ def host(qtbot, project_file):
         a.setShortcuts(QKeySequence.keyBindings(getattr(QKeySequence.StandardKey, keys)))
         a.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
         w.addAction(a)
+    w.undo_keys = UndoKeysToWindow(w)
     qtbot.addWidget(w)
     w.resize(420, 483)
     w.show()
