@@ -54,6 +54,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from core.evaluate.plot import nice_step
 from core.app.runs import (
     COLUMN_TIPS,
     COMPARISON_COLUMNS,
@@ -69,16 +70,6 @@ NONE = "(none)"
 REDRAW_DELAY_MS = 25
 #: The width of the plots' left axes, px (the tick labels and the axis title).
 LEFT_AXIS_WIDTH = 48
-
-
-def _nice_step(raw: float) -> float:
-    """The smallest of 1, 2, 5, 10, 20, 50 ... at least ``raw`` (a tick spacing people read)."""
-    step = 1.0
-    while True:
-        for m in (1.0, 2.0, 5.0):
-            if step * m >= raw:
-                return step * m
-        step *= 10.0
 
 
 def frame_span(frames, n_frames: int) -> tuple[float, float]:
@@ -525,7 +516,7 @@ class RunPlots(QWidget):
         layers = max((len(x["layer"]) for x in (a, b) if x is not None), default=0)
         if layers != getattr(self, "_tick_layers", None):  # a few numbered layers, however many there are
             self._tick_layers = layers
-            major = _nice_step(max(1, layers) / 4)
+            major = max(1.0, nice_step(layers / 4))
             for plot in (self.layer_plot, self.beta_plot, self.alpha_plot):
                 plot.getAxis("bottom").setTickSpacing(major, max(1.0, major / 5))
         text = []

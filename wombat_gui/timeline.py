@@ -22,6 +22,7 @@ from collections import deque
 import numpy as np
 from PySide6.QtCore import QPoint, QRect, Qt, QTimer, Signal
 from PySide6.QtGui import QColor, QPainter, QPen
+from core.evaluate.confidence import UNSURE_BELOW, unsure_frames
 from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
@@ -41,21 +42,8 @@ RUN_COLOUR = QColor(80, 150, 235)
 #: colours of the marks: frames with unsaved hand edits, frames where the shown run is unsure
 EDIT_COLOUR = QColor(245, 130, 40)
 UNSURE_COLOUR = QColor(225, 50, 50)
-#: a frame of the shown run is marked unsure where some joint's confidence is below this
-UNSURE_BELOW = 0.5
 #: pixels from a gold mark within which a click goes to it
 CLICK_REACH_PX = 5
-
-
-def unsure_frames(result, below: float = UNSURE_BELOW) -> np.ndarray:
-    """The frames of ``result`` where some joint's confidence is below ``below`` (none without confidence)."""
-    conf = getattr(result, "confidence", None)
-    if conf is None or len(result) == 0:
-        return np.zeros(0, int)
-    conf = np.asarray(conf, dtype=float).reshape(len(result), -1)
-    with np.errstate(invalid="ignore"):
-        low = np.nanmin(np.where(np.isfinite(conf), conf, np.inf), axis=1) < below
-    return np.unique(np.asarray(result.frames, int)[low])
 
 
 class FrameMarks(QWidget):

@@ -171,7 +171,7 @@ def study_plot(s: Study, choices: list[Choice], size=(460, 300)) -> np.ndarray:
     """BGR image: per choice, every seed's error as a dot and the mean over seeds as a bar."""
     import cv2
 
-    from core.evaluate.plot import PALETTE, _nice_step
+    from core.evaluate.plot import PALETTE, nice_step
 
     W, H = size
     left, right, top, bottom = 48, 12, 30, 56
@@ -181,7 +181,7 @@ def study_plot(s: Study, choices: list[Choice], size=(460, 300)) -> np.ndarray:
     if not choices:
         return img
     ymax = max(c.high for c in choices) * 1.15
-    step = _nice_step(ymax / 5)
+    step = nice_step(ymax / 5)
     ymax = step * np.ceil(ymax / step)
     x0, x1, y0, y1 = left, W - right, top, H - bottom
 

@@ -116,3 +116,18 @@ def format_confidence(score: dict) -> str:
         f"{head} for error > {score['threshold_cm']:g} cm by low confidence, over {score['n']} joint-frames "
         f"({score['n_over']} over); bad share per confidence bin: {bins}"
     )
+
+
+#: a frame is worth checking by hand where some joint's confidence is below this (the workbench marks it)
+UNSURE_BELOW = 0.5
+
+
+def unsure_frames(result, below: float = UNSURE_BELOW) -> np.ndarray:
+    """The frames of ``result`` where some joint's confidence is below ``below`` (none without confidence)."""
+    conf = getattr(result, "confidence", None)
+    if conf is None or len(result) == 0:
+        return np.zeros(0, int)
+    conf = np.asarray(conf, dtype=float).reshape(len(result), -1)
+    with np.errstate(invalid="ignore"):
+        low = np.nanmin(np.where(np.isfinite(conf), conf, np.inf), axis=1) < below
+    return np.unique(np.asarray(result.frames, int)[low])

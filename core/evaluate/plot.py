@@ -18,7 +18,7 @@ PALETTE = [
 ]
 
 
-def _nice_step(raw: float) -> float:
+def nice_step(raw: float) -> float:
     """1, 2 or 5 times a power of ten, at least ``raw``."""
     if raw <= 0:
         return 1.0
@@ -60,7 +60,7 @@ def line_plot(
     for v in (hlines or {}).values():
         y1 = max(y1, v * 1.1) if ymax is None else y1
     y0 = 0.0
-    step = _nice_step(y1 / 5)
+    step = nice_step(y1 / 5)
     y1 = step * np.ceil(y1 / step)
 
     def px(x, y):
@@ -84,7 +84,7 @@ def line_plot(
             1,
             cv2.LINE_AA,
         )
-    xstep = _nice_step((x1 - x0) / 5)
+    xstep = nice_step((x1 - x0) / 5)
     xv = np.ceil(x0 / xstep) * xstep
     while xv <= x1 + 1e-9:
         p = px(xv, y0)

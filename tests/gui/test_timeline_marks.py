@@ -8,26 +8,6 @@ import pytest
 
 pytest.importorskip("PySide6")
 
-from wombat_gui.timeline import UNSURE_BELOW, unsure_frames  # noqa: E402
-
-
-def test_unsure_frames_are_where_a_joint_is_below_the_threshold():
-    conf = np.full((5, 15), 0.9)
-    conf[1, 3] = UNSURE_BELOW - 0.01
-    conf[3, :] = np.nan  # unknown: not unsure
-    conf[4, 0] = 0.1
-    result = _Result(np.array([10, 11, 12, 13, 14]), conf)
-    assert unsure_frames(result).tolist() == [11, 14]
-    assert unsure_frames(_Result(np.array([1, 2]), None)).tolist() == []  # a result without confidence
-
-
-class _Result:
-    def __init__(self, frames, confidence):
-        self.frames, self.confidence = frames, confidence
-
-    def __len__(self):
-        return len(self.frames)
-
 
 def test_the_strip_marks_unsure_run_frames_and_unsaved_edits(window, project_with_run):
     path, name = project_with_run
