@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -283,6 +284,62 @@ def _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, 
     return failed
 
 
+def cmd_suite(args) -> int:
+    """``wombat benchmark suite``: the robustness suite (``--list``: its motions and variations)."""
+    from dataclasses import replace
+
+    from core.batch import suite as S
+    from core.cli.track import _params
+    from core.tracking.params import preset
+
+    if args.list:
+        listing = S.listing()
+        if args.json:
+            print(json.dumps(listing, indent=1))
+        else:
+            print("motions:")
+            for m in listing["motions"]:
+                print(f"  {m['name']:32s} {m['file']}")
+            print("variations:")
+            for v in listing["variations"]:
+                print(f"  {v['name']:14s} {v['group']:12s} {v['about']}")
+        return 0
+    if not args.out:
+        raise ValueError("--out is required: the folder for the suite's scenes, runs and table (or give --list)")
+    motions, variations, frames, n_seeds = args.motions, args.variations, args.frames, args.seeds
+    if args.quick:
+        motions = motions or ",".join(S.QUICK["motions"])
+        variations = variations or ",".join(S.QUICK["variations"])
+        frames = frames or S.QUICK["frames"]
+        n_seeds = n_seeds or 1
+    frames = frames or 300
+    n_seeds = 5 if n_seeds is None else n_seeds
+    if n_seeds < 1:
+        raise ValueError(f"--seeds must be at least 1, got {n_seeds}")
+    params = _params(preset(args.preset or "wombat"), args)
+    base = int(args.seed_base if args.seed_base is not None else params.annealing.seed)
+    params = replace(params, annealing=replace(params.annealing, seed=base))
+    plan = S.plan_suite(args.out, motions, variations, frames, range(base, base + n_seeds), params)
+    print(
+        f"suite: {len(plan.motions)} motions x {len(plan.variations)} variations = {len(plan.cells)} cells, "
+        f"{len(plan.tasks)} runs of at most {plan.frames} frames -> {plan.out}",
+        file=sys.stderr,
+    )
+    bar = ProgressBar(len(plan.cells) + len(plan.tasks), "suite", unit="scenes+runs")
+    scene_rows, run_rows = S.run_suite(
+        plan, scheduler=args.scheduler, workers=args.workers, progress=lambda k, n, what: bar(k, n, what)
+    )
+    bar.close()
+    summary = S.summarise(plan, scene_rows, run_rows)
+    paths = S.write_outputs(summary, plan.out)
+    print(S.suite_markdown(summary))
+    for c in summary["cells"]:
+        if c["error"]:
+            print(f"cell {c['cell']} failed: {c['error']}", file=sys.stderr)
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 1 if summary["failed"] else 0
+
+
 def add_parser(sub) -> None:
     from core.cli.track import add_filter_options
 
@@ -335,3 +392,24 @@ def add_parser(sub) -> None:
     st.add_argument("--workers", type=int, default=1, help="Dask workers of the local cluster (default 1)")
     st.add_argument("--scheduler", help="address of a running Dask scheduler")
     st.set_defaults(func=cmd_studies)
+    su = bsub.add_parser(
+        "suite",
+        help="the robustness suite: every motion of $WOMBAT_DATA/mocap under scene variations, over seeds",
+    )
+    su.add_argument("--out", help="folder for the scenes, runs, suite.json, suite.md and suite.png")
+    su.add_argument("--list", action="store_true", help="print the motions and variations, run nothing")
+    su.add_argument("--json", action="store_true", help='with --list: as JSON {"motions": [...], "variations": [...]}')
+    su.add_argument(
+        "--quick", action="store_true", help="a few frames of a few cells, one seed (a check that it all works)"
+    )
+    su.add_argument(
+        "--motions", help="comma-separated motion names or globs (e.g. 'cmu131/*,bandai/kick*'; default all)"
+    )
+    su.add_argument("--variations", help="comma-separated variation names or globs (default all)")
+    su.add_argument("--frames", type=int, help="frames per cell, cut from the start (default 300)")
+    su.add_argument("--seeds", type=int, help="tracking runs per cell, seeds S..S+N-1 (default 5)")
+    su.add_argument("--seed-base", type=int, help="the first seed (default: the preset's)")
+    su.add_argument("--workers", type=int, default=1, help="Dask workers of the local cluster (default 1)")
+    su.add_argument("--scheduler", help="address of a running Dask scheduler")
+    add_filter_options(su)
+    su.set_defaults(func=cmd_suite)
