@@ -11,8 +11,11 @@ A *scene folder* holds everything the tracker and the evaluation need::
 :func:`scene_from_joints` is the road of thesis 2.2 with a virtual studio:
 the joints of each frame drive the capsule body of :mod:`core.volume.surface`,
 the rig's cameras see its silhouettes (ray cast), the silhouettes are carved
-into the grid. Options make the scene as hard as real data: silhouette noise,
-a dropped camera, a calibration error of the rig used for carving.
+into the grid. Options make the scene as varied and as hard as real data:
+other subjects and another body construction (:mod:`core.volume.bodies`),
+other rigs, the errors of background subtraction (:mod:`core.volume.render`),
+a dropped camera, cameras out of sync, a calibration error of the rig used for
+carving.
 :func:`scene_from_footage` takes real footage the same road from its images.
 """
 
@@ -32,10 +35,18 @@ from core.fileio import atomic_write_text, read_regular_bytes
 from core.volume.cameras import CameraRig, load_rig, ring_rig
 from core.volume.carve import carve
 from core.volume.grid import GridSpec, max_voxels, sane_fps, sane_voxel_size, voxel_limit_message
-from core.volume.render import noisy_silhouettes, render_silhouettes
+from core.volume.bodies import BODIES, SUBJECTS, body_from_joints, subject_joints
+from core.volume.render import (
+    add_shadows,
+    erode_dilate,
+    noisy_silhouettes,
+    punch_holes,
+    render_body_silhouettes,
+    speckle,
+)
 from core.volume.npz import import_npz_to_sequence
 from core.volume.sequence import VolumeSequence, VolumeSequenceWriter
-from core.volume.surface import EVAL_JOINTS, capsules_from_joints
+from core.volume.surface import EVAL_JOINTS
 
 SCENE_FILES = {"description": "scene.json", "volumes": "volumes.h5", "truth": "truth.npz", "rig": "rig.yaml"}
 
@@ -73,7 +84,32 @@ class SceneOptions:
     margin : float
         Space around the motion's extent, metres.
     seed : int
-        Seed of the noise and calibration error.
+        Seed of the noise, calibration error and of every random choice below.
+    subject : str
+        Whose body (:data:`core.volume.bodies.SUBJECTS`): ``"average"``, ``"slim"``,
+        ``"heavy"`` (radius factors per segment group) or ``"child"`` (a child's
+        skeleton and radii: the truth joints themselves change,
+        :func:`core.volume.bodies.child_joints`).
+    body : str
+        ``"capsules"`` (ray cast) or ``"tapered"`` (round cones and ellipsoids,
+        rendered as convex hulls of their projected surfaces).
+    ring_distance : float
+        Metres from the capture box to the ring of cameras (:func:`core.volume.cameras.ring_rig`).
+    camera_heights : tuple of float
+        Heights above the box's floor, metres, the cameras take in turn.
+    speckle : float
+        Fraction of all pixels flipped at random, per camera and frame (0.005 = 0.5 %).
+    erode_dilate_px : int
+        Each camera's silhouettes eroded or dilated (chosen at random per camera,
+        once per scene) by that many pixels.
+    holes : int
+        Holes punched per camera and frame into the silhouette (:func:`core.volume.render.punch_holes`).
+    shadows : bool
+        Shadow-like blobs on the floor at the feet added to every silhouette
+        (:func:`core.volume.render.add_shadows`).
+    desync_cameras : int
+        That many cameras (chosen at random) see the previous frame's body: one
+        frame late (frame 0 sees frame 0).
     """
 
     voxel_size: float = 0.02
@@ -85,6 +121,15 @@ class SceneOptions:
     min_views: int | None = None
     margin: float = 0.3
     seed: int = 0
+    subject: str = "average"
+    body: str = "capsules"
+    ring_distance: float = 2.5
+    camera_heights: tuple = (0.9, 2.4)
+    speckle: float = 0.0
+    erode_dilate_px: int = 0
+    holes: int = 0
+    shadows: bool = False
+    desync_cameras: int = 0
 
     def __post_init__(self):
         if not (np.isfinite(self.voxel_size) and 0.002 <= self.voxel_size <= 0.5):
@@ -100,6 +145,51 @@ class SceneOptions:
         used = self.n_cameras - (self.drop_camera is not None)
         if self.min_views is not None and not 1 <= self.min_views <= used:
             raise ValueError(f"min_views must be from 1 to {used} (cameras used for carving)")
+        if self.subject not in SUBJECTS:
+            raise ValueError(f"subject must be one of {', '.join(SUBJECTS)}, got {self.subject!r}")
+        if self.body not in BODIES:
+            raise ValueError(f"body must be one of {', '.join(BODIES)}, got {self.body!r}")
+        size = _numbers("image_size", self.image_size, 2, 2)
+        if not all(float(n).is_integer() and 16 <= n <= 16384 for n in size):
+            raise ValueError(
+                f"image_size must be two whole numbers of pixels (width, height) from 16 to 16384, "
+                f"got {self.image_size!r}"
+            )
+        object.__setattr__(self, "image_size", tuple(int(n) for n in size))
+        if not (_is_number(self.ring_distance) and 0.3 <= self.ring_distance <= 100.0):
+            raise ValueError(
+                f"ring_distance must be from 0.3 to 100 m (from the capture box), got {self.ring_distance!r}"
+            )
+        heights = _numbers("camera_heights", self.camera_heights, 1, 64)
+        if not all(0.0 <= h <= 20.0 for h in heights):
+            raise ValueError(f"camera_heights must be from 0 to 20 m above the floor, got {self.camera_heights!r}")
+        object.__setattr__(self, "camera_heights", tuple(float(h) for h in heights))
+        if not (_is_number(self.speckle) and 0.0 <= self.speckle <= 0.5):
+            raise ValueError(f"speckle must be a fraction of pixels from 0 to 0.5, got {self.speckle!r}")
+        _whole("erode_dilate_px", self.erode_dilate_px, 0, 20)
+        _whole("holes", self.holes, 0, 1000)
+        if not isinstance(self.shadows, (bool, np.bool_)):
+            raise ValueError(f"shadows must be true or false, got {self.shadows!r}")
+        _whole("desync_cameras", self.desync_cameras, 0, used, "(cameras used for carving)")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and bool(np.isfinite(v))
+
+
+def _numbers(name: str, v, lo: int, hi: int) -> list:
+    """``v`` as a list of finite numbers, ``lo`` to ``hi`` of them, or a ValueError naming ``name``."""
+    if isinstance(v, (str, bytes)) or not hasattr(v, "__len__") or not lo <= len(v) <= hi:
+        count = f"{lo}" if lo == hi else f"{lo} to {hi}"
+        raise ValueError(f"{name} must be {count} numbers, got {v!r}")
+    if not all(_is_number(x) for x in v):
+        raise ValueError(f"{name} must be finite numbers, got {v!r}")
+    return [float(x) for x in v]
+
+
+def _whole(name: str, v, lo: int, hi: int, why: str = "") -> None:
+    if not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and lo <= v <= hi):
+        raise ValueError(f"{name} must be a whole number from {lo} to {hi}{' ' + why if why else ''}, got {v!r}")
 
 
 def scene_bounds(joints: np.ndarray, voxel_size: float, margin: float) -> tuple[np.ndarray, np.ndarray]:
@@ -169,32 +259,50 @@ def scene_from_joints(
     if not np.all(np.isfinite(joints)):
         raise ValueError("truth joints contain NaN (gaps); fill or cut them before making a scene")
     o = options
+    joints = subject_joints(joints, o.subject)  # a child's skeleton replaces the recorded one, truth included
     lo, hi = scene_bounds(joints, o.voxel_size, o.margin)
     spec = GridSpec.from_bounds(lo, hi, o.voxel_size)
     _check_grid(spec, fps)
     out = _prepare_folder(out)
     rng = np.random.default_rng(o.seed)
-    rig = ring_rig(spec.bounds()[0], spec.bounds()[1], n_cameras=o.n_cameras, size=o.image_size)
+    rig = ring_rig(
+        spec.bounds()[0],
+        spec.bounds()[1],
+        n_cameras=o.n_cameras,
+        size=o.image_size,
+        distance=o.ring_distance,
+        heights=o.camera_heights,
+    )
     used = [c for c in range(rig.n_cameras) if c != o.drop_camera]
     carve_rig = rig.subset(used)
     if o.calibration_error_deg > 0:
         carve_rig = carve_rig.perturbed(rng, o.calibration_error_deg, o.calibration_error_deg * 0.01)
+    errors = _SilhouetteErrors(o, rig, used, joints)
     T = len(joints)
     counts = np.empty(T, dtype=np.int64)
     occ = np.empty(spec.shape, dtype=np.uint8)
     t0 = time.perf_counter()
     meta = {
         "kind": "synthetic scene",
-        "options": {**asdict(o), "image_size": list(o.image_size)},
-        "cameras": {"n": rig.n_cameras, "used_for_carving": used, "file": SCENE_FILES["rig"]},
+        "options": {**asdict(o), "image_size": list(o.image_size), "camera_heights": list(o.camera_heights)},
+        "cameras": {"n": rig.n_cameras, "used_for_carving": used, "file": SCENE_FILES["rig"], **errors.description()},
         "software": {"wombat": software_version()},
         **(description or {}),
     }
+    late = np.zeros(rig.n_cameras, dtype=bool)
+    late[errors.desync] = True
     with VolumeSequenceWriter(out / SCENE_FILES["volumes"], spec, fps, meta) as writer:
+        previous = None
         for k in range(T):
-            sil = render_silhouettes(rig, capsules_from_joints(joints[k]))[used]
+            clean = errors.shadowed(render_body_silhouettes(rig, body_from_joints(joints[k], o.body, o.subject)), k)
+            if late.any():  # the late cameras see the previous frame's body (frame 0: its own)
+                current = clean
+                clean = np.where(late[:, None, None], current if previous is None else previous, current)
+                previous = current
+            sil = clean[used]
             if o.noise > 0:
                 sil = noisy_silhouettes(sil, rng, o.noise)
+            sil = errors.corrupt(sil)
             carve(sil, carve_rig, spec, min_views=o.min_views, out=occ)
             counts[k] = int(occ.sum())
             writer.append(occ)
@@ -206,7 +314,7 @@ def scene_from_joints(
     elapsed = time.perf_counter() - t0
     save_truth_npz(out / SCENE_FILES["truth"], joints, list(EVAL_JOINTS), fps)
     rig.save(out / SCENE_FILES["rig"])
-    body_voxels = _body_voxels(joints, spec, every=max(1, T // 10))
+    body_voxels = _body_voxels(joints, spec, every=max(1, T // 10), body=o.body, subject=o.subject)
     desc = {
         **meta,
         "frames": T,
@@ -231,14 +339,73 @@ def scene_from_joints(
     return desc
 
 
-def _body_voxels(joints: np.ndarray, spec: GridSpec, every: int) -> float:
-    """Mean number of voxel centres inside the capsule body (sampled every ``every`` frames)."""
+class _SilhouetteErrors:
+    """The scene's silhouette errors beyond ``noise``: their random choices, made once per scene from the
+    seed (each from its own stream, so that a scene without them is the scene it always was)."""
+
+    def __init__(self, o: SceneOptions, rig: CameraRig, used: list, joints: np.ndarray):
+        self.o = o
+        self.rig_used = rig.subset(used)
+        ss = np.random.SeedSequence(o.seed).spawn(4)
+        self.rng = np.random.default_rng(ss[0])  # per frame: holes, speckle
+        n = rig.n_cameras
+        self.erode_dilate = np.zeros(n, dtype=int)  # per camera of the rig: + dilated, - eroded
+        if o.erode_dilate_px:
+            self.erode_dilate = o.erode_dilate_px * np.random.default_rng(ss[1]).choice((-1, 1), size=n)
+        self.desync = []
+        if o.desync_cameras:
+            self.desync = sorted(
+                int(c) for c in np.random.default_rng(ss[2]).choice(used, o.desync_cameras, replace=False)
+            )
+        self.rig = rig
+        self.used = used
+        self.light = None
+        if o.shadows:
+            a = np.random.default_rng(ss[3]).uniform(0.0, 2 * np.pi)
+            self.light = np.array([np.cos(a), np.sin(a)])
+            ankles = joints[:, [EVAL_JOINTS.index("ankle_l"), EVAL_JOINTS.index("ankle_r")]]
+            # the floor: z = 0 in motion capture, or below the lowest ankle where a file's floor is off
+            self.floor = float(min(0.0, ankles[..., 2].min() - 0.05))
+            self.ankles = ankles
+
+    def description(self) -> dict:
+        """What scene.json's ``cameras`` records of the random choices."""
+        out = {}
+        if self.o.erode_dilate_px:
+            out["erode_dilate_px"] = [int(p) for p in self.erode_dilate]
+        if self.o.desync_cameras:
+            out["desync"] = self.desync
+        if self.o.shadows:
+            out["shadows"] = {"floor": self.floor, "light_direction": [float(x) for x in self.light]}
+        return out
+
+    def shadowed(self, sil: np.ndarray, k: int) -> np.ndarray:
+        """Frame ``k``'s silhouettes of every camera, with the shadows at the feet where asked."""
+        if self.light is None:
+            return sil
+        return add_shadows(sil, self.rig, self.ankles[k], self.floor, self.light)
+
+    def corrupt(self, sil: np.ndarray) -> np.ndarray:
+        """The used cameras' silhouettes eroded or dilated, holed and speckled, where asked."""
+        o = self.o
+        if o.erode_dilate_px:
+            sil = erode_dilate(sil, self.erode_dilate[self.used])
+        if o.holes:
+            sil = punch_holes(sil, self.rng, o.holes)
+        if o.speckle > 0:
+            sil = speckle(sil, self.rng, o.speckle)
+        return sil
+
+
+def _body_voxels(
+    joints: np.ndarray, spec: GridSpec, every: int, body: str = "capsules", subject: str = "average"
+) -> float:
+    """Mean number of voxel centres inside the synthesis body (sampled every ``every`` frames)."""
     n = []
     v = spec.voxel_size
     for k in range(0, len(joints), every):
-        caps = capsules_from_joints(joints[k])
-        lo = np.minimum(caps.a, caps.b).min(axis=0) - caps.radius.max()
-        hi = np.maximum(caps.a, caps.b).max(axis=0) + caps.radius.max()
+        caps = body_from_joints(joints[k], body, subject)
+        lo, hi = caps.bounds()
         i0 = np.maximum(np.floor((lo - spec.origin) / v).astype(int), 0)
         i1 = np.minimum(np.ceil((hi - spec.origin) / v).astype(int) + 1, spec.shape)
         axes = [spec.origin[d] + v * np.arange(i0[d], i1[d]) for d in range(3)]

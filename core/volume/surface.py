@@ -9,7 +9,9 @@ side by side (an adult's trunk is wider than deep; one round capsule would
 be a child's).
 
 Radii are those of an average adult, scaled by the subject's thigh length
-(relative to 0.42 m, clamped to 0.8–1.25).
+(relative to 0.42 m, clamped to 0.8–1.25), and optionally by a subject's
+factors per group of segments (:data:`FACTOR_GROUPS`; the presets are in
+:mod:`core.volume.bodies`).
 """
 
 from __future__ import annotations
@@ -37,6 +39,47 @@ RADII = {
     "foot": 0.04,
 }
 
+#: groups of segments a subject's radius factors apply to (missing groups: 1)
+FACTOR_GROUPS = (
+    "arms",
+    "hands",
+    "thighs",
+    "shanks",
+    "feet",
+    "pelvis",
+    "trunk_width",
+    "trunk_depth",
+    "chest",
+    "neck",
+    "head",
+)
+#: capsule kind -> the factor group that scales its radius (the trunk's is ``trunk_depth``)
+_GROUP_OF = {
+    "pelvis": "pelvis",
+    "trunk": "trunk_depth",
+    "chest": "chest",
+    "neck": "neck",
+    "head": "head",
+    "upperarm": "arms",
+    "forearm": "arms",
+    "hand": "hands",
+    "thigh": "thighs",
+    "shank": "shanks",
+    "foot": "feet",
+}
+
+
+def check_factors(factors) -> dict:
+    """A subject's radius factors, checked: ``{group: factor}`` with known groups and factors in (0.2, 3)."""
+    out = {}
+    for name, f in dict(factors or {}).items():
+        if name not in FACTOR_GROUPS:
+            raise ValueError(f"unknown body factor group {name!r}; groups are {', '.join(FACTOR_GROUPS)}")
+        if not (isinstance(f, (int, float)) and np.isfinite(f) and 0.2 < f < 3.0):
+            raise ValueError(f"body factor {name!r} must be a number in (0.2, 3), got {f!r}")
+        out[name] = float(f)
+    return out
+
 
 @dataclass(frozen=True)
 class Capsules:
@@ -62,31 +105,61 @@ class Capsules:
         d = p - (self.a + w[..., None] * e)
         return np.any(np.sum(d * d, axis=2) <= self.radius**2, axis=1)
 
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """A world box ``(lo, hi)`` around every capsule, metres."""
+        lo = np.minimum(self.a, self.b).min(axis=0) - self.radius.max()
+        hi = np.maximum(self.a, self.b).max(axis=0) + self.radius.max()
+        return lo, hi
+
 
 def _unit(v):
     n = np.linalg.norm(v)
     return v / n if n > 1e-9 else v * 0.0
 
 
-def capsules_from_joints(joints) -> Capsules:
-    """The synthesis body for one frame of the 15 evaluation joints ``(15, 3)``."""
+def joint_dict(joints, who: str) -> dict:
+    """The 15 evaluation joints ``(15, 3)`` by name, checked (``who`` names the caller in the error)."""
     P = np.asarray(joints, dtype=float)
     if P.shape != (15, 3) or not np.all(np.isfinite(P)):
-        raise ValueError("capsules_from_joints needs the 15 evaluation joints (15, 3), all finite")
-    j = {n: P[i] for n, i in _J.items()}
+        raise ValueError(f"{who} needs the 15 evaluation joints (15, 3), all finite")
+    return {n: P[i] for n, i in _J.items()}
+
+
+def radius_scale(j: dict) -> float:
+    """The subject's size: thigh length relative to 0.42 m, clamped to 0.8–1.25."""
     thigh = 0.5 * (np.linalg.norm(j["hip_l"] - j["knee_l"]) + np.linalg.norm(j["hip_r"] - j["knee_r"]))
-    k = float(np.clip(thigh / 0.42, 0.8, 1.25))
+    return float(np.clip(thigh / 0.42, 0.8, 1.25))
+
+
+def capsules_from_joints(joints, factors: dict | None = None) -> Capsules:
+    """The synthesis body for one frame of the 15 evaluation joints ``(15, 3)``.
+
+    ``factors`` (``{group: factor}``, groups of :data:`FACTOR_GROUPS`) scale the
+    radii of a group of segments; ``trunk_width`` and ``trunk_depth`` scale the
+    trunk's width and depth separately. None: the average adult.
+    """
+    j = joint_dict(joints, "capsules_from_joints")
+    f = check_factors(factors)
+    k = radius_scale(j)
     up = _unit(j["thorax"] - j["pelvis"])
     left = _unit(j["hip_l"] - j["hip_r"])
     forward = _unit(np.cross(left, up))  # subject faces forward: left x up
     caps = []
 
     def add(name, a, b, kind=None):
-        caps.append((name, np.asarray(a, float), np.asarray(b, float), RADII[kind or name] * k))
+        kind = kind or name
+        r = RADII[kind] * k
+        if _GROUP_OF[kind] in f:
+            r = r * f[_GROUP_OF[kind]]
+        caps.append((name, np.asarray(a, float), np.asarray(b, float), r))
 
     add("pelvis", j["hip_l"] + 0.02 * up, j["hip_r"] + 0.02 * up)
     # the trunk as two side-by-side capsules: about 33 cm wide and 19 cm deep, as an adult's
-    for side, w in (("l", 0.055), ("r", -0.055)):
+    half = 0.055
+    if "trunk_width" in f or "trunk_depth" in f:  # the width 2 (w + r) scales by trunk_width, r by trunk_depth
+        r = RADII["trunk"] * k
+        half = max(f.get("trunk_width", 1.0) * (half + r) - f.get("trunk_depth", 1.0) * r, 0.0)
+    for side, w in (("l", half), ("r", -half)):
         add(f"trunk_{side}", j["pelvis"] + 0.06 * up + w * left, j["thorax"] - 0.10 * up + 1.3 * w * left, "trunk")
     mid_sh = 0.5 * (j["shoulder_l"] + j["shoulder_r"])
     add(
