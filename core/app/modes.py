@@ -212,7 +212,7 @@ def _adapt_lengths(s: Start, info: dict) -> Start:
 
 
 def _adapt_lengths_and_shapes(s: Start, info: dict) -> Start:
-    from core.measure.weight import Observation
+    from core.measure.weight import observe
     from core.model.ik import solve_ik
     from core.tracking.shape_fit import fit_shapes
     from core.tracking.tracker import tree_partitions
@@ -225,7 +225,7 @@ def _adapt_lengths_and_shapes(s: Start, info: dict) -> Start:
     sf = fit_shapes(
         body,
         ik.state,
-        Observation.from_grid(s.grid(), weighting.roi_margin),
+        observe(s.grid(), weighting),
         [body.segment_names[i] for i in trunk],
         params=weighting,
     )

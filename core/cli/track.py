@@ -28,6 +28,7 @@ FILTER_OPTIONS = (
     "annealing.estimate",
     "partitioning.scheme",
     "partitioning.recovery",
+    "weighting.fill_holes",
 )
 
 
@@ -452,11 +453,25 @@ def _format_gold(rows) -> str:
     return "\n".join(lines)
 
 
+def _export_target(args) -> tuple[str, str]:
+    """The file and format of ``export``/``export-gold``: OUT or ``--out`` (one of them), ``--format`` or OUT's
+    suffix (:func:`core.tracking.result.export_format`)."""
+    from core.tracking.result import export_format
+
+    if args.out_file and args.out and args.out_file != args.out:
+        raise ValueError(f"two files to write: {args.out_file} and --out {args.out}; give one")
+    out = args.out_file or args.out
+    if not out:
+        raise ValueError("give the file to write (OUT, or --out FILE)")
+    return out, export_format(out, args.format)
+
+
 def cmd_export(args) -> int:
     from core.tracking.result import TrackResult
 
-    TrackResult.load(args.result).export(args.out, args.format)
-    print(f"wrote {args.out}")
+    out, fmt = _export_target(args)
+    TrackResult.load(args.result).export(out, fmt, time_column=args.time)
+    print(f"wrote {out}")
     return 0
 
 
@@ -464,8 +479,9 @@ def cmd_export_gold(args) -> int:
     from core.app import gold_result
     from core.project.file import load_project
 
-    gold_result(load_project(args.project)).export(args.out, args.format)
-    print(f"wrote {args.out}")
+    out, fmt = _export_target(args)
+    gold_result(load_project(args.project)).export(out, fmt, time_column=args.time)
+    print(f"wrote {out}")
     return 0
 
 
@@ -543,6 +559,18 @@ def _add_parameter_option(parser, group: str, name: str) -> None:
 def _with_entries(text: str, registry: dict) -> str:
     """An option's help: ``text`` and the help of each entry of ``registry`` that has one."""
     return "; ".join([text, *(e.help for e in registry.values() if e.help)])
+
+
+def _add_export_options(parser) -> None:
+    """OUT, ``--format``, ``--out`` and ``--time`` of ``export`` and ``export-gold``."""
+    from core.tracking.result import EXPORT_FORMATS
+
+    parser.add_argument("out_file", nargs="?", metavar="OUT", help="file to write (missing folders are created)")
+    parser.add_argument(
+        "--format", choices=tuple(EXPORT_FORMATS), help="the format (default: from OUT's suffix, e.g. walk.c3d)"
+    )
+    parser.add_argument("--out", help="file to write, as OUT")
+    parser.add_argument("--time", action="store_true", help="csv: add a time column (seconds) after frame")
 
 
 def add_parsers(sub) -> None:
@@ -642,16 +670,21 @@ def add_parsers(sub) -> None:
     e.add_argument("--project", help="project whose gold poses to compare with (weight relative to the gold pose's)")
     e.set_defaults(func=cmd_eval)
 
-    x = sub.add_parser("export", help="export a tracking result")
+    x = sub.add_parser(
+        "export",
+        help="export a tracking result (mat, csv, json, npz; c3d, trc, bvh for motion-analysis tools)",
+        description="export a tracking result; docs/formats.md describes each format (units, frames, time)",
+    )
     x.add_argument("result")
-    x.add_argument("--format", choices=("mat", "csv", "json", "npz"), required=True)
-    x.add_argument("--out", required=True, help="file to write (missing folders are created)")
+    _add_export_options(x)
     x.set_defaults(func=cmd_export)
 
-    g = sub.add_parser("export-gold", help="export a project's gold poses (states and evaluation points)")
+    g = sub.add_parser(
+        "export-gold",
+        help="export a project's gold poses (states and evaluation points), in the formats of export",
+    )
     g.add_argument("project")
-    g.add_argument("--format", choices=("mat", "csv", "json", "npz"), required=True)
-    g.add_argument("--out", required=True, help="file to write (missing folders are created)")
+    _add_export_options(g)
     g.set_defaults(func=cmd_export_gold)
 
     pr = sub.add_parser("project", help="projects")

@@ -67,12 +67,16 @@ class Observation:
         Metres.
     margin : float
         Metres of empty space kept around the occupied voxels.
+    fill_holes : int
+        Steps of a 3-D closing of the occupied voxels (:func:`close_voxels`), 0 = none.
     """
 
-    def __init__(self, occupancy, origin, voxel_size: float, margin: float = 0.05):
+    def __init__(self, occupancy, origin, voxel_size: float, margin: float = 0.05, fill_holes: int = 0):
         occ = np.asarray(occupancy)
         if occ.ndim != 3:
             raise ValueError(f"occupancy must be (X, Y, Z), got shape {occ.shape}")
+        if fill_holes:
+            occ = close_voxels(occ, fill_holes)
         self.voxel_size = float(voxel_size)
         if not (np.isfinite(self.voxel_size) and self.voxel_size > 0):
             raise ValueError(f"voxel size must be positive, got {voxel_size!r}")
@@ -93,9 +97,40 @@ class Observation:
         self.offset = np.asarray(lo)
 
     @classmethod
-    def from_grid(cls, grid, margin: float = 0.05) -> "Observation":
+    def from_grid(cls, grid, margin: float = 0.05, fill_holes: int = 0) -> "Observation":
         """From a :class:`core.volume.grid.VoxelGrid`."""
-        return cls(grid.occupancy, grid.origin, grid.voxel_size, margin)
+        return cls(grid.occupancy, grid.origin, grid.voxel_size, margin, fill_holes)
+
+
+def observe(grid, params: WeightParams) -> Observation:
+    """A frame's voxel grid as the weighting sees it under ``params`` (its region, its holes filled)."""
+    return Observation.from_grid(grid, params.roi_margin, params.fill_holes)
+
+
+def close_voxels(occupancy, steps: int) -> np.ndarray:
+    """``occupancy != 0`` closed by ``steps`` steps of the six-neighbour cross: dilated, then eroded.
+
+    Computed on the occupied box padded by ``steps + 1`` voxels, so the grid's border erodes nothing
+    that the dilation did not add. Returns a bool array of the grid's shape.
+    """
+    from scipy import ndimage
+
+    occ = np.asarray(occupancy) != 0
+    steps = int(steps)
+    if steps <= 0 or not occ.any():
+        return occ
+    idx = np.nonzero(occ)
+    lo = [int(i.min()) for i in idx]
+    hi = [int(i.max()) + 1 for i in idx]
+    pad = steps + 1
+    box = np.pad(occ[tuple(slice(a, b) for a, b in zip(lo, hi))], pad)
+    cross = ndimage.generate_binary_structure(3, 1)
+    closed = ndimage.binary_erosion(ndimage.binary_dilation(box, cross, steps), cross, steps)[
+        pad:-pad, pad:-pad, pad:-pad
+    ]
+    out = occ.copy()
+    out[tuple(slice(a, b) for a, b in zip(lo, hi))] |= closed
+    return out
 
 
 @dataclass(frozen=True)

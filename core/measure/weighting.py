@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 FORMS = ("dice", "thesis")
+#: the most closing steps ``fill_holes`` may ask for (voxels)
+MAX_FILL_HOLES = 5
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,10 @@ class WeightParams:
         Dice form: the model's volume ``|M|`` is the sum of the parts' own
         volumes (their points) instead of the volume they cover together, so
         a part hidden inside another costs its volume instead of nothing.
+    fill_holes : int
+        Close the observed voxels before weighting: this many steps of a 3-D closing (a dilation
+        then an erosion by the six face neighbours), 0 = off. Fills the holes and cracks that one
+        camera's missing silhouette pixels carve through the hull, without growing its outline.
     """
 
     form: str = "dice"
@@ -41,6 +47,7 @@ class WeightParams:
     part_weights: tuple | None = None
     roi_margin: float = 0.05
     part_volumes: bool = False
+    fill_holes: int = 0
 
     def __post_init__(self):
         for name in ("overlap_detection", "part_volumes"):
@@ -52,6 +59,11 @@ class WeightParams:
             value = getattr(self, name)
             if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
                 raise ValueError(f"weighting.{name} must be a number, got {value!r}")
+        if isinstance(self.fill_holes, (bool, np.bool_)) or not isinstance(self.fill_holes, (int, np.integer)):
+            raise ValueError(f"weighting.fill_holes must be a whole number of voxels, got {self.fill_holes!r}")
+        if not 0 <= self.fill_holes <= MAX_FILL_HOLES:
+            raise ValueError(f"weighting.fill_holes must be from 0 to {MAX_FILL_HOLES} voxels, got {self.fill_holes}")
+        object.__setattr__(self, "fill_holes", int(self.fill_holes))
         if not isinstance(self.form, str) or self.form not in FORMS:
             raise ValueError(f"weighting form must be one of {', '.join(FORMS)}, got {self.form!r}")
         if not (np.isfinite(self.self_overlap_penalty) and self.self_overlap_penalty >= 0):

@@ -252,6 +252,14 @@ PARAMETERS = {
             "instead of the volume they cover together, so a part hidden inside another costs its volume "
             "instead of nothing.",
         ),
+        "fill_holes": Param(
+            _Int(0, 5),
+            label="fill holes",
+            unit="voxels",
+            help="Close the observed voxels before weighting: this many steps of a 3-D closing (a dilation "
+            "then an erosion by the six face neighbours), 0 = off. Fills the holes and cracks that one "
+            "camera's missing silhouette pixels carve through the hull, without growing its outline.",
+        ),
     },
     "partitioning": {
         "scheme": Param(

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.measure.weight import Observation, Scorer
+from core.measure.weight import Observation, Scorer, observe
 from core.model.body import Body
 from core.model.kinematics import forward_kinematics
 from core.tracking.apf import DIAGNOSTICS
@@ -76,7 +76,7 @@ class Tracker(AnnealedParticleFilter):
 
     def observe(self, grid) -> Observation:
         """A frame's voxel grid as the scorer's observation (its region of interest)."""
-        return Observation.from_grid(grid, self.params.weighting.roi_margin)
+        return observe(grid, self.params.weighting)
 
     def track_frame(self, obs, previous: np.ndarray, before: np.ndarray | None = None) -> FrameResult:
         """:meth:`AnnealedParticleFilter.track_frame`, its result with :meth:`confidence` added."""

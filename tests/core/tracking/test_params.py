@@ -273,6 +273,7 @@ _VALID = {  # a few values each field can take, so that the fuzz builds real par
     "part_weights": [None, [1.0] * 18, list(range(1, 19))],
     "roi_margin": [0.0, 0.05, 1],
     "part_volumes": [True, False],
+    "fill_holes": [0, 1, 5],
     "scheme": ["global", "thesis", "hierarchical", "custom"],
     "partitions": [[], [["root"], ["hip_l", "knee_l.rx"]]],
     "recovery": [0.0, 0.65],
