@@ -15,7 +15,7 @@
     wombat track PROJECT [--frames a:b] [--particles N] [--layers M] [--survival A] [--seed S] ...
     wombat track --volumes V [--truth T] --init truth --adapt truth --out R
     wombat eval R [--truth T] [--json]
-    wombat export R --format mat|csv|json|npz --out FILE
+    wombat export R OUT [--format mat|csv|json|npz|c3d|trc|bvh]   (the format from OUT's suffix by default)
     wombat project new FILE --volumes V [--model M] [--truth T]
     wombat benchmark accuracy MOCAPFILE --out DIR [--frames N] [filter options]
     wombat bench [--json] [--scene DIR]

@@ -10,9 +10,10 @@ missing from a file written before it existed: it loads as NaN. A run saves afte
 must take a new file; a folder or a FIFO in the file's place is refused. A
 save that fails raises :class:`~core.errors.ResultFileError` naming the file.
 
-Exports: ``.mat`` (thesis A.3.1, scipy.io), CSV (one row per frame: frame,
-weight, the DOFs in degrees/metres, the points in metres), JSON, and the
-evaluation points as the plain joints ``.npz`` of DESIGN.md.
+Exports (:data:`EXPORT_FORMATS`): ``.mat`` (thesis A.3.1, scipy.io), CSV (one row per frame: frame,
+optionally the time, weight, the DOFs in degrees/metres, the points in metres), JSON, the
+evaluation points as the plain joints ``.npz`` of DESIGN.md, and for motion-analysis tools the
+points as C3D and TRC and the poses as BVH (:mod:`core.mocap.writers`).
 """
 
 from __future__ import annotations
@@ -45,6 +46,36 @@ ARRAYS = (
 )
 #: Arrays a result file may lack (written by older versions): loaded as NaN of their shape.
 OPTIONAL = ("confidence",)
+#: What :meth:`TrackResult.export` writes: format -> the file suffix that names it.
+EXPORT_FORMATS = {
+    "mat": ".mat",
+    "csv": ".csv",
+    "json": ".json",
+    "npz": ".npz",
+    "c3d": ".c3d",
+    "trc": ".trc",
+    "bvh": ".bvh",
+}
+
+
+def export_format(path, fmt: str | None = None) -> str:
+    """The export format: ``fmt`` if given, else the one :data:`EXPORT_FORMATS` names by ``path``'s suffix.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``fmt``, or no ``fmt`` and a suffix that names none (the message lists the formats).
+    """
+    known = ", ".join(EXPORT_FORMATS)
+    if fmt is not None:
+        if fmt not in EXPORT_FORMATS:
+            raise ValueError(f"unknown export format {fmt!r}; use {known}")
+        return fmt
+    suffix = Path(path).suffix.lower()
+    for name, ending in EXPORT_FORMATS.items():
+        if suffix == ending:
+            return name
+    raise ValueError(f"{path}: cannot tell the export format from the suffix {suffix or '(none)'!r}; use {known}")
 
 
 def prepare_output(path, what: str = "result file") -> Path:
@@ -234,19 +265,33 @@ class TrackResult:
         return cls(**arrays, meta=meta)
 
     # -- exports ----------------------------------------------------------------------
-    def export(self, path, fmt: str) -> None:
-        """Export as ``mat``, ``csv``, ``json`` or ``npz`` (the joints, DESIGN.md format).
+    def export(self, path, fmt: str, *, body=None, time_column: bool = False) -> None:
+        """Export as one of :data:`EXPORT_FORMATS`: ``mat``, ``csv``, ``json``, ``npz`` (the joints,
+        DESIGN.md format), ``c3d`` and ``trc`` (the evaluation points), ``bvh`` (the poses).
 
-        The folder of ``path`` is created if missing; a folder in ``path``'s place, or one that
-        cannot be written, is refused (:class:`ResultFileError`) before anything is written.
+        ``body`` is the model the states belong to, for ``bvh`` (default: the run's own,
+        :func:`core.app.runs.run_body`); ``time_column`` adds ``time (s)`` (``frame / fps``)
+        after ``frame`` in the CSV. The folder of ``path`` is created if missing; a folder in
+        ``path``'s place, or one that cannot be written, is refused (:class:`ResultFileError`)
+        before anything is written, and so is a ``bvh`` of a result without a model that fits.
         """
         path = Path(path)
-        if fmt not in ("mat", "csv", "json", "npz"):
-            raise ValueError(f"unknown export format {fmt!r}; use mat, csv, json or npz")
-        prepare_output(path, "export file")
-        _write(path, lambda: self._export(path, fmt))
+        if fmt not in EXPORT_FORMATS:
+            raise ValueError(f"unknown export format {fmt!r}; use {', '.join(EXPORT_FORMATS)}")
+        if fmt == "bvh" and body is None:
+            from core.app.runs import run_body
 
-    def _export(self, path: Path, fmt: str) -> None:
+            body = run_body(self)
+            if body is None:
+                raise ResultFileError("cannot write a BVH: the result holds no model that fits its states", path)
+        if body is not None and self.states.shape[1:] != (body.n_dofs,):
+            raise ResultFileError(
+                f"the model has {body.n_dofs} DOFs, the result's states {self.states.shape[1]}: not its model", path
+            )
+        prepare_output(path, "export file")
+        _write(path, lambda: self._export(path, fmt, body, time_column))
+
+    def _export(self, path: Path, fmt: str, body=None, time_column: bool = False) -> None:
         if fmt == "mat":
             from scipy.io import savemat
 
@@ -274,11 +319,13 @@ class TrackResult:
         elif fmt == "csv":
             rot = np.array([n.split(".")[-1].startswith("r") for n in self.dof_names], bool)
             values = np.where(rot, np.degrees(self.states), self.states) if len(self.states) else self.states
-            head = ["frame", "weight"] + [f"{n}{' (deg)' if r else ' (m)'}" for n, r in zip(self.dof_names, rot)]
+            head = ["frame"] + (["time (s)"] if time_column else []) + ["weight"]
+            head += [f"{n}{' (deg)' if r else ' (m)'}" for n, r in zip(self.dof_names, rot)]
             head += [f"{p}.{a}" for p in self.point_names for a in "xyz"]
             lines = [",".join(head)]
             for k in range(len(self)):
-                row = [str(int(self.frames[k])), f"{self.weights[k]:.6f}"]
+                row = [str(int(self.frames[k]))] + ([f"{self.frames[k] / self.fps:.6f}"] if time_column else [])
+                row += [f"{self.weights[k]:.6f}"]
                 row += [f"{v:.6f}" for v in values[k]] + [f"{v:.6f}" for v in self.points[k].ravel()]
                 lines.append(",".join(row))
             atomic_write_text(path, "\n".join(lines) + "\n")
@@ -301,3 +348,16 @@ class TrackResult:
             from core.mocap import save_truth_npz
 
             save_truth_npz(path, self.points, self.point_names, self.fps)
+        elif fmt in ("c3d", "trc"):
+            from core.mocap.writers import write_c3d, write_trc
+
+            write = write_c3d if fmt == "c3d" else write_trc
+            write(path, self.points, self._export_point_names(), self.fps, self.frames)
+        elif fmt == "bvh":
+            from core.mocap.writers import write_bvh
+
+            write_bvh(path, body, self.states, self.fps, self.frames)
+
+    def _export_point_names(self) -> list[str]:
+        """The evaluation points' names: the result's, else ``point_1 ...`` for a result that names none."""
+        return self.point_names or [f"point_{j + 1}" for j in range(self.points.shape[1])]
