@@ -23,8 +23,14 @@ Conventions:
   frames within the memory cap (``WOMBAT_MAX_MOTION_MB``), checked before they
   are read.
 * **Names**: labels with surrounding blanks and any subject prefix (``"dg:"``,
-  ``"Daniel:"``: everything up to the last colon) removed.  A label that is
-  empty, missing or used twice after that becomes ``"<label or point>_<index>"``.
+  ``"Daniel:"``, Nexus's ``"Subject:"``: everything up to the last colon)
+  removed.  A label that is empty, missing or used twice after that becomes
+  ``"<label or point>_<index>"``.
+* **Modelled outputs are not markers**: the points a modelling step (Vicon's
+  Plug-in Gait) stored beside the markers and listed in ``POINT:ANGLES``,
+  ``FORCES``, ``MOMENTS``, ``POWERS``, ``SCALARS`` or ``REACTIONS`` (angles in
+  degrees, moments in N·mm, ...) are left out.  Modelled joint centres
+  (``LHJC`` ...) are points like the markers, and kept.
 """
 
 from __future__ import annotations
@@ -46,11 +52,18 @@ from core.mocap.motion import MotionData
 
 #: ``POINT:UNITS`` value -> metres per unit.
 UNITS = {"mm": 0.001, "cm": 0.01, "m": 1.0}
+#: ``POINT`` parameters that list the labels of modelled outputs, which are not positions (module docstring).
+NOT_MARKERS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
+
+
+def _label(label: str) -> str:
+    """A label without surrounding blanks and subject prefix."""
+    return label.strip().rsplit(":", 1)[-1].strip()
 
 
 def _marker_names(labels: list[str], count: int) -> tuple[str, ...]:
     """Stripped, prefix-free, unique names for ``count`` markers (module docstring)."""
-    names = [label.strip().rsplit(":", 1)[-1].strip() for label in labels[:count]]
+    names = [_label(label) for label in labels[:count]]
     names += [""] * (count - len(names))
     uses = Counter(names)
     return tuple(n if n and uses[n] == 1 else f"{n or 'point'}_{i}" for i, n in enumerate(names))
@@ -73,8 +86,9 @@ def _library_errors(path: Path):
             raise MocapFileError(f"not a valid C3D file ({type(exc).__name__}: {exc})", path) from exc
 
 
-def _read(path: Path) -> tuple[np.ndarray, list[str], str | None, float, int]:
-    """Raw points ``(T, N, 4)`` (x, y, z, residual), labels, ``POINT:UNITS``, frame rate, number of markers.
+def _read(path: Path) -> tuple[np.ndarray, list[str], str | None, float, int, set[str]]:
+    """Raw points ``(T, N, 4)`` (x, y, z, residual), labels, ``POINT:UNITS``, frame rate, number of points,
+    and the labels (prefix-free) that :data:`NOT_MARKERS` lists.
 
     Raises
     ------
@@ -90,6 +104,12 @@ def _read(path: Path) -> tuple[np.ndarray, list[str], str | None, float, int]:
         units = reader.get("POINT:UNITS")
         units = None if units is None else units.string_value
         labels = [str(label) for label in reader.point_labels] if reader.get("POINT:LABELS") is not None else []
+        modelled = set()
+        for name in NOT_MARKERS:
+            listed = reader.get(f"POINT:{name}")
+            if listed is not None and listed.bytes_per_element == -1 and listed.bytes:  # a list of labels
+                modelled.update(_label(str(label)) for label in np.ravel(listed.string_array))
+        modelled.discard("")
         word = 4 if reader.point_scale < 0 else 2  # float or int16 data, points and analog alike
         frame_bytes = word * (4 * n_points + max(int(reader.analog_used) * int(reader.analog_per_frame), 0))
         available = len(data) - (reader.header.data_block - 1) * 512
@@ -112,7 +132,7 @@ def _read(path: Path) -> tuple[np.ndarray, list[str], str | None, float, int]:
             held += 1
     if held != n_frames:
         raise MocapFileError(f"truncated: the header promises {n_frames} frames, the file holds {held}", path)
-    return raw, labels, units, rate, n_points
+    return raw, labels, units, rate, n_points, modelled
 
 
 def read_c3d(path: str | Path) -> MotionData:
@@ -139,7 +159,13 @@ def read_c3d(path: str | Path) -> MotionData:
         the problem.
     """
     path = Path(path)
-    raw, labels, units, rate, n_points = _read(path)
+    raw, labels, units, rate, n_points, modelled = _read(path)
+    if modelled:
+        labels = labels + [""] * (n_points - len(labels))
+        keep = [i for i in range(n_points) if _label(labels[i]) not in modelled]
+        if not keep:
+            raise MocapFileError(f"no marker data: all {n_points} points are modelled outputs", path)
+        raw, labels, n_points = raw[:, keep], [labels[i] for i in keep], len(keep)
     unit_name = "mm" if units is None else units.strip().lower()
     if unit_name not in UNITS:
         raise MocapFileError(f"POINT:UNITS is {units!r}; expected one of {', '.join(UNITS)}", path)

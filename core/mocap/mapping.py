@@ -80,6 +80,23 @@ The constants are round values of anatomical size; where a choice was needed
 (shoulder, wrist, head) they were set so that the Vicon skeleton of the HDM05
 pair (its AMC, fitted to these very markers) agrees, see ``tests/core/mocap``.
 A missing marker makes the joints that use it NaN in that frame.
+
+Plug-in Gait markers (C3D)
+--------------------------
+Vicon's clinical set names the markers the rules use as the CMU set does, but
+for the pelvis: the front waist markers are the ASIS markers ``LASI RASI``, the
+back ones the PSIS markers ``LPSI RPSI`` or a single sacrum marker ``SACR``
+(which then stands for both; :data:`PLUGIN_GAIT_NAMES`,
+:data:`PLUGIN_GAIT_SACRUM_NAMES`).  The rules above apply unchanged, the hip
+centres with the same Harrington regression (Plug-in Gait's own, Davis et al.
+1991, needs the subject's leg length and ASIS-trochanter distance, which a
+marker file need not hold).  Other Plug-in Gait markers (``LTHI LTIB LHEE LTOE
+LUPA LFRM LFIN RBAK`` ...) are not needed.
+
+Vicon's modelled joint centres (:data:`JOINT_CENTRES`: ``LHJC RHJC LKJC RKJC
+LAJC RAJC LSJC RSJC LEJC REJC LWJC RWJC``), in a file of any of these marker
+sets, are the joints themselves: each one present replaces its joint's rule
+(NaN where the centre is missing in a frame).
 """
 
 from __future__ import annotations
@@ -202,6 +219,32 @@ MARKERS = (
 )
 
 
+#: Plug-in Gait's names of the markers of :data:`MARKERS` it names differently (ASIS and PSIS markers).
+PLUGIN_GAIT_NAMES = {"LFWT": "LASI", "RFWT": "RASI", "LBWT": "LPSI", "RBWT": "RPSI"}
+#: The same with one sacrum marker for both PSIS markers.
+PLUGIN_GAIT_SACRUM_NAMES = {"LFWT": "LASI", "RFWT": "RASI", "LBWT": "SACR", "RBWT": "SACR"}
+#: Markers of the Plug-in Gait set that :func:`to_eval_joints` uses (with ``LPSI RPSI``, or ``SACR``).
+PLUGIN_GAIT_MARKERS = tuple(dict.fromkeys(PLUGIN_GAIT_NAMES.get(m, m) for m in MARKERS))
+PLUGIN_GAIT_SACRUM_MARKERS = tuple(dict.fromkeys(PLUGIN_GAIT_SACRUM_NAMES.get(m, m) for m in MARKERS))
+#: Vicon's modelled joint centres: evaluation joint -> point name, used as the joint where a file has it.
+JOINT_CENTRES = {
+    "shoulder_l": "LSJC",
+    "elbow_l": "LEJC",
+    "wrist_l": "LWJC",
+    "shoulder_r": "RSJC",
+    "elbow_r": "REJC",
+    "wrist_r": "RWJC",
+    "hip_l": "LHJC",
+    "knee_l": "LKJC",
+    "ankle_l": "LAJC",
+    "hip_r": "RHJC",
+    "knee_r": "RKJC",
+    "ankle_r": "RAJC",
+}
+#: Marker families: name -> the names they give the markers of :data:`MARKERS` (the others as there).
+_MARKER_SETS = {"vicon_markers": {}, "plugin_gait": PLUGIN_GAIT_NAMES, "plugin_gait_sacrum": PLUGIN_GAIT_SACRUM_NAMES}
+
+
 def _unit(v: np.ndarray) -> np.ndarray:
     with np.errstate(invalid="ignore", divide="ignore"):
         return v / np.linalg.norm(v, axis=-1, keepdims=True)
@@ -282,6 +325,8 @@ FAMILIES = {
     "eval": ("skeleton", EVAL_JOINTS),
     **{name: ("skeleton", tuple(table.values()) + _HEAD[name][1:]) for name, table in _SKELETONS.items()},
     "vicon_markers": ("markers", MARKERS),
+    "plugin_gait": ("markers", PLUGIN_GAIT_MARKERS),
+    "plugin_gait_sacrum": ("markers", PLUGIN_GAIT_SACRUM_MARKERS),
 }
 
 
@@ -292,8 +337,9 @@ def detect_family(motion: MotionData) -> str:
     -------
     str
         A key of :data:`FAMILIES`: ``"eval"`` (already the evaluation joints, e.g.
-        a truth ``.npz``), ``"acclaim"`` (ASF/AMC), ``"cmu_bvh"``, ``"bandai_bvh"``
-        or ``"vicon_markers"`` (C3D).
+        a truth ``.npz``), ``"acclaim"`` (ASF/AMC), ``"cmu_bvh"``, ``"bandai_bvh"``,
+        ``"vicon_markers"`` (C3D, the CMU set), ``"plugin_gait"`` or
+        ``"plugin_gait_sacrum"`` (C3D, Vicon's Plug-in Gait set with PSIS or sacrum markers).
 
     Raises
     ------
@@ -339,8 +385,10 @@ def to_eval_joints(motion: MotionData) -> MotionData:
 
     if family == "eval":
         joints = {name: p(name) for name in EVAL_JOINTS}
-    elif family == "vicon_markers":
-        joints = _marker_joints(p)
+    elif family in _MARKER_SETS:
+        rename = _MARKER_SETS[family]
+        joints = _marker_joints(lambda name: p(rename.get(name, name)))
+        joints.update({joint: p(centre) for joint, centre in JOINT_CENTRES.items() if centre in index})
     else:
         joints = _skeleton_joints(family, p)
     positions = np.stack([joints[name] for name in EVAL_JOINTS], axis=1)
