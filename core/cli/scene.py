@@ -22,6 +22,64 @@ def _bounds(text):
     return v[:3], v[3:]
 
 
+def _image_size(text):
+    from core.volume.scene import RANGES
+
+    lo, hi = RANGES["image_size"]
+    parts = text.lower().replace("×", "x").split("x")
+    try:
+        w, h = (int(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"the image size is WIDTHxHEIGHT in pixels, e.g. 1280x720, got {text!r}"
+        ) from None
+    if not (lo <= w <= hi and lo <= h <= hi):
+        raise argparse.ArgumentTypeError(f"width and height must be from {lo} to {hi} pixels, got {text!r}")
+    return w, h
+
+
+def _heights(text):
+    from core.volume.scene import RANGES
+
+    lo, hi = RANGES["camera_heights"]
+    try:
+        v = tuple(float(x) for x in text.replace(",", " ").split())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"camera heights are metres, e.g. 0.9,2.4, got {text!r}") from None
+    if not v or not all(lo <= h <= hi for h in v):
+        raise argparse.ArgumentTypeError(f"camera heights must be from {lo:g} to {hi:g} m, e.g. 0.9,2.4, got {text!r}")
+    return v
+
+
+def _ranged(kind, name):
+    """An argparse type: a number of ``kind`` within :data:`core.volume.scene.RANGES` ``[name]``."""
+
+    def parse(text):
+        from core.volume.scene import RANGES
+
+        lo, hi = RANGES[name]
+        try:
+            v = kind(text)
+        except ValueError:
+            what = "a whole number" if kind is int else "a number"
+            raise argparse.ArgumentTypeError(f"must be {what} from {lo:g} to {hi:g}, got {text!r}") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"must be from {lo:g} to {hi:g}, got {text!r}")
+        return v
+
+    return parse
+
+
+def _count(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number of cameras, got {text!r}") from None
+    if v < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return v
+
+
 def _print_summary(desc: dict, out) -> None:
     st = desc.get("stats", {})
     line = f"wrote scene {out}: {desc['frames']} frames at {desc['fps']:g} fps, grid {desc['grid']['shape']}"
@@ -35,6 +93,9 @@ def _print_summary(desc: dict, out) -> None:
 def cmd_from_mocap(args) -> int:
     from core.volume.scene import SceneOptions, scene_from_mocap
 
+    used = args.cameras - (args.drop_camera is not None)
+    if args.desync > used:
+        raise ValueError(f"--desync {args.desync}: at most the {used} cameras used for carving can be late")
     opts = SceneOptions(
         voxel_size=args.voxel,
         n_cameras=args.cameras,
@@ -43,6 +104,16 @@ def cmd_from_mocap(args) -> int:
         calibration_error_deg=args.calibration_error,
         min_views=args.min_views,
         seed=args.seed,
+        subject=args.subject,
+        body=args.body,
+        ring_distance=args.ring_distance,
+        camera_heights=args.camera_heights,
+        image_size=args.image_size,
+        speckle=args.speckle,
+        erode_dilate_px=args.erode_dilate,
+        holes=args.holes,
+        shadows=args.shadows,
+        desync_cameras=args.desync,
     )
     bar = ProgressBar(0, "scene")
     desc = scene_from_mocap(
@@ -212,7 +283,67 @@ def add_parser(sub) -> None:
         help="std. dev. of each camera's rotation error in degrees (also moves it that many cm)",
     )
     m.add_argument("--min-views", type=int, help="cameras that must see a voxel (default: all used)")
-    m.add_argument("--seed", type=int, default=0, help="seed of noise and calibration error")
+    m.add_argument("--seed", type=int, default=0, help="seed of noise, calibration error and every random choice")
+    m.add_argument(
+        "--subject",
+        choices=("average", "slim", "heavy", "child"),
+        default="average",
+        help="whose body: slim and heavy change the segments' thickness (a heavy trunk is much deeper), "
+        "child also the skeleton (shorter limbs and trunk, a larger head; the truth is the child's) "
+        "(default average)",
+    )
+    m.add_argument(
+        "--body",
+        choices=("capsules", "tapered"),
+        default="capsules",
+        help="the synthesis body: capsules (ray cast) or tapered (round cones and ellipsoids, "
+        "rendered as convex hulls) (default capsules)",
+    )
+    m.add_argument(
+        "--ring-distance",
+        type=_ranged(float, "ring_distance"),
+        default=2.5,
+        help="metres from the capture box to the ring of cameras (default 2.5)",
+    )
+    m.add_argument(
+        "--camera-heights",
+        type=_heights,
+        default=(0.9, 2.4),
+        metavar="H1,H2",
+        help="heights above the floor the cameras take in turn, metres (default 0.9,2.4)",
+    )
+    m.add_argument(
+        "--image-size", type=_image_size, default=(640, 480), metavar="WxH", help="image size (default 640x480)"
+    )
+    m.add_argument(
+        "--speckle",
+        type=_ranged(float, "speckle"),
+        default=0.0,
+        help="fraction of all pixels flipped at random per camera and frame, e.g. 0.005 (default 0)",
+    )
+    m.add_argument(
+        "--erode-dilate",
+        type=_ranged(int, "erode_dilate_px"),
+        default=0,
+        metavar="PX",
+        help="erode or dilate (at random per camera, once per scene) each silhouette by PX pixels (default 0)",
+    )
+    m.add_argument(
+        "--holes",
+        type=_ranged(int, "holes"),
+        default=0,
+        help="holes punched into each camera's silhouette per frame, 3 px to 1.5 %% of the image width (default 0)",
+    )
+    m.add_argument(
+        "--shadows", action="store_true", help="add shadow-like blobs on the floor at the feet to the silhouettes"
+    )
+    m.add_argument(
+        "--desync",
+        type=_count,
+        default=0,
+        metavar="N",
+        help="N cameras (chosen with the seed) see the previous frame's body: one frame late (default 0)",
+    )
     m.set_defaults(func=cmd_from_mocap)
 
     v = ssub.add_parser("from-video", help="carve real footage into a scene")

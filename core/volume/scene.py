@@ -60,6 +60,17 @@ def software_version() -> str:
         return "unknown"
 
 
+#: the ranges of :class:`SceneOptions`' numbers (inclusive)
+RANGES = {
+    "image_size": (16, 16384),
+    "ring_distance": (0.3, 100.0),
+    "camera_heights": (0.0, 20.0),
+    "speckle": (0.0, 0.5),
+    "erode_dilate_px": (0, 20),
+    "holes": (0, 1000),
+}
+
+
 @dataclass(frozen=True)
 class SceneOptions:
     """How a scene is synthesised.
@@ -149,27 +160,34 @@ class SceneOptions:
             raise ValueError(f"subject must be one of {', '.join(SUBJECTS)}, got {self.subject!r}")
         if self.body not in BODIES:
             raise ValueError(f"body must be one of {', '.join(BODIES)}, got {self.body!r}")
+        lo, hi = RANGES["image_size"]
         size = _numbers("image_size", self.image_size, 2, 2)
-        if not all(float(n).is_integer() and 16 <= n <= 16384 for n in size):
+        if not all(float(n).is_integer() and lo <= n <= hi for n in size):
             raise ValueError(
-                f"image_size must be two whole numbers of pixels (width, height) from 16 to 16384, "
+                f"image_size must be two whole numbers of pixels (width, height) from {lo} to {hi}, "
                 f"got {self.image_size!r}"
             )
         object.__setattr__(self, "image_size", tuple(int(n) for n in size))
-        if not (_is_number(self.ring_distance) and 0.3 <= self.ring_distance <= 100.0):
+        lo, hi = RANGES["ring_distance"]
+        if not (_is_number(self.ring_distance) and lo <= self.ring_distance <= hi):
             raise ValueError(
-                f"ring_distance must be from 0.3 to 100 m (from the capture box), got {self.ring_distance!r}"
+                f"ring_distance must be from {lo:g} to {hi:g} m (from the capture box), got {self.ring_distance!r}"
             )
+        lo, hi = RANGES["camera_heights"]
         heights = _numbers("camera_heights", self.camera_heights, 1, 64)
-        if not all(0.0 <= h <= 20.0 for h in heights):
-            raise ValueError(f"camera_heights must be from 0 to 20 m above the floor, got {self.camera_heights!r}")
+        if not all(lo <= h <= hi for h in heights):
+            raise ValueError(
+                f"camera_heights must be from {lo:g} to {hi:g} m above the floor, got {self.camera_heights!r}"
+            )
         object.__setattr__(self, "camera_heights", tuple(float(h) for h in heights))
-        if not (_is_number(self.speckle) and 0.0 <= self.speckle <= 0.5):
-            raise ValueError(f"speckle must be a fraction of pixels from 0 to 0.5, got {self.speckle!r}")
-        _whole("erode_dilate_px", self.erode_dilate_px, 0, 20)
-        _whole("holes", self.holes, 0, 1000)
+        lo, hi = RANGES["speckle"]
+        if not (_is_number(self.speckle) and lo <= self.speckle <= hi):
+            raise ValueError(f"speckle must be a fraction of pixels from {lo:g} to {hi:g}, got {self.speckle!r}")
+        _whole("erode_dilate_px", self.erode_dilate_px, *RANGES["erode_dilate_px"])
+        _whole("holes", self.holes, *RANGES["holes"])
         if not isinstance(self.shadows, (bool, np.bool_)):
             raise ValueError(f"shadows must be true or false, got {self.shadows!r}")
+        object.__setattr__(self, "shadows", bool(self.shadows))
         _whole("desync_cameras", self.desync_cameras, 0, used, "(cameras used for carving)")
 
 
