@@ -81,33 +81,66 @@ def legend_html(entries=()) -> str:
     )
 
 
-def about_html() -> str:
-    """The About page: wombat's version, the libraries it runs on, its licence and its origin."""
+#: The libraries the About page names: (name shown, module whose ``__version__`` it reads).
+LIBRARIES = (
+    ("numpy", "numpy"),
+    ("numba", "numba"),
+    ("scipy", "scipy"),
+    ("h5py", "h5py"),
+    ("OpenCV", "cv2"),
+    ("PySide6", "PySide6"),
+    ("Qt", None),
+    ("VTK", None),
+    ("pyqtgraph", "pyqtgraph"),
+)
+
+
+def _module_version(module: str) -> str:
+    import importlib
+
+    try:
+        return str(getattr(importlib.import_module(module), "__version__", "unknown"))
+    except ImportError:
+        return "not installed"
+
+
+def library_versions() -> list[tuple[str, str]]:
+    """``(library, version)`` for Python and each of :data:`LIBRARIES`, as the running program has them."""
     import platform
 
-    import numpy as np
-    from PySide6 import __version__ as pyside
+    rows = [("Python", platform.python_version())]
+    for name, module in LIBRARIES:
+        if name == "Qt":
+            from PySide6.QtCore import qVersion
 
+            version = qVersion()
+        elif name == "VTK":
+            try:
+                from vtkmodules.vtkCommonCore import vtkVersion
+
+                version = vtkVersion.GetVTKVersion()
+            except ImportError:  # pragma: no cover - the gui extra installs it
+                version = "not installed"
+        else:
+            version = _module_version(module)
+        rows.append((name, version))
+    return rows
+
+
+def about_html() -> str:
+    """The About page: wombat's version, the libraries it runs on (:func:`library_versions`), its licence and
+    its origin."""
     from core.cli import _version
 
-    try:
-        from vtkmodules.vtkCommonCore import vtkVersion
-
-        vtk = vtkVersion.GetVTKVersion()
-    except ImportError:  # pragma: no cover - the gui extra installs it
-        vtk = "not installed"
-    try:
-        import pyqtgraph
-
-        pg = pyqtgraph.__version__
-    except ImportError:  # pragma: no cover
-        pg = "not installed"
+    versions = "".join(
+        f"<tr><td>{html.escape(name)}&nbsp;&nbsp;</td><td>{html.escape(version)}</td></tr>"
+        for name, version in library_versions()
+    )
     return (
         f"<h3>wombat {html.escape(_version())}</h3>"
         "<p><i>working environment for model based tracking</i>: human pose estimation from voxel volumes with "
         "a body model of elliptic cylinders fitted by an annealed particle filter, compared with motion capture.</p>"
-        f"<p>Python {platform.python_version()}, numpy {np.__version__}, PySide6 {pyside}, pyqtgraph {pg}, "
-        f"VTK {vtk}</p>"
+        f"<h4>Running on</h4><table cellspacing='2'>{versions}</table>"
         "<p>The method follows a thesis on model-based human pose estimation from dense volumetric data "
         "(docs/architecture.md says which parts and where wombat differs). Licence: MIT (the LICENSE file).</p>"
     )

@@ -352,12 +352,16 @@ class TrackResult:
             from core.mocap.writers import write_c3d, write_trc
 
             write = write_c3d if fmt == "c3d" else write_trc
-            write(path, self.points, self._export_point_names(), self.fps, self.frames)
+            write(path, self.points, self._export_point_names(body), self.fps, self.frames)
         elif fmt == "bvh":
             from core.mocap.writers import write_bvh
 
             write_bvh(path, body, self.states, self.fps, self.frames)
 
-    def _export_point_names(self) -> list[str]:
-        """The evaluation points' names: the result's, else ``point_1 ...`` for a result that names none."""
-        return self.point_names or [f"point_{j + 1}" for j in range(self.points.shape[1])]
+    def _export_point_names(self, body=None) -> list[str]:
+        """The evaluation points' names: the result's, else ``body``'s, else ``point_1 ...``."""
+        if self.point_names:
+            return self.point_names
+        if body is not None and body.n_points == self.points.shape[1]:
+            return list(body.point_names)
+        return [f"point_{j + 1}" for j in range(self.points.shape[1])]
