@@ -211,13 +211,13 @@ def _adapt_lengths(s: Start, info: dict) -> Start:
     return Start(fit.body, s.start, s.frames, s.params, s.joints, s.gold)
 
 
-def _adapt_lengths_and_shapes(s: Start, info: dict) -> Start:
+def _adapt_shapes(s: Start, info: dict) -> Start:
+    """The trunk's shapes moved to where the start frame's volume has them (the pose: the truth's, by IK)."""
     from core.measure.weight import observe
     from core.model.ik import solve_ik
     from core.tracking.shape_fit import fit_shapes
     from core.tracking.tracker import tree_partitions
 
-    s = _adapt_lengths(s, info)
     body = s.body
     trunk = np.unique(body.dof_segment[tree_partitions(body)[0][1]])
     ik = solve_ik(body, s.joints[s.start])  # shapes do not move joints: the initial state too
@@ -233,6 +233,23 @@ def _adapt_lengths_and_shapes(s: Start, info: dict) -> Start:
     return Start(sf.body, s.start, s.frames, s.params, s.joints, s.gold, ik=ik)
 
 
+def _adapt_lengths_and_shapes(s: Start, info: dict) -> Start:
+    return _adapt_shapes(_adapt_lengths(s, info), info)
+
+
+def _adapt_lengths_and_sizes(s: Start, info: dict) -> Start:
+    """Lengths from the truth, then the shapes' cross-sections and the trunk's shapes from the first frame."""
+    from core.measure.weight import observe
+    from core.model.ik import solve_ik
+    from core.tracking.shape_fit import fit_sizes
+
+    s = _adapt_lengths(s, info)
+    ik = solve_ik(s.body, s.joints[s.start])
+    fit = fit_sizes(s.body, ik.state, observe(s.grid(), s.params.weighting), params=s.params.weighting)
+    info.update(size_factors=fit.factors, size_weight=[round(fit.weight_before, 4), round(fit.weight_after, 4)])
+    return _adapt_shapes(Start(fit.body, s.start, s.frames, s.params, s.joints, s.gold, ik=ik), info)
+
+
 #: The adaptations by name, in the order the command line lists them.
 ADAPTATIONS = {
     a.name: a
@@ -244,6 +261,14 @@ ADAPTATIONS = {
             needs_truth=True,
             apply=_adapt_lengths_and_shapes,
             help="truth+shapes also moves the trunk's shapes to where the first frame's volume has them",
+        ),
+        Adaptation(
+            "truth+sizes",
+            "segment lengths, the shapes' sizes and the trunk's shapes",
+            needs_truth=True,
+            apply=_adapt_lengths_and_sizes,
+            help="truth+sizes also scales the trunk's and limbs' cross-sections (each radius apart) to fill the "
+            "first frame's volume, then moves the trunk's shapes",
         ),
         Adaptation("none", "none", needs_truth=False, apply=lambda s, info: s),
     )

@@ -214,6 +214,7 @@ class SuitePlan:
     frames: int
     seeds: list
     params: dict
+    adapt: str | None = None
     cells: list = field(default_factory=list)
     tasks: list = field(default_factory=list)
 
@@ -230,12 +231,15 @@ def plan_suite(
     seeds=(0, 1, 2, 3, 4),
     params=None,
     root=None,
+    adapt: str | None = None,
 ) -> SuitePlan:
     """The suite's cells (motion x variation) and runs (cell x seed), checked before anything runs.
 
     ``motions_`` and ``variations_``: comma-separated glob patterns or lists of them (default: all);
-    ``params``: :class:`core.tracking.params.FilterParams` (default: the wombat preset).
+    ``params``: :class:`core.tracking.params.FilterParams` (default: the wombat preset); ``adapt``: how
+    the model is fitted to the subject (:data:`core.app.ADAPTATIONS`; default: the runs' default, from truth).
     """
+    from core.app import ADAPTATIONS
     from core.tracking.params import FilterParams, preset
 
     if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 1:
@@ -246,11 +250,13 @@ def plan_suite(
     params = preset("wombat") if params is None else params
     if not isinstance(params, FilterParams):
         raise SuiteError(f"params must be FilterParams, got {type(params).__name__}")
+    if adapt is not None and adapt not in ADAPTATIONS:
+        raise SuiteError(f"unknown adaptation {adapt!r}; the adaptations are: {', '.join(ADAPTATIONS)}")
     ms = _pick(motions_, motions(root), "motion")
     vs = _pick(variations_, list(VARIATIONS), "variation")
     out = Path(out)
     pdict = params.to_dict()
-    plan = SuitePlan(out, ms, vs, int(frames), seeds, pdict)
+    plan = SuitePlan(out, ms, vs, int(frames), seeds, pdict, adapt)
     for m in ms:
         for v in vs:
             name = cell_name(m.name, v.name)
@@ -270,7 +276,8 @@ def plan_suite(
             for seed in seeds:
                 p = json.loads(json.dumps(pdict))
                 p.setdefault("annealing", {})["seed"] = seed
-                rkey = hashlib.sha1(json.dumps({"scene": key, "params": p}, sort_keys=True).encode()).hexdigest()[:12]
+                how = {"scene": key, "params": p} | ({"adapt": adapt} if adapt else {})
+                rkey = hashlib.sha1(json.dumps(how, sort_keys=True).encode()).hexdigest()[:12]
                 plan.tasks.append(
                     {
                         "id": rkey,
@@ -281,6 +288,7 @@ def plan_suite(
                         "label": {"motion": m.name, "variation": v.name},
                         "seed": seed,
                         "out": str(out / "runs" / f"{name}-seed{seed}-{rkey}.npz"),
+                        **({"adapt": adapt} if adapt else {}),
                     }
                 )
     return plan
@@ -534,6 +542,7 @@ def summarise(plan: SuitePlan, scene_rows: list, run_rows: list) -> dict:
         "frames": plan.frames,
         "seeds": plan.seeds,
         "params": plan.params,
+        "adapt": plan.adapt or "truth",
         "cells": cells,
         "per_variation": per_variation,
         "speed": speed,

@@ -234,6 +234,7 @@ def _scene_inputs(scene: str):
 def run_one(task: dict, threads: int | None = None) -> dict:
     """One tracking run of a sweep (runs on a worker). Never raises: failures come back as ``error``.
 
+    A task may name its ``init`` and ``adapt`` (:class:`core.app.RunSpec`'s; default: its defaults).
     A task may carry ``fault = "exit-once:<marker file>"``: the worker process then
     exits the first time (used by the tests to show that a dead worker's run is retried).
     """
@@ -264,8 +265,11 @@ def run_one(task: dict, threads: int | None = None) -> dict:
         if result is None or not result.meta.get("finished"):
             volumes, truth, body = _scene_inputs(task["scene"])
             start, stop = task["frames"]
+            how = {k: task[k] for k in ("init", "adapt") if task.get(k)}  # default: the run's own defaults
             result = run(
-                RunSpec(volumes, out, params, body=body, truth=truth, start=start, stop=stop, resume=out.is_file())
+                RunSpec(
+                    volumes, out, params, body=body, truth=truth, start=start, stop=stop, resume=out.is_file(), **how
+                )
             )
         row = {
             "id": task["id"],

@@ -319,7 +319,7 @@ def cmd_suite(args) -> int:
     params = _params(preset(args.preset or "wombat"), args)
     base = int(args.seed_base if args.seed_base is not None else params.annealing.seed)
     params = replace(params, annealing=replace(params.annealing, seed=base))
-    plan = S.plan_suite(args.out, motions, variations, frames, range(base, base + n_seeds), params)
+    plan = S.plan_suite(args.out, motions, variations, frames, range(base, base + n_seeds), params, adapt=args.adapt)
     print(
         f"suite: {len(plan.motions)} motions x {len(plan.variations)} variations = {len(plan.cells)} cells, "
         f"{len(plan.tasks)} runs of at most {plan.frames} frames -> {plan.out}",
@@ -409,6 +409,11 @@ def add_parser(sub) -> None:
     su.add_argument("--frames", type=int, help="frames per cell, cut from the start (default 300)")
     su.add_argument("--seeds", type=int, help="tracking runs per cell, seeds S..S+N-1 (default 5)")
     su.add_argument("--seed-base", type=int, help="the first seed (default: the preset's)")
+    su.add_argument(
+        "--adapt",
+        choices=("truth", "truth+shapes", "truth+sizes"),
+        help="how the model is fitted to the subject at each run's first frame (default truth: segment lengths)",
+    )
     su.add_argument("--workers", type=int, default=1, help="Dask workers of the local cluster (default 1)")
     su.add_argument("--scheduler", help="address of a running Dask scheduler")
     add_filter_options(su)

@@ -55,3 +55,44 @@ def test_track_adapts_shapes_and_records_them(scene8, tmp_path):
     assert set(a["shape_shifts_m"]) <= {"pelvis", "abdomen", "thorax"}
     assert a["shape_weight"][1] >= a["shape_weight"][0]
     assert len(r) == 2
+
+
+def test_shapes_made_too_thick_or_too_thin_are_sized_back(walk6):
+    """The thighs' radii and the thorax's depth scaled off the walk's own body: the size fit scales them back
+    (within two grid steps), weighs more than before, and moves no joint."""
+    from core.model.kinematics import forward_kinematics
+    from core.tracking.shape_fit import fit_sizes, scale_sizes
+
+    body, Q, frames, J = walk6
+    obs = Observation.from_grid(frames.frame(0))
+    off = scale_sizes(
+        body, {"thigh_l": {"r1": 1.3, "r2": 1.3}, "thigh_r": {"r1": 1.3, "r2": 1.3}, "thorax": {"r2": 0.8}}
+    )
+    groups = (("thorax",), ("thigh_l", "thigh_r"))
+    fit = fit_sizes(off, Q[0], obs, groups, step=0.05)
+    assert fit.weight_after > fit.weight_before
+    thighs = fit.factors["thigh_l+thigh_r"]
+    assert thighs["r1"] * 1.3 == pytest.approx(1.0, abs=0.1) and thighs["r2"] * 1.3 == pytest.approx(1.0, abs=0.1)
+    assert fit.factors["thorax"]["r2"] * 0.8 == pytest.approx(1.0, abs=0.1)
+    left, right = (fit.body.segments[fit.body.segment_index(n)].shapes[0] for n in ("thigh_l", "thigh_r"))
+    assert (left.r1, left.r2) == (right.r1, right.r2)  # left and right scaled alike
+    np.testing.assert_allclose(forward_kinematics(fit.body, Q[0])[1], J[0], atol=1e-9)
+    assert Scorer(fit.body, 0.02).weigh(obs, Q[0][None])[0] == pytest.approx(fit.weight_after, abs=1e-6)
+    with pytest.raises(ValueError, match="size fit"):
+        fit_sizes(body, Q[0], obs, groups, low=1.1)
+
+
+def test_track_adapts_sizes_and_records_them(scene8, tmp_path):
+    from core.tracking.params import FilterParams
+    from core.tracking.result import TrackResult
+    from core.tracking.run import track
+
+    folder, Q, J = scene8
+    p = FilterParams.from_dict(
+        {"partitioning": {"scheme": "hierarchical"}, "annealing": {"particles": 10, "layers": 2}}
+    )
+    track(folder, tmp_path / "s.npz", p, adapt="truth+sizes", stop=2)
+    a = TrackResult.load(tmp_path / "s.npz").meta["adapt"]
+    assert a["kind"] == "truth+sizes" and "factors" in a and "shape_shifts_m" in a
+    assert a["size_weight"][1] >= a["size_weight"][0]
+    assert all(0.7 <= v <= 1.5 for f in a["size_factors"].values() for v in f.values())
