@@ -23,8 +23,9 @@ nor the tracker's elliptic cylinders. Limbs and the neck are *round cones*
 (the convex hull of two spheres of different radii: a thigh thick at the hip,
 thin at the knee); trunk, pelvis, shoulder girdle, head and feet are
 ellipsoids (the trunk wider than deep, the feet elongated). Every part is
-convex, so a camera sees each as the convex hull of its projected surface
-samples (:func:`core.volume.render.render_parts_silhouettes`).
+convex, the convex hull of one or two ellipsoids, so a camera sees each as the
+convex hull of the outlines of its ellipsoids
+(:func:`core.volume.render.render_parts_silhouettes`).
 """
 
 from __future__ import annotations
@@ -156,23 +157,6 @@ def subject_joints(joints, subject: str) -> np.ndarray:
     return child_joints(joints) if subject == "child" else np.asarray(joints, dtype=float)
 
 
-def _sphere_samples(n: int) -> np.ndarray:
-    """``n`` nearly even points on the unit sphere (a Fibonacci lattice), ``(n, 3)``."""
-    i = np.arange(n) + 0.5
-    z = 1.0 - 2.0 * i / n
-    r = np.sqrt(1.0 - z * z)
-    phi = np.pi * (1.0 + 5**0.5) * i
-    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
-
-
-#: surface samples per sphere of a round cone, and per ellipsoid: enough for the projected
-#: outline to be within 1 % of a part's radius (a fraction of a pixel in a 640 x 480 view)
-CONE_SAMPLES = 128
-ELLIPSOID_SAMPLES = 256
-_CONE_S = _sphere_samples(CONE_SAMPLES)
-_ELLIPSOID_S = _sphere_samples(ELLIPSOID_SAMPLES)
-
-
 @dataclass(frozen=True)
 class TaperedBody:
     """Convex parts: round cones and ellipsoids, metres.
@@ -218,14 +202,20 @@ class TaperedBody:
         hi = np.maximum(np.maximum(self.a, self.b).max(axis=0) + r, (self.centre + ext).max(axis=0))
         return lo, hi
 
-    def surface_samples(self) -> list[np.ndarray]:
-        """Per part, points on its surface ``(n, 3)`` whose convex hull is the part (within 1 %)."""
-        out = [
-            np.concatenate([a + ra * _CONE_S, b + rb * _CONE_S])
-            for a, b, ra, rb in zip(self.a, self.b, self.ra, self.rb)
-        ]
-        out += [c + _ELLIPSOID_S @ A.T for c, A in zip(self.centre, self.axes)]
-        return out
+    def hull_ellipsoids(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Each part as the convex hull of ellipsoids (a cone: of its two spheres).
+
+        Returns ``part (Q,)`` (an index into :attr:`names`), ``centre (Q, 3)`` and
+        ``axes (Q, 3, 3)`` (semi-axes as columns) of the ``Q`` ellipsoids.
+        """
+        M = len(self.a)
+        eye = np.eye(3)
+        part = np.concatenate([np.repeat(np.arange(M), 2), M + np.arange(len(self.centre))])
+        cones = np.stack([self.a, self.b], axis=1).reshape(-1, 3)
+        radii = np.stack([self.ra, self.rb], axis=1).reshape(-1)
+        centre = np.concatenate([cones, self.centre.reshape(-1, 3)])
+        axes = np.concatenate([radii[:, None, None] * eye, self.axes.reshape(-1, 3, 3)])
+        return part, centre, axes
 
 
 def _in_round_cone(p, a, b, ra, rb) -> np.ndarray:

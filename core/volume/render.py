@@ -23,7 +23,7 @@ from core.volume import _kernels
 from core.volume.cameras import CameraRig
 from core.volume.surface import Capsules
 
-#: fixed-point bits of the polygon corners handed to OpenCV (1/16 pixel)
+#: fixed-point bits of the hole ellipses handed to OpenCV (1/16 pixel)
 _SHIFT = 4
 
 
@@ -51,32 +51,93 @@ def render_silhouettes(rig: CameraRig, capsules: Capsules) -> np.ndarray:
     return (render_labels(rig, capsules)[0] >= 0).astype(np.uint8)
 
 
-def render_parts_silhouettes(rig: CameraRig, body) -> np.ndarray:
-    """Binary silhouettes ``(C, H, W)`` uint8 of a body of convex parts (``body.surface_samples()``).
+#: points on each ellipsoid's outline: the polygon through them is within 0.03 % of its radius
+RIM_POINTS = 128
 
-    A convex part's image is the convex hull of its projected surface: each
-    part's samples are projected with the rig's ``K, R, t``, and their convex
-    hull is filled (``cv2.convexHull``, ``cv2.fillConvexPoly`` at 1/16 pixel).
-    Pixel centres lie on whole coordinates, as in :func:`render_labels`.
+
+def ellipsoid_rims(centre_cam, centre, axes, n: int = RIM_POINTS) -> np.ndarray:
+    """The outlines, seen from the camera centre ``centre_cam (3,)``, of ellipsoids ``centre + axes @ u``
+    (``|u| = 1``; ``centre (Q, 3)``, ``axes (Q, 3, 3)``): ``n`` world points on each, ``(Q, n, 3)``.
+
+    The outline (where the lines of sight touch the surface) is found on the unit
+    sphere of ``u`` seen from the camera's ``u``, at distance ``D``: the circle of
+    radius ``sqrt(1 - 1/D²)`` about ``u_cam / D²``, mapped back by ``axes``.
+    """
+    cam = np.linalg.solve(axes, (np.asarray(centre_cam, dtype=float) - centre)[..., None])[..., 0]  # (Q, 3)
+    D = np.linalg.norm(cam, axis=1)
+    if np.any(D <= 1.0 + 1e-9):
+        raise ValueError("a camera lies inside the body; it cannot be rendered there")
+    nrm = cam / D[:, None]
+    # two unit vectors normal to each viewing direction
+    helper = np.where(np.abs(nrm[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    e1 = np.cross(nrm, helper)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(nrm, e1)
+    ang = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    rho = np.sqrt(1.0 - 1.0 / D**2)[:, None, None]
+    u = (nrm / D[:, None])[:, None, :] + rho * (
+        np.cos(ang)[None, :, None] * e1[:, None, :] + np.sin(ang)[None, :, None] * e2[:, None, :]
+    )
+    return centre[:, None, :] + np.einsum("qij,qnj->qni", axes, u)
+
+
+def render_parts_silhouettes(rig: CameraRig, body) -> np.ndarray:
+    """Binary silhouettes ``(C, H, W)`` uint8 of a body of convex parts, each the convex hull of
+    ellipsoids (``body.hull_ellipsoids()``: a round cone of two spheres, or one ellipsoid).
+
+    A convex part's image is the convex hull of its ellipsoids' images: per
+    camera, the points of each ellipsoid's outline (:func:`ellipsoid_rims`) are
+    projected with the rig's ``K, R, t``, their convex hull per part is taken
+    (``cv2.convexHull``) and filled (:func:`fill_convex`: the pixels whose
+    centres lie inside, as the ray cast of :func:`render_labels` decides).
     """
     import cv2
 
-    parts = body.surface_samples()
-    sizes = [len(p) for p in parts]
-    uv, depth = rig.project(np.concatenate(parts))
-    bad = np.flatnonzero(np.any(depth <= 1e-3, axis=1))
-    if len(bad):
-        raise ValueError(f"the body reaches behind camera {int(bad[0])}; it cannot be rendered there")
-    fixed = np.round(uv * (1 << _SHIFT))
-    fixed = np.clip(fixed, -(1 << 24), 1 << 24).astype(np.int32)  # far outside the image: clipped, still convex
+    part, centre, axes = body.hull_ellipsoids()
+    order = np.argsort(part, kind="stable")
+    part, centre, axes = part[order], centre[order], axes[order]
+    starts = np.flatnonzero(np.r_[True, part[1:] != part[:-1]])
+    stops = np.r_[starts[1:], len(part)]
     out = np.zeros((rig.n_cameras, rig.height, rig.width), dtype=np.uint8)
-    stops = np.cumsum(sizes)
-    for c in range(rig.n_cameras):
-        img = out[c]
-        for start, stop in zip(stops - sizes, stops):
-            hull = cv2.convexHull(fixed[c, start:stop])
-            cv2.fillConvexPoly(img, hull, 1, lineType=cv2.LINE_8, shift=_SHIFT)
+    for c, eye in enumerate(rig.centres()):
+        rims = ellipsoid_rims(eye, centre, axes)
+        cam = rims.reshape(-1, 3) @ rig.R[c].T + rig.t[c]
+        if np.any(cam[:, 2] <= 1e-3):
+            raise ValueError(f"the body reaches behind camera {c}; it cannot be rendered there")
+        uvw = cam @ rig.K[c].T
+        uv = (uvw[:, :2] / uvw[:, 2:3]).astype(np.float32).reshape(len(part), -1, 2)
+        for start, stop in zip(starts, stops):
+            fill_convex(out[c], cv2.convexHull(uv[start:stop].reshape(-1, 2))[:, 0])
     return out
+
+
+def fill_convex(img: np.ndarray, polygon) -> None:
+    """Set to 1, in place, the pixels of ``img (H, W)`` whose centres lie in a convex polygon.
+
+    ``polygon (n, 2)``: its corners ``(u, v)`` in order (either way round), pixel
+    centres on whole coordinates. Row by row, the polygon's span at the row's
+    centre is filled (edges included), so a pixel is in exactly when its centre is.
+    """
+    P = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)
+    H, W = img.shape
+    r0, r1 = max(int(np.ceil(P[:, 1].min())), 0), min(int(np.floor(P[:, 1].max())), H - 1)
+    if len(P) < 2 or r1 < r0:
+        return
+    a, b = P, np.roll(P, -1, axis=0)
+    dy = b[:, 1] - a[:, 1]
+    rows = np.arange(r0, r1 + 1, dtype=np.float64)[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (rows - a[:, 1]) / dy
+    on = (t >= 0.0) & (t <= 1.0) & (dy != 0.0)
+    x = a[:, 0] + t * (b[:, 0] - a[:, 0])
+    left = np.where(on, x, np.inf).min(axis=1)
+    right = np.where(on, x, -np.inf).max(axis=1)
+    c0, c1 = max(int(np.ceil(left.min())), 0), min(int(np.floor(right.max())), W - 1)
+    if c1 < c0:
+        return
+    cols = np.arange(c0, c1 + 1, dtype=np.float64)
+    inside = (cols >= left[:, None]) & (cols <= right[:, None])
+    img[r0 : r1 + 1, c0 : c1 + 1] |= inside.astype(img.dtype)
 
 
 def render_body_silhouettes(rig: CameraRig, body) -> np.ndarray:
@@ -262,6 +323,5 @@ def add_shadows(sil: np.ndarray, rig: CameraRig, ankles, floor: float, light) ->
         for c in range(rig.n_cameras):
             if np.any(depth[c] <= 1e-3):
                 continue
-            pts = np.clip(np.round(uv[c] * (1 << _SHIFT)), -(1 << 24), 1 << 24).astype(np.int32)
-            cv2.fillConvexPoly(out[c], cv2.convexHull(pts), 1, lineType=cv2.LINE_8, shift=_SHIFT)
+            fill_convex(out[c], cv2.convexHull(uv[c].astype(np.float32))[:, 0])
     return out

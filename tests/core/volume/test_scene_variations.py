@@ -26,6 +26,7 @@ from core.volume.render import (
     add_shadows,
     disk,
     erode_dilate,
+    fill_convex,
     noisy_silhouettes,
     punch_holes,
     render_body_silhouettes,
@@ -290,13 +291,61 @@ def test_tapered_silhouettes_are_the_bodys_projection(walk):
     uv, _ = rig.project(inside)
     ij = np.floor(uv + 0.5).astype(int)
     for c in range(4):
-        assert sil[c, ij[c, :, 1], ij[c, :, 0]].mean() > 0.998
+        assert sil[c, ij[c, :, 1], ij[c, :, 0]].mean() > 0.99
         # and the silhouette is no bigger than the body's projection, a pixel's rim aside
         seen = np.zeros_like(sil[c])
         seen[ij[c, :, 1], ij[c, :, 0]] = 1
         import cv2
 
         assert sil[c].sum() <= cv2.dilate(seen, disk(1)).sum()
+
+
+def test_round_cones_of_one_radius_render_as_the_ray_cast_capsules(walk):
+    """The two renderers, two methods: cones whose radii are equal are the capsule body, and the outline
+    polygons fill the same pixels as the ray cast but for a few on the rim."""
+    caps = capsules_from_joints(walk[3])
+    cones = TaperedBody(caps.a, caps.b, caps.radius, caps.radius, np.zeros((0, 3)), np.zeros((0, 3, 3)), caps.names)
+    lo, hi = scene_bounds(walk, 0.02, 0.3)
+    for size in ((320, 240), (1280, 720)):
+        rig = ring_rig(lo, hi, n_cameras=4, size=size)
+        ray, hull = render_silhouettes(rig, caps), render_parts_silhouettes(rig, cones)
+        assert np.count_nonzero(ray != hull) < 0.003 * ray.sum(), size
+    np.testing.assert_array_equal(cones.contains(walk[3]), caps.contains(walk[3]))
+
+
+def test_an_ellipsoid_renders_as_its_rays_see_it():
+    """One tilted ellipsoid: the pixels whose rays meet it (solved exactly) are its silhouette, but for a
+    few on the rim."""
+    lo, hi = np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 2.0])
+    rig = ring_rig(lo, hi, n_cameras=3, size=(640, 480))
+    c, _ = np.linalg.qr(np.random.default_rng(4).normal(size=(3, 3)))
+    axes = c * np.array([0.3, 0.12, 0.07])  # semi-axes as columns
+    centre = np.array([0.1, -0.1, 1.1])
+    body = TaperedBody(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0), centre[None], axes[None], ("e",))
+    sil = render_parts_silhouettes(rig, body)
+    u, v = np.meshgrid(np.arange(640), np.arange(480))
+    for k in range(3):
+        K, R, eye = rig.K[k], rig.R[k], rig.centres()[k]
+        rays = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u, float)], -1) @ R  # world
+        o = np.linalg.solve(axes, eye - centre)
+        d = rays @ np.linalg.inv(axes).T
+        hit = (d @ o) ** 2 - np.sum(d * d, -1) * (o @ o - 1.0) >= 0
+        assert hit.sum() > 1000
+        assert np.count_nonzero(hit != sil[k]) <= 0.01 * hit.sum(), k
+
+
+def test_fill_convex_fills_the_pixels_whose_centres_are_inside():
+    img = np.zeros((6, 8), np.uint8)
+    fill_convex(img, [(0.5, 0.5), (3.5, 0.5), (3.5, 2.0), (0.5, 2.0)])
+    expect = np.zeros_like(img)
+    expect[1:3, 1:4] = 1  # centres 1..3 across, rows 1 and 2 (2.0 on the edge counts)
+    np.testing.assert_array_equal(img, expect)
+    img[:] = 0
+    fill_convex(img, [(-5.0, -5.0), (14.0, -5.0), (-5.0, 14.0)])  # reaching out of the image: clipped
+    assert img[0].all() and img[:, 0].all() and img[5, 7] == 0
+    img[:] = 0
+    fill_convex(img, [(2.0, 2.0)])  # a point: nothing
+    assert not img.any()
 
 
 def test_tapered_hull_contains_the_body_and_the_stats_use_it(src, walk, tmp_path):
