@@ -284,6 +284,27 @@ def _run_studies(args, chosen, seeds, frames, scheduler, threads, out, results, 
     return failed
 
 
+def with_settings(params, settings):
+    """``params`` with ``GROUP.NAME=VALUE`` settings (values in JSON: ``true``, ``1``, ``"mean"``), checked as
+    a parameter file is (:meth:`FilterParams.from_dict`): ``ValueError`` naming the setting."""
+    from core.tracking.params import FilterParams
+
+    d = params.to_dict()
+    for text in settings or ():
+        key, eq, raw = text.partition("=")
+        group, dot, name = key.strip().partition(".")
+        if not eq or not dot or not name:
+            raise ValueError(f"--set {text!r}: write GROUP.NAME=VALUE, e.g. partitioning.proposals=true")
+        try:
+            value = json.loads(raw)
+        except json.JSONDecodeError:
+            value = raw.strip()  # a bare word: a choice's name
+        if group not in d:
+            raise ValueError(f"--set {text!r}: no parameter group {group!r} (groups: {', '.join(d)})")
+        d[group][name] = value
+    return FilterParams.from_dict(d)
+
+
 def cmd_suite(args) -> int:
     """``wombat benchmark suite``: the robustness suite (``--list``: its motions and variations)."""
     from dataclasses import replace
@@ -316,7 +337,7 @@ def cmd_suite(args) -> int:
     n_seeds = 5 if n_seeds is None else n_seeds
     if n_seeds < 1:
         raise ValueError(f"--seeds must be at least 1, got {n_seeds}")
-    params = _params(preset(args.preset or "wombat"), args)
+    params = with_settings(_params(preset(args.preset or "wombat"), args), args.set)
     base = int(args.seed_base if args.seed_base is not None else params.annealing.seed)
     params = replace(params, annealing=replace(params.annealing, seed=base))
     plan = S.plan_suite(args.out, motions, variations, frames, range(base, base + n_seeds), params, adapt=args.adapt)
@@ -413,6 +434,12 @@ def add_parser(sub) -> None:
         "--adapt",
         choices=("truth", "truth+shapes", "truth+sizes"),
         help="how the model is fitted to the subject at each run's first frame (default truth: segment lengths)",
+    )
+    su.add_argument(
+        "--set",
+        action="append",
+        metavar="GROUP.NAME=VALUE",
+        help="any filter parameter, e.g. partitioning.proposals=true or weighting.fill_holes=1 (repeatable)",
     )
     su.add_argument("--workers", type=int, default=1, help="Dask workers of the local cluster (default 1)")
     su.add_argument("--scheduler", help="address of a running Dask scheduler")

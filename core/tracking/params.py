@@ -452,6 +452,7 @@ class PartitionParams:
     partitions: tuple = ()
     recovery: float = 0.0
     trunk_factor: float = 1.0
+    proposals: bool = False
 
     def __post_init__(self):
         _validate(self, "partitioning")

@@ -91,8 +91,18 @@ class LimbRecovery:
         at a run's first frame unless already set (a resumed run restores it).
     """
 
-    def __init__(self, limbs, steps: dict, threshold: float, wide_factor: float, annealing: AnnealingParams):
+    def __init__(
+        self,
+        limbs,
+        steps: dict,
+        threshold: float,
+        wide_factor: float,
+        annealing: AnnealingParams,
+        proposals: bool = False,
+    ):
         self.limbs = list(limbs)
+        self.proposals = bool(proposals)
+        self._proposer = None
         self.steps = steps
         self.threshold = float(threshold)
         self.wide_factor = wide_factor
@@ -111,6 +121,7 @@ class LimbRecovery:
             params.partitioning.recovery,
             params.transition.wide_factor,
             params.annealing,
+            params.partitioning.proposals,
         )
 
     # -- the refinement protocol -------------------------------------------------------------
@@ -179,6 +190,24 @@ class LimbRecovery:
             candidate = np.where(step.dofs, alt.estimate, candidate)
         S = flt.seed_particles(candidate, limb.dofs)
         alt = flt.search(lambda X: scorer.weigh(obs, X, limb.parts), S, limb.dofs, flt.sigma, a)
-        candidate = np.where(limb.dofs, alt.estimate, candidate)
-        w = scorer.weigh(obs, np.stack([estimate, candidate]))
-        return (candidate, 1) if w[1] > w[0] else (estimate, 0)
+        candidates = [estimate, np.where(limb.dofs, alt.estimate, candidate)]
+        for proposal in self.propose(flt, obs, estimate, limb):
+            S = flt.seed_particles(proposal, limb.dofs)
+            S[0] = proposal
+            alt = flt.search(lambda X: scorer.weigh(obs, X, limb.parts), S, limb.dofs, flt.sigma, a)
+            candidates.append(np.where(limb.dofs, alt.estimate, proposal))
+        w = scorer.weigh(obs, np.stack(candidates))
+        best = int(np.argmax(w))
+        return (candidates[best], 1) if best > 0 and w[best] > w[0] else (estimate, 0)
+
+    def propose(self, flt, obs, estimate: np.ndarray, limb: Partition) -> list[np.ndarray]:
+        """With ``proposals`` on and a scorer that knows its body: the limb's poses read off the voxels the
+        rest of the body leaves unexplained (:class:`core.tracking.proposals.LimbProposer`); else ``[]``."""
+        scorer = flt.scorer
+        if not self.proposals or not hasattr(scorer, "raster") or limb.parts is None:
+            return []
+        if self._proposer is None:
+            from core.tracking.proposals import LimbProposer
+
+            self._proposer = LimbProposer(scorer.body, scorer.raster.points, scorer.raster.segment)
+        return [flt.space.clip(q) for q in self._proposer.propose(obs, estimate, limb.parts, limb.dofs)]

@@ -274,6 +274,7 @@ _VALID = {  # a few values each field can take, so that the fuzz builds real par
     "roi_margin": [0.0, 0.05, 1],
     "part_volumes": [True, False],
     "fill_holes": [0, 1, 5],
+    "proposals": [True, False],
     "scheme": ["global", "thesis", "hierarchical", "custom"],
     "partitions": [[], [["root"], ["hip_l", "knee_l.rx"]]],
     "recovery": [0.0, 0.65],
