@@ -194,6 +194,7 @@ class MainWindow(QMainWindow):
         self.act_sweep = self._action(f, "Open s&weep summary…", self.open_sweep_dialog)
         f.addSeparator()
         self.act_screenshot = self._action(f, "Save screens&hot…", self.save_screenshot_dialog)
+        self.act_export = self._action(f, "&Export…", self.export_dialog, "Ctrl+Shift+E")
         f.addSeparator()
         self._action(f, "&Quit", self.close, QKeySequence.StandardKey.Quit)
         e = bar.addMenu("&Edit")
@@ -720,6 +721,12 @@ class MainWindow(QMainWindow):
 
     def save_screenshot(self, path) -> bool:
         return bool(self.grab_window().save(str(path), "PNG"))
+
+    def export_dialog(self):
+        """File > Export…: a run or the gold poses in C3D, TRC, BVH, CSV, MATLAB, JSON or a joints .npz."""
+        from wombat_gui.export_dialog import export_from_window
+
+        return export_from_window(self)
 
     def save_screenshot_dialog(self) -> None:
         path = self.dialogs.screenshot(self, self._last_folder())

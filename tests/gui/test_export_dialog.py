@@ -88,3 +88,17 @@ def test_the_dialog_fields(qtbot):
     assert dlg.path.text() == "/tmp/walk.bvh"
     dlg.path.setText("/tmp/walk")
     assert dlg.values() == ("run-002", "/tmp/walk.bvh", "bvh")
+
+
+def test_the_file_menus_export_opens_the_export(opened, monkeypatch):
+    """File > Export… (Ctrl+Shift+E) hands the window to the export."""
+    import wombat_gui.export_dialog as module
+
+    window, name = opened
+    seen = []
+    monkeypatch.setattr(module, "export_from_window", lambda w: seen.append(w))
+    file_menu = window.menuBar().actions()[0].menu()
+    assert window.act_export in file_menu.actions()
+    assert window.act_export.shortcut().toString() == "Ctrl+Shift+E"
+    window.act_export.trigger()
+    assert seen == [window]

@@ -499,7 +499,7 @@ def test_filter_options_are_made_from_the_parameters_declarations():
     for option in FILTER_OPTIONS:
         group, name = option.split(".")
         param, action = PARAMETERS[group][name], actions[name]
-        assert action.option_strings == [f"--{name}"]
+        assert action.option_strings == [f"--{name.replace('_', '-')}"]
         assert action.help == (param.summary or None)
         if param.choices:  # a custom partition scheme needs partitions, which no option gives
             assert action.choices == tuple(c for c in param.choices if c not in param.choice_needs)
