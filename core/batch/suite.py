@@ -616,27 +616,18 @@ def suite_figure(summary: dict):
             i, j = ms.index(c["motion"]), vs.index(c["variation"])
             grid[i, j] = c["mean_cm"]
             lost[i, j] = (c["lost_s"] or 0) > 0
-    fig = Figure(figsize=(max(6, 0.75 * len(vs) + 3), max(3, 0.38 * len(ms) + 2)), layout="constrained")
+    fig = Figure(figsize=(max(6.5, 0.7 * len(vs) + 3.5), max(3.2, 0.36 * len(ms) + 2.2)), layout="constrained")
     ax = fig.add_subplot()
-    im = ax.imshow(
-        grid, cmap="magma_r", vmin=0, vmax=max(12.0, float(np.nanmax(grid)) if np.isfinite(grid).any() else 12)
-    )
+    top = max(12.0, float(np.nanmax(grid)) if np.isfinite(grid).any() else 12.0)
+    im = ax.imshow(grid, cmap="RdYlGn_r", vmin=0.0, vmax=top, aspect="auto")
     for i in range(len(ms)):
         for j in range(len(vs)):
             if np.isfinite(grid[i, j]):
-                dark = grid[i, j] > 7
-                ax.text(
-                    j,
-                    i,
-                    f"{grid[i, j]:.1f}" + ("*" if lost[i, j] else ""),
-                    ha="center",
-                    va="center",
-                    fontsize=7,
-                    color="white" if dark else "black",
-                )
+                text = f"{grid[i, j]:.1f}" + ("*" if lost[i, j] else "")
+                ax.text(j, i, text, ha="center", va="center", fontsize=7, color="black")
     ax.set_xticks(range(len(vs)), vs, rotation=45, ha="right")
     ax.set_yticks(range(len(ms)), ms)
-    ax.set_title("raw mean joint error (cm), mean over seeds; * a joint lost (> 15 cm for > 1/3 s)")
+    ax.set_title("raw mean joint error (cm), mean over seeds\n* a joint lost (> 15 cm for > 1/3 s)", fontsize=10)
     fig.colorbar(im, ax=ax, shrink=0.8, label="cm")
     return fig
 
