@@ -267,7 +267,9 @@ def scene_from_joints(
 
     Frames are rendered, carved and written one at a time (memory stays flat
     however long the sequence). Returns the scene description (also written
-    to ``scene.json``).
+    to ``scene.json``). With ``options.subject == "child"`` the scene's truth
+    (``truth.npz``) is the child's joints made from these
+    (:func:`core.volume.bodies.child_joints`), not these.
     """
     from core.mocap import save_truth_npz
 

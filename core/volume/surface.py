@@ -11,7 +11,7 @@ be a child's).
 Radii are those of an average adult, scaled by the subject's thigh length
 (relative to 0.42 m, clamped to 0.8–1.25), and optionally by a subject's
 factors per group of segments (:data:`FACTOR_GROUPS`; the presets are in
-:mod:`core.volume.bodies`).
+:mod:`core.volume.bodies`, with a second construction, the tapered body).
 """
 
 from __future__ import annotations
