@@ -9,10 +9,11 @@ not capsules; this module gives the scene generator that variety.
 scaling by thigh length. Heavy people gain most front to back (trunk depth
 x1.4 against width x1.15), then in the thighs and upper arms (x1.2), less in
 the calves (x1.12) and hardly in hands, feet and head; slim people lose the
-other way (depth x0.8, width x0.88, limbs x0.85). These are the ratios of
-waist depth and breadth and of thigh, arm and calf circumferences between
-BMI ~19, ~23 and ~32 adults in anthropometric surveys (ANSUR II, NHANES),
-rounded. A **child** (about 1.2-1.3 m) also changes the skeleton:
+other way (depth x0.8, width x0.88, limbs x0.85). The factors are round
+numbers chosen to be plausible for adults of a body-mass index about 19
+(slim), 23 (average) and 32 (heavy) against the spread of waist depth and
+breadth and of thigh, arm and calf girths in anthropometric surveys; they are
+not fitted to a survey. A **child** (about 1.2-1.3 m) also changes the skeleton:
 :func:`child_joints` rebuilds the joints with shorter bones (:data:`CHILD_BONES`:
 limbs x0.65, trunk, shoulders and hips x0.75, neck-to-head x0.85, so the head
 is relatively larger), and its radii are those of the smallest adult (the
@@ -196,11 +197,13 @@ class TaperedBody:
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """A world box ``(lo, hi)`` around every part, metres."""
-        r = np.maximum(self.ra, self.rb).max()
+        r = np.maximum(self.ra, self.rb)[:, None]
         ext = np.sqrt(np.sum(self.axes**2, axis=2))  # an ellipsoid's half extent along each world axis
-        lo = np.minimum(np.minimum(self.a, self.b).min(axis=0) - r, (self.centre - ext).min(axis=0))
-        hi = np.maximum(np.maximum(self.a, self.b).max(axis=0) + r, (self.centre + ext).max(axis=0))
-        return lo, hi
+        lo = np.concatenate([np.minimum(self.a, self.b) - r, self.centre - ext]).reshape(-1, 3)
+        hi = np.concatenate([np.maximum(self.a, self.b) + r, self.centre + ext]).reshape(-1, 3)
+        if len(lo) == 0:
+            raise ValueError("a body without parts has no bounds")
+        return lo.min(axis=0), hi.max(axis=0)
 
     def hull_ellipsoids(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Each part as the convex hull of ellipsoids (a cone: of its two spheres).
