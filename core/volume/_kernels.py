@@ -121,3 +121,56 @@ def carve(sil, P, origin, voxel, nx, ny, nz, min_views, out):
                         if misses > allowed_misses:
                             break
                 out[ix, iy, iz] = 1 if votes >= min_views else 0
+
+
+@njit(parallel=True, cache=True)
+def carve_lens(sil, K, R, t, D, T, wh, lim, origin, voxel, nx, ny, nz, min_views, out):
+    """Shape from silhouette through OpenCV's lens model, each camera its own image size.
+
+    sil (C, Hmax, Wmax) uint8, camera c's image in sil[c, :h, :w] with (w, h) = wh[c];
+    K, R (C, 3, 3), t (C, 3); D (C, 14) distortion coefficients k1 k2 p1 p2 k3 k4 k5 k6
+    s1 s2 s3 s4 (the last two, the tilt, enter as T (C, 3, 3)); lim (C, 4) the box
+    x0 x1 y0 y1 of normalised coordinates the model holds in (outside: not in the image).
+    """
+    C = sil.shape[0]
+    allowed_misses = C - min_views
+    for ix in prange(nx):
+        px = origin[0] + voxel * ix
+        for iy in range(ny):
+            py = origin[1] + voxel * iy
+            for iz in range(nz):
+                pz = origin[2] + voxel * iz
+                votes = 0
+                misses = 0
+                for c in range(C):
+                    z = R[c, 2, 0] * px + R[c, 2, 1] * py + R[c, 2, 2] * pz + t[c, 2]
+                    hit = False
+                    if z > 0.0:
+                        x = (R[c, 0, 0] * px + R[c, 0, 1] * py + R[c, 0, 2] * pz + t[c, 0]) / z
+                        y = (R[c, 1, 0] * px + R[c, 1, 1] * py + R[c, 1, 2] * pz + t[c, 1]) / z
+                        if lim[c, 0] <= x <= lim[c, 1] and lim[c, 2] <= y <= lim[c, 3]:
+                            r2 = x * x + y * y
+                            num = 1.0 + ((D[c, 4] * r2 + D[c, 1]) * r2 + D[c, 0]) * r2
+                            den = 1.0 + ((D[c, 7] * r2 + D[c, 6]) * r2 + D[c, 5]) * r2
+                            radial = num / den
+                            xd = x * radial + 2.0 * D[c, 2] * x * y + D[c, 3] * (r2 + 2.0 * x * x)
+                            xd += D[c, 8] * r2 + D[c, 9] * r2 * r2
+                            yd = y * radial + D[c, 2] * (r2 + 2.0 * y * y) + 2.0 * D[c, 3] * x * y
+                            yd += D[c, 10] * r2 + D[c, 11] * r2 * r2
+                            w = T[c, 2, 0] * xd + T[c, 2, 1] * yd + T[c, 2, 2]
+                            xt = (T[c, 0, 0] * xd + T[c, 0, 1] * yd + T[c, 0, 2]) / w
+                            yt = (T[c, 1, 0] * xd + T[c, 1, 1] * yd + T[c, 1, 2]) / w
+                            u = K[c, 0, 0] * xt + K[c, 0, 1] * yt + K[c, 0, 2]
+                            v = K[c, 1, 1] * yt + K[c, 1, 2]
+                            if -0.5 <= u < wh[c, 0] - 0.5 and -0.5 <= v < wh[c, 1] - 0.5:
+                                ui = int(np.floor(u + 0.5))
+                                vi = int(np.floor(v + 0.5))
+                                if ui < wh[c, 0] and vi < wh[c, 1] and sil[c, vi, ui] != 0:
+                                    hit = True
+                    if hit:
+                        votes += 1
+                    else:
+                        misses += 1
+                        if misses > allowed_misses:
+                            break
+                out[ix, iy, iz] = 1 if votes >= min_views else 0

@@ -2,21 +2,28 @@
 
 A rig holds ``C`` pinhole cameras: intrinsics ``K (C, 3, 3)``, extrinsics
 ``R (C, 3, 3)``, ``t (C, 3)`` with ``x_cam = R · x_world + t`` (camera looks
-along its +z, image x to the right, y down), and one image ``size`` (width,
-height) in pixels. Lens distortion is not modelled (virtual rigs have none;
-undistort real footage first).
+along its +z, image x to the right, y down), an image size (width, height) in
+pixels — one for all cameras, or one per camera — and optionally OpenCV's lens
+distortion coefficients per camera (``k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4
+[τx τy]]]]``, 4, 5, 8, 12 or 14 of them; :func:`distort` is the model).
+Virtual rigs have one size and no distortion.
 
-Files: ``.npz`` with keys ``K, R, t, size`` (and optional ``names``), or
-OpenCV YAML (``cv2.FileStorage``) with ``num_cameras``, ``image_width``,
-``image_height`` and per camera ``K_<i>``, ``R_<i>`` (or a Rodrigues vector
-``rvec_<i>``) and ``t_<i>``.
+Files: ``.npz`` with keys ``K, R, t, size`` (``size`` (2,) or (C, 2)) and
+optional ``names`` and ``dist`` (C, n); or OpenCV YAML/XML (``cv2.FileStorage``)
+with ``num_cameras``, ``image_width``, ``image_height`` (or per camera
+``image_width_<i>``, ``image_height_<i>``) and per camera ``K_<i>``, ``R_<i>``
+(or a Rodrigues vector ``rvec_<i>``), ``t_<i>`` and optional ``dist_<i>``.
+Calibration files of other tools (OpenCV's calibration keys, Anipose's
+``calibration.toml``) are read by :mod:`core.volume.rigs`, through
+:func:`load_rig`.
 
 Every rig — read from a file or built in code — is checked camera by camera
 (the error names the camera): ``K`` finite, upper triangular with last row
 ``(0, 0, 1)``, focal lengths from :data:`MIN_FOCAL_PX` to
 :data:`MAX_FOCAL_PX` pixels; ``R`` a rotation (orthonormal and ``det R = +1``
 within :data:`ROTATION_TOLERANCE`); ``t`` finite; the image size whole
-numbers from 1 to :data:`MAX_IMAGE_SIDE` pixels; at most :data:`MAX_CAMERAS`
+numbers from 1 to :data:`MAX_IMAGE_SIDE` pixels; distortion coefficients
+finite and as many as OpenCV's model has; at most :data:`MAX_CAMERAS`
 cameras. A zero camera matrix or a focal length of 0 would carve nothing, or
 everything, without a word. Rig files are read through
 :func:`core.fileio.read_regular_bytes` (regular files only, at most
@@ -35,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from core.errors import RigFileError
-from core.fileio import NPZ_ERRORS, atomic_write_bytes, atomic_write_text, read_regular_bytes
+from core.fileio import NPZ_ERRORS, atomic_write_bytes, atomic_write_text
 from core.model.rotations import euler_zyx
 
 #: At most this many cameras in a rig.
@@ -71,18 +78,92 @@ def _camera_problem(K: np.ndarray, R: np.ndarray, t: np.ndarray) -> str | None:
     return None
 
 
+#: How many lens distortion coefficients OpenCV's model may have.
+DIST_COUNTS = (4, 5, 8, 12, 14)
+
+
+def tilt_matrix(tau_x: float, tau_y: float) -> np.ndarray:
+    """OpenCV's tilted-sensor matrix ``(3, 3)`` of the last two distortion coefficients."""
+    cx, sx, cy, sy = math.cos(tau_x), math.sin(tau_x), math.cos(tau_y), math.sin(tau_y)
+    rot_x = np.array([[1.0, 0.0, 0.0], [0.0, cx, sx], [0.0, -sx, cx]])
+    rot_y = np.array([[cy, 0.0, -sy], [0.0, 1.0, 0.0], [sy, 0.0, cy]])
+    rxy = rot_y @ rot_x
+    proj_z = np.array([[rxy[2, 2], 0.0, -rxy[0, 2]], [0.0, rxy[2, 2], -rxy[1, 2]], [0.0, 0.0, 1.0]])
+    return proj_z @ rxy
+
+
+def distort(x, y, coeffs) -> tuple[np.ndarray, np.ndarray]:
+    """OpenCV's lens model on normalised image coordinates ``x = X/Z``, ``y = Y/Z``.
+
+    ``coeffs``: 4 to 14 distortion coefficients ``k1 k2 p1 p2 k3 k4 k5 k6 s1 s2 s3 s4 τx τy``
+    (missing ones are 0). Returns the distorted normalised coordinates, to which ``K`` applies.
+    """
+    d = np.zeros(14)
+    c = np.asarray(coeffs, dtype=float).reshape(-1)
+    d[: c.size] = c
+    k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4, tx, ty = d
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    r2 = x * x + y * y
+    radial = (1 + ((k3 * r2 + k2) * r2 + k1) * r2) / (1 + ((k6 * r2 + k5) * r2 + k4) * r2)
+    xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x) + s1 * r2 + s2 * r2 * r2
+    yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y + s3 * r2 + s4 * r2 * r2
+    if tx or ty:
+        T = tilt_matrix(tx, ty)
+        w = T[2, 0] * xd + T[2, 1] * yd + T[2, 2]
+        xd, yd = (T[0, 0] * xd + T[0, 1] * yd + T[0, 2]) / w, (T[1, 0] * xd + T[1, 1] * yd + T[1, 2]) / w
+    return xd, yd
+
+
+def _sizes_problem(size: np.ndarray, C: int) -> str | None:
+    if size.shape not in ((2,), (C, 2)):
+        return f"expected (width, height) or one per camera ({C}, 2), got shape {size.shape}"
+    if not np.all(np.isfinite(size)) or np.any(size != np.round(size)) or np.any(size < 1):
+        return "not whole numbers of pixels from 1"
+    if np.any(size > MAX_IMAGE_SIDE):
+        return f"more than {MAX_IMAGE_SIDE} pixels"
+    return None
+
+
+def _as_dist(dist, C: int) -> np.ndarray:
+    """Distortion coefficients ``(C, n)``, each camera's list padded with zeros to the longest."""
+    rows = list(dist) if not isinstance(dist, np.ndarray) or dist.ndim == 2 else None
+    if rows is None or len(rows) != C:
+        raise ValueError(f"distortion needs one list of coefficients per camera ({C}), got {np.shape(dist)}")
+    arrays = []
+    for i, row in enumerate(rows):
+        a = np.asarray(row, dtype=float).reshape(-1)
+        if a.size not in DIST_COUNTS:
+            raise ValueError(
+                f"camera {i}: {a.size} distortion coefficients; OpenCV's model has "
+                f"{', '.join(map(str, DIST_COUNTS[:-1]))} or {DIST_COUNTS[-1]}"
+            )
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"camera {i}: distortion coefficients contain NaN or infinite values")
+        arrays.append(a)
+    n = max(a.size for a in arrays)
+    out = np.zeros((C, n))
+    for i, a in enumerate(arrays):
+        out[i, : a.size] = a
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class CameraRig:
-    """``C`` calibrated pinhole cameras sharing one image size.
+    """``C`` calibrated cameras: pinhole, optionally with OpenCV lens distortion.
 
     Attributes
     ----------
     K : (C, 3, 3) ndarray
     R : (C, 3, 3) ndarray
     t : (C, 3) ndarray
-    size : (2,) int ndarray
-        Image width and height, pixels.
+    size : (2,) or (C, 2) int ndarray
+        Image width and height, pixels: one for all cameras (also when given
+        per camera but all equal), else one per camera. :attr:`sizes` is
+        always per camera.
     names : tuple of str
+    dist : (C, n) ndarray or None
+        OpenCV distortion coefficients per camera (``n`` of 4, 5, 8, 12, 14;
+        a camera with fewer has zeros after its own); None: no distortion.
     """
 
     K: np.ndarray
@@ -90,13 +171,14 @@ class CameraRig:
     t: np.ndarray
     size: np.ndarray
     names: tuple = field(default=())
+    dist: np.ndarray | None = None
 
     def __post_init__(self):
         try:
             K = np.asarray(self.K, dtype=float)
             R = np.asarray(self.R, dtype=float)
             t = np.asarray(self.t, dtype=float)
-            size = np.asarray(self.size, dtype=float).reshape(-1)
+            size = np.asarray(self.size, dtype=float)
         except (TypeError, ValueError) as exc:
             raise ValueError(f"camera rig needs numbers in K, R, t and size ({exc})") from None
         t = t.reshape(-1, 3) if t.size and t.size % 3 == 0 else t
@@ -105,28 +187,37 @@ class CameraRig:
             raise ValueError(f"camera rig needs K (C,3,3), R (C,3,3), t (C,3); got {K.shape}, {R.shape}, {t.shape}")
         if C > MAX_CAMERAS:
             raise ValueError(f"a rig has at most {MAX_CAMERAS} cameras, got {C}")
-        if (
-            size.shape != (2,)
-            or not np.all(np.isfinite(size))
-            or np.any(size != np.round(size))
-            or np.any(size < 1)
-            or np.any(size > MAX_IMAGE_SIDE)
-        ):
+        if size.ndim < 2:
+            size = size.reshape(-1)
+        problem = _sizes_problem(size, C)
+        if problem:
             raise ValueError(
                 f"image size must be (width, height), whole numbers from 1 to {MAX_IMAGE_SIDE} "
-                f"pixels, got {self.size!r}"
+                f"pixels: {problem}, got {self.size!r}"
             )
         size = size.astype(int)
+        if size.ndim == 2 and np.all(size == size[0]):
+            size = size[0].copy()
         names = tuple(self.names) if len(self.names) else tuple(f"cam{i}" for i in range(C))
         if len(names) != C:
             raise ValueError(f"{len(names)} camera names for {C} cameras")
         if not all(isinstance(n, str) for n in names):
             raise ValueError("camera names must be strings")
+        dist = None
+        if self.dist is not None:
+            try:
+                dist = _as_dist(self.dist, C)
+            except (TypeError, ValueError) as exc:
+                msg = str(exc)
+                if msg.startswith("camera ") and ":" in msg:
+                    i = int(msg.split(":", 1)[0].split()[1])
+                    msg = f"camera {i} ({names[i]!r}):{msg.split(':', 1)[1]}"
+                raise ValueError(msg) from None
         for i in range(C):
             problem = _camera_problem(K[i], R[i], t[i])
             if problem:
                 raise ValueError(f"camera {i} ({names[i]!r}): {problem}")
-        for name, value in (("K", K), ("R", R), ("t", t), ("size", size), ("names", names)):
+        for name, value in (("K", K), ("R", R), ("t", t), ("size", size), ("names", names), ("dist", dist)):
             object.__setattr__(self, name, value)
 
     @property
@@ -134,31 +225,79 @@ class CameraRig:
         return self.K.shape[0]
 
     @property
+    def sizes(self) -> np.ndarray:
+        """Image width and height per camera, ``(C, 2)`` int."""
+        return self.size if self.size.ndim == 2 else np.repeat(self.size[None], self.n_cameras, axis=0)
+
+    @property
+    def one_size(self) -> bool:
+        """Whether all cameras have the same image size."""
+        return self.size.ndim == 1
+
+    def _common_size(self) -> np.ndarray:
+        if self.size.ndim == 2:
+            listed = ", ".join(f"{n} {w}x{h}" for n, (w, h) in zip(self.names, self.size))
+            raise ValueError(f"the rig's cameras have different image sizes ({listed}); this needs one size")
+        return self.size
+
+    @property
     def width(self) -> int:
-        return int(self.size[0])
+        """The image width shared by all cameras; ValueError for a rig of several sizes."""
+        return int(self._common_size()[0])
 
     @property
     def height(self) -> int:
-        return int(self.size[1])
+        """The image height shared by all cameras; ValueError for a rig of several sizes."""
+        return int(self._common_size()[1])
+
+    @property
+    def has_distortion(self) -> bool:
+        """Whether any camera has a non-zero distortion coefficient."""
+        return self.dist is not None and bool(np.any(self.dist != 0))
+
+    def dist14(self) -> np.ndarray:
+        """Distortion coefficients ``(C, 14)``, zeros where there are none."""
+        out = np.zeros((self.n_cameras, 14))
+        if self.dist is not None:
+            out[:, : self.dist.shape[1]] = self.dist
+        return out
 
     def centres(self) -> np.ndarray:
         """Camera centres in the world, ``(C, 3)``: ``-Rᵀ t``."""
         return -np.einsum("cji,cj->ci", self.R, self.t)
 
     def project(self, points) -> tuple[np.ndarray, np.ndarray]:
-        """Project world points ``(N, 3)``: pixels ``(C, N, 2)`` (u, v) and depths ``(C, N)``."""
+        """Project world points ``(N, 3)``: pixels ``(C, N, 2)`` (u, v) and depths ``(C, N)``.
+
+        Through each camera's lens distortion where it has some.
+        """
         X = np.asarray(points, dtype=float).reshape(-1, 3)
         cam = np.einsum("cij,nj->cni", self.R, X) + self.t[:, None, :]
         depth = cam[..., 2]
+        if not self.has_distortion:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                uvw = np.einsum("cij,cnj->cni", self.K, cam)
+                uv = uvw[..., :2] / uvw[..., 2:3]
+            return uv, depth
+        uv = np.empty(cam.shape[:2] + (2,))
         with np.errstate(divide="ignore", invalid="ignore"):
-            uvw = np.einsum("cij,cnj->cni", self.K, cam)
-            uv = uvw[..., :2] / uvw[..., 2:3]
+            for c in range(self.n_cameras):
+                x, y = distort(cam[c, :, 0] / depth[c], cam[c, :, 1] / depth[c], self.dist[c])
+                K = self.K[c]
+                uv[c, :, 0] = K[0, 0] * x + K[0, 1] * y + K[0, 2]
+                uv[c, :, 1] = K[1, 1] * y + K[1, 2]
         return uv, depth
 
     def subset(self, cameras) -> "CameraRig":
         """A rig of the cameras with the given indices."""
         idx = np.asarray(cameras, dtype=int)
-        return CameraRig(self.K[idx], self.R[idx], self.t[idx], self.size, tuple(self.names[i] for i in idx))
+        size = self.size if self.size.ndim == 1 else self.size[idx]
+        dist = None if self.dist is None else self.dist[idx]
+        return CameraRig(self.K[idx], self.R[idx], self.t[idx], size, tuple(self.names[i] for i in idx), dist)
+
+    def without_distortion(self) -> "CameraRig":
+        """The same cameras as pinholes (distortion dropped)."""
+        return CameraRig(self.K, self.R, self.t, self.size, self.names)
 
     def perturbed(self, rng: np.random.Generator, rotation_deg: float = 0.5, translation_m: float = 0.01):
         """The rig with a small calibration error: each camera rotated and moved at random."""
@@ -167,17 +306,22 @@ class CameraRig:
             dR = euler_zyx(*np.radians(rng.normal(0.0, rotation_deg, 3)))
             R[c] = dR @ R[c]
             t[c] = t[c] + rng.normal(0.0, translation_m, 3)
-        return CameraRig(self.K, R, t, self.size, self.names)
+        return CameraRig(self.K, R, t, self.size, self.names, self.dist)
 
     def __eq__(self, other):
         if not isinstance(other, CameraRig):
             return NotImplemented
         return (
             self.names == other.names
-            and np.array_equal(self.size, other.size)
+            and np.array_equal(self.sizes, other.sizes)
             and all(
                 np.allclose(a, b, rtol=0, atol=1e-12)
-                for a, b in ((self.K, other.K), (self.R, other.R), (self.t, other.t))
+                for a, b in (
+                    (self.K, other.K),
+                    (self.R, other.R),
+                    (self.t, other.t),
+                    (self.dist14(), other.dist14()),
+                )
             )
         )
 
@@ -190,44 +334,55 @@ class CameraRig:
             raise RigFileError("unknown rig file type; use .npz, .yaml, .yml or .xml", path)
         if ext == ".npz":
             buf = io.BytesIO()
-            np.savez(buf, K=self.K, R=self.R, t=self.t, size=self.size, names=np.array(self.names, dtype=str))
+            extra = {} if self.dist is None else {"dist": self.dist}
+            names = np.array(self.names, dtype=str)
+            np.savez(buf, K=self.K, R=self.R, t=self.t, size=self.size, names=names, **extra)
             atomic_write_bytes(path, buf.getvalue())
             return
         import cv2
 
         fs = cv2.FileStorage(ext, cv2.FILE_STORAGE_WRITE | cv2.FILE_STORAGE_MEMORY)
         fs.write("num_cameras", self.n_cameras)
-        fs.write("image_width", self.width)
-        fs.write("image_height", self.height)
+        if self.one_size:
+            fs.write("image_width", self.width)
+            fs.write("image_height", self.height)
         for i in range(self.n_cameras):
             fs.write(f"name_{i}", self.names[i])
+            if not self.one_size:
+                fs.write(f"image_width_{i}", int(self.size[i, 0]))
+                fs.write(f"image_height_{i}", int(self.size[i, 1]))
             fs.write(f"K_{i}", self.K[i])
             fs.write(f"R_{i}", self.R[i])
             fs.write(f"t_{i}", self.t[i].reshape(3, 1))
+            if self.dist is not None:
+                fs.write(f"dist_{i}", self.dist[i].reshape(1, -1))
         atomic_write_text(path, fs.releaseAndGetString())
 
 
-def load_rig(path) -> CameraRig:
-    """Read a rig from ``.npz`` or OpenCV YAML/XML; :class:`RigFileError` on any problem."""
-    path = Path(path)
-    ext = path.suffix.lower()
-    if ext not in (".npz", ".yaml", ".yml", ".xml"):
-        if not path.exists():
-            raise RigFileError("no such file", path)
-        raise RigFileError("unknown rig file type; expected .npz, .yaml, .yml or .xml", path)
-    data = read_regular_bytes(path, RigFileError, "file")  # regular files only, bounded
-    try:
-        if ext == ".npz":
-            return _load_npz(data, path)
-        return _load_opencv(data, path)
-    except RigFileError:
-        raise
-    except (ValueError, TypeError, OverflowError) as exc:  # CameraRig's own checks
-        raise RigFileError(str(exc), path) from None
+def load_rig(path, unit: str | float = "m") -> CameraRig:
+    """Read a rig file; :class:`RigFileError` on any problem.
+
+    Any format :func:`core.volume.rigs.read_rig` reads: this project's ``.npz``
+    and OpenCV YAML/XML, OpenCV calibration files, Anipose ``calibration.toml``.
+    ``unit``: the length unit of the file's translations (m, cm, mm or metres
+    per unit). A :class:`CameraRig` is returned as it is.
+    """
+    if isinstance(path, CameraRig):
+        return path
+    from core.volume.rigs import read_rig
+
+    return read_rig(path, unit=unit)
 
 
 #: The most values each array of a rig ``.npz`` may declare (checked on its header before it is read).
-_NPZ_MAX_VALUES = {"K": 9 * MAX_CAMERAS, "R": 9 * MAX_CAMERAS, "t": 3 * MAX_CAMERAS, "size": 2, "names": MAX_CAMERAS}
+_NPZ_MAX_VALUES = {
+    "K": 9 * MAX_CAMERAS,
+    "R": 9 * MAX_CAMERAS,
+    "t": 3 * MAX_CAMERAS,
+    "size": 2 * MAX_CAMERAS,
+    "names": MAX_CAMERAS,
+    "dist": 14 * MAX_CAMERAS,
+}
 
 
 def _check_npz_headers(data: bytes, path: Path) -> None:
@@ -263,7 +418,7 @@ def _load_npz(raw: bytes, path: Path) -> CameraRig:
             missing = [k for k in ("K", "R", "t", "size") if k not in data.files]
             if missing:
                 raise RigFileError(f"missing key(s) {', '.join(missing)}; expected K, R, t, size", path)
-            arrays = {k: data[k] for k in ("K", "R", "t", "size")}
+            arrays = {k: data[k] for k in ("K", "R", "t", "size") + (("dist",) if "dist" in data.files else ())}
             names = tuple(str(n) for n in data["names"]) if "names" in data.files else ()
     except RigFileError:
         raise
@@ -274,112 +429,14 @@ def _load_npz(raw: bytes, path: Path) -> CameraRig:
     for k, a in arrays.items():
         if a.dtype.kind not in "fiu":
             raise RigFileError(f"{k} must be numeric, got dtype {a.dtype}", path)
-    return CameraRig(arrays["K"], arrays["R"], arrays["t"], arrays["size"], names)
+    return CameraRig(arrays["K"], arrays["R"], arrays["t"], arrays["size"], names, arrays.get("dist"))
 
 
-def _parse_opencv_yaml(text: str, path: Path) -> dict:
-    """The subset of OpenCV's YAML that rig files use: ``key: scalar`` and ``!!opencv-matrix`` blocks.
+def _project_rig(fields: dict, path: Path, scale: float = 1.0) -> CameraRig:
+    """The rig of this project's OpenCV YAML/XML layout, from the file's top-level ``fields``.
 
-    OpenCV's own parser (``cv2.FileStorage``) aborts the whole process on some
-    malformed files, so untrusted rig files are read here instead.
+    ``scale``: metres per unit of the translations.
     """
-    lines = text.splitlines()
-    if not lines or not lines[0].startswith("%YAML"):
-        raise RigFileError("not an OpenCV YAML file (the first line should be %YAML:1.0)", path)
-    out, i = {}, 1
-    while i < len(lines):
-        line = lines[i].split("#", 1)[0].rstrip() if not lines[i].lstrip().startswith(('"', "'")) else lines[i]
-        i += 1
-        if not line.strip() or line.strip() == "---":
-            continue
-        if line[0].isspace() or ":" not in line:
-            raise RigFileError(f"line {i}: expected 'key: value'", path)
-        key, _, value = line.partition(":")
-        key, value = key.strip(), value.strip()
-        if value.startswith("!!opencv-matrix"):
-            fields, data = {}, None
-            while i < len(lines) and (lines[i].startswith((" ", "\t")) or not lines[i].strip()):
-                sub = lines[i].strip()
-                i += 1
-                if not sub:
-                    continue
-                k, _, v = sub.partition(":")
-                k, v = k.strip(), v.strip()
-                if k == "data":
-                    while "]" not in v and i < len(lines):
-                        v += " " + lines[i].strip()
-                        i += 1
-                    if not (v.startswith("[") and v.endswith("]")):
-                        raise RigFileError(f"matrix {key!r}: data must be a [ ... ] list", path)
-                    try:
-                        data = np.array([float(x) for x in v[1:-1].replace(",", " ").split()])
-                    except ValueError:
-                        raise RigFileError(f"matrix {key!r}: data holds a non-number", path) from None
-                else:
-                    fields[k] = v
-            try:
-                rows, cols = int(fields["rows"]), int(fields["cols"])
-            except (KeyError, ValueError):
-                raise RigFileError(f"matrix {key!r} needs whole-number rows and cols", path) from None
-            if data is None or rows < 0 or cols < 0 or data.size != rows * cols:
-                raise RigFileError(f"matrix {key!r}: {0 if data is None else data.size} values for {rows}x{cols}", path)
-            out[key] = data.reshape(rows, cols)
-        else:
-            if value.startswith(('"', "'")) and len(value) >= 2 and value[-1] == value[0]:
-                out[key] = value[1:-1]
-                continue
-            try:
-                out[key] = float(value)
-            except ValueError:
-                out[key] = value
-    return out
-
-
-def _parse_opencv_xml(data: bytes, path: Path) -> dict:
-    """OpenCV's XML storage (``<opencv_storage>``), parsed safely (no entities, no network)."""
-    from lxml import etree
-
-    if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
-        raise RigFileError("DOCTYPE and entities are not allowed", path)
-    try:
-        root = etree.fromstring(data, etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False))
-    except etree.XMLSyntaxError as exc:
-        raise RigFileError(f"not well-formed XML ({exc})", path) from None
-    if root.tag != "opencv_storage":
-        raise RigFileError("not an OpenCV XML file (root element should be <opencv_storage>)", path)
-    out = {}
-    for el in root:
-        if not isinstance(el.tag, str):
-            continue
-        if el.get("type_id") == "opencv-matrix":
-            try:
-                rows, cols = int(el.findtext("rows")), int(el.findtext("cols"))
-                values = np.array([float(x) for x in (el.findtext("data") or "").split()])
-            except (TypeError, ValueError):
-                raise RigFileError(f"matrix {el.tag!r}: bad rows, cols or data", path) from None
-            if rows < 0 or cols < 0 or values.size != rows * cols:
-                raise RigFileError(f"matrix {el.tag!r}: {values.size} values for {rows}x{cols}", path)
-            out[el.tag] = values.reshape(rows, cols)
-        else:
-            text = (el.text or "").strip()
-            try:
-                out[el.tag] = float(text)
-            except ValueError:
-                out[el.tag] = text.strip('"')
-    return out
-
-
-def _load_opencv(data: bytes, path: Path) -> CameraRig:
-    if not data.strip():
-        raise RigFileError("the file is empty", path)
-    if path.suffix.lower() == ".xml":
-        fields = _parse_opencv_xml(data, path)
-    else:
-        try:
-            text = data.decode("utf-8")
-        except UnicodeDecodeError:
-            raise RigFileError("not UTF-8 text", path) from None
-        fields = _parse_opencv_yaml(text, path)
 
     def real(key):
         v = fields.get(key)
@@ -387,20 +444,21 @@ def _load_opencv(data: bytes, path: Path) -> CameraRig:
             raise RigFileError(f"missing or non-numeric field {key!r}", path)
         return v
 
-    def mat(key, shape):
+    def mat(key, shape=None):
         m = fields.get(key)
         if not isinstance(m, np.ndarray):
             raise RigFileError(f"missing matrix {key!r}", path)
-        if m.size != int(np.prod(shape)):
+        if shape is not None and m.size != int(np.prod(shape)):
             raise RigFileError(f"{key!r} has shape {m.shape}, expected {shape}", path)
-        return m.reshape(shape)
+        return m.reshape(shape if shape is not None else -1)
 
     n = real("num_cameras")
     if n != int(n) or not 1 <= n <= MAX_CAMERAS:
         raise RigFileError(f"num_cameras must be a whole number from 1 to {MAX_CAMERAS}, got {n}", path)
     n = int(n)
-    size = (real("image_width"), real("image_height"))
-    K, R, t, names = [], [], [], []
+    per_camera_size = "image_width" not in fields and "image_width_0" in fields
+    size = None if per_camera_size else (real("image_width"), real("image_height"))
+    K, R, t, names, sizes, dist = [], [], [], [], [], []
     for i in range(n):
         K.append(mat(f"K_{i}", (3, 3)))
         if f"R_{i}" in fields:
@@ -412,10 +470,18 @@ def _load_opencv(data: bytes, path: Path) -> CameraRig:
             if not np.all(np.isfinite(rvec)):
                 raise RigFileError(f"'rvec_{i}' holds NaN or infinite values", path)
             R.append(cv2.Rodrigues(rvec)[0])
-        t.append(mat(f"t_{i}", (3,)))
+        t.append(mat(f"t_{i}", (3,)) * scale)
+        if per_camera_size:
+            sizes.append((real(f"image_width_{i}"), real(f"image_height_{i}")))
+        if f"dist_{i}" in fields:
+            dist.append(mat(f"dist_{i}"))
         name = fields.get(f"name_{i}")
         names.append(name if isinstance(name, str) and name else f"cam{i}")
-    return CameraRig(np.array(K), np.array(R), np.array(t), np.array(size), tuple(names))
+    if dist and len(dist) != n:
+        missing = [f"dist_{i}" for i in range(n) if f"dist_{i}" not in fields]
+        raise RigFileError(f"distortion given for some cameras only; missing {', '.join(missing)}", path)
+    size = np.array(sizes) if per_camera_size else np.array(size)
+    return CameraRig(np.array(K), np.array(R), np.array(t), size, tuple(names), dist or None)
 
 
 def look_at(centre, target, up=(0.0, 0.0, 1.0)) -> tuple[np.ndarray, np.ndarray]:
