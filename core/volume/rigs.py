@@ -175,6 +175,11 @@ def _flow_list(text: str, where: str, path: Path) -> list:
 
 
 def _matrix(node: dict, where: str, path: Path) -> np.ndarray:
+    if "sizes" in node:  # !!opencv-nd-matrix: sizes [n, ...]
+        sizes = node["sizes"] if isinstance(node["sizes"], list) else [node["sizes"]]
+        if not sizes or len(sizes) > 2 or not all(isinstance(v, float) for v in sizes):
+            raise RigFileError(f"matrix {where!r}: sizes must be one or two whole numbers", path)
+        node = {"rows": sizes[0], "cols": sizes[1] if len(sizes) == 2 else 1.0, "data": node.get("data")}
     try:
         rows, cols = int(float(node["rows"])), int(float(node["cols"]))
     except (KeyError, TypeError, ValueError):
@@ -227,7 +232,7 @@ def _parse_yaml(text: str, path: Path) -> dict:
             return _scalar(value.split(" #", 1)[0])
         if pos < len(lines) and lines[pos][1] > indent:
             node = block(lines[pos][1], depth + 1)
-            if tag == "!!opencv-matrix":
+            if tag in ("!!opencv-matrix", "!!opencv-nd-matrix"):
                 if not isinstance(node, dict):
                     raise RigFileError(f"line {n}: a matrix must be a map of rows, cols, dt, data", path)
                 return _matrix(node, where, path)
@@ -294,10 +299,12 @@ def _parse_xml(data: bytes, path: Path) -> dict:
         if depth > _MAX_DEPTH:
             raise RigFileError(f"nested more than {_MAX_DEPTH} levels deep", path)
         children = [c for c in el if isinstance(c.tag, str)]
-        if el.get("type_id") == "opencv-matrix":
+        if el.get("type_id") in ("opencv-matrix", "opencv-nd-matrix"):
             fields = {c.tag: (c.text or "").strip() for c in children}
-            values = [_scalar(x) for x in fields.get("data", "").split()]
-            return _matrix({"rows": fields.get("rows"), "cols": fields.get("cols"), "data": values}, el.tag, path)
+            m = {k: [_scalar(x) for x in fields.get(k, "").split()] for k in ("data", "sizes")}
+            if el.get("type_id") == "opencv-matrix":
+                m = {"rows": fields.get("rows"), "cols": fields.get("cols"), "data": m["data"]}
+            return _matrix(m, el.tag, path)
         if children:
             if all(c.tag == "_" for c in children):
                 return [node(c, depth + 1) for c in children]
