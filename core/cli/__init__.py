@@ -344,9 +344,10 @@ def build_parser() -> argparse.ArgumentParser:
     default.add_argument("--out", help="file to write (default: standard output)")
     default.set_defaults(func=_cmd_model_default)
 
-    from core.cli import benchmark as cli_benchmark, scene as cli_scene, track as cli_track
+    from core.cli import benchmark as cli_benchmark, rig as cli_rig, scene as cli_scene, track as cli_track
 
     cli_scene.add_parser(sub)
+    cli_rig.add_parser(sub)
     cli_track.add_parsers(sub)
     cli_benchmark.add_parser(sub)
 

@@ -178,14 +178,19 @@ def write_scene(out, force: bool, build):
 
 
 def cmd_from_video(args) -> int:
+    from core.errors import RigFileError
+    from core.volume.rigs import read_rigs
     from core.volume.scene import scene_from_footage
 
+    rig = read_rigs(args.rig, unit=args.rig_unit)
+    if len(args.camera) != rig.n_cameras:
+        raise RigFileError(f"{len(args.camera)} --camera given for a rig of {rig.n_cameras} cameras", args.rig[0])
     bar = ProgressBar(0, "carving")
     desc = write_scene(
         args.out,
         args.force,
         lambda folder: scene_from_footage(
-            args.rig,
+            rig,
             args.camera,
             folder,
             args.bounds,
@@ -347,7 +352,19 @@ def add_parser(sub) -> None:
     m.set_defaults(func=cmd_from_mocap)
 
     v = ssub.add_parser("from-video", help="carve real footage into a scene")
-    v.add_argument("--rig", required=True, help="rig file (.yaml or .npz), cameras in --camera order")
+    v.add_argument(
+        "--rig",
+        required=True,
+        nargs="+",
+        help="rig file(s), cameras in --camera order: .npz, .yaml/.yml/.xml (this project's or an OpenCV "
+        "calibration) or an Anipose calibration.toml; several files (one camera each) make one rig; "
+        "lens distortion is honoured (see `wombat rig check`)",
+    )
+    v.add_argument(
+        "--rig-unit",
+        default="m",
+        help="length unit of the rig's translations: m, cm, mm or metres per unit (default m)",
+    )
     v.add_argument(
         "--camera",
         action="append",

@@ -133,8 +133,13 @@ class BackgroundModel:
                 self._models.append(mog)
         return self
 
-    def silhouettes(self, frames: np.ndarray) -> np.ndarray:
-        """Silhouettes ``(C, H, W)`` uint8 of one multi-camera frame ``(C, H, W, 3)``."""
+    def silhouettes(self, frames) -> np.ndarray | list:
+        """Silhouettes ``(C, H, W)`` uint8 of one multi-camera frame ``(C, H, W, 3)``.
+
+        ``frames`` may be a list of each camera's image; of cameras of different
+        image sizes, the silhouettes are a list of ``(H_c, W_c)`` too (as
+        :func:`core.volume.carve.carve` takes them).
+        """
         if len(frames) != len(self._models):
             raise ValueError(f"{len(frames)} camera images for {len(self._models)} background models")
         out = []
@@ -143,6 +148,8 @@ class BackgroundModel:
                 out.append(segment(f, model, self.threshold, self.min_area))
             else:
                 out.append(clean_mask(model.apply(f, learningRate=0) > 0, self.min_area))
+        if len({m.shape for m in out}) > 1:
+            return out
         return np.stack(out)
 
 
