@@ -84,7 +84,7 @@ def _check(silhouettes, rig, spec, min_views):
 def lens_limits(rig: CameraRig) -> np.ndarray:
     """Per camera the box ``x0 x1 y0 y1`` ``(C, 4)`` of normalised coordinates its lens model holds in.
 
-    The image border undistorted (``cv2.undistortPointsIter``), widened by
+    The image border undistorted (``cv2.undistortPoints``, iterated to convergence), widened by
     :data:`LENS_MARGIN` of its span; infinite for a camera without distortion.
     """
     import cv2
@@ -105,7 +105,7 @@ def lens_limits(rig: CameraRig) -> np.ndarray:
                 np.stack([np.full_like(s, w - 1), s * (h - 1)], 1),
             ]
         )
-        xy = cv2.undistortPointsIter(border.reshape(-1, 1, 2), rig.K[c], dist[c], None, None, criteria).reshape(-1, 2)
+        xy = cv2.undistortPoints(border.reshape(-1, 1, 2), rig.K[c], dist[c], criteria=criteria).reshape(-1, 2)
         xy = xy[np.all(np.isfinite(xy), axis=1)]
         if not len(xy):
             raise ValueError(
