@@ -90,8 +90,47 @@ def _print_summary(desc: dict, out) -> None:
     print(line)
 
 
+def mocap_scene(
+    path, out, fps=30.0, start=0, frames=None, options=None, progress=None, *, unit=None, asf=None, amc_fps=None
+) -> dict:
+    """:func:`core.volume.scene.scene_from_mocap` with the reading options of :func:`core.mocap.load.read_motion`.
+
+    The unit the file was read in (given, guessed or the file's own) and, for an
+    AMC, its skeleton and frame rate go into the scene's ``source`` in ``scene.json``.
+    """
+    import sys
+
+    from core.mocap.load import read_eval_joints
+    from core.volume.scene import SceneOptions, scene_from_joints
+
+    joints, _names, fps, how = read_eval_joints(path, fps=fps, unit=unit, asf=asf, amc_fps=amc_fps)
+    if not 0 <= start < len(joints):
+        raise ValueError(f"start frame {start} is outside the {len(joints)} frames at {fps:g} fps")
+    if frames is not None and frames < 1:
+        raise ValueError(f"frames must be >= 1, got {frames}")
+    joints = joints[start : None if frames is None else start + frames]
+    source = {"file": str(Path(path).resolve()), "start": int(start), "frames": int(len(joints)), "fps": float(fps)}
+    for key in ("unit", "metres_per_unit", "unit_from", "asf"):
+        if key in how:
+            source[key] = how[key]
+    if "fps_from" in how:
+        source["amc_fps"], source["amc_fps_from"] = how["fps"], how["fps_from"]
+    description = {"source": source, "command": " ".join(sys.argv)}
+    return scene_from_joints(joints, fps, out, options or SceneOptions(), description, progress)
+
+
+def _mocap_unit(text):
+    from core.mocap.load import parse_unit
+
+    try:
+        parse_unit(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return text
+
+
 def cmd_from_mocap(args) -> int:
-    from core.volume.scene import SceneOptions, scene_from_mocap
+    from core.volume.scene import SceneOptions
 
     used = args.cameras - (args.drop_camera is not None)
     if args.desync > used:
@@ -116,8 +155,17 @@ def cmd_from_mocap(args) -> int:
         desync_cameras=args.desync,
     )
     bar = ProgressBar(0, "scene")
-    desc = scene_from_mocap(
-        args.file, args.out, fps=args.fps, start=args.start, frames=args.frames, options=opts, progress=bar
+    desc = mocap_scene(
+        args.file,
+        args.out,
+        fps=args.fps,
+        start=args.start,
+        frames=args.frames,
+        options=opts,
+        progress=bar,
+        unit=args.unit,
+        asf=args.asf,
+        amc_fps=args.amc_fps,
     )
     bar.close()
     _print_summary(desc, args.out)
@@ -272,7 +320,15 @@ def add_parser(sub) -> None:
     ssub = scene.add_subparsers(dest="scene_command", required=True)
 
     m = ssub.add_parser("from-mocap", help="synthesise a scene from a motion-capture file")
-    m.add_argument("file", help="BVH, AMC (its ASF next to it), C3D, or truth .npz")
+    m.add_argument("file", help="BVH, AMC (its ASF next to it, or --asf), C3D, or truth .npz")
+    m.add_argument(
+        "--unit",
+        type=_mocap_unit,
+        help="length unit of a BVH file, which does not store it: m, cm, mm, in or metres per unit "
+        "(default: guessed from the skeleton's size); written into scene.json",
+    )
+    m.add_argument("--asf", help="the AMC's ASF skeleton (default: the .asf beside it named like it)")
+    m.add_argument("--amc-fps", type=float, help="frame rate of an AMC file, which does not store it (default 120)")
     m.add_argument("--out", required=True, help="scene folder to write")
     m.add_argument("--fps", type=float, default=30.0, help="scene frame rate (default 30)")
     m.add_argument("--start", type=int, default=0, help="first frame, at the scene's fps (default 0)")

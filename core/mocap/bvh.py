@@ -444,6 +444,8 @@ def guess_unit(positions: np.ndarray, parents: np.ndarray) -> tuple[str, float]:
 def read_bvh(path: str | Path, unit: float | None = None) -> MotionData:
     """Read a BVH file into joint positions (module docstring: conventions).
 
+    :func:`read_bvh_with_unit` also says which unit was used.
+
     Parameters
     ----------
     path : str or Path
@@ -465,9 +467,15 @@ def read_bvh(path: str | Path, unit: float | None = None) -> MotionData:
     ValueError
         When ``unit`` is not a positive number.
     """
+    return read_bvh_with_unit(path, unit)[0]
+
+
+def read_bvh_with_unit(path: str | Path, unit: float | None = None) -> tuple[MotionData, float, bool]:
+    """:func:`read_bvh`, and the unit: ``(motion, metres per file unit, whether it was guessed)``."""
     if unit is not None and not (math.isfinite(unit) and unit > 0):
         raise ValueError(f"unit must be a positive number of metres, got {unit}")
     path = Path(path)
+    guessed = unit is None
     text = read_text_string(path, "utf-8", "BVH file")
     motion = _MOTION.search(text)
     if motion is None:
@@ -497,4 +505,4 @@ def read_bvh(path: str | Path, unit: float | None = None) -> MotionData:
     with np.errstate(all="ignore"):
         positions = unit * positions @ Y_UP_TO_Z_UP.T
     check_finite_positions(positions, path)
-    return MotionData(positions, tuple(p.name for p in points), fps, parents, str(path), "skeleton")
+    return MotionData(positions, tuple(p.name for p in points), fps, parents, str(path), "skeleton"), unit, guessed

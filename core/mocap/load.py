@@ -8,7 +8,8 @@ import numpy as np
 
 from core.errors import MocapFileError
 from core.mocap.asfamc import read_amc, read_asf
-from core.mocap.bvh import read_bvh
+from core.mocap.bvh import UNITS as BVH_UNITS
+from core.mocap.bvh import read_bvh_with_unit
 from core.mocap.c3d_reader import read_c3d
 from core.mocap.mapping import to_eval_joints
 from core.mocap.motion import MotionData
@@ -16,6 +17,37 @@ from core.mocap.truth import load_truth_npz
 
 #: File suffixes :func:`load_motion` reads.
 SUFFIXES = (".bvh", ".amc", ".c3d", ".npz")
+#: Length units by name (:func:`parse_unit`): metres per unit.
+LENGTH_UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
+#: The frame rate of an AMC file when none is given (it stores none; CMU and HDM05 capture at 120).
+AMC_FPS = 120.0
+
+
+def parse_unit(text) -> float:
+    """Metres per unit of a length unit: ``m``, ``cm``, ``mm``, ``in`` or a positive number of metres.
+
+    Raises
+    ------
+    ValueError
+        For anything else (the message lists what is accepted).
+    """
+    if isinstance(text, str) and text.strip().lower() in LENGTH_UNITS:
+        return LENGTH_UNITS[text.strip().lower()]
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not (np.isfinite(value) and 1e-6 <= value <= 1e3):
+        raise ValueError(f"unit must be m, cm, mm, in or a number of metres per unit (1e-6 to 1000), got {text!r}")
+    return value
+
+
+def _unit_name(metres: float) -> str:
+    for table in (LENGTH_UNITS, BVH_UNITS):
+        for name, value in table.items():
+            if abs(value - metres) <= 1e-12 * value:
+                return name
+    return f"{metres:g} m"
 
 
 def find_asf(amc: str | Path) -> Path:
@@ -49,7 +81,80 @@ def find_asf(amc: str | Path) -> Path:
     )
 
 
-def load_motion(path: str | Path, *, asf: str | Path | None = None, amc_fps: float = 120.0) -> MotionData:
+def read_motion(
+    path: str | Path,
+    *,
+    unit: str | float | None = None,
+    asf: str | Path | None = None,
+    amc_fps: float | None = None,
+) -> tuple[MotionData, dict]:
+    """Read a motion-capture file, with the options a file that lacks them needs, and say how.
+
+    Parameters
+    ----------
+    path : str or Path
+        As for :func:`load_motion`.
+    unit : str or float, optional
+        The length unit of a BVH file (:func:`parse_unit`), which does not store it;
+        default: guessed from the skeleton's size (:func:`core.mocap.bvh.guess_unit`).
+        Other formats state theirs (ASF ``:units``, C3D ``POINT:UNITS``, truth in metres).
+    asf : str or Path, optional
+        An AMC's skeleton; default: :func:`find_asf`.
+    amc_fps : float, optional
+        An AMC's frame rate; default :data:`AMC_FPS`.
+
+    Returns
+    -------
+    motion : MotionData
+    how : dict
+        ``format``; ``unit`` (a name, or metres as ``"0.0564 m"``), ``metres_per_unit``
+        and ``unit_from`` (``given``, ``guessed`` or ``file``) where known; for an
+        AMC ``asf`` (the path used), ``fps`` and ``fps_from`` (``given`` or ``default``).
+
+    Raises
+    ------
+    MocapFileError
+        For an unknown suffix, or anything the reader rejects.
+    ValueError
+        For an option the file's format does not take, or a bad value.
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in SUFFIXES:
+        raise MocapFileError(f"unknown kind of file '{path.suffix}'; expected one of {', '.join(SUFFIXES)}", path)
+    if unit is not None and suffix != ".bvh":
+        raise ValueError(f"unit: only BVH files need one (they do not store it); {path.name} states its own")
+    if suffix != ".amc" and (asf is not None or amc_fps is not None):
+        raise ValueError(f"asf and amc_fps are for AMC files; {path.name} is not one")
+    how: dict = {"format": suffix[1:]}
+    if suffix == ".bvh":
+        motion, metres, guessed = read_bvh_with_unit(path, None if unit is None else parse_unit(unit))
+        how.update(unit=_unit_name(metres), metres_per_unit=metres, unit_from="guessed" if guessed else "given")
+    elif suffix == ".amc":
+        fps = AMC_FPS if amc_fps is None else float(amc_fps)
+        skeleton_path = find_asf(path) if asf is None else Path(asf)
+        skeleton = read_asf(skeleton_path)
+        motion = read_amc(path, skeleton, fps)
+        how.update(
+            unit=_unit_name(skeleton.length_unit),
+            metres_per_unit=skeleton.length_unit,
+            unit_from="file",
+            asf=str(skeleton_path.resolve()),
+            fps=fps,
+            fps_from="default" if amc_fps is None else "given",
+        )
+    elif suffix == ".c3d":
+        motion = read_c3d(path)
+        how.update(unit_from="file")
+    else:
+        motion = load_truth_npz(path)
+        how.update(unit="m", metres_per_unit=1.0, unit_from="file")
+    return motion, how
+
+
+def load_motion(
+    path: str | Path, *, asf: str | Path | None = None, amc_fps: float = AMC_FPS, unit: str | float | None = None
+) -> MotionData:
     """Read any supported motion-capture file, by its suffix.
 
     Parameters
@@ -63,23 +168,32 @@ def load_motion(path: str | Path, *, asf: str | Path | None = None, amc_fps: flo
         The skeleton of an AMC; default: :func:`find_asf`.
     amc_fps : float
         Frame rate of an AMC, which does not store it.
+    unit : str or float, optional
+        A BVH file's length unit (:func:`read_motion`); default: guessed.
 
     Raises
     ------
     MocapFileError
         For an unknown suffix, or anything the reader rejects.
     """
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix == ".bvh":
-        return read_bvh(path)
-    if suffix == ".amc":
-        return read_amc(path, read_asf(find_asf(path) if asf is None else asf), amc_fps)
-    if suffix == ".c3d":
-        return read_c3d(path)
-    if suffix == ".npz":
-        return load_truth_npz(path)
-    raise MocapFileError(f"unknown kind of file '{path.suffix}'; expected one of {', '.join(SUFFIXES)}", path)
+    amc = Path(path).suffix.lower() == ".amc"
+    return read_motion(path, unit=unit, asf=asf if amc else None, amc_fps=amc_fps if amc else None)[0]
+
+
+def read_eval_joints(
+    path: str | Path,
+    fps: float | None = None,
+    *,
+    unit: str | float | None = None,
+    asf: str | Path | None = None,
+    amc_fps: float | None = None,
+) -> tuple[np.ndarray, tuple[str, ...], float, dict]:
+    """:func:`load_eval_joints` of a whole file with :func:`read_motion`'s options, and its ``how``."""
+    motion, how = read_motion(path, unit=unit, asf=asf, amc_fps=amc_fps)
+    joints = to_eval_joints(motion)
+    if fps is not None and fps != joints.fps:
+        joints = joints.resample(fps)
+    return np.array(joints.positions), joints.names, joints.fps, how
 
 
 def load_eval_joints(
