@@ -24,7 +24,7 @@ def _table(rig) -> str:
                 f"{K[0, 2]:.1f}",
                 f"{K[1, 2]:.1f}",
                 d,
-                " ".join(f"{v:.3f}" for v in centres[c]),
+                " ".join(f"{round(float(v), 3) + 0.0:.3f}" for v in centres[c]),
             )
         )
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
