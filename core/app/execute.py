@@ -251,6 +251,8 @@ def execute(
         tracker.rng.bit_generator.state = prepared.rng_state
         tracker.reference_shares = dict(prepared.reference_shares)
         tracker.recent_weights = [float(w) for w in result.weights[-CONFIDENCE_WINDOW:]]
+        ref = result.meta.get("confidence_reference")
+        tracker.confidence_reference = None if ref is None else np.asarray(ref, dtype=float)
     total = prepared.total
     sink.start(prepared)
 
@@ -261,6 +263,8 @@ def execute(
         result.meta["rng_state"] = tracker.rng.bit_generator.state
         if tracker.reference_shares:
             result.meta["recovery_reference"] = dict(tracker.reference_shares)
+        if tracker.confidence_reference is not None:
+            result.meta["confidence_reference"] = [float(x) for x in tracker.confidence_reference]
         sink.add(result, k, r)
         if progress is not None:
             progress(len(result), total)

@@ -53,20 +53,8 @@ class LimbProposer:
         return pts[:3] if len(pts) >= 3 else None
 
     def unexplained(self, obs, T: np.ndarray, parts: np.ndarray) -> np.ndarray:
-        """``(X, Y, Z)`` bool in ``obs`` 's box: occupied voxels that no point of the parts outside ``parts``
-        lands on or next to (six neighbours), with the body posed by ``T (S, 4, 4)``."""
-        from scipy import ndimage
-
-        keep = ~np.asarray(parts, bool)[self.segment]
-        Ts = T[self.segment[keep]]
-        world = np.einsum("pij,pj->pi", Ts[:, :3, :3], self.points[keep]) + Ts[:, :3, 3]
-        ijk = np.rint((world - obs.origin) / obs.voxel_size).astype(np.int64)
-        shape = np.array(obs.occupancy.shape)
-        ok = np.all((ijk >= 0) & (ijk < shape), axis=1)
-        visited = np.zeros(obs.occupancy.shape, bool)
-        visited[tuple(ijk[ok].T)] = True
-        visited = ndimage.binary_dilation(visited, ndimage.generate_binary_structure(3, 1))
-        return (obs.occupancy != 0) & ~visited
+        """:func:`unexplained_voxels` of the body posed by ``T``, the parts in ``parts`` left out."""
+        return unexplained_voxels(obs, self.points, self.segment, T, parts)
 
     def propose(self, obs, state: np.ndarray, parts: np.ndarray, dofs: np.ndarray) -> list[np.ndarray]:
         """Up to :data:`MAX_PROPOSALS` states that move only ``dofs`` (the limb's) so that its middle and end
@@ -114,6 +102,24 @@ class LimbProposer:
         return out
 
 
+def unexplained_voxels(obs, points: np.ndarray, segment: np.ndarray, T: np.ndarray, skip=None) -> np.ndarray:
+    """``(X, Y, Z)`` bool in ``obs`` 's box: the occupied voxels that no model point lands on or next to
+    (six neighbours), for the model ``points (P, 3)`` of segments ``segment (P,)`` posed by ``T (S, 4, 4)``;
+    the points of the segments in ``skip (S,) bool`` left out."""
+    from scipy import ndimage
+
+    keep = np.ones(len(segment), bool) if skip is None else ~np.asarray(skip, bool)[segment]
+    Ts = T[segment[keep]]
+    world = np.einsum("pij,pj->pi", Ts[:, :3, :3], points[keep]) + Ts[:, :3, 3]
+    ijk = np.rint((world - obs.origin) / obs.voxel_size).astype(np.int64)
+    shape = np.array(obs.occupancy.shape)
+    ok = np.all((ijk >= 0) & (ijk < shape), axis=1)
+    visited = np.zeros(obs.occupancy.shape, bool)
+    visited[tuple(ijk[ok].T)] = True
+    visited = ndimage.binary_dilation(visited, ndimage.generate_binary_structure(3, 1))
+    return (obs.occupancy != 0) & ~visited
+
+
 def _depth(body: Body, s: int) -> int:
     d = 0
     while body.parents[s] >= 0:
@@ -149,4 +155,4 @@ def _joints_in_piece(X: np.ndarray, a: np.ndarray, l1: float, l2: float, v: floa
     return mid, end
 
 
-__all__ = ["LimbProposer", "MAX_PROPOSALS", "MIN_PIECE_VOXELS"]
+__all__ = ["LimbProposer", "MAX_PROPOSALS", "MIN_PIECE_VOXELS", "unexplained_voxels"]

@@ -111,3 +111,28 @@ def test_points_and_result_rows_agree(walk6):
     res.append(0, r)
     np.testing.assert_array_equal(res.confidence, r.confidence[None])
     assert P.shape[1] == res.confidence.shape[1]
+
+
+def test_voxels_left_over_near_a_joint_lower_it(walk6):
+    """A forearm's worth of occupied voxels that no part explains, beside the right wrist: the wrist and
+    elbow are less sure, the far ankle is not; the hull's thin rind alone lowers nothing much."""
+    from core.measure.weight import Observation
+
+    body, Q, frames, J = walk6
+    tr = Tracker(body, 0.02, PARAMS, fps=30.0)
+    grid = frames.frame(2)
+    obs = tr.observe(grid)
+    good = tr.confidence(obs, Q[2], 0.8)
+    assert np.median(good) > 0.8  # the true pose: nothing left over but the hull's rind
+    occ = np.array(grid.occupancy, copy=True)
+    wrist = J[2][body.point("wrist_r")]
+    out = wrist - J[2][body.point("pelvis")]
+    out[2] = 0.0
+    out *= 0.15 / np.linalg.norm(out)  # 15 cm out from the body, level with the wrist
+    centre = np.rint((wrist + out - grid.origin) / grid.voxel_size).astype(int)
+    occ[centre[0] - 2 : centre[0] + 3, centre[1] - 2 : centre[1] + 3, centre[2] - 6 : centre[2] + 6] = 1
+    blob = Observation(occ, grid.origin, grid.voxel_size)
+    c = tr.confidence(blob, Q[2], 0.8)
+    for n in ("wrist_r", "elbow_r"):
+        assert c[body.point(n)] < 0.6 * good[body.point(n)], n
+    assert c[body.point("ankle_l")] == pytest.approx(good[body.point("ankle_l")], abs=0.02)
