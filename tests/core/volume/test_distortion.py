@@ -53,7 +53,8 @@ def scene():
         shape = tuple(int(n) for n in np.round((hi - lo) / v))
         return SimpleNamespace(shape=shape, origin=lo + v / 2, voxel_size=v)
 
-    return SimpleNamespace(rig=rig, lens=lens, sil=sil, sil_d=distort_images(sil, rig, dist), spec=spec, box=(lo, hi))
+    sil_d = distort_images(sil, rig, dist)
+    return SimpleNamespace(rig=rig, lens=lens, sil=sil, sil_d=sil_d, spec=spec, box=(lo, hi), joints=P[5])
 
 
 def test_distortion_aware_carving_matches_the_pinhole_hull(scene):
@@ -116,3 +117,54 @@ def test_lens_limits_bound_the_image(scene):
     # the corners of each image undistort inside the box; points far beyond it are not in any image
     assert np.all(lim[:, 0] < -0.4) and np.all(lim[:, 1] > 0.4)
     assert np.all(np.isinf(lens_limits(scene.rig)))
+
+
+def test_scene_from_video_with_a_distorted_opencv_calibration(scene, tmp_path):
+    """Footage of distorted cameras, an OpenCV calibration file with its distortion: the right hull."""
+    from core.cli import main
+    from core.volume.footage import render_footage, textured_backgrounds
+    from core.volume.grid import GridSpec
+    from core.volume.render import render_labels
+    from core.volume.scene import open_volumes
+
+    rig, lens = scene.rig, scene.lens
+    rng = np.random.default_rng(0)
+    bg = textured_backgrounds(rng, rig.n_cameras, rig.width, rig.height)
+    colours = rng.uniform(40, 220, size=(18, 3))
+    lab, _ = render_labels(rig, capsules_from_joints(scene.joints))
+    lab_d = distort_images(lab + 1, rig, lens.dist) - 1  # -1: background, also beyond the pinhole image
+    cams, plates = [], []
+    for c in range(rig.n_cameras):
+        for kind, labels, folders in (("cam", lab_d, cams), ("empty", np.full_like(lab_d, -1), plates)):
+            folder = tmp_path / f"{kind}{c}"
+            folder.mkdir()
+            img = render_footage(labels, bg, colours, rng)
+            cv2.imwrite(str(folder / "000.png"), img[c][..., ::-1])
+            folders.append(str(folder))
+    calib = tmp_path / "calib.yaml"
+    fs = cv2.FileStorage(str(calib), cv2.FILE_STORAGE_WRITE)
+    for c in range(rig.n_cameras):
+        fs.startWriteStruct(f"cam_{c}", cv2.FILE_NODE_MAP)
+        fs.write("camera_matrix", lens.K[c])
+        fs.write("distortion_coefficients", lens.dist[c].reshape(1, -1))
+        fs.write("image_width", rig.width)
+        fs.write("image_height", rig.height)
+        fs.write("rvec", cv2.Rodrigues(lens.R[c])[0])
+        fs.write("tvec", lens.t[c])
+        fs.endWriteStruct()
+    fs.release()
+    rig.save(tmp_path / "pinhole.yaml")  # the same cameras, their distortion ignored
+    lo, hi = scene.box
+    bounds = " ".join(f"{v:g}" for v in (*lo, *hi))
+    spec = GridSpec.from_bounds(lo, hi, 0.03)
+    truth = carve(scene.sil, rig, spec)
+    ious = {}
+    for name in ("calib", "pinhole"):
+        args = ["scene", "from-video", "--rig", str(tmp_path / f"{name}.yaml"), "--bounds", bounds, "--voxel", "0.03"]
+        for c in range(rig.n_cameras):
+            args += ["--camera", cams[c], "--background", plates[c]]
+        assert main([*args, "--out", str(tmp_path / name)]) == 0
+        with open_volumes(tmp_path / name) as seq:
+            ious[name] = _iou(seq.frame(0).occupancy, truth)
+    # measured: IoU 0.92 with the calibration's distortion, 0.85 without (segmentation costs some)
+    assert ious["calib"] > 0.88 and ious["pinhole"] < ious["calib"] - 0.05
