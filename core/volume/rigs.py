@@ -450,6 +450,8 @@ def _read_anipose(data: bytes, path: Path, scale: float) -> CameraRig:
         tree = tomllib.loads(_text(data, path))
     except tomllib.TOMLDecodeError as exc:
         raise RigFileError(f"not a valid TOML file ({exc})", path) from None
+    except RecursionError:
+        raise RigFileError("not a valid TOML file (nested too deep)", path) from None
     cameras = []
     for key, node in tree.items():
         if key == "metadata" or not isinstance(node, dict):

@@ -3,6 +3,8 @@
 import cv2
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from core.errors import RigFileError
 from core.volume.cameras import CameraRig, load_rig, ring_rig
@@ -218,3 +220,50 @@ def test_a_rotation_that_is_not_one_is_refused(lab_rig, tmp_path):
     fs.release()
     with pytest.raises(RigFileError, match=r"skew.yaml: camera 0 \('cam_a'\): R must be a rotation"):
         read_rig(p)
+
+
+_VALID = {}
+
+
+def _valid_bytes(suffix, tmp_path_factory, lab_rig):
+    if suffix not in _VALID:
+        path = tmp_path_factory.mktemp("calib") / f"calib{suffix}"
+        if suffix == ".toml":
+            path.write_text(ANIPOSE)
+        else:
+            _write_opencv(path, lab_rig, rodrigues=suffix == ".xml")
+        _VALID[suffix] = path.read_bytes()
+    return _VALID[suffix]
+
+
+@pytest.mark.parametrize("suffix", [".yaml", ".xml", ".toml"])
+@settings(
+    max_examples=80,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(data=st.data())
+def test_calibration_readers_only_raise_rig_file_error(suffix, data, tmp_path_factory, tmp_path, lab_rig):
+    raw = bytearray(_valid_bytes(suffix, tmp_path_factory, lab_rig))
+    kind = data.draw(st.sampled_from(["truncate", "flip", "delete", "nest"]))
+    if kind == "truncate":
+        raw = raw[: data.draw(st.integers(0, len(raw)))]
+    elif kind == "flip" and raw:
+        for _ in range(data.draw(st.integers(1, 8))):
+            raw[data.draw(st.integers(0, len(raw) - 1))] = data.draw(st.sampled_from(b" :-[]{}\n\t#.0e!x\"'=<>/"))
+    elif kind == "delete" and raw:
+        i = data.draw(st.integers(0, len(raw) - 1))
+        del raw[i : i + data.draw(st.integers(1, 40))]
+    elif kind == "nest":
+        depth = data.draw(st.integers(1, 2000))
+        raw += {".toml": b"x = " + b"[" * depth, ".xml": b"<a>" * depth}.get(
+            suffix, b"".join(b" " * i + b"k:\n" for i in range(depth))
+        )
+    path = tmp_path / f"fuzz{suffix}"
+    path.write_bytes(bytes(raw))
+    try:
+        read_rig(path)
+    except RigFileError:
+        pass
