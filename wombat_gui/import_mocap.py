@@ -183,7 +183,8 @@ class ImportMocapDialog(QDialog):
         form.addRow("BVH unit", self.unit)
         self.asf = QLineEdit()
         self.asf.setPlaceholderText("the .asf beside the AMC, named like it")
-        form.addRow("ASF skeleton", _browse_row(self.asf, self._pick_asf))
+        self.asf_row = _browse_row(self.asf, self._pick_asf)
+        form.addRow("ASF skeleton", self.asf_row)
         self.amc_fps = QDoubleSpinBox()
         self.amc_fps.setRange(0.1, 100_000.0)
         self.amc_fps.setDecimals(2)
@@ -225,7 +226,7 @@ class ImportMocapDialog(QDialog):
         """The unit only for a BVH file, the skeleton and frame rate only for an AMC."""
         suffix = Path(text.strip()).suffix.lower()
         self.unit.setEnabled(suffix == ".bvh")
-        self.asf.setEnabled(suffix == ".amc")
+        self.asf_row.setEnabled(suffix == ".amc")
         self.amc_fps.setEnabled(suffix == ".amc")
         if text.strip() and not self.scene.text().strip():
             p = Path(text.strip())

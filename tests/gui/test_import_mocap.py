@@ -102,6 +102,7 @@ def test_the_dialog_fields(qtbot, tmp_path):
     assert not dlg.unit.isEnabled() and not dlg.asf.isEnabled()
     dlg.file.setText(str(tmp_path / "walk.bvh"))
     assert dlg.unit.isEnabled() and not dlg.asf.isEnabled() and not dlg.amc_fps.isEnabled()
+    assert not dlg.asf_row.isEnabled()  # its Browse… too
     assert dlg.scene.text() == str(tmp_path / "walk-scene")  # a scene folder proposed beside the file
     assert dlg.values()["unit"] is None  # "guess"
     dlg.unit.setCurrentText("mm")
