@@ -134,6 +134,18 @@ def carve_lens(sil, K, R, t, D, T, wh, lim, origin, voxel, nx, ny, nz, min_views
     """
     C = sil.shape[0]
     allowed_misses = C - min_views
+    rational = np.zeros(C, np.bool_)
+    prism = np.zeros(C, np.bool_)
+    tilted = np.zeros(C, np.bool_)
+    umax = np.empty(C)
+    vmax = np.empty(C)
+    for c in range(C):
+        umax[c] = wh[c, 0] - 0.5
+        vmax[c] = wh[c, 1] - 0.5
+        rational[c] = D[c, 5] != 0.0 or D[c, 6] != 0.0 or D[c, 7] != 0.0
+        prism[c] = D[c, 8] != 0.0 or D[c, 9] != 0.0 or D[c, 10] != 0.0 or D[c, 11] != 0.0
+        tilted[c] = T[c, 0, 1] != 0.0 or T[c, 1, 0] != 0.0 or T[c, 2, 0] != 0.0 or T[c, 2, 1] != 0.0
+        tilted[c] = tilted[c] or T[c, 0, 0] != 1.0 or T[c, 1, 1] != 1.0 or T[c, 0, 2] != 0.0 or T[c, 1, 2] != 0.0
     for ix in prange(nx):
         px = origin[0] + voxel * ix
         for iy in range(ny):
@@ -146,23 +158,28 @@ def carve_lens(sil, K, R, t, D, T, wh, lim, origin, voxel, nx, ny, nz, min_views
                     z = R[c, 2, 0] * px + R[c, 2, 1] * py + R[c, 2, 2] * pz + t[c, 2]
                     hit = False
                     if z > 0.0:
-                        x = (R[c, 0, 0] * px + R[c, 0, 1] * py + R[c, 0, 2] * pz + t[c, 0]) / z
-                        y = (R[c, 1, 0] * px + R[c, 1, 1] * py + R[c, 1, 2] * pz + t[c, 1]) / z
-                        if lim[c, 0] <= x <= lim[c, 1] and lim[c, 2] <= y <= lim[c, 3]:
+                        inv = 1.0 / z
+                        x = (R[c, 0, 0] * px + R[c, 0, 1] * py + R[c, 0, 2] * pz + t[c, 0]) * inv
+                        y = (R[c, 1, 0] * px + R[c, 1, 1] * py + R[c, 1, 2] * pz + t[c, 1]) * inv
+                        if lim[c, 0] <= x and x <= lim[c, 1] and lim[c, 2] <= y and y <= lim[c, 3]:
                             r2 = x * x + y * y
-                            num = 1.0 + ((D[c, 4] * r2 + D[c, 1]) * r2 + D[c, 0]) * r2
-                            den = 1.0 + ((D[c, 7] * r2 + D[c, 6]) * r2 + D[c, 5]) * r2
-                            radial = num / den
-                            xd = x * radial + 2.0 * D[c, 2] * x * y + D[c, 3] * (r2 + 2.0 * x * x)
-                            xd += D[c, 8] * r2 + D[c, 9] * r2 * r2
-                            yd = y * radial + D[c, 2] * (r2 + 2.0 * y * y) + 2.0 * D[c, 3] * x * y
-                            yd += D[c, 10] * r2 + D[c, 11] * r2 * r2
-                            w = T[c, 2, 0] * xd + T[c, 2, 1] * yd + T[c, 2, 2]
-                            xt = (T[c, 0, 0] * xd + T[c, 0, 1] * yd + T[c, 0, 2]) / w
-                            yt = (T[c, 1, 0] * xd + T[c, 1, 1] * yd + T[c, 1, 2]) / w
-                            u = K[c, 0, 0] * xt + K[c, 0, 1] * yt + K[c, 0, 2]
-                            v = K[c, 1, 1] * yt + K[c, 1, 2]
-                            if -0.5 <= u < wh[c, 0] - 0.5 and -0.5 <= v < wh[c, 1] - 0.5:
+                            radial = 1.0 + ((D[c, 4] * r2 + D[c, 1]) * r2 + D[c, 0]) * r2
+                            if rational[c]:
+                                radial /= 1.0 + ((D[c, 7] * r2 + D[c, 6]) * r2 + D[c, 5]) * r2
+                            xy = x * y
+                            xd = x * radial + 2.0 * D[c, 2] * xy + D[c, 3] * (r2 + 2.0 * x * x)
+                            yd = y * radial + D[c, 2] * (r2 + 2.0 * y * y) + 2.0 * D[c, 3] * xy
+                            if prism[c]:
+                                xd += (D[c, 8] + D[c, 9] * r2) * r2
+                                yd += (D[c, 10] + D[c, 11] * r2) * r2
+                            if tilted[c]:
+                                w = 1.0 / (T[c, 2, 0] * xd + T[c, 2, 1] * yd + T[c, 2, 2])
+                                xt = (T[c, 0, 0] * xd + T[c, 0, 1] * yd + T[c, 0, 2]) * w
+                                yd = (T[c, 1, 0] * xd + T[c, 1, 1] * yd + T[c, 1, 2]) * w
+                                xd = xt
+                            u = K[c, 0, 0] * xd + K[c, 0, 1] * yd + K[c, 0, 2]
+                            v = K[c, 1, 1] * yd + K[c, 1, 2]
+                            if -0.5 <= u and u < umax[c] and -0.5 <= v and v < vmax[c]:
                                 ui = int(np.floor(u + 0.5))
                                 vi = int(np.floor(v + 0.5))
                                 if ui < wh[c, 0] and vi < wh[c, 1] and sil[c, vi, ui] != 0:
