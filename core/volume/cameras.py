@@ -124,21 +124,23 @@ def _sizes_problem(size: np.ndarray, C: int) -> str | None:
     return None
 
 
-def _as_dist(dist, C: int) -> np.ndarray:
+def _as_dist(dist, names: tuple) -> np.ndarray:
     """Distortion coefficients ``(C, n)``, each camera's list padded with zeros to the longest."""
+    C = len(names)
     rows = list(dist) if not isinstance(dist, np.ndarray) or dist.ndim == 2 else None
     if rows is None or len(rows) != C:
-        raise ValueError(f"distortion needs one list of coefficients per camera ({C}), got {np.shape(dist)}")
+        got = f"{len(rows)} lists" if rows is not None else f"shape {np.shape(dist)}"
+        raise ValueError(f"distortion needs one list of coefficients per camera ({C}), got {got}")
     arrays = []
     for i, row in enumerate(rows):
         a = np.asarray(row, dtype=float).reshape(-1)
         if a.size not in DIST_COUNTS:
             raise ValueError(
-                f"camera {i}: {a.size} distortion coefficients; OpenCV's model has "
+                f"camera {i} ({names[i]!r}): {a.size} distortion coefficients; OpenCV's model has "
                 f"{', '.join(map(str, DIST_COUNTS[:-1]))} or {DIST_COUNTS[-1]}"
             )
         if not np.all(np.isfinite(a)):
-            raise ValueError(f"camera {i}: distortion coefficients contain NaN or infinite values")
+            raise ValueError(f"camera {i} ({names[i]!r}): distortion coefficients contain NaN or infinite values")
         arrays.append(a)
     n = max(a.size for a in arrays)
     out = np.zeros((C, n))
@@ -206,13 +208,9 @@ class CameraRig:
         dist = None
         if self.dist is not None:
             try:
-                dist = _as_dist(self.dist, C)
-            except (TypeError, ValueError) as exc:
-                msg = str(exc)
-                if msg.startswith("camera ") and ":" in msg:
-                    i = int(msg.split(":", 1)[0].split()[1])
-                    msg = f"camera {i} ({names[i]!r}):{msg.split(':', 1)[1]}"
-                raise ValueError(msg) from None
+                dist = _as_dist(self.dist, names)
+            except TypeError as exc:
+                raise ValueError(f"distortion coefficients must be numbers ({exc})") from None
         for i in range(C):
             problem = _camera_problem(K[i], R[i], t[i])
             if problem:

@@ -267,3 +267,21 @@ def test_calibration_readers_only_raise_rig_file_error(suffix, data, tmp_path_fa
         read_rig(path)
     except RigFileError:
         pass
+
+
+def test_distortion_and_sizes_are_checked_in_the_rig(lab_rig):
+    K, R, t = lab_rig.K, lab_rig.R, lab_rig.t
+    with pytest.raises(ValueError, match=r"camera 1 \('b'\): 6 distortion coefficients; OpenCV's model has 4, 5"):
+        CameraRig(K, R, t, (640, 480), ("a", "b"), [np.zeros(5), np.zeros(6)])
+    with pytest.raises(ValueError, match=r"camera 0 \('a'\): distortion coefficients contain NaN"):
+        CameraRig(K, R, t, (640, 480), ("a", "b"), [np.full(4, np.nan), np.zeros(4)])
+    with pytest.raises(ValueError, match=r"one list of coefficients per camera \(2\), got 1 lists"):
+        CameraRig(K, R, t, (640, 480), ("a", "b"), [np.zeros(5)])
+    with pytest.raises(ValueError, match=r"image size must be .*shape \(3, 2\)"):
+        CameraRig(K, R, t, [[640, 480]] * 3)
+    same = CameraRig(K, R, t, [[640, 480], [640, 480]])
+    assert same.one_size and same.size.shape == (2,) and same.width == 640
+    sub = lab_rig.subset([1])
+    assert sub.one_size and sub.width == 1280 and sub.dist.shape == (1, 8)
+    assert not lab_rig.without_distortion().has_distortion
+    assert lab_rig != lab_rig.without_distortion() and lab_rig == lab_rig.subset([0, 1])
