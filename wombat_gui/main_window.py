@@ -195,6 +195,7 @@ class MainWindow(QMainWindow):
         f.addSeparator()
         self.act_screenshot = self._action(f, "Save screens&hot…", self.save_screenshot_dialog)
         self.act_export = self._action(f, "&Export…", self.export_dialog, "Ctrl+Shift+E")
+        self.act_import_mocap = self._action(f, "&Import motion capture…", self.import_mocap_dialog)
         f.addSeparator()
         self._action(f, "&Quit", self.close, QKeySequence.StandardKey.Quit)
         e = bar.addMenu("&Edit")
@@ -727,6 +728,12 @@ class MainWindow(QMainWindow):
         from wombat_gui.export_dialog import export_from_window
 
         return export_from_window(self)
+
+    def import_mocap_dialog(self):
+        """File > Import motion capture…: a scene and a project made from a BVH, ASF/AMC or C3D file."""
+        from wombat_gui.import_mocap import import_from_window
+
+        return import_from_window(self)
 
     def save_screenshot_dialog(self) -> None:
         path = self.dialogs.screenshot(self, self._last_folder())

@@ -321,11 +321,11 @@ class Scene3D:
         rig = self.doc.rig
         if rig is None:
             return
-        w, h = (float(x) for x in rig.size)
-        corners = np.array([[0, 0, 1], [w, 0, 1], [w, h, 1], [0, h, 1]], float)
         depth = 0.35
         pts, lines = vtkPoints(), vtkCellArray()
         for c in range(rig.n_cameras):
+            w, h = (float(x) for x in rig.sizes[c])  # cameras may differ in image size
+            corners = np.array([[0, 0, 1], [w, 0, 1], [w, h, 1], [0, h, 1]], float)
             centre = -rig.R[c].T @ rig.t[c]
             ray = (np.linalg.inv(rig.K[c]) @ corners.T).T * depth
             world = (rig.R[c].T @ ray.T).T + centre

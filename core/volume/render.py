@@ -36,6 +36,8 @@ def render_labels(rig: CameraRig, capsules: Capsules) -> tuple[np.ndarray, np.nd
     depth : (C, H, W) float64 ndarray
         Distance along the pixel's ray to its closest approach to that capsule, metres.
     """
+    if rig.has_distortion:
+        raise ValueError("rendering a synthetic body through lens distortion is not supported: give a pinhole rig")
     C, W, H = rig.n_cameras, rig.width, rig.height
     label = np.empty((C, H, W), dtype=np.int16)
     depth = np.empty((C, H, W))

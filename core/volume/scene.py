@@ -539,10 +539,9 @@ def scene_from_footage(
         plates = [np.array(list(s.frames(pick))) for s in sources]
     model = BackgroundModel(method, threshold).fit(plates)
     for c, p in enumerate(plates):
-        if p.shape[1:3] != (rig.height, rig.width):
-            raise VolumeFileError(
-                f"images are {p.shape[2]}x{p.shape[1]}, the rig says {rig.width}x{rig.height}", camera_paths[c]
-            )
+        w, h = (int(x) for x in rig.sizes[c])
+        if p.shape[1:3] != (h, w):
+            raise VolumeFileError(f"images are {p.shape[2]}x{p.shape[1]}, the rig says {w}x{h}", camera_paths[c])
     out = _prepare_folder(out)
     meta = {
         "kind": "footage",
@@ -561,7 +560,7 @@ def scene_from_footage(
     streams = [s.frames() for s in sources]
     with VolumeSequenceWriter(out / SCENE_FILES["volumes"], spec, fps, meta) as writer:
         for k in range(T):
-            images = np.stack([next(s) for s in streams])
+            images = [next(s) for s in streams]  # cameras may differ in image size
             carve(model.silhouettes(images), rig, spec, min_views=min_views, out=occ)
             counts.append(int(occ.sum()))
             writer.append(occ)

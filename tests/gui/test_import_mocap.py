@@ -116,3 +116,15 @@ def test_the_dialog_fields(qtbot, tmp_path):
     v = dlg.values()
     assert (v["unit"], v["asf"], v["amc_fps"]) == (None, "/skeletons/dance.asf", 60.0)
     assert any("is not a file" in p for p in check_import(v))
+
+
+def test_the_file_menus_import_opens_the_import(window, monkeypatch):
+    """File > Import motion capture… hands the window to the import."""
+    import wombat_gui.import_mocap as module
+
+    seen = []
+    monkeypatch.setattr(module, "import_from_window", lambda w: seen.append(w))
+    file_menu = window.menuBar().actions()[0].menu()
+    assert window.act_import_mocap in file_menu.actions()
+    window.act_import_mocap.trigger()
+    assert seen == [window]

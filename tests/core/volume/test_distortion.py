@@ -168,3 +168,15 @@ def test_scene_from_video_with_a_distorted_opencv_calibration(scene, tmp_path):
             ious[name] = _iou(seq.frame(0).occupancy, truth)
     # measured: IoU 0.92 with the calibration's distortion, 0.85 without (segmentation costs some)
     assert ious["calib"] > 0.88 and ious["pinhole"] < ious["calib"] - 0.05
+
+
+def test_rendering_through_a_lens_is_refused():
+    """The synthetic renderer casts pinhole rays: a rig with distortion is refused, not drawn wrong."""
+    from core.volume.surface import capsules_from_joints
+
+    body = build_default_body()
+    _, J = forward_kinematics_batch(body, synthetic_walk(body, 1))
+    rig = ring_rig(np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 2.0]), n_cameras=2, size=(64, 48))
+    lens = CameraRig(rig.K, rig.R, rig.t, rig.size, dist=np.tile([-0.2, 0.05, 0.0, 0.0, 0.0], (2, 1)))
+    with pytest.raises(ValueError, match="distortion"):
+        render_silhouettes(lens, capsules_from_joints(J[0][:15]))
