@@ -118,8 +118,10 @@ def format_confidence(score: dict) -> str:
     )
 
 
-#: a frame is worth checking by hand where some joint's confidence is below this (the workbench marks it)
-UNSURE_BELOW = 0.5
+#: a frame is worth checking by hand where some joint's confidence is below this (the workbench marks it).
+#: On the robustness suite's runs it marks a quarter of the frames, among them 55 to 80 % of those with a
+#: joint more than 10 cm off (docs/accuracy.md, "Confidence"); 0.5 marked 40 % of them.
+UNSURE_BELOW = 0.3
 
 
 def unsure_frames(result, below: float = UNSURE_BELOW) -> np.ndarray:
