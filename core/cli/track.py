@@ -570,7 +570,12 @@ def _add_export_options(parser) -> None:
         "--format", choices=tuple(EXPORT_FORMATS), help="the format (default: from OUT's suffix, e.g. walk.c3d)"
     )
     parser.add_argument("--out", help="file to write, as OUT")
-    parser.add_argument("--time", action="store_true", help="csv: add a time column (seconds) after frame")
+    parser.add_argument(
+        "--no-time",
+        dest="time",
+        action="store_false",
+        help="csv: leave out the time column (seconds, frame / fps) that follows the frame",
+    )
 
 
 def add_parsers(sub) -> None:

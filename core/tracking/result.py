@@ -58,6 +58,16 @@ EXPORT_FORMATS = {
 }
 
 
+#: What the numbers of a ``.mat`` and a JSON export mean (written into both).
+EXPORT_UNITS = {
+    "frames": "frame numbers of the volume sequence, counted from 0",
+    "time": "seconds, frame / fps",
+    "states": "radians for the rotations (dof names .rx .ry .rz), metres for the translations (.tx .ty .tz)",
+    "points": "metres, world frame, z up",
+    "seconds": "wall-clock seconds the tracker spent on each frame",
+}
+
+
 def export_format(path, fmt: str | None = None) -> str:
     """The export format: ``fmt`` if given, else the one :data:`EXPORT_FORMATS` names by ``path``'s suffix.
 
@@ -265,7 +275,7 @@ class TrackResult:
         return cls(**arrays, meta=meta)
 
     # -- exports ----------------------------------------------------------------------
-    def export(self, path, fmt: str, *, body=None, time_column: bool = False) -> None:
+    def export(self, path, fmt: str, *, body=None, time_column: bool = True) -> None:
         """Export as one of :data:`EXPORT_FORMATS`: ``mat``, ``csv``, ``json``, ``npz`` (the joints,
         DESIGN.md format), ``c3d`` and ``trc`` (the evaluation points), ``bvh`` (the poses).
 
@@ -291,7 +301,8 @@ class TrackResult:
         prepare_output(path, "export file")
         _write(path, lambda: self._export(path, fmt, body, time_column))
 
-    def _export(self, path: Path, fmt: str, body=None, time_column: bool = False) -> None:
+    def _export(self, path: Path, fmt: str, body=None, time_column: bool = True) -> None:
+        time = np.asarray(self.frames, float) / self.fps
         if fmt == "mat":
             from scipy.io import savemat
 
@@ -311,6 +322,8 @@ class TrackResult:
                     "dof_names": np.array(self.dof_names, dtype=object),
                     "point_names": np.array(self.point_names, dtype=object),
                     "fps": self.fps,
+                    "time": time,
+                    "units": EXPORT_UNITS,
                     "meta_json": json.dumps(self.meta),
                 },
                 do_compression=True,
@@ -332,7 +345,9 @@ class TrackResult:
         elif fmt == "json":
             obj = {
                 "meta": self.meta,
+                "units": EXPORT_UNITS,
                 "frames": self.frames.tolist(),
+                "time": time.tolist(),
                 "states": self.states.tolist(),
                 "points": self.points.tolist(),
                 "weights": self.weights.tolist(),

@@ -146,7 +146,7 @@ def test_export_csv(result, tmp_path, capsys):
     assert main(["export", str(result), "--format", "csv", "--out", str(f)]) == 0
     assert str(f) in capsys.readouterr().out
     lines = f.read_text().splitlines()
-    assert lines[0].startswith("frame,weight,root.tx (m)")
+    assert lines[0].startswith("frame,time (s),weight,root.tx (m)")
     assert [line.split(",")[0] for line in lines[1:]] == ["0", "1", "2", "3"]
 
 
@@ -446,7 +446,7 @@ def test_export_into_a_folder_or_a_missing_folder(result, tmp_path, capsys):
     _fails(["export", str(result), "--format", "csv", "--out", str(tmp_path)], capsys, str(tmp_path), "is a folder")
     out = tmp_path / "new" / "r.csv"
     assert main(["export", str(result), "--format", "csv", "--out", str(out)]) == 0
-    assert out.read_text().startswith("frame,weight")
+    assert out.read_text().startswith("frame,time (s),weight")
 
 
 def test_project_new_into_a_missing_folder_and_over_a_file(scene, tmp_path, capsys):

@@ -79,11 +79,11 @@ def test_export_bvh_with_format_and_out(run, tmp_path):
 def test_export_csv_time_column(run, tmp_path):
     path, _ = run
     out = tmp_path / "walk.csv"
-    assert main(["export", str(path), str(out), "--time"]) == 0
+    assert main(["export", str(path), str(out)]) == 0
     lines = out.read_text().splitlines()
     assert lines[0].startswith("frame,time (s),weight,")
     assert [line.split(",")[:2] for line in lines[1:3]] == [["4", "0.160000"], ["5", "0.200000"]]
-    assert main(["export", str(path), str(out)]) == 0  # without --time: as before
+    assert main(["export", str(path), str(out), "--no-time"]) == 0  # the frame alone
     assert out.read_text().startswith("frame,weight,root.tx (m)")
 
 

@@ -198,11 +198,14 @@ def test_export_mat(full, tmp_path):
     assert json.loads(str(m["meta_json"].squeeze()))["seed"] == 5
     assert [str(x[0]) for x in np.ravel(m["dof_names"])] == r.dof_names
     assert [str(x[0]) for x in np.ravel(m["point_names"])] == r.point_names
+    np.testing.assert_allclose(np.ravel(m["time"]), r.frames / 30.0)  # seconds, frame / fps
+    units = m["units"][0, 0]
+    assert "radians" in str(units["states"][0]) and "from 0" in str(units["frames"][0])
 
 
 def test_export_csv(full, tmp_path):
     _, r = full
-    r.export(tmp_path / "r.csv", "csv")
+    r.export(tmp_path / "r.csv", "csv", time_column=False)
     lines = (tmp_path / "r.csv").read_text().splitlines()
     head = lines[0].split(",")
     assert head[:4] == ["frame", "weight", "root.tx (m)", "root.ty (m)"]
