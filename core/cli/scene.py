@@ -91,26 +91,38 @@ def _print_summary(desc: dict, out) -> None:
 
 
 def mocap_scene(
-    path, out, fps=30.0, start=0, frames=None, options=None, progress=None, *, unit=None, asf=None, amc_fps=None
+    path,
+    out,
+    fps=30.0,
+    start=0,
+    frames=None,
+    options=None,
+    progress=None,
+    *,
+    unit=None,
+    asf=None,
+    amc_fps=None,
+    markers=None,
 ) -> dict:
     """:func:`core.volume.scene.scene_from_mocap` with the reading options of :func:`core.mocap.load.read_motion`.
 
     The unit the file was read in (given, guessed or the file's own) and, for an
-    AMC, its skeleton and frame rate go into the scene's ``source`` in ``scene.json``.
+    AMC, its skeleton and frame rate, and a marker mapping file (``markers``) go
+    into the scene's ``source`` in ``scene.json``.
     """
     import sys
 
     from core.mocap.load import read_eval_joints
     from core.volume.scene import SceneOptions, scene_from_joints
 
-    joints, _names, fps, how = read_eval_joints(path, fps=fps, unit=unit, asf=asf, amc_fps=amc_fps)
+    joints, _names, fps, how = read_eval_joints(path, fps=fps, unit=unit, asf=asf, amc_fps=amc_fps, markers=markers)
     if not 0 <= start < len(joints):
         raise ValueError(f"start frame {start} is outside the {len(joints)} frames at {fps:g} fps")
     if frames is not None and frames < 1:
         raise ValueError(f"frames must be >= 1, got {frames}")
     joints = joints[start : None if frames is None else start + frames]
     source = {"file": str(Path(path).resolve()), "start": int(start), "frames": int(len(joints)), "fps": float(fps)}
-    for key in ("unit", "metres_per_unit", "unit_from", "asf"):
+    for key in ("unit", "metres_per_unit", "unit_from", "asf", "markers"):
         if key in how:
             source[key] = how[key]
     if "fps_from" in how:
@@ -166,6 +178,7 @@ def cmd_from_mocap(args) -> int:
         unit=args.unit,
         asf=args.asf,
         amc_fps=args.amc_fps,
+        markers=args.markers,
     )
     bar.close()
     _print_summary(desc, args.out)
@@ -329,6 +342,12 @@ def add_parser(sub) -> None:
     )
     m.add_argument("--asf", help="the AMC's ASF skeleton (default: the .asf beside it named like it)")
     m.add_argument("--amc-fps", type=float, help="frame rate of an AMC file, which does not store it (default 120)")
+    m.add_argument(
+        "--markers",
+        metavar="MAP.toml",
+        help="a marker mapping file naming the lab's markers of each evaluation joint (docs/formats.md), "
+        "instead of the built-in marker sets; written into scene.json",
+    )
     m.add_argument("--out", required=True, help="scene folder to write")
     m.add_argument("--fps", type=float, default=30.0, help="scene frame rate (default 30)")
     m.add_argument("--start", type=int, default=0, help="first frame, at the scene's fps (default 0)")

@@ -11,7 +11,7 @@ from core.mocap.asfamc import read_amc, read_asf
 from core.mocap.bvh import UNITS as BVH_UNITS
 from core.mocap.bvh import read_bvh_with_unit
 from core.mocap.c3d_reader import read_c3d
-from core.mocap.mapping import to_eval_joints
+from core.mocap.mapping import MarkerMapping, load_marker_mapping, to_eval_joints
 from core.mocap.motion import MotionData
 from core.mocap.truth import load_truth_npz
 
@@ -187,17 +187,36 @@ def read_eval_joints(
     unit: str | float | None = None,
     asf: str | Path | None = None,
     amc_fps: float | None = None,
+    markers: str | Path | MarkerMapping | None = None,
 ) -> tuple[np.ndarray, tuple[str, ...], float, dict]:
-    """:func:`load_eval_joints` of a whole file with :func:`read_motion`'s options, and its ``how``."""
+    """:func:`load_eval_joints` of a whole file with :func:`read_motion`'s options, and its ``how``.
+
+    With ``markers`` (a marker mapping file, :func:`~core.mocap.mapping.load_marker_mapping`),
+    ``how["markers"]`` is the mapping file's absolute path.
+    """
+    mapping = _mapping(markers)
     motion, how = read_motion(path, unit=unit, asf=asf, amc_fps=amc_fps)
-    joints = to_eval_joints(motion)
+    joints = to_eval_joints(motion, mapping)
+    if mapping is not None and mapping.path is not None:
+        how["markers"] = str(Path(mapping.path).resolve())
     if fps is not None and fps != joints.fps:
         joints = joints.resample(fps)
     return np.array(joints.positions), joints.names, joints.fps, how
 
 
+def _mapping(markers: str | Path | MarkerMapping | None) -> MarkerMapping | None:
+    if markers is None or isinstance(markers, MarkerMapping):
+        return markers
+    return load_marker_mapping(markers)
+
+
 def load_eval_joints(
-    path: str | Path, fps: float | None = None, start: int = 0, frames: int | None = None
+    path: str | Path,
+    fps: float | None = None,
+    start: int = 0,
+    frames: int | None = None,
+    *,
+    markers: str | Path | MarkerMapping | None = None,
 ) -> tuple[np.ndarray, tuple[str, ...], float]:
     """The 15 evaluation joints of a motion-capture file.
 
@@ -210,6 +229,9 @@ def load_eval_joints(
     start, frames : int
         First frame and number of frames, counted in the file's own frames
         (before resampling); default: all.
+    markers : str, Path or MarkerMapping, optional
+        A lab's own marker set: a marker mapping file (TOML,
+        :func:`~core.mocap.mapping.load_marker_mapping`) used instead of the built-in sets.
 
     Returns
     -------
@@ -222,11 +244,13 @@ def load_eval_joints(
     Raises
     ------
     MocapFileError
-        When the file cannot be read or its skeleton is not one the mapping knows.
+        When the file cannot be read or its skeleton is not one the mapping knows;
+        when the marker mapping file is bad or names a marker the file lacks.
     ValueError
         When the frame range lies outside the file or ``fps`` is not positive.
     """
-    joints = to_eval_joints(load_motion(path).select(start, frames))
+    mapping = _mapping(markers)
+    joints = to_eval_joints(load_motion(path).select(start, frames), mapping)
     if fps is not None and fps != joints.fps:
         joints = joints.resample(fps)
     return np.array(joints.positions), joints.names, joints.fps

@@ -101,7 +101,10 @@ sets, are the joints themselves: each one present replaces its joint's rule
 
 from __future__ import annotations
 
+import tomllib
 from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -287,14 +290,26 @@ def _skeleton_joints(family: str, p: _Points) -> dict[str, np.ndarray]:
     return joints
 
 
+def _pelvis(lf: np.ndarray, rf: np.ndarray, lb: np.ndarray, rb: np.ndarray):
+    """Front and back midpoints, axes, width and depth of the pelvis from its four markers (module docstring)."""
+    front, back = 0.5 * (lf + rf), 0.5 * (lb + rb)
+    pelvis = _frame(front - back, left=0.5 * (lf + lb) - 0.5 * (rf + rb))
+    width = np.linalg.norm(lf - rf, axis=-1)
+    depth = np.linalg.norm(front - back, axis=-1)
+    return front, back, pelvis, width, depth
+
+
+def _hip(front: np.ndarray, pelvis: np.ndarray, width: np.ndarray, depth: np.ndarray, sign: float) -> np.ndarray:
+    """Hip centre by the Harrington et al. 2007 regression in the pelvis frame (``sign`` +1 left, -1 right)."""
+    hip_local = np.stack([-0.24 * depth - 0.0099, sign * (0.33 * width + 0.0073), -0.30 * width - 0.0109], -1)
+    return front + _in_frame(pelvis, hip_local)
+
+
 def _marker_joints(p: _Points) -> dict[str, np.ndarray]:
     def mid(a: str, b: str) -> np.ndarray:
         return 0.5 * (p(a) + p(b))
 
-    front, back = mid("LFWT", "RFWT"), mid("LBWT", "RBWT")
-    pelvis = _frame(front - back, left=mid("LFWT", "LBWT") - mid("RFWT", "RBWT"))
-    width = np.linalg.norm(p("LFWT") - p("RFWT"), axis=-1)
-    depth = np.linalg.norm(front - back, axis=-1)
+    front, back, pelvis, width, depth = _pelvis(p("LFWT"), p("RFWT"), p("LBWT"), p("RBWT"))
     thorax = _frame(mid("CLAV", "STRN") - mid("C7", "T10"), up=mid("C7", "CLAV") - mid("T10", "STRN"))
     joints = {
         "pelvis": 0.5 * (front + back),
@@ -303,9 +318,7 @@ def _marker_joints(p: _Points) -> dict[str, np.ndarray]:
     }
     for side, sign in (("l", 1.0), ("r", -1.0)):
         s = side.upper()
-        # Harrington et al. 2007, pelvis frame, metres
-        hip_local = np.stack([-0.24 * depth - 0.0099, sign * (0.33 * width + 0.0073), -0.30 * width - 0.0109], -1)
-        joints[f"hip_{side}"] = front + _in_frame(pelvis, hip_local)
+        joints[f"hip_{side}"] = _hip(front, pelvis, width, depth, sign)
         medial = -sign * pelvis[..., 1]
         joints[f"knee_{side}"] = p(f"{s}KNE") + KNEE_WIDTH_HALF * medial
         joints[f"ankle_{side}"] = p(f"{s}ANK") + ANKLE_WIDTH_HALF * medial
@@ -317,6 +330,168 @@ def _marker_joints(p: _Points) -> dict[str, np.ndarray]:
         palmar = sign * _unit(np.cross(along, p(f"{s}WRA") - p(f"{s}WRB")))
         joints[f"elbow_{side}"] = p(f"{s}ELB") + ELBOW_IN * palmar
         joints[f"wrist_{side}"] = wrist_bar + WRIST_DISTAL * along + WRIST_PALMAR * palmar
+    return joints
+
+
+#: The hip joints, which a mapping may give by ``[hips]``.
+HIPS = ("hip_l", "hip_r")
+
+
+#: The ``[hips]`` keys of a marker mapping file: the two pairs of pelvis markers, left first.
+HIP_KEYS = ("asis", "psis", "sacrum")
+
+
+@dataclass(frozen=True)
+class MarkerMapping:
+    """A lab's own marker set: evaluation joint -> the markers whose mean is the joint.
+
+    Read from a TOML file by :func:`load_marker_mapping` (``docs/formats.md``,
+    "Marker mapping files"), applied by :func:`to_eval_joints`.
+
+    Attributes
+    ----------
+    joints : dict
+        Evaluation joint -> tuple of marker names (one or more); every joint of
+        :data:`EVAL_JOINTS`, the hips unless ``hips`` is given.
+    hips : tuple of str, optional
+        ``(left ASIS, right ASIS, left PSIS, right PSIS)``: the hips by the
+        regression the built-in sets use (one sacrum marker given twice).
+    path : str, optional
+        The file it was read from, named in errors.
+    """
+
+    joints: dict
+    hips: tuple | None = None
+    path: str | None = None
+
+    def __post_init__(self):
+        def fail(message):
+            raise MocapFileError(message, self.path)
+
+        unknown = [j for j in self.joints if j not in EVAL_JOINTS]
+        if unknown:
+            fail(f"[joints]: unknown joint(s) {', '.join(map(repr, unknown))}; the joints are {' '.join(EVAL_JOINTS)}")
+        for joint, names in self.joints.items():
+            if not isinstance(names, tuple) or not names:
+                fail(f"[joints] {joint}: expected a marker name or a non-empty list of them, got {names!r}")
+            for name in names:
+                if not isinstance(name, str) or not name.strip():
+                    fail(f"[joints] {joint}: marker names must be non-empty strings, got {name!r}")
+        hip_joints = [j for j in HIPS if j in self.joints]
+        if self.hips is not None:
+            if hip_joints:
+                fail(f"the hips are given twice: in [joints] ({' '.join(hip_joints)}) and by [hips]; keep one")
+            if len(self.hips) != 4 or not all(isinstance(n, str) and n.strip() for n in self.hips):
+                fail(f"[hips]: expected four marker names (left, right ASIS; left, right PSIS), got {self.hips!r}")
+        missing = [j for j in EVAL_JOINTS if j not in self.joints and not (self.hips is not None and j in HIPS)]
+        if missing:
+            hint = " (or give the hips by a [hips] table)" if set(missing) & set(HIPS) else ""
+            fail(f"[joints]: missing joint(s) {' '.join(missing)}{hint}")
+
+    @property
+    def markers(self) -> tuple[str, ...]:
+        """Every marker the mapping uses, each once, in the order of the file."""
+        names = [n for joint in EVAL_JOINTS for n in self.joints.get(joint, ())] + list(self.hips or ())
+        return tuple(dict.fromkeys(names))
+
+
+def load_marker_mapping(path: str | Path) -> MarkerMapping:
+    """Read a marker mapping file (TOML; ``docs/formats.md``, "Marker mapping files").
+
+    ::
+
+        [joints]            # each evaluation joint: one marker, or a list whose mean is the joint
+        head = ["LFHD", "RFHD", "LBHD", "RBHD"]
+        shoulder_l = "LSHO"
+        # ... all 15 of EVAL_JOINTS (hip_l, hip_r here or by [hips])
+        [hips]              # optional: hip centres by the regression of the built-in sets
+        asis = ["LASI", "RASI"]
+        psis = ["LPSI", "RPSI"]   # or: sacrum = "SACR"
+
+    Raises
+    ------
+    MocapFileError
+        Naming the file and the problem: unreadable, not TOML, an unknown table,
+        key or joint, a missing joint, an empty list or a value of the wrong type.
+    """
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except OSError as exc:
+        raise MocapFileError(f"cannot read the marker mapping ({exc.strerror or exc})", path) from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise MocapFileError(f"not a valid TOML file ({exc})", path) from exc
+
+    def fail(message):
+        raise MocapFileError(message, path)
+
+    extra = [key for key in data if key not in ("joints", "hips")]
+    if extra:
+        fail(f"unknown table or key(s) {', '.join(map(repr, extra))}; expected [joints] and optionally [hips]")
+    table = data.get("joints")
+    if not isinstance(table, dict):
+        fail("expected a [joints] table (evaluation joint = marker name or list of marker names)")
+    joints = {}
+    for joint, value in table.items():
+        names = (value,) if isinstance(value, str) else tuple(value) if isinstance(value, list) else None
+        if names is None:
+            fail(f"[joints] {joint}: expected a marker name or a list of them, got {type(value).__name__} {value!r}")
+        if not names:
+            fail(f"[joints] {joint}: the list of markers is empty")
+        joints[joint] = names
+    hips = None
+    if "hips" in data:
+        hips = _read_hips(data["hips"], fail)
+    return MarkerMapping(joints, hips, str(path))
+
+
+def _read_hips(table, fail) -> tuple[str, str, str, str]:
+    if not isinstance(table, dict):
+        fail("[hips] must be a table: asis = [left, right] and psis = [left, right] or sacrum = name")
+    extra = [key for key in table if key not in HIP_KEYS]
+    if extra:
+        fail(f"[hips]: unknown key(s) {', '.join(map(repr, extra))}; expected asis and psis or sacrum")
+
+    def pair(key):
+        value = table[key]
+        if not (isinstance(value, list) and len(value) == 2 and all(isinstance(v, str) and v for v in value)):
+            fail(f"[hips] {key}: expected two marker names [left, right], got {value!r}")
+        return tuple(value)
+
+    if "asis" not in table:
+        fail("[hips]: missing asis = [left, right] (the front pelvis markers)")
+    if ("psis" in table) == ("sacrum" in table):
+        fail("[hips]: give exactly one of psis = [left, right] or sacrum = name (the back pelvis markers)")
+    if "psis" in table:
+        back = pair("psis")
+    else:
+        sacrum = table["sacrum"]
+        if not (isinstance(sacrum, str) and sacrum):
+            fail(f"[hips] sacrum: expected one marker name, got {sacrum!r}")
+        back = (sacrum, sacrum)
+    return pair("asis") + back
+
+
+def _mapped_joints(mapping: MarkerMapping, motion: MotionData, p: _Points) -> dict[str, np.ndarray]:
+    present = set(motion.names)
+    missing = [name for name in mapping.markers if name not in present]
+    if missing:
+        lower = {name.lower(): name for name in motion.names}
+        near = [f"{name} (the file has {lower[name.lower()]})" for name in missing if name.lower() in lower]
+        hint = f"; names match exactly, case included: {', '.join(near)}" if near else ""
+        raise MocapFileError(
+            f"marker(s) {' '.join(missing)} of the mapping are not in {motion.source or 'the motion'} "
+            f"({len(present)} points: {' '.join(motion.names[:40])}{' ...' if len(present) > 40 else ''}){hint}",
+            mapping.path,
+        )
+    joints = {}
+    for joint, names in mapping.joints.items():
+        joints[joint] = p(names[0]) if len(names) == 1 else np.mean([p(n) for n in names], axis=0)
+    if mapping.hips is not None:
+        front, _back, pelvis, width, depth = _pelvis(*(p(n) for n in mapping.hips))
+        joints["hip_l"] = _hip(front, pelvis, width, depth, 1.0)
+        joints["hip_r"] = _hip(front, pelvis, width, depth, -1.0)
     return joints
 
 
@@ -358,13 +533,16 @@ def detect_family(motion: MotionData) -> str:
     )
 
 
-def to_eval_joints(motion: MotionData) -> MotionData:
+def to_eval_joints(motion: MotionData, mapping: MarkerMapping | None = None) -> MotionData:
     """The 15 evaluation joints of a motion (module docstring: the rules).
 
     Parameters
     ----------
     motion : MotionData
         From any reader of :mod:`core.mocap`.
+    mapping : MarkerMapping, optional
+        A lab's own marker set (:func:`load_marker_mapping`), used instead of
+        :func:`detect_family`'s sets; its marker names match the points' names exactly.
 
     Returns
     -------
@@ -375,15 +553,18 @@ def to_eval_joints(motion: MotionData) -> MotionData:
     Raises
     ------
     MocapFileError
-        When the skeleton or marker set is not one :func:`detect_family` knows.
+        When the skeleton or marker set is not one :func:`detect_family` knows, or
+        ``motion`` lacks a marker of ``mapping`` (naming the mapping file and the markers).
     """
-    family = detect_family(motion)
     index = {name: i for i, name in enumerate(motion.names)}
 
     def p(name: str) -> np.ndarray:
         return motion.positions[:, index[name]]
 
-    if family == "eval":
+    family = None if mapping is not None else detect_family(motion)
+    if mapping is not None:
+        joints = _mapped_joints(mapping, motion, p)
+    elif family == "eval":
         joints = {name: p(name) for name in EVAL_JOINTS}
     elif family in _MARKER_SETS:
         rename = _MARKER_SETS[family]
