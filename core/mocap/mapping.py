@@ -97,6 +97,14 @@ Vicon's modelled joint centres (:data:`JOINT_CENTRES`: ``LHJC RHJC LKJC RKJC
 LAJC RAJC LSJC RSJC LEJC REJC LWJC RWJC``), in a file of any of these marker
 sets, are the joints themselves: each one present replaces its joint's rule
 (NaN where the centre is missing in a frame).
+
+A lab's own marker set
+----------------------
+A :class:`MarkerMapping`, read from a small TOML file by
+:func:`load_marker_mapping` (``docs/formats.md``, "Marker mapping files"),
+names for each joint one marker or a list whose mean is the joint, the hips
+there or by their pelvis markers (the Harrington regression above); given to
+:func:`to_eval_joints`, it replaces the sets above.
 """
 
 from __future__ import annotations
