@@ -376,6 +376,8 @@ class MarkerMapping:
         def fail(message):
             raise MocapFileError(message, self.path)
 
+        if not isinstance(self.joints, dict):
+            fail(f"joints: expected a dict of evaluation joint -> marker names, got {type(self.joints).__name__}")
         unknown = [j for j in self.joints if j not in EVAL_JOINTS]
         if unknown:
             fail(f"[joints]: unknown joint(s) {', '.join(map(repr, unknown))}; the joints are {' '.join(EVAL_JOINTS)}")

@@ -213,6 +213,8 @@ def test_a_missing_mapping_file_and_a_bad_mapping_in_code(tmp_path):
         MarkerMapping({"pelvis": ("A",)})
     with pytest.raises(MocapFileError, match="expected a marker name or a non-empty list"):
         MarkerMapping({j: () for j in EVAL_JOINTS})
+    with pytest.raises(MocapFileError, match="expected a dict"):
+        MarkerMapping([("pelvis", ("A",))])
 
 
 def test_scene_from_mocap_takes_a_marker_mapping(take, tmp_path):
