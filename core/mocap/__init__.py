@@ -13,7 +13,7 @@ from core.mocap.asfamc import AsfBone, AsfSkeleton, read_amc, read_asf
 from core.mocap.bvh import read_bvh
 from core.mocap.c3d_reader import read_c3d
 from core.mocap.load import find_asf, load_eval_joints, load_motion
-from core.mocap.mapping import EVAL_JOINTS, detect_family, to_eval_joints
+from core.mocap.mapping import EVAL_JOINTS, MarkerMapping, detect_family, load_marker_mapping, to_eval_joints
 from core.mocap.motion import MotionData
 from core.mocap.truth import load_truth_npz, save_truth_npz
 
@@ -21,10 +21,12 @@ __all__ = [
     "EVAL_JOINTS",
     "AsfBone",
     "AsfSkeleton",
+    "MarkerMapping",
     "MotionData",
     "detect_family",
     "find_asf",
     "load_eval_joints",
+    "load_marker_mapping",
     "load_motion",
     "load_truth_npz",
     "read_amc",
