@@ -167,52 +167,44 @@ def study_table(results: list[tuple[Study, list[Choice]]], scene: str, frames: d
     return "\n".join(lines) + "\n"
 
 
+def study_figure(s: Study, choices: list[Choice], size=(460, 300)):
+    """A matplotlib figure (no display): per choice, every seed's error as a dot and the mean over seeds as a
+    bar, the best choice starred; ``size`` in pixels at 100 dpi."""
+    from matplotlib.figure import Figure
+
+    from core.evaluate.plot import PALETTE
+
+    fig = Figure(figsize=(size[0] / 100, size[1] / 100), dpi=100, layout="constrained")
+    ax = fig.add_subplot()
+    ax.set_title(f"fig. {s.figure}: {s.title}"[:60], fontsize=8, loc="left")
+    ax.set_ylabel("cm", fontsize=7)
+    ax.tick_params(labelsize=6)
+    ax.grid(axis="y", alpha=0.3)
+    if not choices:
+        return fig
+    best = min(choices, key=lambda c: c.mean)
+    for i, c in enumerate(choices):
+        colour = tuple(v / 255 for v in PALETTE[i % len(PALETTE)])
+        ax.bar(i, c.mean, 0.6, color=colour, alpha=0.35, edgecolor=colour, linewidth=1.5)
+        errs = [e for _seed, e in sorted(c.errors.items())]
+        dx = (np.arange(len(errs)) - (len(errs) - 1) / 2) * 0.07
+        ax.plot(i + dx, errs, "o", color=colour, markersize=3)
+        ax.annotate(f"{c.mean:.2f}", (i, c.mean), textcoords="offset points", xytext=(0, 3), ha="center", fontsize=6)
+    labels = ["\n".join(_wrap(c.label + (" *" if c is best else ""), 14)) for c in choices]
+    ax.set_xticks(range(len(choices)), labels, fontsize=6)
+    ax.set_ylim(0, max(c.high for c in choices) * 1.15)
+    return fig
+
+
 def study_plot(s: Study, choices: list[Choice], size=(460, 300)) -> np.ndarray:
-    """BGR image: per choice, every seed's error as a dot and the mean over seeds as a bar."""
+    """:func:`study_figure` drawn into a BGR image of ``size`` (width, height) pixels."""
     import cv2
 
-    from core.evaluate.plot import PALETTE, nice_step
+    from core.evaluate.plot import figure_image
 
-    W, H = size
-    left, right, top, bottom = 48, 12, 30, 56
-    img = np.full((H, W, 3), 255, np.uint8)
-    font = cv2.FONT_HERSHEY_SIMPLEX
-    cv2.putText(img, f"fig. {s.figure}: {s.title}"[:60], (8, 18), font, 0.42, (0, 0, 0), 1, cv2.LINE_AA)
-    if not choices:
-        return img
-    ymax = max(c.high for c in choices) * 1.15
-    step = nice_step(ymax / 5)
-    ymax = step * np.ceil(ymax / step)
-    x0, x1, y0, y1 = left, W - right, top, H - bottom
-
-    def ypix(v):
-        return int(round(y1 - (y1 - y0) * v / ymax))
-
-    for k in range(int(ymax / step) + 1):
-        v = k * step
-        cv2.line(img, (x0, ypix(v)), (x1, ypix(v)), (225, 225, 225), 1)
-        cv2.putText(img, f"{v:g}", (4, ypix(v) + 4), font, 0.38, (60, 60, 60), 1, cv2.LINE_AA)
-    cv2.putText(img, "cm", (4, y0 - 6), font, 0.38, (60, 60, 60), 1, cv2.LINE_AA)
-    best = min(choices, key=lambda c: c.mean)
-    slot = (x1 - x0) / len(choices)
-    for i, c in enumerate(choices):
-        cx = int(x0 + slot * (i + 0.5))
-        colour = PALETTE[i % len(PALETTE)][::-1]
-        half = int(slot * 0.3)
-        cv2.rectangle(
-            img, (cx - half, ypix(c.mean)), (cx + half, y1), tuple(int(v * 0.35 + 255 * 0.65) for v in colour), -1
-        )
-        cv2.line(img, (cx - half, ypix(c.mean)), (cx + half, ypix(c.mean)), colour, 2)
-        for j, (_seed, e) in enumerate(sorted(c.errors.items())):
-            dx = int((j - (len(c.errors) - 1) / 2) * 7)
-            cv2.circle(img, (cx + dx, ypix(e)), 3, colour, -1, cv2.LINE_AA)
-        cv2.putText(img, f"{c.mean:.2f}", (cx - 14, ypix(c.mean) - 6), font, 0.36, (0, 0, 0), 1, cv2.LINE_AA)
-        lab = c.label if c is not best else c.label + " *"
-        for li, part in enumerate(_wrap(lab, max(6, int(slot / 7)))):
-            cv2.putText(
-                img, part, (cx - int(len(part) * 3.3), y1 + 16 + 13 * li), font, 0.36, (0, 0, 0), 1, cv2.LINE_AA
-            )
-    cv2.line(img, (x0, y1), (x1, y1), (0, 0, 0), 1)
+    img = figure_image(study_figure(s, choices, size))
+    if img.shape[:2] != (size[1], size[0]):  # constrained layout keeps the size; be sure for the tiling
+        img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
     return img
 
 
