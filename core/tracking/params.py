@@ -297,6 +297,14 @@ PARAMETERS = {
             "one layer) when the search is partitioned, in (0, 10]. The trunk carries every limb: budget "
             "spent there is spent where a mistake costs most (the body's orientation in a fast spin).",
         ),
+        "proposals": Param(
+            _bool,
+            label="limb proposals from the voxels",
+            help="With limb recovery: a collapsed limb's search also starts from poses read off the observed "
+            "voxels that the rest of the body leaves unexplained (:mod:`core.tracking.proposals`): the "
+            "largest pieces within the limb's reach, its middle and end joints where a piece crosses the "
+            "spheres of its segments' lengths.",
+        ),
     },
     "annealing": {
         "particles": Param(_Int(2, 1_000_000), help="Particles per layer, ``N >= 2``."),

@@ -26,7 +26,7 @@ def test_defaults_and_normalised_values():
     "kwargs, error, words",
     [
         ({"init": "guess"}, ValueError, "init must be one of truth, gold, rest, got 'guess'"),
-        ({"adapt": "maybe"}, ValueError, "adapt must be one of truth, truth+shapes, none, got 'maybe'"),
+        ({"adapt": "maybe"}, ValueError, "adapt must be one of truth, truth+shapes, truth+sizes, none, got 'maybe'"),
         ({"params": {"annealing": {}}}, TypeError, "params must be FilterParams, got dict"),
         ({"body": "default"}, TypeError, "body must be a Body"),
         ({"save_every": 0}, ValueError, "save_every must be a whole number of frames >= 1"),
