@@ -374,20 +374,15 @@ def run_suite(
 
     ``progress(done, total, what)`` after each scene and run.
     """
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
+
+    from core.batch.sweep import dask_client
 
     plan.out.mkdir(parents=True, exist_ok=True)
     (plan.out / "plan.json").write_text(
         json.dumps({"cells": plan.cells, "tasks": plan.tasks, "params": plan.params}, indent=1) + "\n"
     )
-    if scheduler:
-        client, cluster = Client(scheduler), None
-    else:
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-        )
-        client = Client(cluster)
-        threads = threads or max(1, (os.cpu_count() or 1) // workers)
+    client, cluster, threads = dask_client(scheduler, workers, threads)
     total = len(plan.cells) + len(plan.tasks)
     done = 0
     scene_rows, run_rows = [], []

@@ -315,6 +315,22 @@ def done(task: dict) -> bool:
         return False
 
 
+def dask_client(scheduler: str | None, workers: int, threads: int | None):
+    """``(client, cluster, threads)``: a client of the running scheduler at ``scheduler`` (``cluster`` None,
+    ``threads`` as given), or of a new local cluster of ``workers`` processes, each run's numba threads
+    then the cores shared out among them unless ``threads`` says. Close the client, then the cluster."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler), None, threads
+    import os
+
+    cluster = LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    )
+    return Client(cluster), cluster, threads or max(1, (os.cpu_count() or 1) // workers)
+
+
 def run_sweep(
     sweep: Sweep,
     scheduler: str | None = None,
@@ -328,20 +344,11 @@ def run_sweep(
     ``threads``: numba threads per run (default: all of a remote worker's; the
     cores shared out among a local cluster's workers).
     """
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import as_completed
 
     sweep.out.mkdir(parents=True, exist_ok=True)
     (sweep.out / "spec.json").write_text(json.dumps({"name": sweep.name, "tasks": sweep.tasks}, indent=1))
-    if scheduler:
-        client, cluster = Client(scheduler), None
-    else:
-        cluster = LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-        )
-        client = Client(cluster)
-        import os
-
-        threads = threads or max(1, (os.cpu_count() or 1) // workers)
+    client, cluster, threads = dask_client(scheduler, workers, threads)
     rows = []
     try:
         futures = {
