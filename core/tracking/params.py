@@ -305,6 +305,16 @@ PARAMETERS = {
             "largest pieces within the limb's reach, its middle and end joints where a piece crosses the "
             "spheres of its segments' lengths.",
         ),
+        "restart": Param(
+            _Real(0.0, 1.0, hi_open=True, note="(0 = off)"),
+            label="whole-body re-start",
+            summary="whole-body re-start threshold in [0, 1): search the whole pose afresh from the volume when "
+            "a frame's weight falls below this fraction of the recent frames' median",
+            help="Whole-body re-start (0 = off): when a frame's whole-body weight falls below this fraction of "
+            "the median weight of the recent frames, the pose is searched afresh from the frame's voxels, as "
+            "a start from the volume does (:mod:`core.tracking.auto_init`), and the re-started pose is kept if "
+            "it weighs more. Re-started frames are recorded in the result.",
+        ),
     },
     "annealing": {
         "particles": Param(_Int(2, 1_000_000), help="Particles per layer, ``N >= 2``."),
@@ -461,6 +471,7 @@ class PartitionParams:
     recovery: float = 0.0
     trunk_factor: float = 1.0
     proposals: bool = False
+    restart: float = 0.0
 
     def __post_init__(self):
         _validate(self, "partitioning")

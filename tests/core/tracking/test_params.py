@@ -275,6 +275,7 @@ _VALID = {  # a few values each field can take, so that the fuzz builds real par
     "part_volumes": [True, False],
     "fill_holes": [0, 1, 5],
     "proposals": [True, False],
+    "restart": [0.0, 0.5],
     "scheme": ["global", "thesis", "hierarchical", "custom"],
     "partitions": [[], [["root"], ["hip_l", "knee_l.rx"]]],
     "recovery": [0.0, 0.65],
