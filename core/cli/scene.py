@@ -165,6 +165,7 @@ def cmd_from_mocap(args) -> int:
         holes=args.holes,
         shadows=args.shadows,
         desync_cameras=args.desync,
+        heading_deg=args.heading,
     )
     bar = ProgressBar(0, "scene")
     desc = mocap_scene(
@@ -423,6 +424,14 @@ def add_parser(sub) -> None:
         default=0,
         metavar="N",
         help="N cameras (chosen with the seed) see the previous frame's body: one frame late (default 0)",
+    )
+    m.add_argument(
+        "--heading",
+        type=float,
+        default=0.0,
+        metavar="DEG",
+        help="turn the whole motion by DEG degrees about the vertical through the first frame's centre: the "
+        "subject faces another way in the same rig, the truth turns with it (default 0)",
     )
     m.set_defaults(func=cmd_from_mocap)
 

@@ -121,6 +121,10 @@ class SceneOptions:
     desync_cameras : int
         That many cameras (chosen at random) see the previous frame's body: one
         frame late (frame 0 sees frame 0).
+    heading_deg : float
+        The whole motion turned by this many degrees about the vertical axis
+        through the first frame's centre (:func:`turn_joints`): the subject
+        faces another way in the same rig, and the truth turns with it.
     """
 
     voxel_size: float = 0.02
@@ -141,6 +145,7 @@ class SceneOptions:
     holes: int = 0
     shadows: bool = False
     desync_cameras: int = 0
+    heading_deg: float = 0.0
 
     def __post_init__(self):
         if not (np.isfinite(self.voxel_size) and 0.002 <= self.voxel_size <= 0.5):
@@ -189,6 +194,21 @@ class SceneOptions:
             raise ValueError(f"shadows must be true or false, got {self.shadows!r}")
         object.__setattr__(self, "shadows", bool(self.shadows))
         _whole("desync_cameras", self.desync_cameras, 0, used, "(cameras used for carving)")
+        if not _is_number(self.heading_deg):
+            raise ValueError(f"heading_deg must be a finite number of degrees, got {self.heading_deg!r}")
+        object.__setattr__(self, "heading_deg", float(self.heading_deg))
+
+
+def turn_joints(joints, degrees: float) -> np.ndarray:
+    """Joints ``(T, J, 3)`` turned by ``degrees`` about the vertical axis through the first frame's centre."""
+    joints = np.asarray(joints, dtype=float)
+    if not degrees:
+        return joints
+    a = np.deg2rad(degrees)
+    c, s = np.cos(a), np.sin(a)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    centre = np.array([*np.nanmean(joints[0], axis=0)[:2], 0.0])
+    return (joints - centre) @ R.T + centre
 
 
 def _is_number(v) -> bool:
@@ -280,6 +300,7 @@ def scene_from_joints(
         raise ValueError("truth joints contain NaN (gaps); fill or cut them before making a scene")
     o = options
     joints = subject_joints(joints, o.subject)  # a child's skeleton replaces the recorded one, truth included
+    joints = turn_joints(joints, o.heading_deg)
     lo, hi = scene_bounds(joints, o.voxel_size, o.margin)
     spec = GridSpec.from_bounds(lo, hi, o.voxel_size)
     _check_grid(spec, fps)

@@ -617,3 +617,26 @@ def test_cli_takes_every_subject_and_body_of_the_core():
         for name in names:
             args = parser.parse_args(["scene", "from-mocap", "f.bvh", "--out", "o", flag, name])
             assert getattr(args, flag[2:]) == name
+
+
+# -- the subject turned ------------------------------------------------------------------------------------------
+
+
+def test_heading_turns_the_motion_and_its_truth(walk, tmp_path):
+    from core.volume.scene import turn_joints
+
+    joints = walk[:3]
+    turned = turn_joints(joints, 90.0)
+    centre = joints[0].mean(axis=0)
+    # about the vertical through the first frame's centre: heights and distances to that axis kept
+    np.testing.assert_allclose(turned[..., 2], joints[..., 2])
+    r0 = np.linalg.norm(joints[..., :2] - centre[:2], axis=-1)
+    np.testing.assert_allclose(np.linalg.norm(turned[..., :2] - centre[:2], axis=-1), r0)
+    d = joints[0, 1, :2] - centre[:2]  # a quarter turn anticlockwise: (x, y) -> (-y, x)
+    np.testing.assert_allclose(turned[0, 1, :2] - centre[:2], [-d[1], d[0]], atol=1e-12)
+    np.testing.assert_array_equal(turn_joints(joints, 0.0), joints)
+    desc = scene_from_joints(joints, 30.0, tmp_path / "t", SceneOptions(heading_deg=135.0, **FAST))
+    assert desc["options"]["heading_deg"] == 135.0
+    np.testing.assert_allclose(load_truth_npz(tmp_path / "t" / "truth.npz").positions, turn_joints(joints, 135.0))
+    with pytest.raises(ValueError, match="heading_deg must be a finite number"):
+        SceneOptions(heading_deg=float("nan"))
