@@ -215,6 +215,9 @@ class Scorer:
         self._marks = np.zeros(self.workers, np.int64)
         self._scratch_for = None  # the Observation the scratch grids hold
         self.evaluations = 0
+        self._parent: Scorer | None = None  # the scorer that made this one (Scorer.coarse)
+        self._coarse: dict[int, Scorer] = {}
+        self._coarse_of = self._coarse_obs = None
 
     @property
     def voxel_size(self) -> float:
@@ -252,7 +255,7 @@ class Scorer:
             1.0 / self.voxel_size,
             *out,
         )
-        self.evaluations += N
+        self._counted(N)
         return PartCounts(*out, n_points=np.diff(self.offsets), n_occupied=obs.n_occupied)
 
     def state_counts(self, obs: Observation, states) -> PartCounts:
@@ -263,6 +266,180 @@ class Scorer:
     def weigh(self, obs: Observation, states, parts=None) -> np.ndarray:
         """Weights ``(N,)`` of states ``(N, D)`` (see :func:`combine`)."""
         return combine(self.state_counts(obs, states), self.params, parts)
+
+    def fixed(self, obs: Observation, base_state, dofs) -> "FixedParts":
+        """Prepared for a search that moves only ``dofs (D,) bool`` away from ``base_state (D,)``
+        (:class:`FixedParts`: the same counts and weights, walking only the moving parts' points)."""
+        return FixedParts(self, obs, base_state, dofs)
+
+    def coarse(self, factor: int) -> "Scorer":
+        """This body rasterised at ``factor`` times the voxel size (built once per factor), with the same
+        parameters; what it weighs is counted in this scorer's :attr:`evaluations` too. It weighs the
+        observations :meth:`coarse_observation` makes."""
+        factor = _check_factor(factor)
+        child = self._coarse.get(factor)
+        if child is None:
+            child = Scorer(self.body, factor * self.voxel_size, self.params, self.workers)
+            child._parent = self
+            self._coarse[factor] = child
+        return child
+
+    def coarse_observation(self, obs: Observation) -> Observation:
+        """``obs`` at this scorer's voxel size (:func:`coarsen`; the last one is kept), for a scorer that
+        :meth:`coarse` made."""
+        if self._parent is None:
+            raise ValueError("coarse_observation is for a scorer made by Scorer.coarse")
+        if self._coarse_of is not obs:
+            factor = int(round(self.voxel_size / obs.voxel_size))
+            self._coarse_obs = coarsen(obs, factor, self.params.roi_margin)
+            self._coarse_of = obs
+        return self._coarse_obs
+
+    def _counted(self, n: int) -> None:
+        self.evaluations += n
+        if self._parent is not None:
+            self._parent._counted(n)
+
+
+#: the coarse voxel sizes :meth:`Scorer.coarse` makes, as multiples of the observation's
+COARSE_FACTORS = (2, 3, 4)
+
+
+def _check_factor(factor) -> int:
+    whole = isinstance(factor, (int, np.integer)) and not isinstance(factor, (bool, np.bool_))
+    if not whole or factor not in COARSE_FACTORS:
+        raise ValueError(f"coarse factor must be one of {', '.join(map(str, COARSE_FACTORS))}, got {factor!r}")
+    return int(factor)
+
+
+def coarsen(obs: Observation, factor: int, margin: float = 0.05) -> Observation:
+    """``obs`` on a grid ``factor`` times coarser: a block of ``factor³`` voxels is occupied when at least
+    half of its voxels are.
+
+    Half, not any: the coarse model (its shapes rasterised at the coarse voxel size, one point per coarse
+    voxel whose centre is inside) has about the body's volume, and so has a block grid by majority, so
+    the Dice form compares like with like; "any" would fatten the observed hull by up to a coarse voxel
+    all round, and thin limbs with it. The grid is padded with empty voxels to whole blocks; a block's
+    centre is the centre of its voxels.
+    """
+    factor = _check_factor(factor)
+    occ = obs.occupancy
+    pad = [(0, -n % factor) for n in occ.shape]
+    occ = np.pad(occ, pad)
+    X, Y, Z = (n // factor for n in occ.shape)
+    blocks = occ.reshape(X, factor, Y, factor, Z, factor).sum(axis=(1, 3, 5), dtype=np.int64)
+    origin = obs.origin + 0.5 * (factor - 1) * obs.voxel_size
+    return Observation(2 * blocks >= factor**3, origin, factor * obs.voxel_size, margin)
+
+
+def moved_parts(body: Body, dofs) -> np.ndarray:
+    """``(S,) bool``: the segments whose pose changes with ``dofs (D,) bool``: those carrying one of them and
+    every segment below those."""
+    dofs = np.asarray(dofs, bool)
+    if dofs.shape != (body.n_dofs,):
+        raise ValueError(f"DOF mask must be ({body.n_dofs},) for body {body.name!r}, got shape {dofs.shape}")
+    moving = np.zeros(body.n_segments, bool)
+    for s in np.unique(body.dof_segment[dofs]):
+        moving[body.subtree(int(s))] = True
+    return moving
+
+
+class FixedParts:
+    """Weighs states that differ from a base state only in some DOFs, walking only the parts they move.
+
+    Made by :meth:`Scorer.fixed` for one search of a partition: the parts its DOFs do not move
+    (:func:`moved_parts`) land on the same cells for every particle, so their cells and counts among
+    themselves are found once, here, and each particle walks only the moving parts' points
+    (:func:`core.measure._kernels.count_moving`). Overlap detection stays exact: where a moving part
+    and a fixed one land on the same voxel, the one first in segment order claims it, and the other's
+    counts (claimed voxels, model volume, overlap) change as :meth:`Scorer.counts` would change them.
+    The counts are those of :meth:`Scorer.counts`, integer for integer, and so are the weights of
+    :meth:`weigh`. A state whose held DOFs are not exactly the base's is counted the full way.
+
+    Parameters
+    ----------
+    scorer : Scorer
+    obs : Observation
+    base_state : (D,) array_like
+        The values of the DOFs that hold.
+    dofs : (D,) bool array_like
+        The DOFs that may differ from ``base_state``.
+    """
+
+    def __init__(self, scorer: Scorer, obs: Observation, base_state, dofs):
+        body = scorer.body
+        base = np.asarray(base_state, dtype=np.float64)
+        if base.shape != (body.n_dofs,):
+            raise ValueError(f"base state must be ({body.n_dofs},) for body {body.name!r}, got shape {base.shape}")
+        if abs(obs.voxel_size - scorer.voxel_size) > 1e-12:
+            raise ValueError(f"observation has {obs.voxel_size} m voxels, the scorer {scorer.voxel_size} m")
+        self.scorer, self.obs, self.base = scorer, obs, base.copy()
+        #: (S,) bool: the parts whose cells are found per particle
+        self.moving = moved_parts(body, dofs)
+        self._held = ~self.moving[body.dof_segment]
+        self._segments = np.flatnonzero(self.moving).astype(np.int64)
+        S = body.n_segments
+        self._base = [np.zeros(S, np.int32) for _ in range(4)]
+        self._owner = np.full(obs.occupancy.size, -1, np.int32)
+        if self.moving.all():
+            return  # nothing holds: every particle is counted the full way
+        T0, _ = forward_kinematics_batch(body, base[None])
+        _kernels.fixed_cells(
+            T0[0],
+            scorer.points,
+            scorer.offsets,
+            self.moving,
+            obs.occupancy.reshape(-1),
+            np.array(obs.occupancy.shape, np.int64),
+            obs.origin,
+            1.0 / scorer.voxel_size,
+            self._owner,
+            *self._base,
+        )
+
+    def counts(self, states) -> PartCounts:
+        """Part counts for states ``(N, D)``, as :meth:`Scorer.state_counts` gives them."""
+        scorer, obs = self.scorer, self.obs
+        states = np.asarray(states, dtype=np.float64)
+        if states.ndim != 2 or states.shape[1] != scorer.body.n_dofs:
+            raise ValueError(f"states must be (N, {scorer.body.n_dofs}), got shape {states.shape}")
+        if self.moving.all():
+            return scorer.state_counts(obs, states)
+        T, _ = forward_kinematics_batch(scorer.body, states)
+        same = np.all(states[:, self._held] == self.base[self._held], axis=1)
+        N, S = T.shape[0], scorer.body.n_segments
+        n_points = np.diff(scorer.offsets)
+        if not same.any():
+            return scorer.counts(obs, T)
+        out = [np.empty((N, S), np.int32) for _ in range(4)]
+        fast = out if same.all() else [np.empty((int(same.sum()), S), np.int32) for _ in range(4)]
+        scorer._scratch(obs)
+        _kernels.count_moving(
+            np.ascontiguousarray(T if same.all() else T[same]),
+            scorer.points,
+            scorer.offsets,
+            self._segments,
+            obs.occupancy.reshape(-1),
+            np.array(obs.occupancy.shape, np.int64),
+            scorer._scratch_grid,
+            scorer._marks,
+            obs.origin,
+            1.0 / scorer.voxel_size,
+            self._owner,
+            *self._base,
+            *fast,
+        )
+        scorer._counted(int(same.sum()))
+        if not same.all():
+            full = scorer.counts(obs, T[~same])
+            for a, f, name in zip(out, fast, ("hits_first", "hits_any", "model", "overlap")):
+                a[same] = f
+                a[~same] = getattr(full, name)
+        return PartCounts(*out, n_points=n_points, n_occupied=obs.n_occupied)
+
+    def weigh(self, states, parts=None) -> np.ndarray:
+        """Weights ``(N,)`` of states ``(N, D)``, as :meth:`Scorer.weigh` gives them (see :func:`combine`)."""
+        return combine(self.counts(states), self.scorer.params, parts)
 
 
 def count_numpy(T, raster: RasterisedBody, obs: Observation) -> PartCounts:
