@@ -30,7 +30,8 @@ unfinished, so that a crash of the program leaves it resumable
 project cannot be replaced.
 
 The class is composed from one module per concern: :mod:`.poses` (frames, the shown
-pose and its weight, gold poses), :mod:`.runs`, :mod:`.parameters` and :mod:`.layers`;
+pose and its weight, gold poses), :mod:`.assist` (fitting the pose to the voxels, proposed
+poses: propagation, interpolation), :mod:`.runs`, :mod:`.parameters` and :mod:`.layers`;
 this module holds its events, the project's lifecycle and the shared internals.
 """
 
@@ -42,6 +43,7 @@ import numpy as np
 from psygnal import Signal
 
 from core.app.document import ik
+from core.app.document.assist import AssistMixin
 from core.app.document.layers import DEFAULT_LAYERS, LAYERS, MODEL_COLOURINGS, VOXEL_STYLES, LayerState, LayersMixin
 from core.app.document.parameters import PRESET_SETS, ParametersMixin
 from core.app.document.poses import PosesMixin
@@ -51,7 +53,7 @@ from core.errors import ProjectFileError, WombatError
 __all__ = ["DEFAULT_LAYERS", "LAYERS", "MODEL_COLOURINGS", "PRESET_SETS", "VOXEL_STYLES", "Document", "LayerState"]
 
 
-class Document(PosesMixin, RunsMixin, ParametersMixin, LayersMixin):
+class Document(PosesMixin, AssistMixin, RunsMixin, ParametersMixin, LayersMixin):
     """The headless workbench document.
 
     Events (psygnal)

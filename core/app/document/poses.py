@@ -3,7 +3,8 @@
 The pose shown at a frame comes, in this order, from
 
 1. the frame's unsaved hand edits (``"edited"``): edits are kept per frame, so going to
-   another frame and back brings them back (:attr:`PosesMixin.edited_frames`);
+   another frame and back brings them back (:attr:`PosesMixin.edited_frames`); a pose the
+   workbench proposed (:mod:`.assist`) is an edit too, ``"proposed"`` until it is changed;
 2. the frame's gold pose (``"gold"``): it is what an annotator made for that frame, so it
    wins over a run's estimate there (the run's error against it is in the run plots and
    ``wombat eval``); a run's pose at a gold frame is still one click away, as a start for
@@ -100,8 +101,8 @@ class PosesMixin:
 
     @property
     def pose_source(self) -> str:
-        """Where the shown pose comes from: ``"edited"``, ``"gold"``, ``"run <name>"``, ``"truth (IK)"`` or
-        ``"rest"`` (``"none"`` without a project)."""
+        """Where the shown pose comes from: ``"edited"`` (``"proposed"`` for an untouched proposal, an edit
+        too), ``"gold"``, ``"run <name>"``, ``"truth (IK)"`` or ``"rest"`` (``"none"`` without a project)."""
         return self._pose_source
 
     def truth_joints(self) -> np.ndarray | None:
@@ -125,11 +126,12 @@ class PosesMixin:
             if had:
                 self._edits_settled()
             return
-        new = k not in edits
+        was = self._edit_source(k) if k in edits else None
         edits[k] = q
         self._set_dirty(True)
-        self._set_pose(q, "edited")
-        if new:
+        source = self._edit_source(k)
+        self._set_pose(q, source)
+        if was != source:  # a new edit, or a proposal touched (or put back by an undo)
             self.edits_changed.emit()
 
     # -- hand edits ---------------------------------------------------------------
@@ -151,6 +153,7 @@ class PosesMixin:
         k = self._frame if frame is None else int(frame)
         if self._edit_table().pop(k, None) is None:
             return False
+        getattr(self, "_proposals", {}).pop(k, None)
         if k == self._frame and self.body is not None:
             self._update_pose()
         self._edits_settled()
@@ -284,9 +287,15 @@ class PosesMixin:
         self._base_pose = (np.asarray(state, dtype=float).copy(), source)
         edited = self._edit_table().get(k)
         if edited is not None and edited.shape == (self.body.n_dofs,):
-            self._set_pose(edited, "edited")
+            self._set_pose(edited, self._edit_source(k))
         else:
             self._set_pose(state, source)
+
+    def _edit_source(self, k: int) -> str:
+        """The source of frame ``k``'s edit: ``"proposed"`` for an untouched proposal
+        (:class:`~core.app.document.assist.AssistMixin`), else ``"edited"``."""
+        is_proposed = getattr(self, "is_proposed", None)
+        return "proposed" if is_proposed is not None and is_proposed(k) else "edited"
 
     def _frame_pose(self, k: int) -> tuple[np.ndarray, str]:
         """The pose frame ``k`` has without hand edits, and where it comes from (see the module's order)."""
