@@ -142,7 +142,7 @@ def fit_to_volume(
     """
     from core.measure.weight import Scorer, observe
     from core.tracking.apf import anneal
-    from core.tracking.schemes import HierarchicalScheme, Partition, parts_of
+    from core.tracking.schemes import HierarchicalScheme, Partition
     from core.tracking.search import SearchSpace
 
     mask = dof_mask(body, dofs)
@@ -384,7 +384,9 @@ class FitFrames(PoseJob):
             grid = frames.frame(k)
             if scorer is None or abs(scorer.voxel_size - grid.voxel_size) > 1e-12:
                 scorer = Scorer(self.body, grid.voxel_size, self.params.weighting)
-            fit = fit_to_volume(self.body, q, grid, self.params, seed=self.seed + k, options=self.options, scorer=scorer)
+            fit = fit_to_volume(
+                self.body, q, grid, self.params, seed=self.seed + k, options=self.options, scorer=scorer
+            )
             self.before[k] = fit.weight_before
             self._put(k, fit.state, fit.weight_after)
 
