@@ -315,6 +315,17 @@ PARAMETERS = {
             "a start from the volume does (:mod:`core.tracking.auto_init`), and the re-started pose is kept if "
             "it weighs more. Re-started frames are recorded in the result.",
         ),
+        "recovery_budget": Param(
+            _Int(0, 1_000_000_000),
+            label="limb recovery budget",
+            unit="evaluations",
+            summary="most evaluations limb recovery may spend in one frame (0 = no limit)",
+            help="The most evaluations limb recovery's wide searches may spend in one frame (0 = no limit): "
+            "a search that would take the frame's recovery past it is not run, and the recovery keeps the "
+            "best of what it found so far (the checks and the final comparison, a few evaluations a limb, "
+            "always run). One frame with every limb collapsed then costs at most the budget more than one "
+            "without.",
+        ),
     },
     "annealing": {
         "particles": Param(_Int(2, 1_000_000), help="Particles per layer, ``N >= 2``."),
@@ -339,6 +350,23 @@ PARAMETERS = {
         ),
         "estimate": Param(_Choice(ESTIMATES), help="Weighted mean of the last layer (eq. 4.5) or its best particle."),
         "seed": Param(_Int(0, 2**63 - 1)),
+        "coarse_layers": Param(
+            _Int(0, 10_000),
+            label="coarse layers",
+            summary="early annealing layers of each search weighed on a coarser grid (0 = off)",
+            help="Coarse to fine (0 = off): the first this many layers of each annealing search (at most all "
+            "but its last) weigh the model rasterised at ``coarse_factor`` times the voxel size against the "
+            "observed voxels on a grid as much coarser (a block is occupied when at least half its voxels "
+            "are), a fraction of the points; the later layers weigh at full resolution, and at the switch "
+            "the carried-over elites are weighed again, so every layer compares weights of one scale.",
+        ),
+        "coarse_factor": Param(
+            _Int(2, 4),
+            label="coarse voxel factor",
+            unit="× voxel",
+            help="How much coarser the coarse layers' voxels are than the observation's, 2 to 4 (2: an eighth "
+            "of the points).",
+        ),
     },
     "transition": {
         "angular_speed": Param(
@@ -426,6 +454,8 @@ class AnnealingParams:
     elites: int = 5
     estimate: str = "mean"
     seed: int = 0
+    coarse_layers: int = 0
+    coarse_factor: int = 2
 
     def __post_init__(self):
         _validate(self, "annealing")
@@ -472,6 +502,7 @@ class PartitionParams:
     trunk_factor: float = 1.0
     proposals: bool = False
     restart: float = 0.0
+    recovery_budget: int = 0
 
     def __post_init__(self):
         _validate(self, "partitioning")

@@ -37,6 +37,11 @@ from core.tracking.params import GROUPS, SCHEMA, AnnealingParams, FilterParams, 
         ({"decay": 1.5}, "decay"),
         ({"seed": -1}, "seed"),
         ({"seed": 1.5}, "seed"),
+        ({"coarse_layers": -1}, "coarse_layers"),
+        ({"coarse_layers": 1.0}, "coarse_layers"),
+        ({"coarse_factor": 1}, "coarse_factor"),
+        ({"coarse_factor": 5}, "coarse_factor"),
+        ({"coarse_factor": True}, "coarse_factor"),
         ({"survival": "half"}, "survival"),  # wrong types name the field too (not a bare TypeError)
         ({"survival": None}, "survival"),
         ({"decay": [0.5]}, "decay"),
@@ -86,6 +91,11 @@ def test_partition_errors():
         PartitionParams(scheme="custom", partitions=(("root",), ()))
     p = PartitionParams(scheme="custom", partitions=[["root", "hip_l.rx"], ["knee_l"]])
     assert p.partitions == (("root", "hip_l.rx"), ("knee_l",))
+    with pytest.raises(ValueError, match="partitioning.recovery_budget must be a whole number from 0"):
+        PartitionParams(recovery_budget=-5)
+    with pytest.raises(ValueError, match="partitioning.recovery_budget"):
+        PartitionParams(recovery_budget=2.5)
+    assert PartitionParams(recovery_budget=np.int64(3000)).recovery_budget == 3000
 
 
 def test_from_dict_unknown_group_or_field():
@@ -276,6 +286,9 @@ _VALID = {  # a few values each field can take, so that the fuzz builds real par
     "fill_holes": [0, 1, 5],
     "proposals": [True, False],
     "restart": [0.0, 0.5],
+    "recovery_budget": [0, 1000],
+    "coarse_layers": [0, 3],
+    "coarse_factor": [2, 4],
     "scheme": ["global", "thesis", "hierarchical", "custom"],
     "partitions": [[], [["root"], ["hip_l", "knee_l.rx"]]],
     "recovery": [0.0, 0.65],
