@@ -128,6 +128,9 @@ VARIATIONS: tuple[Variation, ...] = (
         **{"calibration_error_deg": 0.5},
     ),
     _v("desync", "calibration", "one camera a frame late", desync_cameras=1),
+    _v("turned-90", "heading", "the subject turned by 90 degrees about the vertical", heading_deg=90.0),
+    _v("turned-180", "heading", "the subject turned by 180 degrees: facing the other way", heading_deg=180.0),
+    _v("turned-270", "heading", "the subject turned by 270 degrees about the vertical", heading_deg=270.0),
     _v("fps-15", "fps", "15 frames per second", fps=15.0),
     _v("fps-60", "fps", "60 frames per second", fps=60.0),
 )
@@ -215,6 +218,8 @@ class SuitePlan:
     seeds: list
     params: dict
     adapt: str | None = None
+    init: str | None = None
+    starts: int = 0
     cells: list = field(default_factory=list)
     tasks: list = field(default_factory=list)
 
@@ -232,14 +237,22 @@ def plan_suite(
     params=None,
     root=None,
     adapt: str | None = None,
+    init: str | None = None,
+    starts: int = 0,
+    scene_frames: int = 300,
 ) -> SuitePlan:
     """The suite's cells (motion x variation) and runs (cell x seed), checked before anything runs.
 
     ``motions_`` and ``variations_``: comma-separated glob patterns or lists of them (default: all);
     ``params``: :class:`core.tracking.params.FilterParams` (default: the wombat preset); ``adapt``: how
-    the model is fitted to the subject (:data:`core.app.ADAPTATIONS`; default: the runs' default, from truth).
+    the model is fitted to the subject (:data:`core.app.ADAPTATIONS`; default: the runs' default, from truth);
+    ``init``: how the runs start (:data:`core.app.START_MODES`; default: the runs' default, from truth).
+
+    ``starts``: 0, every run tracks the scene's first ``frames`` frames; else each seed's run of a cell
+    starts at ``starts`` frames drawn at random (from the cell's name and the seed) over a scene of up to
+    ``scene_frames`` frames, each run ``frames`` long (:func:`start_frame`).
     """
-    from core.app import ADAPTATIONS
+    from core.app import ADAPTATIONS, START_MODES
     from core.tracking.params import FilterParams, preset
 
     if isinstance(frames, bool) or not isinstance(frames, (int, np.integer)) or frames < 1:
@@ -252,15 +265,23 @@ def plan_suite(
         raise SuiteError(f"params must be FilterParams, got {type(params).__name__}")
     if adapt is not None and adapt not in ADAPTATIONS:
         raise SuiteError(f"unknown adaptation {adapt!r}; the adaptations are: {', '.join(ADAPTATIONS)}")
+    if init is not None and init not in START_MODES:
+        raise SuiteError(f"unknown start mode {init!r}; the start modes are: {', '.join(START_MODES)}")
+    for what, n, lo in (("starts", starts, 0), ("scene frames", scene_frames, 1)):
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < lo:
+            raise SuiteError(f"{what} must be a whole number of at least {lo}, got {n!r}")
+    if starts and scene_frames < frames:
+        raise SuiteError(f"scene frames ({scene_frames}) must be at least the frames of a run ({frames})")
     ms = _pick(motions_, motions(root), "motion")
     vs = _pick(variations_, list(VARIATIONS), "variation")
     out = Path(out)
     pdict = params.to_dict()
-    plan = SuitePlan(out, ms, vs, int(frames), seeds, pdict, adapt)
+    plan = SuitePlan(out, ms, vs, int(frames), seeds, pdict, adapt, init, int(starts))
+    length = int(scene_frames) if starts else int(frames)
     for m in ms:
         for v in vs:
             name = cell_name(m.name, v.name)
-            spec = {"file": str(m.path.resolve()), "fps": v.fps, "frames": int(frames), "scene": v.to_dict()["scene"]}
+            spec = {"file": str(m.path.resolve()), "fps": v.fps, "frames": length, "scene": v.to_dict()["scene"]}
             key = hashlib.sha1(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:12]
             cell = {
                 "name": name,
@@ -274,24 +295,43 @@ def plan_suite(
             }
             plan.cells.append(cell)
             for seed in seeds:
-                p = json.loads(json.dumps(pdict))
-                p.setdefault("annealing", {})["seed"] = seed
-                how = {"scene": key, "params": p} | ({"adapt": adapt} if adapt else {})
-                rkey = hashlib.sha1(json.dumps(how, sort_keys=True).encode()).hexdigest()[:12]
-                plan.tasks.append(
-                    {
-                        "id": rkey,
-                        "cell": name,
-                        "scene": cell["scene"],
-                        "frames": [0, None],
-                        "params": p,
-                        "label": {"motion": m.name, "variation": v.name},
-                        "seed": seed,
-                        "out": str(out / "runs" / f"{name}-seed{seed}-{rkey}.npz"),
-                        **({"adapt": adapt} if adapt else {}),
-                    }
-                )
+                for k in range(max(1, starts)):
+                    p = json.loads(json.dumps(pdict))
+                    p.setdefault("annealing", {})["seed"] = seed
+                    extra = {"adapt": adapt} if adapt else {}
+                    extra |= {"init": init} if init else {}
+                    if starts:
+                        u = _draw(name, seed, k)
+                        extra |= {"start_draw": u, "run_frames": int(frames)}
+                    how = {"scene": key, "params": p} | extra
+                    rkey = hashlib.sha1(json.dumps(how, sort_keys=True).encode()).hexdigest()[:12]
+                    tag = f"-start{k}" if starts else ""
+                    plan.tasks.append(
+                        {
+                            "id": rkey,
+                            "cell": name,
+                            "scene": cell["scene"],
+                            "frames": [0, None],
+                            "params": p,
+                            "label": {"motion": m.name, "variation": v.name},
+                            "seed": seed,
+                            "out": str(out / "runs" / f"{name}-seed{seed}{tag}-{rkey}.npz"),
+                            **extra,
+                        }
+                    )
     return plan
+
+
+def _draw(name: str, seed: int, k: int) -> float:
+    """A number in [0, 1) drawn from a cell's name, a seed and a start's index (the same on every machine)."""
+    h = hashlib.sha1(f"{name}/{seed}/{k}".encode()).digest()
+    return int.from_bytes(h[:8], "big") / 2.0**64
+
+
+def start_frame(draw: float, scene_frames: int, run_frames: int) -> int:
+    """The first frame of a run of ``run_frames`` drawn as ``draw`` in [0, 1) over a scene of ``scene_frames``."""
+    last = max(0, int(scene_frames) - int(run_frames))
+    return min(last, int(draw * (last + 1)))
 
 
 SCENE_MARK = "suite-cell.json"
@@ -340,6 +380,17 @@ def run_task(task: dict, threads: int | None = None) -> dict:
     """
     from core.batch.sweep import run_one
 
+    task = dict(task)
+    if "start_draw" in task:  # a run from a frame drawn at random: where, now that the scene is made
+        try:
+            from core.mocap import load_truth_npz
+
+            n = load_truth_npz(Path(task["scene"]) / "truth.npz").n_frames
+        except (WombatError, ValueError, OSError) as exc:
+            return {"id": task["id"], "cell": task["cell"], "seed": task["seed"], **task["label"], "error": str(exc)}
+        first = start_frame(task["start_draw"], n, task["run_frames"])
+        task["frames"] = [first, min(n, first + task["run_frames"])]
+        task["truth"] = str(Path(task["scene"]) / "truth.npz")
     row = run_one(task, threads)
     row["cell"] = task["cell"]
     if row.get("error"):
@@ -362,9 +413,53 @@ def run_task(task: dict, threads: int | None = None) -> dict:
         row["_bad"] = (err[ok] > THRESHOLD_CM).tolist()
         auc = auc_low_confidence(conf[ok], err[ok] > THRESHOLD_CM)
         row["confidence_auc"] = None if auc is None else round(float(auc), 4)
+        row.update(start_figures(result, truth))
     except (WombatError, ValueError, OSError) as exc:
         row["error"] = f"{type(exc).__name__}: {exc}"
     return row
+
+
+#: frames after a run's start before a left-right swap counts (a start may keep hypotheses that long)
+SWAP_GRACE_FRAMES = 10
+
+
+def mirrored_names(names) -> list[int]:
+    """Each joint's index with left and right exchanged (``*_l`` <-> ``*_r``; others map to themselves)."""
+    names = list(names)
+    out = []
+    for i, n in enumerate(names):
+        twin = n[:-2] + ("_r" if n.endswith("_l") else "_l") if n.endswith(("_l", "_r")) else n
+        out.append(names.index(twin) if twin in names else i)
+    return out
+
+
+def start_figures(result, truth) -> dict:
+    """How a run started: the start frame's raw error, that error with each joint's offset taken out, and
+    the frames after :data:`SWAP_GRACE_FRAMES` where the body is the truth's mirror image.
+
+    ``start_cm``: mean over joints at the run's first frame. ``start_corrected_cm``: the same after each
+    joint's offset (its mean ``truth - estimate`` over the run's frames after the grace frames, in the world
+    frame) is added to the estimate, which takes the model's joint definitions apart from the start's error.
+    ``swapped_frames``: frames after the grace frames whose truth with left and right exchanged lies at
+    least 5 cm nearer (mean over joints) than the truth itself.
+    """
+    from core.evaluate.joints import joint_errors
+
+    P = np.asarray(result.points, float)
+    Q = np.asarray(truth.positions, float)[np.asarray(result.frames)]
+    if len(P) == 0:
+        return {}
+    err = joint_errors(P, Q) * 100.0
+    later = slice(min(SWAP_GRACE_FRAMES, len(P) - 1) if len(P) > 1 else 0, None)
+    offset = np.nanmean((Q - P)[later], axis=0)
+    corrected = np.linalg.norm(P[0] + offset - Q[0], axis=-1) * 100.0
+    mirror = Q[:, mirrored_names(truth.names)]
+    swapped = np.nanmean(joint_errors(P, mirror), axis=1) * 100.0 + 5.0 < np.nanmean(err, axis=1)
+    return {
+        "start_cm": round(float(np.nanmean(err[0])), 3),
+        "start_corrected_cm": round(float(np.nanmean(corrected)), 3),
+        "swapped_frames": int(np.count_nonzero(swapped[SWAP_GRACE_FRAMES:])),
+    }
 
 
 def run_suite(
@@ -488,6 +583,12 @@ def summarise(plan: SuitePlan, scene_rows: list, run_rows: list) -> dict:
             "recovered_frames": _mean(r.get("recovered_frames") for r in ok),
             "evaluations_per_frame": _mean(r.get("evaluations_per_frame") for r in ok),
             "confidence_auc": _mean(r.get("confidence_auc") for r in ok),
+            "start_cm": _mean(r.get("start_cm") for r in ok),
+            "start_corrected_cm": _mean(r.get("start_corrected_cm") for r in ok),
+            "start_corrected_max_cm": max(
+                (r["start_corrected_cm"] for r in ok if r.get("start_corrected_cm") is not None), default=None
+            ),
+            "swapped_frames": _mean(r.get("swapped_frames") for r in ok),
             "mean_cm_spread": _spread(r.get("mean_cm") for r in ok),
             "target_cm": c["target_cm"],
             "reported_only": c["motion"] in REPORTED_ONLY,
@@ -538,6 +639,8 @@ def summarise(plan: SuitePlan, scene_rows: list, run_rows: list) -> dict:
         "seeds": plan.seeds,
         "params": plan.params,
         "adapt": plan.adapt or "truth",
+        "init": plan.init or "truth",
+        "starts": plan.starts,
         "cells": cells,
         "per_variation": per_variation,
         "speed": speed,
@@ -596,6 +699,21 @@ def suite_markdown(summary: dict) -> str:
             f"{_f(c['corrected_cm'])} | {_f(c['lost_frames'], 0)} | {_f(c['lost_s'], 2)} | "
             f"{_f(c['s_per_frame'], 3)} | {mark} |"
         )
+    if summary.get("starts"):
+        lines += [
+            "",
+            f"## Starts ({summary['starts']} per seed at frames drawn at random; start mode {summary['init']}, "
+            f"adaptation {summary['adapt']})",
+            "",
+            "| motion | variation | start raw cm | start corrected cm (mean, worst) | frames swapped left-right |",
+            "|---|---|---:|---:|---:|",
+        ]
+        for c in summary["cells"]:
+            lines.append(
+                f"| {c['motion']} | {c['variation']} | {_f(c.get('start_cm'))} | "
+                f"{_f(c.get('start_corrected_cm'))}, {_f(c.get('start_corrected_max_cm'))} | "
+                f"{_f(c.get('swapped_frames'), 1)} |"
+            )
     return "\n".join(lines) + "\n"
 
 

@@ -234,7 +234,8 @@ def _scene_inputs(scene: str):
 def run_one(task: dict, threads: int | None = None) -> dict:
     """One tracking run of a sweep (runs on a worker). Never raises: failures come back as ``error``.
 
-    A task may name its ``init`` and ``adapt`` (:class:`core.app.RunSpec`'s; default: its defaults).
+    A task may name its ``init`` and ``adapt`` (:class:`core.app.RunSpec`'s; default: its defaults), and
+    a ``truth`` file to evaluate the run against when the run itself records none.
     A task may carry ``fault = "exit-once:<marker file>"``: the worker process then
     exits the first time (used by the tests to show that a dead worker's run is retried).
     """
@@ -281,7 +282,8 @@ def run_one(task: dict, threads: int | None = None) -> dict:
             "seconds": round(float(result.seconds.sum()), 3),
             "error": "",
         }
-        truth = load_truth_npz(result.meta["truth"]) if result.meta.get("truth") else None
+        truth_file = result.meta.get("truth") or task.get("truth")  # a run given no truth: the task's, to evaluate
+        truth = load_truth_npz(truth_file) if truth_file else None
         tab = run_errors(result, truth) if truth is not None else None
         if tab is not None:
             row.update(

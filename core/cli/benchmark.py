@@ -340,7 +340,18 @@ def cmd_suite(args) -> int:
     params = with_settings(_params(preset(args.preset or "wombat"), args), args.set)
     base = int(args.seed_base if args.seed_base is not None else params.annealing.seed)
     params = replace(params, annealing=replace(params.annealing, seed=base))
-    plan = S.plan_suite(args.out, motions, variations, frames, range(base, base + n_seeds), params, adapt=args.adapt)
+    plan = S.plan_suite(
+        args.out,
+        motions,
+        variations,
+        frames,
+        range(base, base + n_seeds),
+        params,
+        adapt=args.adapt,
+        init=args.init,
+        starts=args.starts,
+        scene_frames=args.scene_frames,
+    )
     print(
         f"suite: {len(plan.motions)} motions x {len(plan.variations)} variations = {len(plan.cells)} cells, "
         f"{len(plan.tasks)} runs of at most {plan.frames} frames -> {plan.out}",
@@ -430,10 +441,27 @@ def add_parser(sub) -> None:
     su.add_argument("--frames", type=int, help="frames per cell, cut from the start (default 300)")
     su.add_argument("--seeds", type=int, help="tracking runs per cell, seeds S..S+N-1 (default 5)")
     su.add_argument("--seed-base", type=int, help="the first seed (default: the preset's)")
+    from core.app.modes import ADAPTATIONS, START_MODES
+
     su.add_argument(
         "--adapt",
-        choices=("truth", "truth+shapes", "truth+sizes"),
+        choices=tuple(ADAPTATIONS),
         help="how the model is fitted to the subject at each run's first frame (default truth: segment lengths)",
+    )
+    su.add_argument(
+        "--init", choices=tuple(START_MODES), help="how each run's first pose is found (default truth: by IK)"
+    )
+    su.add_argument(
+        "--starts",
+        type=int,
+        default=0,
+        metavar="K",
+        help="K runs per cell and seed, each --frames long, from frames drawn at random over a scene of "
+        "--scene-frames frames (default 0: one run from the first frame); adds the start frame's errors and "
+        "left-right swaps to the table",
+    )
+    su.add_argument(
+        "--scene-frames", type=int, default=300, help="with --starts: frames of each cell's scene (default 300)"
     )
     su.add_argument(
         "--set",

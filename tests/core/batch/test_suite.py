@@ -39,7 +39,7 @@ def test_every_variation_names_scene_options_that_exist():
         SceneOptions(**v.scene)  # valid values
         assert v.fps in (15.0, 30.0, 60.0)
     groups = {v.group for v in S.VARIATIONS}
-    assert groups == {"default", "subject", "rig", "silhouettes", "calibration", "fps"}
+    assert groups == {"default", "subject", "rig", "silhouettes", "calibration", "heading", "fps"}
     assert S.variation("default").scene == {}
     assert S.variation("cameras-4").target_cm == S.TARGET_MEAN_CM_FEW_CAMERAS
 
@@ -150,3 +150,59 @@ def test_quick_suite_runs_end_to_end_and_resumes(data, tmp_path, capsys):
     assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
     again = json.loads((out / "suite.json").read_text())
     assert [c["mean_cm"] for c in again["cells"]] == [c["mean_cm"] for c in summary["cells"]]
+
+
+def test_plan_with_random_starts(data, tmp_path):
+    """``starts``: runs per cell and seed from frames drawn from the cell and seed, the same every time."""
+    plan = S.plan_suite(tmp_path, "cmu131/131_01", "default,turned-*", frames=20, seeds=[0, 1], starts=3)
+    assert [v.name for v in plan.variations] == ["default", "turned-90", "turned-180", "turned-270"]
+    assert len(plan.tasks) == 4 * 2 * 3 and len({t["out"] for t in plan.tasks}) == 24
+    assert all(c["spec"]["frames"] == 300 for c in plan.cells)  # the scene: long enough to start anywhere
+    draws = [t["start_draw"] for t in plan.tasks]
+    assert all(0 <= u < 1 for u in draws) and len(set(draws)) == len(draws)
+    again = S.plan_suite(tmp_path, "cmu131/131_01", "default,turned-*", frames=20, seeds=[0, 1], starts=3)
+    assert [t["id"] for t in again.tasks] == [t["id"] for t in plan.tasks]
+    assert S.start_frame(0.0, 300, 20) == 0 and S.start_frame(0.999999, 300, 20) == 280
+    assert S.start_frame(0.5, 10, 20) == 0  # a scene shorter than a run: from its first frame
+    # without starts the plan is the one it always was: the same run ids
+    old = S.plan_suite(tmp_path, "cmu131/131_01", "default", frames=20, seeds=[0])
+    assert "start_draw" not in old.tasks[0] and old.cells[0]["spec"]["frames"] == 20
+    with pytest.raises(S.SuiteError, match="unknown start mode 'nope'"):
+        S.plan_suite(tmp_path, "cmu131/131_01", "default", init="nope")
+    with pytest.raises(S.SuiteError, match="scene frames"):
+        S.plan_suite(tmp_path, "cmu131/131_01", "default", frames=50, starts=2, scene_frames=20)
+
+
+def test_start_figures_see_the_start_error_and_left_right_swaps():
+    names = ("pelvis", "hip_l", "hip_r", "knee_l", "knee_r")
+    rng = np.random.default_rng(0)
+    Q = rng.normal(size=(30, 5, 3))
+    Q[:, 2] = Q[:, 1] + [0.3, 0.0, 0.0]
+    Q[:, 4] = Q[:, 3] + [0.3, 0.0, 0.0]
+    truth = type("T", (), {"positions": Q, "names": names})()
+    P = Q + [0.02, 0.0, 0.0]  # a constant definition offset of 2 cm
+    P[0] += [0.0, 0.1, 0.0]  # and a start 10 cm off
+    P[20:] = Q[20:][:, S.mirrored_names(names)]  # left and right exchanged from frame 20 on
+    result = type("R", (), {"points": P, "frames": np.arange(30)})()
+    f = S.start_figures(result, truth)
+    assert f["swapped_frames"] == 10
+    assert S.mirrored_names(names) == [0, 2, 1, 4, 3]
+    P[20:] = Q[20:] + [0.02, 0.0, 0.0]
+    f = S.start_figures(result, truth)
+    assert f["swapped_frames"] == 0
+    assert f["start_cm"] == pytest.approx(np.hypot(2.0, 10.0), abs=1e-3)
+    assert f["start_corrected_cm"] == pytest.approx(10.0, abs=1e-3)  # the offset taken out
+
+
+def test_suite_from_random_starts_end_to_end(data, tmp_path):
+    out = tmp_path / "starts"
+    args = ["benchmark", "suite", "--out", str(out), "--motions", "cmu131/131_01", "--variations", "turned-90"]
+    args += ["--frames", "4", "--scene-frames", "9", "--starts", "2", "--seeds", "1"]
+    args += ["--particles", "10", "--layers", "2"]
+    assert main(args) == 0
+    summary = json.loads((out / "suite.json").read_text())
+    assert summary["failed"] == [] and summary["starts"] == 2
+    runs = summary["runs"]
+    assert len(runs) == 2 and all(r["frames"] == 4 for r in runs)
+    assert all(np.isfinite(r["start_cm"]) and r["swapped_frames"] >= 0 for r in runs)
+    assert "## Starts" in (out / "suite.md").read_text()
