@@ -185,7 +185,7 @@ class _Search:
         rest = b.rest_state()
         T, _ = forward_kinematics(b, rest)
         standing = z0 + (_top(self.scorer, T) - (_bottom(self.scorer, T)))  # the model standing on the floor
-        heights = (z1, 0.5 * (z1 + min(standing, z1)))
+        heights = (z1, standing, 0.5 * (z1 + standing))  # its top at the volume's; its feet on the floor
         headings = [(2 * np.pi * k / self.auto.headings, "scan") for k in range(self.auto.headings)]
         if len(B) >= 3:
             w, v = np.linalg.eigh(np.cov((B[:, :2] - centre).T))
@@ -293,6 +293,7 @@ def find_pose(
     hints=(),
     scorer: Scorer | None = None,
     auto: AutoParams = AutoParams(),
+    search: bool = True,
 ) -> AutoPose:
     """The pose of ``body`` in the observed frame ``obs``, from its voxels alone (see the module's text).
 
@@ -312,39 +313,18 @@ def find_pose(
         The scorer of ``body`` at ``obs`` 's voxel size (default: a new one of ``params.weighting``).
     auto : AutoParams
         How wide it searches.
+    search : bool
+        Search afresh (steps 1-4); ``False``: only refine the ``hints`` (at least one) by the passes.
     """
     t0 = time.perf_counter()
     if obs.n_occupied == 0:
         raise ValueError("auto start: the frame has no occupied voxels to find the body in")
+    if not search and not len(hints):
+        raise ValueError("auto start: without a search it needs a known pose (hints) to refine")
     scorer = Scorer(body, obs.voxel_size, params.weighting) if scorer is None else scorer
     evals0 = scorer.evaluations
     s = _Search(body, obs, params, scorer, np.random.default_rng(seed), auto)
-    legs = [p for p in s.limbs if len(s.steps[p.name]) > 1 and _hangs_below(body, p)]
-    others = [p for p in s.limbs if not any(p is q for q in legs)]
-    limb_segments = np.zeros(body.n_segments, bool)
-    for p in s.limbs:
-        limb_segments |= p.parts
-    # 1-2: headings, trunks; 3: the legs on every trunk
-    found = []
-    for _heading, q, origin in s.trunk_scan():
-        ignore = limb_segments.copy()
-        for p in legs:
-            q = s.limb(q, p, ignore)
-            ignore &= ~p.parts
-        found.append((q, origin))
-    w = s.weigh(np.stack([q for q, _ in found]))
-    order = np.argsort(-w, kind="stable")[: auto.keep]
-    # 4: arms and head on the best, then the passes; the hints join here
-    finished = []
-    for i in order:
-        q, origin = found[int(i)]
-        ignore = np.zeros(body.n_segments, bool)
-        for p in others:
-            ignore |= p.parts
-        for p in others:
-            q = s.limb(q, p, ignore)
-            ignore &= ~p.parts
-        finished.append((q, origin))
+    finished = _search_afresh(s) if search else []
     finished += [(body.clip(np.asarray(h, dtype=float)), "hint") for h in hints]
     for _ in range(auto.passes):
         finished = [(s.hierarchical_pass(q), o) for q, o in finished]
@@ -363,6 +343,35 @@ def find_pose(
         "seconds": round(time.perf_counter() - t0, 3),
     }
     return AutoPose(best.state.copy(), best.weight, hyps, info)
+
+
+def _search_afresh(s: _Search) -> list:
+    """Steps 1-4 of the module's text but the passes: ``[(state, origin)]`` of the kept hypotheses."""
+    body = s.body
+    legs = [p for p in s.limbs if len(s.steps[p.name]) > 1 and _hangs_below(body, p)]
+    others = [p for p in s.limbs if not any(p is q for q in legs)]
+    limb_segments = np.zeros(body.n_segments, bool)
+    for p in s.limbs:
+        limb_segments |= p.parts
+    found = []  # 1-2: headings, trunks; 3: the legs on every trunk
+    for _h, q, origin in s.trunk_scan():
+        ignore = limb_segments.copy()
+        for p in legs:
+            q = s.limb(q, p, ignore)
+            ignore &= ~p.parts
+        found.append((q, origin))
+    w = s.weigh(np.stack([q for q, _ in found]))
+    finished = []  # 4: the arms and the head on the best
+    for i in np.argsort(-w, kind="stable")[: s.auto.keep]:
+        q, origin = found[int(i)]
+        ignore = np.zeros(body.n_segments, bool)
+        for p in others:
+            ignore |= p.parts
+        for p in others:
+            q = s.limb(q, p, ignore)
+            ignore &= ~p.parts
+        finished.append((q, origin))
+    return finished
 
 
 def _hangs_below(body: Body, limb: Partition) -> bool:
