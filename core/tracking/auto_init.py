@@ -227,6 +227,7 @@ class _Search:
         """``q`` with ``limb`` searched over its whole range down its chain, and from the voxel proposals,
         each polished; the segments in ``ignore`` left out of the weighting."""
         a = self.annealing
+        ignore = ignore & ~limb.parts
         cand = q.copy()
         for step in self.steps[limb.name]:
             S = np.repeat(cand[None], a.particles, axis=0)
