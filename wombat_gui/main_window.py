@@ -208,6 +208,9 @@ class MainWindow(QMainWindow):
             a.setShortcutContext(Qt.ShortcutContext.WindowShortcut)
             e.addAction(a)
             self.addAction(a)
+        e.addSeparator()
+        self.act_fit = self._action(e, "&Fit pose to volume", self.fit_pose, "Ctrl+F")
+        self.act_accept = self._action(e, "&Accept proposed pose", self.pose_panel.accept, "Ctrl+Shift+A")
         v = bar.addMenu("&View")
         self.act_reset = self._action(v, "&Reset view", self.view.reset_view, "R")
         for axis, key in (("x", "1"), ("y", "2"), ("z", "3"), ("-x", "Shift+1"), ("-y", "Shift+2"), ("-z", "Shift+3")):
@@ -417,6 +420,12 @@ class MainWindow(QMainWindow):
     def _on_runs_changed(self) -> None:
         if not self.doc.run_going:  # while a run grows, the tree's run list has not changed
             self.project_tree.refresh()
+
+    def fit_pose(self) -> bool:
+        """Fit the shown pose to the frame's voxels (Ctrl+F; the Pose tab's Fit to volume), one undoable step."""
+        self.pose_dock.show()
+        self.pose_dock.raise_()
+        return self.pose_panel.fit_to_volume()
 
     def select_part(self, s: int):
         """A part was clicked in the 3-D view: show its DOFs in the Pose tab, the first one focused."""
@@ -669,6 +678,7 @@ class MainWindow(QMainWindow):
             event.ignore()
             return
         self.filter_panel.shutdown()  # a run going is cancelled, and what it finished stored
+        self.pose_panel.shutdown()  # a propagation going is cancelled
         if self.timeline.playing:
             self.timeline.toggle_play()
         self.settings.setValue("window/geometry", self.saveGeometry())

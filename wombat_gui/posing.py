@@ -29,20 +29,26 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import Qt, QThread, QTimer, Signal
 from PySide6.QtGui import QUndoCommand, QUndoGroup, QUndoStack
 from PySide6.QtWidgets import (
+    QApplication,
+    QCheckBox,
     QDoubleSpinBox,
     QGridLayout,
     QGroupBox,
     QLabel,
+    QProgressBar,
     QPushButton,
     QScrollArea,
     QSizePolicy,
     QSlider,
+    QSpinBox,
     QVBoxLayout,
     QWidget,
 )
+
+from core.errors import WombatError
 
 #: slider steps per unit: 0.1 degree for rotations, 1 mm for translations
 ROT_STEPS, TRANS_STEPS = 10, 1000
@@ -51,6 +57,13 @@ ROT_STEPS, TRANS_STEPS = 10, 1000
 TYPED_REACH = 1.0e6
 
 REFUSED_STYLE = "color: #f66;"
+
+
+def _job_threads() -> int:
+    """Threads for a propagation's kernels: all cores but one, which is left to the window."""
+    import os
+
+    return max(1, (os.cpu_count() or 2) - 1)
 
 
 def _is_translation(axis: int) -> bool:
@@ -181,6 +194,87 @@ class _DeleteGold(QUndoCommand):
         self.panel.doc.save_gold(self.frame, self.state)
 
 
+def _frames_text(frames) -> str:
+    """``3-7, 9`` for frames 3, 4, 5, 6, 7 and 9."""
+    frames, out, i = sorted(int(k) for k in frames), [], 0
+    while i < len(frames):
+        j = i
+        while j + 1 < len(frames) and frames[j + 1] == frames[j] + 1:
+            j += 1
+        out.append(str(frames[i]) if i == j else f"{frames[i]}-{frames[j]}")
+        i = j + 1
+    return ", ".join(out)
+
+
+class _Propose(QUndoCommand):
+    """Poses offered for frames as proposals (:meth:`Document.propose`); undoing takes back those
+    still untouched and puts back the proposals they replaced."""
+
+    def __init__(self, panel, states: dict, text: str):
+        super().__init__(text)
+        self.panel, self.states = panel, {int(k): np.array(v) for k, v in states.items()}
+        self.applied, self.replaced, self.kept = {}, {}, []
+
+    def redo(self) -> None:
+        self.applied, self.replaced, self.kept = self.panel.doc.propose(self.states)
+        if not self.applied:
+            self.setObsolete(True)  # every frame kept the user's pose: no step to undo
+
+    def undo(self) -> None:
+        self.panel.doc.withdraw(self.applied)
+        if self.replaced:
+            self.panel.doc.propose(self.replaced)
+
+
+class _Accept(QUndoCommand):
+    """Proposals stored as gold poses (:meth:`Document.accept`); undoing deletes those gold poses and
+    proposes the poses again."""
+
+    def __init__(self, panel, frames: list[int] | None, text: str):
+        super().__init__(text)
+        self.panel, self.frames, self.states = panel, frames, {}
+
+    def redo(self) -> None:
+        doc = self.panel.doc
+        frames = doc.proposed_frames if self.frames is None else self.frames
+        states = {k: doc.proposal(k) for k in frames if doc.is_proposed(k)}
+        done = doc.accept(list(states))
+        self.states = {k: states[k] for k in done}
+        if not done:
+            self.setObsolete(True)
+
+    def undo(self) -> None:
+        self.panel.doc.unaccept(self.states)
+
+
+class _Discard(QUndoCommand):
+    """Untouched proposals discarded; undoing proposes them again."""
+
+    def __init__(self, panel, frames: list[int], text: str):
+        super().__init__(text)
+        self.panel, self.frames, self.states = panel, frames, {}
+
+    def redo(self) -> None:
+        doc = self.panel.doc
+        self.states = {k: doc.proposal(k) for k in self.frames if doc.is_proposed(k)}
+        if not doc.withdraw(self.states):
+            self.setObsolete(True)
+
+    def undo(self) -> None:
+        self.panel.doc.propose(self.states)
+
+
+class PoseWorker(QThread):
+    """Runs one :class:`core.app.document.assist.PoseJob` (a propagation, fits of frames); touches no widget."""
+
+    def __init__(self, job, parent=None):
+        super().__init__(parent)
+        self.job = job
+
+    def run(self) -> None:
+        self.job.execute()
+
+
 class PosePanel(QWidget):
     """Sliders and spin boxes over the DOFs of the shown pose, and the gold-pose buttons.
 
@@ -243,6 +337,7 @@ class PosePanel(QWidget):
         self.next_button.clicked.connect(lambda: self.copy_gold(+1))
         self.truth_button.clicked.connect(lambda: self.from_truth())
         outer.addLayout(buttons)
+        outer.addWidget(self._make_assist())
         self.scroll = QScrollArea()
         self.scroll.setWidgetResizable(True)
         outer.addWidget(self.scroll, 1)
@@ -251,7 +346,70 @@ class PosePanel(QWidget):
         document.pose_changed.connect(self.refresh)
         document.gold_changed.connect(self._refresh_gold)
         document.edits_changed.connect(self._refresh_gold)
+        document.project_changed.connect(self._project_went)
         self.rebuild()
+
+    def _make_assist(self) -> QGroupBox:
+        """The assisted annotation's controls: fit to the voxels, propagate, interpolate, the proposals."""
+        box = QGroupBox("Assist")
+        grid = QGridLayout(box)
+        grid.setContentsMargins(4, 2, 4, 2)
+        grid.setSpacing(3)
+        self.fit_button = self._button(
+            "Fit to volume", "Search around the shown pose for one that fits this frame's voxels better (Ctrl+F)"
+        )
+        self.fit_joint_check = QCheckBox("selected joint only")
+        self.fit_joint_check.setToolTip(
+            "Fit only the DOFs of the joint selected in the 3-D view (else all, trunk first)"
+        )
+        self.fit_joint_check.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
+        self.propagate_button = self._button(
+            "Propagate", "Track on from the shown pose with the project's filter; the poses come as proposals"
+        )
+        self.propagate_spin = QSpinBox()
+        self.propagate_spin.setRange(1, 10000)
+        self.propagate_spin.setValue(10)
+        self.propagate_spin.setSuffix(" frames")
+        self.propagate_spin.setToolTip("How many frames Propagate tracks on (gold poses and hand edits are kept)")
+        self.interpolate_button = self._button(
+            "Interpolate", "Propose poses between the gold poses either side of this frame, per DOF"
+        )
+        self.interpolate_fit_check = QCheckBox("then fit each")
+        self.interpolate_fit_check.setToolTip("Fit each interpolated pose to its frame's voxels")
+        self.interpolate_fit_check.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
+        self.accept_button = self._button("Accept", "Store this frame's proposed pose as its gold pose (undoable)")
+        self.accept_all_button = self._button("Accept all", "Store every proposed pose as its frame's gold pose")
+        self.discard_button = self._button("Discard proposals", "Forget the proposed poses not changed by hand")
+        self.assist_cancel_button = self._button("Cancel", "Stop after the frame being worked on (its poses are kept)")
+        self.assist_progress = QProgressBar()
+        self.assist_progress.setTextVisible(True)
+        self.assist_progress.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
+        self.assist_progress.hide()
+        self.assist_cancel_button.hide()
+        grid.addWidget(self.fit_button, 0, 0)
+        grid.addWidget(self.fit_joint_check, 0, 1)
+        grid.addWidget(self.propagate_button, 1, 0)
+        grid.addWidget(self.propagate_spin, 1, 1)
+        grid.addWidget(self.interpolate_button, 2, 0)
+        grid.addWidget(self.interpolate_fit_check, 2, 1)
+        grid.addWidget(self.accept_button, 3, 0)
+        grid.addWidget(self.accept_all_button, 3, 1)
+        grid.addWidget(self.discard_button, 4, 0, 1, 2)
+        grid.addWidget(self.assist_progress, 5, 0)
+        grid.addWidget(self.assist_cancel_button, 5, 1)
+        self.fit_button.clicked.connect(lambda: self.fit_to_volume())
+        self.propagate_button.clicked.connect(lambda: self.propagate())
+        self.interpolate_button.clicked.connect(lambda: self.interpolate())
+        self.accept_button.clicked.connect(lambda: self.accept())
+        self.accept_all_button.clicked.connect(lambda: self.accept_all())
+        self.discard_button.clicked.connect(lambda: self.discard_proposals())
+        self.assist_cancel_button.clicked.connect(lambda: self.cancel_job())
+        self.worker: PoseWorker | None = None
+        self._job_of = None  # the project copy (its gold dict) the job's poses are for
+        self._poll = QTimer(self)
+        self._poll.setInterval(100)
+        self._poll.timeout.connect(self._show_progress)
+        return box
 
     def _button(self, text: str, tip: str) -> QPushButton:
         b = QPushButton(text)
@@ -373,7 +531,14 @@ class PosePanel(QWidget):
         spin.setFocus()
         spin.selectAll()
         self.selected = int(dofs[0])
+        self._refresh_assist()
         return self.selected
+
+    def selected_joint(self) -> str | None:
+        """The joint of the selected DOF (:meth:`select_segment`), ``None`` without a selection."""
+        if self.selected is None or self._body is None or self.selected >= self._body.n_dofs:
+            return None
+        return self._body.dof_names[self.selected].rsplit(".", 1)[0]
 
     # -- messages --------------------------------------------------------------------
     def show_message(self, text: str, refused: bool = False) -> None:
@@ -460,6 +625,220 @@ class PosePanel(QWidget):
             return False
         self.apply_state(state, "pose from truth")
         return True
+
+    # -- assisted annotation ------------------------------------------------------------
+    @property
+    def job_running(self) -> bool:
+        """Whether a propagation (or fits of interpolated poses) is going."""
+        return self.worker is not None
+
+    def fit_to_volume(self, joint_only: bool | None = None, seed: int = 0) -> bool:
+        """Fit the shown pose to this frame's voxels (:meth:`Document.fit_pose`) as one undoable step;
+        ``joint_only`` (default: the check box) fits only the selected joint's DOFs. The message says the
+        weight before and after; ``False`` when there is nothing to fit or nothing weighs more."""
+        doc = self.doc
+        if doc.state is None or doc.grid is None:
+            return False
+        joint = (
+            self.selected_joint() if (self.fit_joint_check.isChecked() if joint_only is None else joint_only) else None
+        )
+        if joint_only and joint is None:
+            self.show_message("Select a joint first (click a part in the 3-D view).", refused=True)
+            return False
+        QApplication.setOverrideCursor(Qt.CursorShape.WaitCursor)
+        try:
+            old = doc.state
+            fit = doc.fit_pose(dofs=None if joint is None else [joint], seed=seed)
+        finally:
+            QApplication.restoreOverrideCursor()
+        if fit is None:
+            return False
+        what = f"{joint}'s DOFs" if joint is not None else "all DOFs"
+        if fit.weight_after <= fit.weight_before:
+            self.show_message(f"Fit to volume ({what}): nothing near weighs more than {fit.weight_before:.3f}.")
+            return False
+        cmd = _EditPose(self, old, fit.state, -1)
+        cmd.setText("fit to volume")
+        self.undo_stack.push(cmd)
+        self.show_message(f"Fit to volume ({what}): weight {fit.weight_before:.3f} → {fit.weight_after:.3f}.")
+        return True
+
+    def propose(self, states: dict, text: str, kept=()) -> list[int]:
+        """Offer ``states`` (frame -> pose) as proposals, one undoable step of this frame's history; says
+        which frames kept the user's pose (and the frames ``kept`` already). Returns the frames proposed."""
+        if not states:
+            return []
+        cmd = _Propose(self, states, text)
+        self.undo_stack.push(cmd)
+        frames, kept = sorted(cmd.applied), sorted({*cmd.kept, *kept})
+        parts = []
+        if frames:
+            where = f"frame{'s' if len(frames) > 1 else ''} {_frames_text(frames)}"
+            parts.append(f"{text[0].upper() + text[1:]}: proposed poses at {where} (Accept stores them).")
+        if kept:
+            parts.append(f"Kept your own pose at frame{'s' if len(kept) > 1 else ''} {_frames_text(kept)}.")
+        self.show_message(" ".join(parts))
+        return frames
+
+    def propagate(self, count: int | None = None, direction: int = 1) -> bool:
+        """Track on from the shown pose for ``count`` frames (default: the spin box) in a worker thread; the
+        poses are proposed when it ends (:meth:`wait_job` in scripts and tests)."""
+        doc = self.doc
+        if self.job_running or doc.state is None:
+            return False
+        count = self.propagate_spin.value() if count is None else int(count)
+        try:
+            job = doc.propagation(count, direction, threads=_job_threads())
+        except (WombatError, ValueError) as exc:  # refused: say why
+            self.show_message(f"Cannot propagate: {exc}", refused=True)
+            return False
+        self._start_job(job, f"propagation from frame {doc.frame}")
+        return True
+
+    def interpolate(self, fit: bool | None = None) -> bool:
+        """Propose poses between the gold poses either side of this frame (:meth:`Document.interpolation`),
+        then, with ``fit`` (default: the check box), fitted to their frames in a worker thread."""
+        doc = self.doc
+        if self.job_running or doc.state is None:
+            return False
+        gap = doc.gold_gap()
+        states = doc.interpolation()
+        if gap is None or not states:
+            self.show_message("Interpolate needs gold poses either side of this frame, frames between.", refused=True)
+            return False
+        text = f"interpolation of frames {gap[0]}-{gap[1]}"
+        keep = doc.user_pose_frames()
+        states = {k: q for k, q in states.items() if k not in keep}  # the user's poses need no fitting
+        if not states:
+            self.show_message(f"Every frame between {gap[0]} and {gap[1]} has a pose of yours already.")
+            return False
+        if self.interpolate_fit_check.isChecked() if fit is None else fit:
+            self._start_job(doc.fit_frames(states, threads=_job_threads()), text + ", fitted")
+            return True
+        return bool(self.propose(states, text))
+
+    def accept(self) -> bool:
+        """Store this frame's proposed pose as its gold pose, one undoable step."""
+        doc = self.doc
+        if doc.untitled:
+            self.needs_file.emit("store gold poses")
+            return False
+        if not doc.is_proposed(doc.frame):
+            return False
+        self.undo_stack.push(_Accept(self, [doc.frame], f"accept the proposed pose of frame {doc.frame}"))
+        ok = doc.frame in doc.gold_frames
+        stored = f"Stored the proposed pose of frame {doc.frame} as its gold pose."
+        self.show_message(stored if ok else (doc.last_error or "The pose was not stored."), refused=not ok)
+        return ok
+
+    def accept_all(self) -> list[int]:
+        """Store every proposed pose as its frame's gold pose, one undoable step of this frame's history."""
+        doc = self.doc
+        if doc.untitled:
+            self.needs_file.emit("store gold poses")
+            return []
+        frames = doc.proposed_frames
+        if not frames:
+            return []
+        self.undo_stack.push(_Accept(self, None, f"accept {len(frames)} proposed poses"))
+        done = [k for k in frames if k in doc.gold_frames]
+        self.show_message(f"Stored the proposed poses of frames {_frames_text(done)} as gold poses.")
+        return done
+
+    def discard_proposals(self) -> list[int]:
+        """Forget every untouched proposal, one undoable step; hand edits stay."""
+        frames = self.doc.proposed_frames
+        if not frames:
+            return []
+        self.undo_stack.push(_Discard(self, frames, f"discard {len(frames)} proposed poses"))
+        self.show_message(f"Discarded the proposed poses of frames {_frames_text(frames)}.")
+        return frames
+
+    def cancel_job(self) -> bool:
+        """Stop the propagation (or the fits) after the frame it is on; the poses made are proposed."""
+        if self.worker is None:
+            return False
+        self.worker.job.cancel()
+        self.assist_cancel_button.setEnabled(False)
+        return True
+
+    def wait_job(self, ms: int = 600_000) -> bool:
+        """Block until the job ends and its poses are proposed (scripts); ``True`` when it has."""
+        if self.worker is None:
+            return True
+        if not self.worker.wait(ms):
+            return False
+        self._job_ended()
+        return True
+
+    def shutdown(self) -> None:
+        """Cancel a job going and wait for it (closing the window); its poses are dropped."""
+        if self.worker is not None:
+            self.worker.job.cancel()
+            self.worker.wait()
+            self._job_of = None
+            self._job_ended()
+
+    def _start_job(self, job, text: str) -> None:
+        self._job_text = text
+        self._job_of = None if self.doc.project is None else self.doc.project.gold
+        self.worker = PoseWorker(job, self)
+        self.worker.finished.connect(self._job_ended)
+        self.assist_progress.setRange(0, max(1, job.total))
+        self.assist_progress.setValue(0)
+        self.assist_progress.setFormat(f"{job.kind}: %v of %m frames")
+        self.assist_progress.show()
+        self.assist_cancel_button.show()
+        self.assist_cancel_button.setEnabled(True)
+        self._refresh_assist()
+        self.worker.start()
+        self._poll.start()
+
+    def _show_progress(self) -> None:
+        if self.worker is not None:
+            self.assist_progress.setValue(self.worker.job.done)
+
+    def _job_ended(self) -> None:
+        """The worker ended (its signal, or :meth:`wait_job`): propose what it made, once."""
+        worker = self.worker
+        if worker is None or worker.isRunning():
+            return
+        self.worker = None
+        self._poll.stop()
+        self.assist_progress.hide()
+        self.assist_cancel_button.hide()
+        job = worker.job
+        worker.deleteLater()
+        poses = job.snapshot()
+        same = self.doc.project is not None and self.doc.project.gold is self._job_of
+        if job.status == "failed":
+            self.show_message(f"The {job.kind} failed: {job.error}", refused=True)
+        elif same and poses:
+            text = self._job_text + (" (cancelled)" if job.status == "cancelled" else "")
+            self.propose(poses, text, kept=getattr(job, "anchored", ()))
+        elif same:
+            self.show_message(f"The {job.kind} made no poses.")
+        self._refresh_assist()
+
+    def _project_went(self) -> None:
+        """Another project (or the same one's model): a job going is for the old one."""
+        if self.worker is not None and (self.doc.project is None or self.doc.project.gold is not self._job_of):
+            self.worker.job.cancel()
+
+    def _refresh_assist(self) -> None:
+        doc = self.doc
+        has = doc.project is not None and doc.state is not None
+        idle = has and self.worker is None
+        proposed = doc.proposed_frames if has else []
+        joint = self.selected_joint()
+        self.fit_button.setEnabled(has and doc.grid is not None)
+        self.fit_joint_check.setEnabled(joint is not None)
+        self.fit_joint_check.setText(f"{joint} only" if joint is not None else "selected joint only")
+        self.propagate_button.setEnabled(idle)
+        self.interpolate_button.setEnabled(idle and doc.gold_gap() is not None)
+        self.accept_button.setEnabled(has and doc.frame in proposed)
+        self.accept_all_button.setEnabled(bool(proposed))
+        self.discard_button.setEnabled(bool(proposed))
 
     # -- gold poses ----------------------------------------------------------------------
     def save_gold(self) -> bool:
@@ -585,3 +964,8 @@ class PosePanel(QWidget):
         self.prev_button.setEnabled(has and self.neighbour_gold(-1, frames) is not None)
         self.next_button.setEnabled(has and self.neighbour_gold(+1, frames) is not None)
         self.truth_button.setEnabled(has and doc.truth_joints() is not None)
+        proposed = doc.proposed_frames if has else []
+        if proposed:
+            text += f"; proposed at frame{'s' if len(proposed) > 1 else ''} {_frames_text(proposed)}"
+            self.gold_label.setText(text)
+        self._refresh_assist()

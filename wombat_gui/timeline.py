@@ -42,6 +42,8 @@ RUN_COLOUR = QColor(80, 150, 235)
 #: colours of the marks: frames with unsaved hand edits, frames where the shown run is unsure
 EDIT_COLOUR = QColor(245, 130, 40)
 UNSURE_COLOUR = QColor(225, 50, 50)
+#: colour of the marks of frames with a proposed pose (Pose tab: Propagate, Interpolate) not yet accepted
+PROPOSED_COLOUR = QColor(170, 110, 235)
 #: pixels from a gold mark within which a click goes to it
 CLICK_REACH_PX = 5
 
@@ -49,7 +51,8 @@ CLICK_REACH_PX = 5
 class FrameMarks(QWidget):
     """A thin strip above the slider: a tick at every gold frame, a bar under the shown run's frames, red
     ticks on it where the run is unsure of a joint (its confidence below :data:`UNSURE_BELOW`), and short
-    orange ticks at the frames with unsaved hand edits.
+    orange ticks at the frames with unsaved hand edits (violet where the edit is a proposed pose not yet
+    accepted or changed).
 
     Clicking at (or within :data:`CLICK_REACH_PX` of) a gold tick emits ``clicked(frame)``.
     """
@@ -65,6 +68,7 @@ class FrameMarks(QWidget):
         self.run_name: str | None = None
         self.unsure = np.zeros(0, int)
         self.edited: list[int] = []
+        self.proposed: list[int] = []
         self.setFixedHeight(9)
         self.setMouseTracking(True)
         for signal in (document.gold_changed, document.project_changed, document.runs_changed, document.edits_changed):
@@ -78,7 +82,9 @@ class FrameMarks(QWidget):
         self.run_name = doc.run_name if run is not None else None
         self.run_frames = np.zeros(0, int) if run is None else np.unique(np.asarray(run.frames, int))
         self.unsure = np.zeros(0, int) if run is None else unsure_frames(run)
-        self.edited = list(doc.edited_frames)
+        proposed = getattr(doc, "proposed_frames", [])
+        self.proposed = list(proposed)
+        self.edited = [k for k in doc.edited_frames if k not in set(proposed)]
         self.setToolTip(self.describe())
         self.update()
 
@@ -104,6 +110,9 @@ class FrameMarks(QWidget):
         if self.edited:
             shown = ", ".join(str(k) for k in self.edited[:30]) + (" …" if len(self.edited) > 30 else "")
             lines.append(f"Orange ticks: unsaved hand edits (not stored as gold poses) at frames {shown}.")
+        if self.proposed:
+            shown = ", ".join(str(k) for k in self.proposed[:30]) + (" …" if len(self.proposed) > 30 else "")
+            lines.append(f"Violet ticks: proposed poses to accept or correct (Pose tab) at frames {shown}.")
         return "\n".join(lines)
 
     def spans(self) -> list[tuple[int, int]]:
@@ -156,6 +165,10 @@ class FrameMarks(QWidget):
             p.drawLine(x, 0, x, h - 1)
         p.setPen(QPen(EDIT_COLOUR, 2))
         for k in self.edited:
+            x = self.x_of(k)
+            p.drawLine(x, 0, x, 3)
+        p.setPen(QPen(PROPOSED_COLOUR, 2))
+        for k in self.proposed:
             x = self.x_of(k)
             p.drawLine(x, 0, x, 3)
         p.end()

@@ -336,6 +336,11 @@ class Propagation(PoseJob):
         """The frames tracked (anchors included: they are passed through)."""
         return [k for k in self._frames if k not in self.anchors]
 
+    @property
+    def anchored(self) -> list[int]:
+        """The frames on the way that hold the user's pose (passed through, no proposal)."""
+        return [k for k in self._frames if k in self.anchors]
+
     def _run(self, frames) -> None:
         from core.tracking.tracker import Tracker
 
