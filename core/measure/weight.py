@@ -272,6 +272,26 @@ class Scorer:
         (:class:`FixedParts`: the same counts and weights, walking only the moving parts' points)."""
         return FixedParts(self, obs, base_state, dofs)
 
+    def weighing(self, obs: Observation, parts, dofs, base_state, moving_only: bool = True, coarse=None):
+        """The weighings of one search that moves ``dofs (D,) bool`` away from ``base_state``, on ``parts``:
+        ``(weigh, coarse)``, each ``states (N, D) -> (N,)``.
+
+        ``weigh`` is :meth:`weigh` (by :meth:`fixed` when ``moving_only``: the same weights); ``coarse``
+        the same at ``coarse`` times the voxel size (:meth:`coarse`, :meth:`coarse_observation`), or
+        ``None`` when ``coarse`` is ``None``.
+        """
+
+        def one(scorer: Scorer, o: Observation):
+            if moving_only:
+                fixed = scorer.fixed(o, base_state, dofs)
+                return lambda X: fixed.weigh(X, parts)
+            return lambda X: scorer.weigh(o, X, parts)
+
+        if coarse is None:
+            return one(self, obs), None
+        small = self.coarse(coarse)
+        return one(self, obs), one(small, small.coarse_observation(obs))
+
     def coarse(self, factor: int) -> "Scorer":
         """This body rasterised at ``factor`` times the voxel size (built once per factor), with the same
         parameters; what it weighs is counted in this scorer's :attr:`evaluations` too. It weighs the
@@ -354,7 +374,8 @@ class FixedParts:
     and a fixed one land on the same voxel, the one first in segment order claims it, and the other's
     counts (claimed voxels, model volume, overlap) change as :meth:`Scorer.counts` would change them.
     The counts are those of :meth:`Scorer.counts`, integer for integer, and so are the weights of
-    :meth:`weigh`. A state whose held DOFs are not exactly the base's is counted the full way.
+    :meth:`weigh`. When every state of a call holds other values, they become the base; a state whose
+    held DOFs are not exactly the base's among others that are is counted the full way.
 
     Parameters
     ----------
@@ -373,17 +394,23 @@ class FixedParts:
             raise ValueError(f"base state must be ({body.n_dofs},) for body {body.name!r}, got shape {base.shape}")
         if abs(obs.voxel_size - scorer.voxel_size) > 1e-12:
             raise ValueError(f"observation has {obs.voxel_size} m voxels, the scorer {scorer.voxel_size} m")
-        self.scorer, self.obs, self.base = scorer, obs, base.copy()
+        self.scorer, self.obs = scorer, obs
         #: (S,) bool: the parts whose cells are found per particle
         self.moving = moved_parts(body, dofs)
         self._held = ~self.moving[body.dof_segment]
         self._segments = np.flatnonzero(self.moving).astype(np.int64)
-        S = body.n_segments
-        self._base = [np.zeros(S, np.int32) for _ in range(4)]
-        self._owner = np.full(obs.occupancy.size, -1, np.int32)
+        self._base = [np.zeros(body.n_segments, np.int32) for _ in range(4)]
+        self._owner = np.empty(obs.occupancy.size, np.int32)
+        self._prepare(base)
+
+    def _prepare(self, base: np.ndarray) -> None:
+        """Find the fixed parts' cells and counts in ``base``."""
+        scorer, obs = self.scorer, self.obs
+        self.base = base.copy()
         if self.moving.all():
             return  # nothing holds: every particle is counted the full way
-        T0, _ = forward_kinematics_batch(body, base[None])
+        self._owner.fill(-1)
+        T0, _ = forward_kinematics_batch(scorer.body, base[None])
         _kernels.fixed_cells(
             T0[0],
             scorer.points,
@@ -407,6 +434,9 @@ class FixedParts:
             return scorer.state_counts(obs, states)
         T, _ = forward_kinematics_batch(scorer.body, states)
         same = np.all(states[:, self._held] == self.base[self._held], axis=1)
+        if not same.any() and (states[:, self._held] == states[0, self._held]).all():
+            self._prepare(states[0])  # all hold other values (one rounding away, say): count from those
+            same[:] = True
         N, S = T.shape[0], scorer.body.n_segments
         n_points = np.diff(scorer.offsets)
         if not same.any():

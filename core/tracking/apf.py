@@ -8,6 +8,12 @@ through ``M`` layers against any ``weigh(states) -> (N,)`` function within a
 carries the elites over unchanged (thesis 5.1.3; their weights are reused,
 not recomputed), resamples the rest (:data:`~core.tracking.resampling.RESAMPLERS`)
 and diffuses them (:data:`~core.tracking.diffusion.DIFFUSIONS`).
+
+Coarse to fine (``params.coarse_layers``): given a second, cheaper ``coarse``
+weighing (the model and the voxels at a coarser voxel size), the first layers
+weigh with it and the rest with ``weigh``; at the switch the elites are
+weighed again, so β and the survivors are always picked among weights of one
+scale.
 """
 
 from __future__ import annotations
@@ -62,12 +68,14 @@ def anneal(
     params: AnnealingParams,
     rng: np.random.Generator,
     beta_rule: str = "survival",
+    coarse: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> SearchResult:
     """Run ``params.layers`` annealing layers from an initial set ``particles (N, D)``.
 
     ``sigma (D,)`` is the first layer's spread (constant strategy) and the
     floor's scale; only ``space.active`` DOFs move. Circular DOFs wrap, the
-    others are reflected into their limits.
+    others are reflected into their limits. ``coarse``: the weighing of the
+    first :func:`coarse_layers` layers (none: every layer weighs with ``weigh``).
     """
     S = np.array(particles, dtype=float)
     N, D = S.shape
@@ -76,7 +84,8 @@ def anneal(
     spread = Spread(base, space.circular, params.diffusion_scale, params.decay, np.where(active, 1e-3 * base, 0.0))
     choose_beta, resample, diffuse = BETA_RULES[beta_rule], RESAMPLERS[params.resampling], DIFFUSIONS[params.diffusion]
     t0 = time.perf_counter()
-    w = np.asarray(weigh(S), dtype=float)
+    n_coarse = coarse_layers(params) if coarse is not None else 0
+    w = np.asarray((coarse if n_coarse else weigh)(S), dtype=float)
     evals = N
     diags = []
     n_elite = min(params.elites, N - 1)
@@ -94,9 +103,27 @@ def anneal(
         noise[:, ~active] = 0.0
         new = space.limit(S[idx] + noise)
         S = np.concatenate([S[elite], new])
-        w = np.concatenate([w[elite], np.asarray(weigh(new), dtype=float)])
-        evals = N - n_elite
+        if n_coarse and layer + 1 == n_coarse:  # the switch to full resolution: the elites weighed again
+            w = np.asarray(weigh(S), dtype=float)
+            evals = N
+        else:
+            w = np.concatenate([w[elite], np.asarray((coarse if layer + 1 < n_coarse else weigh)(new), dtype=float)])
+            evals = N - n_elite
     k = int(np.argmax(w))
     estimate = weighted_mean(S, pi, space.circular) if params.estimate == "mean" else S[k].copy()
     estimate = space.limit(estimate[None])[0]
     return SearchResult(estimate, float(w[k]), S[k].copy(), S, w, pi, np.array(diags, dtype=float))
+
+
+def coarse_layers(params: AnnealingParams) -> int:
+    """How many early layers of a search under ``params`` weigh coarse: ``coarse_layers``, at most all but
+    the last (the estimate and its weight are always at full resolution)."""
+    return min(params.coarse_layers, params.layers - 1)
+
+
+def search_evaluations(params: AnnealingParams, n: int | None = None, coarse: bool = False) -> int:
+    """The evaluations one :func:`anneal` search under ``params`` costs with ``n`` particles (default
+    ``params.particles``), ``coarse`` when it is given a coarse weighing."""
+    n = params.particles if n is None else int(n)
+    evals = n + (params.layers - 1) * (n - min(params.elites, n - 1))
+    return evals + (min(params.elites, n - 1) if coarse and coarse_layers(params) > 0 else 0)

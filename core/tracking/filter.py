@@ -3,10 +3,10 @@
 Per frame: predict where to search from the last estimate (an optional
 motion prior), then for each partition in order re-seed the particles around
 the estimate (thesis 4.4.4: a share of them wider), search the partition's
-DOFs on its own parts by annealing (:func:`core.tracking.apf.anneal`), take
-its estimate, and hand it to the refinement steps (limb recovery,
-:mod:`core.tracking.recovery`); finally weigh the estimate and record it with
-its evaluation points and every layer's diagnostics.
+DOFs on its own parts by annealing (:func:`core.tracking.apf.anneal`, weighed
+as :meth:`AnnealedParticleFilter.weighing` says), take its estimate, and hand
+it to the refinement steps (limb recovery, :mod:`core.tracking.recovery`);
+finally weigh the estimate and record it with its evaluation points and every layer's diagnostics.
 
 :class:`AnnealedParticleFilter` knows nothing about bodies or voxels: it
 needs a :class:`~core.tracking.search.SearchSpace`, partitions (``dofs``,
@@ -44,11 +44,9 @@ class FrameResult:
 
 
 class Refinement(Protocol):
-    """A step run after each partition's search, before the next partition is searched from the
-    estimate (e.g. :class:`core.tracking.recovery.LimbRecovery`). Both methods get the filter itself
-    (its ``scorer``, ``space``, ``sigma``, ``rng``, :meth:`~AnnealedParticleFilter.seed_particles` and
-    :meth:`~AnnealedParticleFilter.search`) and the frame's observation.
-    """
+    """A step run after each partition's search, before the next is searched from the estimate (e.g.
+    :class:`core.tracking.recovery.LimbRecovery`). Both methods get the filter itself (its ``scorer``,
+    ``space``, ``sigma``, ``rng``, ``seed_particles``, ``weighing`` and ``search``) and the frame's observation."""
 
     def prepare(self, flt, obs, state: np.ndarray) -> None:
         """Before each frame of a run, with the state the frame starts from."""
@@ -97,6 +95,15 @@ class AnnealedParticleFilter:
         self.points = points if points is not None else (lambda state: np.zeros((0, 3)))
         self.rng = np.random.default_rng(params.annealing.seed)
 
+    weigh_moving_only = True  #: walk only the parts a search moves (the same weights; off: for comparison)
+
+    def weighing(self, obs, parts, dofs: np.ndarray, base: np.ndarray, annealing: AnnealingParams):
+        """``(weigh, coarse)``: a search's weighings, fine and coarse (:meth:`core.measure.weight.Scorer.weighing`)."""
+        if not hasattr(self.scorer, "weighing"):
+            return (lambda X: self.scorer.weigh(obs, X, parts)), None
+        coarse = annealing.coarse_factor if annealing.coarse_layers > 0 and annealing.layers > 1 else None
+        return self.scorer.weighing(obs, parts, dofs, base, self.weigh_moving_only, coarse)
+
     def seed_particles(self, centre: np.ndarray, active: np.ndarray, last: np.ndarray | None = None) -> np.ndarray:
         """``N`` particles around ``centre``, moving only ``active``; a share of them with the wider spread.
 
@@ -123,10 +130,10 @@ class AnnealedParticleFilter:
         return self.space.clip(self.space.wrap(state + v * self.space.difference(state, before)))
 
     def search(
-        self, weigh, particles: np.ndarray, active: np.ndarray, sigma, annealing: AnnealingParams
+        self, weigh, particles: np.ndarray, active: np.ndarray, sigma, annealing: AnnealingParams, coarse=None
     ) -> SearchResult:
         """One annealing search of the ``active`` DOFs from ``particles`` (:func:`~core.tracking.apf.anneal`)."""
-        return anneal(weigh, particles, self.space.only(active), sigma, annealing, self.rng)
+        return anneal(weigh, particles, self.space.only(active), sigma, annealing, self.rng, coarse=coarse)
 
     def track_frame(self, obs, previous: np.ndarray, before: np.ndarray | None = None) -> FrameResult:
         """Search one frame starting from the previous frame's estimate.
@@ -141,14 +148,9 @@ class AnnealedParticleFilter:
         evals0 = self.scorer.evaluations
         diags, owner, recovered = [], [], 0
         for k, part in enumerate(self.partitions):
-            S = self.seed_particles(estimate, part.dofs, last)
-            result = self.search(
-                lambda X, parts=part.parts: self.scorer.weigh(obs, X, parts),
-                S,
-                part.dofs,
-                self.sigma,
-                part.annealing(self.params.annealing),
-            )
+            S, a = self.seed_particles(estimate, part.dofs, last), part.annealing(self.params.annealing)
+            weigh, coarse = self.weighing(obs, part.parts, part.dofs, S[-1], a)
+            result = self.search(weigh, S, part.dofs, self.sigma, a, coarse)
             estimate = np.where(part.dofs, result.estimate, estimate)
             diags.append(result.diagnostics)
             owner += [k] * len(result.diagnostics)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from core.model.body import Body
+from core.tracking.apf import search_evaluations
 from core.tracking.params import AnnealingParams, FilterParams
 from core.tracking.schemes import Partition, parts_of
 
@@ -82,6 +83,12 @@ class LimbRecovery:
         The chain steps' spread: the filter's ``sigma`` times this.
     annealing : AnnealingParams
         The annealing of every recovery search.
+    proposals : bool
+        Also search from poses read off the unexplained voxels (:meth:`propose`).
+    budget : int
+        The most evaluations recovery may spend in one frame, 0 = no limit: a search that would take
+        the frame's recovery past it is not run (the collapse checks and the final comparison, a few
+        evaluations a limb, are always run and counted).
 
     Attributes
     ----------
@@ -99,8 +106,13 @@ class LimbRecovery:
         wide_factor: float,
         annealing: AnnealingParams,
         proposals: bool = False,
+        budget: int = 0,
     ):
         self.limbs = list(limbs)
+        self.budget = int(budget)
+        #: evaluations spent by recovery in the frame last seen (for :attr:`budget`)
+        self.spent = 0
+        self._frame = None
         self.proposals = bool(proposals)
         self._proposer = None
         self.steps = steps
@@ -122,6 +134,7 @@ class LimbRecovery:
             params.transition.wide_factor,
             params.annealing,
             params.partitioning.proposals,
+            params.partitioning.recovery_budget,
         )
 
     # -- the refinement protocol -------------------------------------------------------------
@@ -175,30 +188,72 @@ class LimbRecovery:
         above it holding; then the whole limb is annealed from what was found,
         on the limb's parts. The candidate replaces the estimate only if the
         whole body weighs more with it, so a limb cannot win by taking voxels
-        another part explains.
+        another part explains. With a :attr:`budget`, a search that would take
+        the frame's recovery past it is skipped (a step cut short ends the
+        chain there), and the best of what was found is compared.
         """
+        scorer = flt.scorer
+        if obs is not self._frame:  # a new frame: its budget is whole again
+            self._frame, self.spent = obs, 0
+        mark = getattr(scorer, "evaluations", 0)  # (a stand-in that does not count has no budget)
+        try:
+            return self._recover(flt, obs, estimate, limb, mark)
+        finally:
+            self.spent += getattr(scorer, "evaluations", 0) - mark
+
+    def _recover(self, flt, obs, estimate: np.ndarray, limb: Partition, mark: int) -> tuple[np.ndarray, int]:
         first = self.collapsed(flt, obs, estimate, limb)
         if first is None:
             return estimate, 0
         a, scorer = self.annealing, flt.scorer
         wide_sigma = flt.sigma * self.wide_factor
+        searched = False
+
+        def search(S, dofs, parts, sigma):
+            """One search within the budget (``None`` when it would overrun it)."""
+            nonlocal searched
+            weigh, coarse = self._weighing(flt, obs, parts, dofs, S[-1], a)
+            cost = search_evaluations(a, len(S), coarse is not None)
+            if self.budget and self.spent + (getattr(scorer, "evaluations", 0) - mark) + cost > self.budget:
+                return None
+            searched = True
+            return (
+                flt.search(weigh, S, dofs, sigma, a, coarse)
+                if coarse is not None
+                else flt.search(weigh, S, dofs, sigma, a)
+            )
+
         candidate = estimate.copy()
         for step in self.steps[limb.name][first:]:
             S = np.repeat(candidate[None], a.particles, axis=0)
             S[1:, step.dofs] = flt.space.random(flt.rng, a.particles - 1)[:, step.dofs]
-            alt = flt.search(lambda X, parts=step.parts: scorer.weigh(obs, X, parts), S, step.dofs, wide_sigma, a)
+            alt = search(S, step.dofs, step.parts, wide_sigma)
+            if alt is None:
+                break
             candidate = np.where(step.dofs, alt.estimate, candidate)
+        candidates = [estimate]
         S = flt.seed_particles(candidate, limb.dofs)
-        alt = flt.search(lambda X: scorer.weigh(obs, X, limb.parts), S, limb.dofs, flt.sigma, a)
-        candidates = [estimate, np.where(limb.dofs, alt.estimate, candidate)]
+        alt = search(S, limb.dofs, limb.parts, flt.sigma)
+        candidates.append(candidate if alt is None else np.where(limb.dofs, alt.estimate, candidate))
         for proposal in self.propose(flt, obs, estimate, limb):
             S = flt.seed_particles(proposal, limb.dofs)
             S[0] = proposal
-            alt = flt.search(lambda X: scorer.weigh(obs, X, limb.parts), S, limb.dofs, flt.sigma, a)
-            candidates.append(np.where(limb.dofs, alt.estimate, proposal))
+            alt = search(S, limb.dofs, limb.parts, flt.sigma)
+            if alt is not None:
+                candidates.append(np.where(limb.dofs, alt.estimate, proposal))
+        if not searched:
+            return estimate, 0
         w = scorer.weigh(obs, np.stack(candidates))
         best = int(np.argmax(w))
         return (candidates[best], 1) if best > 0 and w[best] > w[0] else (estimate, 0)
+
+    @staticmethod
+    def _weighing(flt, obs, parts, dofs, base, a):
+        """The filter's weighings of a search (:meth:`AnnealedParticleFilter.weighing`), or the scorer's
+        plain ``weigh`` for a filter without them."""
+        if hasattr(flt, "weighing"):
+            return flt.weighing(obs, parts, dofs, base, a)
+        return (lambda X: flt.scorer.weigh(obs, X, parts)), None
 
     def propose(self, flt, obs, estimate: np.ndarray, limb: Partition) -> list[np.ndarray]:
         """With ``proposals`` on and a scorer that knows its body: the limb's poses read off the voxels the

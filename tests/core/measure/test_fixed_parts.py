@@ -126,6 +126,16 @@ def test_states_off_the_base_are_counted_the_full_way(body, frame):
     assert scorer.evaluations - before == 2 * len(X)
     for f in FIELDS:
         np.testing.assert_array_equal(getattr(got, f), getattr(want, f), err_msg=f)
+    # every state holding the same other values: they become the base
+    fixed = scorer.fixed(obs, base, dofs)
+    Y = X.copy()
+    Y[:, body.dof("root.tx")] = base[body.dof("root.tx")] + 0.01
+    Y[:, body.dof("shoulder_r.rx")] = base[body.dof("shoulder_r.rx")]
+    got = fixed.counts(Y)
+    assert fixed.base[body.dof("root.tx")] == Y[0, body.dof("root.tx")]
+    want = scorer.state_counts(obs, Y)
+    for f in FIELDS:
+        np.testing.assert_array_equal(getattr(got, f), getattr(want, f), err_msg=f)
 
 
 def test_fixed_checks_its_inputs(body, frame):

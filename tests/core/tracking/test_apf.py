@@ -3,7 +3,9 @@
 import numpy as np
 import pytest
 
-from core.tracking.apf import DIAGNOSTICS, anneal
+from dataclasses import replace
+
+from core.tracking.apf import DIAGNOSTICS, anneal, search_evaluations
 from core.tracking.diffusion import STRATEGIES
 from core.tracking.params import AnnealingParams
 from core.tracking.resampling import RESAMPLERS
@@ -151,3 +153,31 @@ def test_one_layer_only_weighs():
     assert len(weigh.calls) == 1 and r.diagnostics.shape == (1, 7)
     np.testing.assert_array_equal(r.particles, S0)
     np.testing.assert_array_equal(r.best, S0[np.argmax(weigh(S0))])
+
+
+def test_coarse_layers_weigh_coarse_then_fine_with_the_elites_weighed_again():
+    p = AnnealingParams(particles=30, layers=6, elites=4, coarse_layers=2)
+    fine, coarse = Gauss(), Gauss(sigma=0.4)  # the coarse weighing is another scale
+    S0 = np.random.default_rng(100).uniform(-1, 1, (30, 4))
+    r = anneal(fine, S0, SearchSpace(LOWER, UPPER, CIRC), np.full(4, 0.3), p, np.random.default_rng(1), coarse=coarse)
+    assert [len(X) for X in coarse.calls] == [30, 26]  # layers 0 and 1
+    assert [len(X) for X in fine.calls] == [30, 26, 26, 26]  # the switch weighs the elites again
+    seen = np.vstack(coarse.calls)  # the elites weighed again are particles the coarse layers weighed
+    assert all((seen == e).all(axis=1).any() for e in fine.calls[0][:4])
+    assert r.diagnostics[:, DIAGNOSTICS.index("evaluations")].tolist() == [30, 26, 30, 26, 26, 26]
+    assert r.weight == pytest.approx(float(Gauss()(r.best[None])[0]))  # the result is weighed fine
+    assert np.linalg.norm(r.estimate - X_STAR) < 0.3  # from particles spread over [-1, 1]^4
+    # without a coarse weighing, coarse_layers changes nothing
+    a, _ = _run(p)
+    b, _ = _run(AnnealingParams(particles=30, layers=6, elites=4))
+    np.testing.assert_array_equal(a.estimate, b.estimate)
+
+
+def test_coarse_layers_leave_the_last_layer_fine():
+    p = AnnealingParams(particles=10, layers=3, elites=2, coarse_layers=50)
+    fine, coarse = Gauss(), Gauss()
+    S0 = np.random.default_rng(100).uniform(-1, 1, (10, 4))
+    anneal(fine, S0, SearchSpace(LOWER, UPPER, CIRC), np.full(4, 0.3), p, np.random.default_rng(1), coarse=coarse)
+    assert [len(X) for X in coarse.calls] == [10, 8] and [len(X) for X in fine.calls] == [10]
+    assert search_evaluations(p, coarse=True) == 10 + 2 * 8 + 2
+    assert search_evaluations(p) == search_evaluations(replace(p, coarse_layers=0), coarse=True) == 26

@@ -12,6 +12,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from core.tracking.apf import search_evaluations
 from core.tracking.params import AnnealingParams
 from core.tracking.recovery import LimbRecovery, shares
 from core.tracking.schemes import Partition
@@ -145,3 +146,70 @@ def test_the_threshold_is_a_fraction_of_the_reference(threshold, recovered):
     r.reference = {"arm": 1.0}  # no step references: the limb as a whole
     half = GOOD + np.array([0.0, 0.0, 0.6])  # explains half its points
     assert r.refine(flt, None, half, ARM)[1] == recovered
+
+
+class CountingScorer(Scorer):
+    """The stand-in scorer, counting the states it weighs."""
+
+    def __init__(self):
+        super().__init__()
+        self.evaluations = 0
+
+    def state_counts(self, obs, X):
+        self.evaluations += len(np.atleast_2d(X))
+        return super().state_counts(obs, X)
+
+    def weigh(self, obs, X, parts=None):
+        self.evaluations += len(np.atleast_2d(X))
+        return super().weigh(obs, X, parts)
+
+
+class CountingFilter(Filter):
+    """The stand-in filter whose searches cost what an annealing search costs."""
+
+    def __init__(self, answer=GOOD):
+        super().__init__(answer)
+        self.scorer = CountingScorer()
+
+    def search(self, weigh, S, active, sigma, annealing):
+        self.scorer.evaluations += search_evaluations(annealing, len(S))
+        return super().search(weigh, S, active, sigma, annealing)
+
+
+def _budgeted(flt, budget):
+    a = AnnealingParams(particles=8, layers=2)
+    r = LimbRecovery([ARM], STEPS, 0.5, wide_factor=3.0, annealing=a, budget=budget)
+    r.prepare(flt, None, GOOD)
+    return r
+
+
+def test_recovery_stops_at_its_budget_and_keeps_what_it_found():
+    one = search_evaluations(AnnealingParams(particles=8, layers=2))  # 8 + 1 * (8 - 5) = 11
+    assert one == 11
+    folded = GOOD + np.array([0.0, 0.0, 0.6])
+    frame = object()
+    flt = CountingFilter()
+    r = _budgeted(flt, budget=one + 1)  # room for the collapse check and the forearm step, not the limb
+    est, n = r.refine(flt, frame, folded, ARM)
+    assert n == 1 and len(flt.searches) == 1  # the forearm step found it; the limb's search was not run
+    np.testing.assert_array_equal(est, GOOD)
+    assert r.spent == 1 + one + 2  # the check, the search, the final comparison of two candidates
+    # the same frame again: the budget is spent, nothing is searched
+    est, n = r.refine(flt, frame, folded, ARM)
+    assert n == 0 and est is folded and len(flt.searches) == 1
+    # the next frame has its budget again
+    est, n = r.refine(flt, object(), folded, ARM)
+    assert n == 1 and len(flt.searches) == 2
+    # without a budget both searches run
+    flt = CountingFilter()
+    est, n = _budgeted(flt, budget=0).refine(flt, frame, folded, ARM)
+    assert n == 1 and len(flt.searches) == 2
+
+
+def test_a_budget_below_one_search_searches_nothing():
+    flt = CountingFilter()
+    r = _budgeted(flt, budget=5)
+    lost = GOOD + np.array([0.0, 0.6, 0.6])
+    est, n = r.refine(flt, object(), lost, ARM)
+    assert n == 0 and est is lost and flt.searches == []
+    assert r.spent == 1  # the collapse check only
