@@ -9,6 +9,7 @@
     wombat demo [--frames N]       headless demo of the body model
     wombat model check FILE [--json]
     wombat model default [--height M] [--out FILE]
+    wombat model from-run RUN.npz [--out MODEL.xml]   the model a run tracked with (adapted to its subject)
     wombat scene from-mocap FILE --out DIR [--fps 30] [--start S] [--frames N] [--voxel 0.02] ...
     wombat scene from-video --rig RIG --camera DIR ... --bounds ... --out DIR
     wombat scene export-npz DIR OUT.npz | import-npz IN.npz [--truth T.npz] --out DIR | info DIR
@@ -104,6 +105,36 @@ def _cmd_model_default(args) -> int:
     if args.out:
         save_body(body, args.out)
         print(f"wrote {args.out}: {body.n_segments} segments, {body.n_dofs} DOFs")
+    else:
+        sys.stdout.write(dumps_body(body).decode("utf-8"))
+    return 0
+
+
+def model_of_run(path):
+    """The model a run (a result ``.npz``) tracked with, read from its ``meta["model_xml"]``: for a run
+    that adapted the model, the adapted one. ``ModelFileError`` naming the file when it is no readable
+    result or holds no model."""
+    from core.errors import ModelFileError
+    from core.model.xml import loads_body
+    from core.tracking.result import TrackResult
+
+    try:
+        result = TrackResult.load(path)
+    except WombatError as exc:
+        raise ModelFileError(f"not a run with a model: {getattr(exc, 'reason', exc)}", str(path)) from None
+    xml = result.meta.get("model_xml")
+    if not isinstance(xml, str) or not xml.strip():
+        raise ModelFileError("the run holds no model (its meta has no model_xml)", str(path))
+    return loads_body(xml.encode("utf-8"), f"{path} (the run's model_xml)")
+
+
+def _cmd_model_from_run(args) -> int:
+    from core.model.xml import dumps_body, save_body
+
+    body = model_of_run(args.run)
+    if args.out:
+        save_body(body, args.out)
+        print(f"wrote {args.out}: model {body.name!r} of {args.run}, {body.n_segments} segments, {body.n_dofs} DOFs")
     else:
         sys.stdout.write(dumps_body(body).decode("utf-8"))
     return 0
@@ -343,6 +374,15 @@ def build_parser() -> argparse.ArgumentParser:
     default.add_argument("--height", type=float, help="standing height in metres")
     default.add_argument("--out", help="file to write (default: standard output)")
     default.set_defaults(func=_cmd_model_default)
+    from_run = msub.add_parser(
+        "from-run",
+        help="write the model a run tracked with (its adapted model), to open in the model editor",
+        description="write the model a run tracked with, as the run recorded it (meta model_xml): after an "
+        "adaptation (--adapt truth, volume, ...) the subject's calibrated model",
+    )
+    from_run.add_argument("run", metavar="RUN.npz", help="a tracking result")
+    from_run.add_argument("--out", metavar="MODEL.xml", help="file to write (default: standard output)")
+    from_run.set_defaults(func=_cmd_model_from_run)
 
     from core.cli import benchmark as cli_benchmark, rig as cli_rig, scene as cli_scene, track as cli_track
 

@@ -11,6 +11,10 @@ from PySide6.QtWidgets import QFileDialog, QMessageBox
 from wombat_gui.dialogs import ask_unsaved
 
 MODEL_FILTER = "Body models (*.xml);;All files (*)"
+#: what Open offers: model files, and runs (the model a run tracked with, adapted to its subject)
+OPEN_FILTER = (
+    "Body models and runs (*.xml *.npz);;Body models (*.xml);;Runs: the model they tracked with (*.npz);;All files (*)"
+)
 
 
 class EditorDialogs:
@@ -21,7 +25,7 @@ class EditorDialogs:
         return ask_unsaved(parent, f"The model {title}")
 
     def open_model(self, parent, folder: str = "") -> str | None:
-        path, _ = QFileDialog.getOpenFileName(parent, "Open body model", folder, MODEL_FILTER)
+        path, _ = QFileDialog.getOpenFileName(parent, "Open body model or a run's model", folder, OPEN_FILTER)
         return path or None
 
     def save_model(self, parent, folder: str = "") -> str | None:

@@ -23,6 +23,15 @@ from core.model.xml import load_body, save_body
 from wombat_gui.model_editor.commands import EditCommand
 
 
+#: the suffix of the files :meth:`EditorSession.open` reads as runs (tracking results) rather than models
+RUN_SUFFIX = ".npz"
+
+
+def is_run_file(path) -> bool:
+    """Whether ``path`` names a run (a tracking result, ``.npz``) rather than a model file."""
+    return str(path).lower().endswith(RUN_SUFFIX)
+
+
 class EditorSession(QObject):
     """The draft being edited and everything about it that is not a widget.
 
@@ -51,6 +60,8 @@ class EditorSession(QObject):
         self._draft = Draft()
         self._selected: str | None = None
         self.path: str | None = None
+        #: the run (a result ``.npz``) whose model is shown, while it has no model file of its own
+        self.origin: str | None = None
         self.last_refusal = ""
         self.undo_stack = QUndoStack(self)
         # a method of this object, not a lambda: Qt drops the connection when the session is destroyed, before
@@ -76,7 +87,9 @@ class EditorSession(QObject):
 
     @property
     def title(self) -> str:
-        return Path(self.path).name if self.path else "untitled"
+        if self.path:
+            return Path(self.path).name
+        return f"untitled (the model of the run {Path(self.origin).name})" if self.origin else "untitled"
 
     def body(self) -> Body | None:
         """The draft as a body, or None while it is empty."""
@@ -140,17 +153,31 @@ class EditorSession(QObject):
     def new(self, draft: Draft | None = None) -> None:
         """Start over with ``draft`` (default: an empty model), no file, no history."""
         self.undo_stack.clear()
+        self.origin = None
         self._set_path(None)
         self._selected = None
         self.apply(draft or Draft(), None)
         self.undo_stack.setClean()
 
     def open(self, path) -> None:
-        """Load a model file; on any problem ModelFileError (file, line) and nothing changes."""
-        body = load_body(path)  # raises before anything is touched
+        """Load a model file, or a run's model; on any problem ModelFileError (file, line) and nothing changes.
+
+        A run (a result ``.npz``, :func:`is_run_file`) gives the model it tracked with (its
+        ``meta["model_xml"]``: after an adaptation, the model calibrated to its subject), as a model
+        without a file of its own (:attr:`origin` names the run): saving asks for one, the run is
+        never written.
+        """
+        run = is_run_file(path)
+        if run:
+            from core.cli import model_of_run
+
+            body = model_of_run(path)  # raises before anything is touched
+        else:
+            body = load_body(path)
         self.undo_stack.clear()
         self._selected = None
-        self._set_path(str(path))
+        self.origin = str(path) if run else None
+        self._set_path(None if run else str(path))
         self.apply(Draft.from_body(body), None)
         self.undo_stack.setClean()
 
@@ -160,9 +187,9 @@ class EditorSession(QObject):
         if clean >= 0:
             self.undo_stack.setIndex(clean)
             return
-        if self.path is not None:
+        if self.path is not None or self.origin is not None:
             try:
-                self.open(self.path)
+                self.open(self.path or self.origin)
                 return
             except ModelError:
                 pass
@@ -173,7 +200,10 @@ class EditorSession(QObject):
         path = str(path or self.path or "")
         if not path:
             raise ModelError("the model has no file yet; choose one with Save as")
+        if is_run_file(path):
+            raise ModelError(f"{path}: a model is saved as a model file (.xml), never into a run")
         save_body(self._draft.to_body(), path)
+        self.origin = None
         self._set_path(path)
         self.undo_stack.setClean()
         return path

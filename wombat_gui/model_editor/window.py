@@ -314,7 +314,9 @@ class ModelEditorWindow(QMainWindow):
         return True
 
     def open_model(self, path=None) -> bool:
-        """Open a model file; an invalid one is reported (file, line) and the editor keeps what it had."""
+        """Open a model file, or a run's model (a result ``.npz``: the model it tracked with, adapted to its
+        subject; saved, it goes to a new model file); an invalid one is reported (file, line) and the
+        editor keeps what it had."""
         if not self.maybe_save():
             return False
         if path is None:
@@ -416,7 +418,8 @@ class ModelEditorWindow(QMainWindow):
                 return False
 
     def _folder(self) -> str:
-        return str(Path(self.session.path).parent) if self.session.path else ""
+        where = self.session.path or self.session.origin
+        return str(Path(where).parent) if where else ""
 
     def closeEvent(self, event) -> None:
         if not self.maybe_save():
