@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import platform
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -30,8 +31,9 @@ def _best_rate(fn, items: int, repeats: int, min_time: float = 0.2) -> float:
     return best
 
 
-def run_bench(n_poses: int = 10_000, repeats: int = 5, seed: int = 0, scene=None) -> dict:
-    """Benchmark batched forward kinematics of the default model (and its numpy twin)."""
+def run_bench(n_poses: int = 10_000, repeats: int = 5, seed: int = 0, scene=None, frames: int = 20) -> dict:
+    """Benchmark batched forward kinematics of the default model (and its numpy twin), carving and
+    tracking (:func:`bench_tracking`, over ``frames`` frames)."""
     from core.model.default import default_body
     from core.model.kinematics import forward_kinematics_batch, forward_kinematics_numpy
 
@@ -47,7 +49,7 @@ def run_bench(n_poses: int = 10_000, repeats: int = 5, seed: int = 0, scene=None
     from numba import get_num_threads
 
     carve = bench_carve(repeats=repeats)
-    tracking = bench_tracking(repeats=repeats, scene=scene)
+    tracking = bench_tracking(repeats=repeats, frames=frames, scene=scene)
     return {
         "fk_poses_per_s": round(fk),
         "fk_numpy_poses_per_s": round(fk_np),
@@ -123,20 +125,38 @@ def _walk_scene(frames: int):
     return body, Q, grids
 
 
+#: The early annealing layers the fast wombat run of :func:`bench_tracking` weighs coarse.
+BENCH_COARSE_LAYERS = 3
+
+
 def bench_tracking(repeats: int = 3, frames: int = 20, scene=None) -> dict:
     """Particle evaluations per second (FK + weighting, all cores) and frames per second of
-    whole tracking runs with the thesis's setting (100 particles x 20 layers, global search).
+    whole tracking runs: the thesis's setting (100 particles x 20 layers, global search,
+    ``track_fps``) and the wombat preset, three times on the same frames from the same seed:
 
-    ``scene`` may name a scene folder (e.g. one made from real mocap); by default a scene
-    from the project's own walk is built on the fly.
+    ``wombat_fps``, ``wombat_error_cm``
+        with the faster evaluation: each search's particles weighed walking only the parts it
+        moves (as always) and its first :data:`BENCH_COARSE_LAYERS` layers on a grid twice as
+        coarse (``annealing.coarse_layers``);
+    ``wombat_full_fps``, ``wombat_full_error_cm``
+        at full resolution everywhere (the preset as it is);
+    ``wombat_every_part_fps``
+        at full resolution, every part of every particle walked (the same result as the
+        preset's, for the speed-up of weighing only what moves).
+
+    The errors are the mean distance of the evaluation points to the truth's joints, in cm
+    (the frames' mean). ``scene`` may name a scene folder (e.g. one made from real mocap);
+    by default a scene from the project's own walk is built on the fly.
     """
     from core.measure.weight import Observation, Scorer
-    from core.tracking.params import FilterParams
+    from core.model.kinematics import forward_kinematics_batch
+    from core.tracking.params import FilterParams, preset
     from core.tracking.tracker import Tracker
 
     if scene is None:
         body, Q, grids = _walk_scene(frames)
         init = Q[0]
+        truth = forward_kinematics_batch(body, Q)[1]
         source = "synthetic walk"
     else:
         from core.mocap import load_truth_npz
@@ -146,7 +166,8 @@ def bench_tracking(repeats: int = 3, frames: int = 20, scene=None) -> dict:
 
         with open_volumes(scene) as seq:
             grids = [seq.frame(k) for k in range(min(frames, len(seq)))]
-        fit = fit_to_joints(default_body(), load_truth_npz(f"{scene}/truth.npz").positions[0])
+        truth = load_truth_npz(f"{scene}/truth.npz").positions[: len(grids)]
+        fit = fit_to_joints(default_body(), truth[0])
         body, init, source = fit.body, fit.state, str(scene)
 
     class Frames:
@@ -162,15 +183,36 @@ def bench_tracking(repeats: int = 3, frames: int = 20, scene=None) -> dict:
     states = body.clip(init + rng.normal(0.0, 0.05, (100, body.n_dofs)))
     scorer.weigh(obs, states)
     evals = _best_rate(lambda: scorer.weigh(obs, states), len(states), repeats)
-    best_fps = 0.0
-    for _ in range(max(1, repeats // 2)):
-        tracker = Tracker(body, 0.02, FilterParams(), fps=30.0)
-        t0 = time.perf_counter()
-        tracker.run(Frames(), init)
-        best_fps = max(best_fps, len(grids) / (time.perf_counter() - t0))
+
+    def timed(params, moving_only=True):
+        """Best frames per second of a few runs, the last run's mean joint error (cm) and evaluations a frame."""
+        best = 0.0
+        for _ in range(max(1, repeats // 2)):
+            tracker = Tracker(body, grids[0].voxel_size, params, fps=30.0)
+            tracker.weigh_moving_only = moving_only
+            t0 = time.perf_counter()
+            out = tracker.run(Frames(), init)
+            best = max(best, len(grids) / (time.perf_counter() - t0))
+        err = np.nanmean(np.linalg.norm(np.stack([r.points for r in out]) - truth, axis=2))
+        return best, round(100 * float(err), 2), round(float(np.mean([r.evaluations for r in out])))
+
+    thesis_fps, _, _ = timed(FilterParams())
+    wombat = preset("wombat")
+    coarse = replace(wombat, annealing=replace(wombat.annealing, coarse_layers=BENCH_COARSE_LAYERS))
+    fast_fps, fast_err, fast_evals = timed(coarse)
+    full_fps, full_err, full_evals = timed(wombat)
+    every_fps, _, _ = timed(wombat, moving_only=False)
     return {
         "evals_per_s": round(evals),
-        "track_fps": round(best_fps, 2),
+        "track_fps": round(thesis_fps, 2),
+        "wombat_fps": round(fast_fps, 2),
+        "wombat_error_cm": fast_err,
+        "wombat_evals_per_frame": fast_evals,
+        "wombat_coarse_layers": BENCH_COARSE_LAYERS,
+        "wombat_full_fps": round(full_fps, 2),
+        "wombat_full_error_cm": full_err,
+        "wombat_full_evals_per_frame": full_evals,
+        "wombat_every_part_fps": round(every_fps, 2),
         "track_frames": len(grids),
         "track_scene": source,
     }
