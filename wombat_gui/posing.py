@@ -37,6 +37,7 @@ from PySide6.QtWidgets import (
     QDoubleSpinBox,
     QGridLayout,
     QGroupBox,
+    QHBoxLayout,
     QLabel,
     QProgressBar,
     QPushButton,
@@ -379,7 +380,7 @@ class PosePanel(QWidget):
         self.interpolate_fit_check.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
         self.accept_button = self._button("Accept", "Store this frame's proposed pose as its gold pose (undoable)")
         self.accept_all_button = self._button("Accept all", "Store every proposed pose as its frame's gold pose")
-        self.discard_button = self._button("Discard proposals", "Forget the proposed poses not changed by hand")
+        self.discard_button = self._button("Discard", "Forget the proposed poses not changed by hand")
         self.assist_cancel_button = self._button("Cancel", "Stop after the frame being worked on (its poses are kept)")
         self.assist_progress = QProgressBar()
         self.assist_progress.setTextVisible(True)
@@ -392,11 +393,13 @@ class PosePanel(QWidget):
         grid.addWidget(self.propagate_spin, 1, 1)
         grid.addWidget(self.interpolate_button, 2, 0)
         grid.addWidget(self.interpolate_fit_check, 2, 1)
-        grid.addWidget(self.accept_button, 3, 0)
-        grid.addWidget(self.accept_all_button, 3, 1)
-        grid.addWidget(self.discard_button, 4, 0, 1, 2)
-        grid.addWidget(self.assist_progress, 5, 0)
-        grid.addWidget(self.assist_cancel_button, 5, 1)
+        row = QHBoxLayout()
+        row.setSpacing(3)
+        for b in (self.accept_button, self.accept_all_button, self.discard_button):
+            row.addWidget(b)
+        grid.addLayout(row, 3, 0, 1, 2)
+        grid.addWidget(self.assist_progress, 4, 0)
+        grid.addWidget(self.assist_cancel_button, 4, 1)
         self.fit_button.clicked.connect(lambda: self.fit_to_volume())
         self.propagate_button.clicked.connect(lambda: self.propagate())
         self.interpolate_button.clicked.connect(lambda: self.interpolate())
@@ -952,7 +955,8 @@ class PosePanel(QWidget):
         has = doc.project is not None and doc.state is not None
         frames = doc.gold_frames
         here = has and doc.frame in frames
-        edited = doc.edited_frames if has else []
+        proposed = doc.proposed_frames if has else []
+        edited = [k for k in doc.edited_frames if k not in set(proposed)] if has else []
         text = "" if not has else f"gold poses: {len(frames)}" + ("  (this frame has one)" if here else "")
         if edited:
             text += f"; unsaved edits at frame{'s' if len(edited) > 1 else ''} " + ", ".join(map(str, edited[:8]))
@@ -964,8 +968,7 @@ class PosePanel(QWidget):
         self.prev_button.setEnabled(has and self.neighbour_gold(-1, frames) is not None)
         self.next_button.setEnabled(has and self.neighbour_gold(+1, frames) is not None)
         self.truth_button.setEnabled(has and doc.truth_joints() is not None)
-        proposed = doc.proposed_frames if has else []
         if proposed:
-            text += f"; proposed at frame{'s' if len(proposed) > 1 else ''} {_frames_text(proposed)}"
+            text += f"; proposed poses at frame{'s' if len(proposed) > 1 else ''} {_frames_text(proposed)}"
             self.gold_label.setText(text)
         self._refresh_assist()
