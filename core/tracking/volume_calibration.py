@@ -1,0 +1,386 @@
+"""Calibrating the model to the subject from the volume alone (``--adapt volume``).
+
+A lab has no truth joints, so a subject's segment lengths and girths are read
+off the voxels: over several frames spread over the first seconds (the arms and
+legs bend and stretch, which separates a segment's length from its neighbour's),
+:func:`calibrate` alternates
+
+1. the poses: each frame's pose searched again by annealing from the last one
+   (the hierarchical scheme, down the tree, :class:`~core.tracking.tracker.Tracker`);
+2. the lengths: a factor per segment group, left and right tied
+   (:data:`LENGTH_GROUPS`, :func:`core.model.adapt.scale_segments`), searched
+   group after group on a grid, the poses' angles held, so that the summed
+   weight over the frames is highest (:func:`fit_lengths`);
+3. the sizes: the shapes' cross-sections over the same frames
+   (:func:`core.tracking.shape_fit.fit_sizes` with several frames);
+
+and finally moves the trunk's shapes (:func:`core.tracking.shape_fit.fit_shapes`).
+The model is first scaled to the subject's height: the visual hull's height,
+the largest over the frames (:func:`hull_height`). :func:`adapt_from_volume` is
+the adaptation's entry point; its poses come from the volume
+(:func:`core.tracking.auto_init.find_pose`), never from truth.
+
+Every candidate length or size rasterises only the segments it changes
+(:class:`~core.tracking.shape_fit.SegmentRasters`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from core.errors import ModelError
+from core.measure.weight import Observation, Scorer, WeightParams, observe
+from core.model.adapt import body_height, scale_segments, scale_to_height
+from core.model.body import Body
+from core.model.kinematics import forward_kinematics_batch
+from core.tracking.shape_fit import SIZE_GROUPS, SegmentRasters, fit_shapes, fit_sizes, weigh_frames
+
+#: the segment groups :func:`fit_lengths` gives a length factor each, left and right together (the
+#: pelvis's factor is the hip width and height, the clavicles' the shoulder width; hands, feet and
+#: head keep the height's scale: their boxes and ellipsoid do not scale along the segment)
+LENGTH_GROUPS = (
+    ("pelvis",),
+    ("abdomen",),
+    ("thorax",),
+    ("clavicle_l", "clavicle_r"),
+    ("upperarm_l", "upperarm_r"),
+    ("forearm_l", "forearm_r"),
+    ("thigh_l", "thigh_r"),
+    ("shank_l", "shank_r"),
+)
+
+#: the segments whose shapes :func:`calibrate` moves on their joints before fitting lengths
+EXTREMITIES = ("hand_l", "hand_r", "foot_l", "foot_r")
+
+#: frames a calibration uses by default, and the seconds from the start they are spread over
+DEFAULT_FRAMES = 5
+DEFAULT_SPAN_S = 2.0
+
+
+def calibration_frames(n_frames: int, start: int, fps: float, count: int = DEFAULT_FRAMES, span=DEFAULT_SPAN_S):
+    """``count`` frame indices from ``start`` spread evenly over ``span`` seconds (fewer if the sequence
+    is shorter), ``start`` first."""
+    n_frames, start, count = int(n_frames), int(start), int(count)
+    if count < 1:
+        raise ValueError(f"volume calibration: frames must be at least 1, got {count}")
+    if not 0 <= start < n_frames:
+        raise ValueError(f"volume calibration: start frame {start} is outside the {n_frames} frames")
+    if not (np.isfinite(span) and span >= 0) or not (np.isfinite(fps) and fps > 0):
+        raise ValueError(f"volume calibration: span and fps must be non-negative and positive, got {span}, {fps}")
+    last = min(n_frames - 1, start + int(round(span * fps)))
+    return sorted({int(round(x)) for x in np.linspace(start, last, count)})
+
+
+def hull_height(grid) -> float:
+    """Height in metres of the occupied voxels of ``grid`` (a :class:`~core.volume.grid.VoxelGrid` or an
+    :class:`~core.measure.weight.Observation`): lowest to highest voxel, their own extent included."""
+    occ = np.asarray(grid.occupancy) != 0
+    z = np.flatnonzero(occ.any(axis=(0, 1)))
+    if len(z) == 0:
+        return 0.0
+    return float((z[-1] - z[0] + 1) * grid.voxel_size)
+
+
+def weigh_poses(body: Body, states, observations, params: WeightParams = WeightParams()) -> float:
+    """Mean weight of ``body`` in ``states (K, D)`` on the ``K`` observations."""
+    scorer = Scorer(body, observations[0].voxel_size, params)
+    T, _ = forward_kinematics_batch(body, np.asarray(states, dtype=float))
+    return weigh_frames(scorer, observations, T)
+
+
+@dataclass(frozen=True)
+class LengthFit:
+    """Result of :func:`fit_lengths`: the new body, its states (the root's height moved with the
+    lengths), each group's factor (``"thigh_l+thigh_r": 1.04``), the frames' mean weight before and after."""
+
+    body: Body
+    states: np.ndarray
+    factors: dict
+    weight_before: float
+    weight_after: float
+
+
+def fit_lengths(
+    body: Body,
+    states,
+    observations,
+    groups=LENGTH_GROUPS,
+    low: float = 0.85,
+    high: float = 1.15,
+    step: float = 0.025,
+    rounds: int = 1,
+    params: WeightParams = WeightParams(),
+) -> LengthFit:
+    """Scale the lengths of the ``groups`` ' segments so that ``body`` in ``states`` weighs most.
+
+    ``states (K, D)`` are poses in the ``K`` ``observations``; a candidate keeps each state's angles and
+    scales one group (:func:`~core.model.adapt.scale_segments`: its children's anchors, its shapes along
+    the segment), on the grid ``low .. high`` by ``step``, group after group, ``rounds`` times; the mean
+    of the frames' weights decides. Each frame's root stays, or rises or sinks with a candidate so that
+    the frame's lowest evaluation point keeps its height (a longer shank need not push the standing foot
+    into the floor), whichever weighs more; the result's states are so placed. Groups naming segments
+    the body lacks are left out.
+    """
+    if not 0 < low <= 1 <= high or not 0 < step <= high - low:
+        raise ValueError(f"length fit: need 0 < low <= 1 <= high and 0 < step <= high - low, got {low}, {high}, {step}")
+    if int(rounds) < 1:
+        raise ValueError(f"length fit: rounds must be at least 1, got {rounds}")
+    observations = list(observations)
+    states = np.asarray(states, dtype=float)
+    if states.ndim != 2 or len(states) != len(observations) or not observations:
+        raise ValueError(f"length fit: need one state per observation, got {states.shape} for {len(observations)}")
+    names = set(body.segment_names)
+    groups = [tuple(g) for g in groups if all(n in names for n in g)]
+    grid = np.unique(np.round(np.append(np.arange(low, high + 1e-9, step), 1.0), 6))
+    voxel = observations[0].voxel_size
+    scorer = Scorer(body, voxel, params)
+    rasters = SegmentRasters(body, voxel)
+    factors = {g: 1.0 for g in groups}
+    tz = int(body.dof_index[0, 2])
+    _, P0 = forward_kinematics_batch(body, states)
+
+    def candidate(fs):
+        k = np.ones(body.n_segments)
+        for g, v in fs.items():
+            for n in g:
+                k[body.segment_index(n)] = v
+        return scale_segments(body, k)
+
+    def placed(b):
+        """Each frame's weight and state for ``b``: the root where it was, or moved up or down so that the
+        frame's lowest evaluation point keeps its height, whichever weighs more."""
+        T, P = forward_kinematics_batch(b, states)
+        w = np.array([weigh_frames(scorer, [o], T[k : k + 1]) for k, o in enumerate(observations)])
+        if tz < 0:
+            return w, states
+        q = states.copy()
+        q[:, tz] += P0[:, :, 2].min(axis=1) - P[:, :, 2].min(axis=1)
+        T, _ = forward_kinematics_batch(b, q)
+        w2 = np.array([weigh_frames(scorer, [o], T[k : k + 1]) for k, o in enumerate(observations)])
+        up = w2 > w
+        return np.where(up, w2, w), np.where(up[:, None], q, states)
+
+    def weigh(fs):
+        try:
+            b = candidate(fs)
+        except ModelError:  # a length out of the model's human-scale bounds
+            return -np.inf
+        replaced = {}
+        for g, v in fs.items():
+            if v != 1.0:
+                for n in g:
+                    s = body.segment_index(n)
+                    replaced[s] = rasters.segment_points(s, b.segments[s].shapes, v)
+        scorer.points, scorer.offsets = rasters.assemble(replaced)
+        return float(np.mean(placed(b)[0]))
+
+    before = best = weigh(factors)
+    for _ in range(int(rounds)):
+        for g in groups:
+            for v in grid:
+                if v == factors[g]:
+                    continue
+                trial = {**factors, g: float(v)}
+                w = weigh(trial)
+                if w > best + 1e-12:
+                    best, factors = w, trial
+    kept = {"+".join(g): round(v, 4) for g, v in factors.items() if v != 1.0}
+    b = candidate(factors)
+    weigh(factors)  # the scorer's points: the fitted body's
+    return LengthFit(b, placed(b)[1], kept, before, best)
+
+
+def refine_poses(body: Body, states, observations, params, passes: int = 1) -> np.ndarray:
+    """Each frame's pose searched again from ``states (K, D)`` by annealing (``passes`` times): the
+    hierarchical scheme down the tree with ``params`` ' annealing and weighting, no limb recovery."""
+    from core.tracking.params import PartitionParams
+    from core.tracking.tracker import Tracker
+
+    p = dataclasses.replace(
+        params,
+        partitioning=PartitionParams(scheme="hierarchical", recovery=0.0, trunk_factor=2.0),
+    )
+    tracker = Tracker(body, observations[0].voxel_size, p)
+    out = np.array(states, dtype=float)
+    for _ in range(int(passes)):
+        for k, obs in enumerate(observations):
+            out[k] = tracker.track_frame(obs, out[k]).state
+    return out
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Result of :func:`calibrate`.
+
+    Attributes
+    ----------
+    body : Body
+        The calibrated body.
+    states : (K, D) ndarray
+        Its poses in the frames calibrated on.
+    length_factors : dict
+        Each length group's factor over the body calibrated from (``"thigh_l+thigh_r": 1.04``).
+    size_factors : dict
+        Each size group's factors per size field (``{"thigh_l+thigh_r": {"r1": 1.1, "r2": 0.95}}``).
+    shape_shifts : dict
+        The shifts of the hands', feet's and trunk's shapes, metres in their segments' frames.
+    weight_before, weight_after : float
+        The frames' mean weight of the body calibrated from in the poses it was given, and after.
+    history : list
+        ``(step, weight)`` after each step, in order.
+    """
+
+    body: Body
+    states: np.ndarray
+    length_factors: dict
+    size_factors: dict
+    shape_shifts: dict
+    weight_before: float
+    weight_after: float
+    history: list
+
+
+def calibrate(
+    body: Body,
+    observations,
+    states,
+    params,
+    rounds: int = 2,
+    length_groups=LENGTH_GROUPS,
+    size_groups=SIZE_GROUPS,
+    extremities=EXTREMITIES,
+) -> Calibration:
+    """Calibrate ``body``'s lengths and sizes to the subject seen in ``observations`` (see the module doc).
+
+    ``states (K, D)`` are first poses in the ``K`` observations (from the volume:
+    :func:`~core.tracking.auto_init.find_pose`); ``params`` a
+    :class:`~core.tracking.params.FilterParams` (its annealing refines the poses, its weighting weighs).
+    ``rounds`` times: the poses refined, the ``extremities`` ' shapes moved on their joints, the lengths
+    fitted, the sizes fitted; then the poses once more and the trunk's shapes moved.
+    """
+    observations = list(observations)
+    if not observations or any(not isinstance(o, Observation) for o in observations):
+        raise ValueError("volume calibration: needs one or more core.measure.weight.Observation")
+    states = np.array(states, dtype=float)
+    if states.shape != (len(observations), body.n_dofs):
+        raise ValueError(
+            f"volume calibration: needs one state of {body.n_dofs} DOFs per observation, got {states.shape} "
+            f"for {len(observations)}"
+        )
+    if int(rounds) < 1:
+        raise ValueError(f"volume calibration: rounds must be at least 1, got {rounds}")
+    states = np.stack([body.check_state(q) for q in states])
+    weighting = params.weighting
+    before = weigh_poses(body, states, observations, weighting)
+    history = [("start", round(before, 4))]
+    lengths: dict = {}
+    sizes: dict = {}
+    shifts: dict = {}
+    for r in range(int(rounds)):
+        states = refine_poses(body, states, observations, params)
+        history.append((f"poses {r + 1}", round(weigh_poses(body, states, observations, weighting), 4)))
+        ends = [n for n in extremities if n in body.segment_names]
+        if ends:  # where hands and feet sit on their joints biases the lengths of the limbs they end
+            ex = fit_shapes(body, states, observations, ends, reach=0.06, step=0.01, rounds=1, params=weighting)
+            body = ex.body
+            for n, d in ex.shifts.items():
+                shifts[n] = tuple(round(a + b, 6) for a, b in zip(shifts.get(n, (0.0, 0.0, 0.0)), d))
+            history.append((f"ends {r + 1}", round(ex.weight_after, 4)))
+        step = 0.025 if r == 0 else 0.0125
+        lf = fit_lengths(body, states, observations, length_groups, 1 - 6 * step, 1 + 6 * step, step, params=weighting)
+        body, states = lf.body, lf.states
+        for g, v in lf.factors.items():
+            lengths[g] = round(lengths.get(g, 1.0) * v, 4)
+        history.append((f"lengths {r + 1}", round(lf.weight_after, 4)))
+        sf = fit_sizes(body, states, observations, size_groups, rounds=1, params=weighting)
+        body = sf.body
+        for g, f in sf.factors.items():
+            mine = sizes.setdefault(g, {})
+            for k, v in f.items():
+                mine[k] = round(mine.get(k, 1.0) * v, 4)
+        history.append((f"sizes {r + 1}", round(sf.weight_after, 4)))
+    states = refine_poses(body, states, observations, params)
+    history.append(("poses", round(weigh_poses(body, states, observations, weighting), 4)))
+    from core.tracking.schemes import tree_partitions
+
+    trunk = np.unique(body.dof_segment[tree_partitions(body)[0][1]])
+    sh = fit_shapes(body, states, observations, [body.segment_names[i] for i in trunk], params=weighting)
+    body = sh.body
+    shifts.update(sh.shifts)
+    history.append(("trunk shapes", round(sh.weight_after, 4)))
+    return Calibration(body, states, lengths, sizes, shifts, before, sh.weight_after, history)
+
+
+def _find_pose():
+    try:
+        from core.tracking.auto_init import find_pose
+    except ImportError as exc:
+        raise ModelError(
+            "adapt from the volume needs poses found in the volume (core.tracking.auto_init.find_pose), "
+            f"which this installation lacks: {exc}"
+        ) from exc
+    return find_pose
+
+
+def adapt_from_volume(s, info: dict):
+    """The ``volume`` adaptation: ``s`` (a :class:`core.app.modes.Start`) with its body calibrated to the
+    subject from the volume alone, no truth read (:func:`calibrate`).
+
+    The frames: :data:`DEFAULT_FRAMES` spread over the first :data:`DEFAULT_SPAN_S` seconds from
+    ``s.start`` (empty ones left out). The body is scaled to the tallest of their visual hulls, each
+    frame's first pose found in its volume (:func:`~core.tracking.auto_init.find_pose`), then
+    calibrated. Records in ``info``: the frames, the hull's height and the scale, the length and size
+    factors, the trunk's shapes' shifts, the weights before and after (and after each step), seconds.
+    The start's ``state`` (where the start has one) is the calibrated body's pose at ``s.start``.
+    """
+    t0 = time.perf_counter()
+    find_pose = _find_pose()
+    fps = float(getattr(s.frames, "fps", 30.0) or 30.0)
+    idx = calibration_frames(len(s.frames), s.start, fps, DEFAULT_FRAMES, DEFAULT_SPAN_S)
+    weighting = s.params.weighting
+    grids = {k: s.frames.frame(k) for k in idx}
+    idx = [k for k in idx if np.any(np.asarray(grids[k].occupancy))]
+    if not idx or idx[0] != s.start:
+        raise ValueError(f"adapt from the volume: frame {s.start}, the run's first, has no occupied voxels")
+    observations = [observe(grids[k], weighting) for k in idx]
+    height = max(hull_height(grids[k]) for k in idx)
+    body = s.body
+    scale = height / body_height(body)
+    body = scale_to_height(body, height)
+    states = np.stack([find_pose(body, o, s.params, seed=i).state for i, o in enumerate(observations)])
+    cal = calibrate(body, observations, states, s.params)
+    info.update(
+        frames=idx,
+        hull_height_m=round(height, 4),
+        scale=round(scale, 4),
+        length_factors=cal.length_factors,
+        size_factors=cal.size_factors,
+        shape_shifts_m=cal.shape_shifts,
+        weight=[round(cal.weight_before, 4), round(cal.weight_after, 4)],
+        steps=[[n, w] for n, w in cal.history],
+        seconds=round(time.perf_counter() - t0, 1),
+    )
+    changes = {"body": cal.body, "ik": None}
+    if any(f.name == "state" for f in dataclasses.fields(s)):
+        changes["state"] = cal.states[0]
+    return dataclasses.replace(s, **changes)
+
+
+__all__ = [
+    "Calibration",
+    "DEFAULT_FRAMES",
+    "DEFAULT_SPAN_S",
+    "LENGTH_GROUPS",
+    "LengthFit",
+    "adapt_from_volume",
+    "calibrate",
+    "calibration_frames",
+    "fit_lengths",
+    "hull_height",
+    "refine_poses",
+    "weigh_poses",
+]

@@ -1,0 +1,142 @@
+"""Calibrating the model to the subject from the volume alone (``--adapt volume``)."""
+
+import sys
+
+import numpy as np
+import pytest
+
+from core.errors import ModelError
+from core.measure.weight import Observation, WeightParams
+from core.model.adapt import scale_segments
+from core.tracking import volume_calibration as vc
+from core.tracking.params import FilterParams
+
+SMALL = FilterParams.from_dict({"annealing": {"particles": 16, "layers": 3}})
+
+
+def test_calibration_frames_spread_over_the_first_seconds():
+    assert vc.calibration_frames(300, 0, 30.0) == [0, 15, 30, 45, 60]
+    assert vc.calibration_frames(300, 10, 30.0, count=3, span=1.0) == [10, 25, 40]
+    assert vc.calibration_frames(4, 1, 30.0) == [1, 2, 3]  # a short sequence: fewer frames
+    assert vc.calibration_frames(5, 4, 30.0) == [4]
+    with pytest.raises(ValueError, match="outside"):
+        vc.calibration_frames(5, 5, 30.0)
+    with pytest.raises(ValueError, match="at least 1"):
+        vc.calibration_frames(5, 0, 30.0, count=0)
+
+
+def test_hull_height_counts_the_voxels_extent():
+    from core.volume.grid import VoxelGrid
+
+    occ = np.zeros((4, 4, 50), np.uint8)
+    assert vc.hull_height(VoxelGrid(occ, (0, 0, 0), 0.02)) == 0.0
+    occ[1, 2, 3:48] = 1
+    g = VoxelGrid(occ, (0, 0, 0), 0.02)
+    assert vc.hull_height(g) == pytest.approx(45 * 0.02)
+    assert vc.hull_height(Observation.from_grid(g)) == pytest.approx(45 * 0.02)
+
+
+def _legs_scaled(body, factor):
+    k = np.ones(body.n_segments)
+    for n in ("thigh_l", "thigh_r", "shank_l", "shank_r"):
+        k[body.segment_index(n)] = factor
+    return scale_segments(body, k)
+
+
+def test_lengths_made_too_long_are_fitted_back(walk6):
+    """The walk's own body with thighs and shanks 10 % too long, posed in the walk's states: the length
+    fit over three frames shortens them (the standing foot kept on the floor) and weighs more."""
+    body, Q, frames, J = walk6
+    long_legs = _legs_scaled(body, 1.1)
+    obs = [Observation.from_grid(frames.frame(k)) for k in (0, 2, 4)]
+    fit = vc.fit_lengths(long_legs, Q[[0, 2, 4]], obs, groups=(("thigh_l", "thigh_r"), ("shank_l", "shank_r")))
+    assert fit.weight_after > fit.weight_before
+    thigh, shank = fit.factors["thigh_l+thigh_r"], fit.factors["shank_l+shank_r"]
+    assert thigh < 1 and shank < 1
+    assert 1.1 * np.sqrt(thigh * shank) == pytest.approx(1.0, abs=0.06)
+    assert vc.weigh_poses(fit.body, fit.states, obs) == pytest.approx(fit.weight_after, abs=1e-9)
+    with pytest.raises(ValueError, match="length fit"):
+        vc.fit_lengths(body, Q[:2], obs)
+    with pytest.raises(ValueError, match="length fit"):
+        vc.fit_lengths(body, Q[[0, 2, 4]], obs, low=1.1)
+
+
+def test_calibrate_raises_the_weight_and_records_every_step(walk6):
+    """From a body 10 % too tall in the walk's poses: the calibration's weight rises step by step to above
+    the start's, its body weighs what it says in its states, and the joints' lengths come nearer."""
+    from core.model.adapt import scale_body
+    from core.model.kinematics import forward_kinematics
+
+    body, Q, frames, J = walk6
+    tall = scale_body(body, 1.1)
+    idx = [0, 2, 5]
+    obs = [Observation.from_grid(frames.frame(k)) for k in idx]
+    states = np.array([tall.clip(q) for q in Q[idx]])
+    cal = vc.calibrate(tall, obs, states, SMALL, rounds=1)
+    assert cal.weight_after > cal.weight_before
+    assert [n for n, _ in cal.history] == [
+        "start",
+        "poses 1",
+        "ends 1",
+        "lengths 1",
+        "sizes 1",
+        "poses",
+        "trunk shapes",
+    ]
+    assert cal.states.shape == (3, body.n_dofs)
+    assert vc.weigh_poses(cal.body, cal.states, obs, WeightParams()) == pytest.approx(cal.weight_after, abs=1e-9)
+
+    def leg(b):
+        P = forward_kinematics(b, b.rest_state())[1]
+        i = {n: k for k, n in enumerate(b.point_names)}
+        return np.linalg.norm(P[i["hip_l"]] - P[i["ankle_l"]])
+
+    assert abs(leg(cal.body) - leg(body)) < abs(leg(tall) - leg(body))
+    with pytest.raises(ValueError, match="one state"):
+        vc.calibrate(tall, obs, states[:2], SMALL)
+
+
+class _Start:
+    """The fields of core.app.modes.Start an adaptation reads (and a ``state`` it may set)."""
+
+    def __init__(self, body, frames, params):
+        self.body, self.start, self.frames, self.params = body, 0, frames, params
+        self.joints, self.gold, self.ik, self.state = None, None, None, None
+
+
+def test_adapt_from_volume_reads_no_truth_and_records_what_it_did(walk6, monkeypatch):
+    import dataclasses
+
+    from core.model.adapt import body_height
+    from core.model.default import default_body
+
+    body, Q, frames, J = walk6
+    monkeypatch.setattr(frames, "fps", 30.0, raising=False)
+
+    @dataclasses.dataclass
+    class Start:
+        body: object
+        start: int
+        frames: object
+        params: object
+        joints: object = None
+        gold: object = None
+        ik: object = None
+        state: object = None
+
+    monkeypatch.setattr(vc, "DEFAULT_FRAMES", 2)
+    monkeypatch.setattr(vc, "calibrate", lambda b, o, s, p: vc.Calibration(b, s, {}, {}, {}, 0.5, 0.6, []))
+    info = {"kind": "volume"}
+    s = Start(default_body(), 0, frames, SMALL)
+    out = vc.adapt_from_volume(s, info)
+    assert out.joints is None and out.body is not s.body
+    assert out.state is not None and out.state.shape == (body.n_dofs,)
+    assert info["frames"] == [0, 5] and info["weight"] == [0.5, 0.6]
+    assert info["hull_height_m"] > 1.5
+    assert info["scale"] == pytest.approx(info["hull_height_m"] / body_height(default_body()), abs=1e-4)
+
+
+def test_without_poses_from_the_volume_it_says_what_is_missing(walk6, monkeypatch):
+    monkeypatch.setitem(sys.modules, "core.tracking.auto_init", None)
+    with pytest.raises(ModelError, match="find_pose"):
+        vc.adapt_from_volume(_Start(walk6[0], walk6[2], SMALL), {})
