@@ -49,6 +49,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from core.app.document.assist import FitOptions
 from core.errors import WombatError
 
 #: slider steps per unit: 0.1 degree for rotations, 1 mm for translations
@@ -407,6 +408,8 @@ class PosePanel(QWidget):
         self.accept_all_button.clicked.connect(lambda: self.accept_all())
         self.discard_button.clicked.connect(lambda: self.discard_proposals())
         self.assist_cancel_button.clicked.connect(lambda: self.cancel_job())
+        #: how Fit to volume searches (:class:`core.app.document.assist.FitOptions`)
+        self.fit_options = FitOptions()
         self.worker: PoseWorker | None = None
         self._job_of = None  # the project copy (its gold dict) the job's poses are for
         self._poll = QTimer(self)
@@ -651,7 +654,7 @@ class PosePanel(QWidget):
         QApplication.setOverrideCursor(Qt.CursorShape.WaitCursor)
         try:
             old = doc.state
-            fit = doc.fit_pose(dofs=None if joint is None else [joint], seed=seed)
+            fit = doc.fit_pose(dofs=None if joint is None else [joint], seed=seed, options=self.fit_options)
         finally:
             QApplication.restoreOverrideCursor()
         if fit is None:

@@ -31,14 +31,15 @@ import numpy as np
 from core.errors import WombatError
 
 #: first-layer spread of :func:`fit_to_volume` around the hand-set pose: rotations, radians
-FIT_SPREAD_ANGLE = math.radians(8.0)
+FIT_SPREAD_ANGLE = math.radians(14.0)
 #: ... and the root's translation, metres
-FIT_SPREAD_POSITION = 0.04
+FIT_SPREAD_POSITION = 0.05
 
 
 @dataclass(frozen=True)
 class FitOptions:
-    """How :func:`fit_to_volume` searches (about 0.3 s for the default 39-DOF model at 2 cm, all DOFs).
+    """How :func:`fit_to_volume` searches (by default two passes down the tree, some 4700 poses weighed
+    for the default 39-DOF model).
 
     Attributes
     ----------
@@ -52,6 +53,8 @@ class FitOptions:
         First layer's spread of the root's translation, metres.
     trunk_factor : float
         Layers factor of the trunk's search when all DOFs are fitted.
+    passes : int
+        Searches down the tree (or of the chosen DOFs) one after another, each from the last one's pose.
     """
 
     particles: int = 60
@@ -59,9 +62,10 @@ class FitOptions:
     spread_angle: float = FIT_SPREAD_ANGLE
     spread_position: float = FIT_SPREAD_POSITION
     trunk_factor: float = 1.5
+    passes: int = 2
 
     def __post_init__(self):
-        for name, lo in (("particles", 2), ("layers", 1)):
+        for name, lo in (("particles", 2), ("layers", 1), ("passes", 1)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= 100_000:
                 raise ValueError(f"fit.{name} must be a whole number from {lo} to 100000, got {v!r}")
@@ -169,7 +173,7 @@ def fit_to_volume(
     else:
         partitions = [Partition("chosen", mask, None)]  # a joint's DOFs move what hangs from it: the whole body
     best, best_w = q, before
-    for part in partitions:
+    for part in [p for _ in range(options.passes) for p in partitions]:
         n = annealing.particles
         S = best + rng.normal(size=(n, body.n_dofs)) * np.where(part.dofs, sigma, 0.0)
         S[0] = best
