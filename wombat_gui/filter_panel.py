@@ -79,8 +79,10 @@ VALUE_COLUMN_WIDTH = 120
 PROGRESS_FORMAT = "%v / %m frames"
 PREPARING_FORMAT = "preparing…"
 
-#: The Start choice: "auto", then the start modes in the order "auto" tries them.
-INIT_CHOICES = (("auto", "auto"), *((m.name, m.label) for m in by_priority()))
+#: The Start choice: the best available start ("default": a gold pose, else the truth, else the rest pose),
+#: then the start modes in the order it tries them (and the start from the volume, "auto", which it never takes).
+DEFAULT_CHOICE = "default"
+INIT_CHOICES = ((DEFAULT_CHOICE, "best available"), *((m.name, m.label) for m in by_priority()))
 
 
 def run_threads() -> int:
@@ -228,8 +230,9 @@ class FilterPanel(QWidget):
         for key, text in INIT_CHOICES:
             self.init_combo.addItem(text, key)
         self.init_combo.setToolTip(
-            "the pose the run starts from at its first frame (auto: a gold pose there, "
-            "else the truth by inverse kinematics, else the rest pose)"
+            "the pose the run starts from at its first frame (best available: a gold pose there, "
+            "else the truth by inverse kinematics, else the rest pose; from the volume: the pose found in "
+            "the first frame's voxels alone, facing any way)"
         )
         self.adapt_check = QCheckBox("Adapt model")
         self.adapt_check.setToolTip(
@@ -482,7 +485,7 @@ class FilterPanel(QWidget):
         job = self.doc.start_run(
             first,
             last + 1,
-            init=None if init == "auto" else init,
+            init=None if init == DEFAULT_CHOICE else init,
             adapt=self.adapt_check.isChecked() and self.doc.truth is not None,
             threads=run_threads(),
         )

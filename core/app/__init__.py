@@ -23,7 +23,7 @@ from core.app.modes import (
     START_MODES,
     Adaptation,
     StartMode,
-    auto_start,
+    best_available_start,
 )
 from core.app.prepare import Prepared, Volumes, default_truth_path, frame_range, open_volumes, prepare
 from core.app.results import gold_result, poses_result
@@ -43,7 +43,7 @@ __all__ = [
     "StartMode",
     "Tee",
     "Volumes",
-    "auto_start",
+    "best_available_start",
     "default_truth_path",
     "execute",
     "frame_range",

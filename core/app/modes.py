@@ -2,10 +2,14 @@
 
 A **start mode** places the model at the first frame (recorded in the result
 as ``meta["init"]``): from truth joints by inverse kinematics, from a gold
-pose, or the rest pose on the volume's centre. An **adaptation** changes the
-model to fit the subject before tracking (``meta["adapt"]``): the segment
-lengths to the first frame's truth joints (thesis 3.1.2), optionally the
-trunk's shapes too, or nothing.
+pose, the rest pose on the volume's centre, or the pose found in the first
+frame's volume alone (``auto``, :mod:`core.tracking.auto_init`). An
+**adaptation** changes the model to fit the subject before tracking
+(``meta["adapt"]``): the segment lengths to the first frame's truth joints
+(thesis 3.1.2), optionally the trunk's shapes too, the lengths and sizes from
+the volume alone (``volume``), or nothing. :func:`best_available_start` is the
+start a run that names none takes in the workbench: the first available by
+priority (a gold pose, else the truth, else the rest pose).
 
 Each is one entry of :data:`START_MODES` or :data:`ADAPTATIONS`: its name, how
 the workbench and the command line show it, what it needs (truth joints, a
@@ -32,7 +36,9 @@ class Start:
     ``joints`` are the truth joints of frame ``start`` (``None`` without truth),
     ``gold`` the gold poses ``{frame: state}``; :meth:`grid` reads the first
     frame's volume. ``ik`` is an inverse-kinematics solution of ``joints`` for
-    ``body`` that an adaptation made already (a start from truth reuses it).
+    ``body`` that an adaptation made already (a start from truth reuses it);
+    ``state`` a pose of ``body`` at frame ``start`` that an adaptation found
+    (the start from the volume refines it instead of searching afresh).
     """
 
     body: Body
@@ -42,6 +48,7 @@ class Start:
     joints: np.ndarray | None = None
     gold: Mapping | None = None
     ik: object | None = None
+    state: np.ndarray | None = None
 
     def grid(self):
         """The first frame's occupancy grid."""
@@ -64,9 +71,10 @@ class StartMode:
     needs_truth : bool
         It needs truth joints at the first frame.
     priority : int
-        The order in which "auto" tries the modes (lower first), see :func:`auto_start`.
+        The order in which :func:`best_available_start` tries the modes (lower first).
     available : callable
-        ``available(start, truth, gold) -> bool``: whether "auto" may pick it for frame ``start``
+        ``available(start, truth, gold) -> bool``: whether :func:`best_available_start` may pick it for
+        frame ``start``
         (``truth`` a :class:`~core.mocap.MotionData` or ``None``, ``gold`` ``{frame: state}``).
     place : callable
         ``place(s: Start) -> (state, info)``: the first frame's state and what ``meta["init"]`` records.
@@ -126,6 +134,20 @@ def _place_at_rest(s: Start):
     return rest_on_volume(s.body, s.grid()), {"kind": "rest", "frame": s.start}
 
 
+def _place_from_volume(s: Start):
+    """The pose found in the first frame's voxels alone (:func:`core.tracking.auto_init.find_pose`); a pose
+    the adaptation found (``s.state``) is refined instead of searched afresh."""
+    from core.measure.weight import observe
+    from core.tracking.auto_init import find_pose
+
+    obs = observe(s.grid(), s.params.weighting)
+    if obs.n_occupied == 0:
+        raise ValueError(f"init from the volume: frame {s.start} has no occupied voxels to find the body in")
+    hints = () if s.state is None else (s.body.check_state(s.state),)
+    found = find_pose(s.body, obs, s.params, seed=s.params.annealing.seed, hints=hints, search=not hints)
+    return found.state, {"kind": "auto", "frame": s.start, "weight": round(found.weight, 4), **found.info}
+
+
 #: The start modes by name, in the order the command line lists them.
 START_MODES = {
     m.name: m
@@ -150,6 +172,15 @@ START_MODES = {
             available=lambda start, truth, gold: True,
             place=_place_at_rest,
         ),
+        StartMode(
+            "auto",
+            "from the volume",
+            needs_truth=False,
+            priority=3,  # after the rest pose, which is always available: the best available never takes it
+            available=lambda start, truth, gold: True,
+            place=_place_from_volume,
+            help="auto finds the first frame's pose in its voxels alone (any heading; no truth read)",
+        ),
     )
 }
 
@@ -158,12 +189,12 @@ DEFAULT_START = "truth"
 
 
 def by_priority() -> list[StartMode]:
-    """The start modes in the order "auto" tries them (and the workbench lists them)."""
+    """The start modes in the order :func:`best_available_start` tries them (and the workbench lists them)."""
     return sorted(START_MODES.values(), key=lambda m: m.priority)
 
 
-def auto_start(start: int, truth=None, gold: Mapping | None = None) -> str:
-    """The start mode "auto" picks for frame ``start``: the first available by priority
+def best_available_start(start: int, truth=None, gold: Mapping | None = None) -> str:
+    """The best available start mode for frame ``start``: the first available by priority
     (a gold pose there, else the truth by inverse kinematics, else the rest pose)."""
     for mode in by_priority():
         if mode.available(int(start), truth, gold):
@@ -250,6 +281,13 @@ def _adapt_lengths_and_sizes(s: Start, info: dict) -> Start:
     return _adapt_shapes(Start(fit.body, s.start, s.frames, s.params, s.joints, s.gold, ik=ik), info)
 
 
+def _adapt_from_volume(s: Start, info: dict) -> Start:
+    """Lengths and sizes from the first frames' volumes (:func:`core.tracking.volume_calibration.adapt_from_volume`)."""
+    from core.tracking.volume_calibration import adapt_from_volume
+
+    return adapt_from_volume(s, info)
+
+
 #: The adaptations by name, in the order the command line lists them.
 ADAPTATIONS = {
     a.name: a
@@ -269,6 +307,13 @@ ADAPTATIONS = {
             apply=_adapt_lengths_and_sizes,
             help="truth+sizes also scales the trunk's and limbs' cross-sections (each radius apart) to fill the "
             "first frame's volume, then moves the trunk's shapes",
+        ),
+        Adaptation(
+            "volume",
+            "segment lengths and shapes' sizes from the volume",
+            needs_truth=False,
+            apply=_adapt_from_volume,
+            help="volume scales the lengths and the shapes' sizes to the first frames' volumes alone (no truth read)",
         ),
         Adaptation("none", "none", needs_truth=False, apply=lambda s, info: s),
     )

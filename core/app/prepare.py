@@ -207,7 +207,8 @@ def _resumed(spec: RunSpec, previous: TrackResult, volumes: Volumes) -> Prepared
         volumes,
         body,
         previous.states[-1],
-        previous.states[-2] if len(previous) >= 2 else None,
+        # a re-started last frame gives no motion prior (as in the run that made it)
+        previous.states[-2] if len(previous) >= 2 and not previous.restarted[-1] else None,
         previous,
         [k for k in range(volumes.start, volumes.stop) if k > last],
         rng_state=previous.meta["rng_state"],

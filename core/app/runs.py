@@ -39,7 +39,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from core.app import MemorySink, ResultFile, RunSpec, Tee, auto_start, run
+from core.app import MemorySink, ResultFile, RunSpec, Tee, best_available_start, run
 from core.tracking.apf import DIAGNOSTICS
 from core.tracking.params import GROUP_TITLES, PARAMETERS, FilterParams
 from core.tracking.result import TrackResult
@@ -185,9 +185,9 @@ def with_value(params: FilterParams, group: str, name: str, value) -> FilterPara
 
 
 def default_init(project, truth, start: int) -> str:
-    """How a run from ``start`` starts by default (:func:`core.app.auto_start`): a gold pose there, else
-    the truth (IK), else the rest pose."""
-    return auto_start(int(start), truth, None if project is None else project.gold_states())
+    """How a run from ``start`` starts by default, the best available (:func:`core.app.best_available_start`):
+    a gold pose there, else the truth (IK), else the rest pose."""
+    return best_available_start(int(start), truth, None if project is None else project.gold_states())
 
 
 class FilterRun:

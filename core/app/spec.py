@@ -33,9 +33,12 @@ class RunSpec:
     truth : path, optional
         Joint truth ``.npz`` (default: the scene's ``truth.npz``), for ``init``/``adapt``.
     init : str
-        A start mode of :data:`core.app.modes.START_MODES` (``truth``, ``gold``, ``rest``).
+        A start mode of :data:`core.app.modes.START_MODES` (``truth``, ``gold``, ``rest``, ``auto``: from the
+        volume alone).
     adapt : str
-        An adaptation of :data:`core.app.modes.ADAPTATIONS` (``truth``, ``truth+shapes``, ``none``).
+        An adaptation of :data:`core.app.modes.ADAPTATIONS` (``truth``, ``truth+shapes``, ``truth+sizes``,
+        ``volume``: from the volume alone, ``none``). A run whose start and adaptation need no truth reads
+        none (:attr:`needs_truth`).
     gold : dict, optional
         Gold poses ``{frame: state}`` (for ``init="gold"``).
     start, stop : int

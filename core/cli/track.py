@@ -105,9 +105,15 @@ def _report(result, out) -> None:
     truth = result.meta.get("truth")
     if truth and len(result):
         from core.app.runs import run_errors
+        from core.errors import MocapFileError
         from core.mocap import load_truth_npz
 
-        tab = run_errors(result, load_truth_npz(truth))  # None: a truth of other joints; frames past it unknown
+        try:  # a run that needed no truth never read it: one beside the volumes may be broken
+            joints = load_truth_npz(truth)
+        except MocapFileError as exc:
+            print(f"not evaluated: {exc}")
+            return
+        tab = run_errors(result, joints)  # None: a truth of other joints; frames past it unknown
         if tab is None:
             print(f"not evaluated: {truth} holds other joints than the model's evaluation points")
             return

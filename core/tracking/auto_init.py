@@ -234,7 +234,8 @@ class _Search:
             S[1:, step.dofs] = self.space.random(self.rng, a.particles - 1)[:, step.dofs]
             cand = np.where(step.dofs, self.anneal(S, step.dofs, step.parts, ignore, self.wide, a), cand)
         self.proposer.skip = ignore
-        candidates = [cand, q] + [self.space.clip(p) for p in self.proposer.propose(self.obs, q, limb.parts, limb.dofs)]
+        # the wide search's own start (``q``) competed in it already
+        candidates = [cand] + [self.space.clip(p) for p in self.proposer.propose(self.obs, q, limb.parts, limb.dofs)]
         polished = [
             self.anneal(
                 self.around(c, limb.dofs, self.local, a.particles),
@@ -246,6 +247,8 @@ class _Search:
             )
             for c in candidates
         ]
+        if len(polished) == 1:
+            return polished[0]
         w = self.weigh(np.stack(polished), limb.parts, ignore)
         return polished[int(np.argmax(w))]
 

@@ -44,8 +44,9 @@ ARRAYS = (
     "seconds",
     "recovered",
 )
-#: Arrays a result file may lack (written by older versions): loaded as NaN of their shape.
-OPTIONAL = ("confidence",)
+#: Arrays a result file may lack (written by older versions): ``confidence`` loads as NaN of its shape,
+#: ``restarted`` as no frame re-started.
+OPTIONAL = ("confidence", "restarted")
 #: What :meth:`TrackResult.export` writes: format -> the file suffix that names it.
 EXPORT_FORMATS = {
     "mat": ".mat",
@@ -139,6 +140,8 @@ class TrackResult:
     evaluations : (T,) int     weight evaluations per frame
     seconds : (T,)             wall time per frame
     recovered : (T,) int       limbs recovered by a wide search in each frame
+    restarted : (T,) bool      whether the frame's pose was searched afresh from its voxels and kept
+                               (``partitioning.restart``)
     confidence : (T, J)        per evaluation point, in [0, 1] (:meth:`core.tracking.tracker.Tracker.confidence`);
                                NaN where unknown (a file or poses without it)
     meta : dict                dof_names, point_names, fps, params, seed, software, model_xml, init, adapt, ...
@@ -155,10 +158,14 @@ class TrackResult:
     recovered: np.ndarray
     meta: dict = field(default_factory=dict)
     confidence: np.ndarray | None = None
+    restarted: np.ndarray | None = None
 
     def __post_init__(self):
         if self.confidence is None:  # not given (poses that were not tracked, an older file): unknown
             self.confidence = np.full(np.shape(self.points)[:2], np.nan)
+        if self.restarted is None:  # not given (poses, an older file): none re-started
+            self.restarted = np.zeros(len(self.frames), bool)
+        self.restarted = np.asarray(self.restarted, bool)
 
     @classmethod
     def empty(cls, n_dofs: int, n_points: int, n_layers: int, meta: dict) -> "TrackResult":
@@ -174,6 +181,7 @@ class TrackResult:
             np.zeros(0, np.int64),
             meta,
             np.zeros((0, n_points)),
+            np.zeros(0, bool),
         )
 
     def __len__(self) -> int:
@@ -190,6 +198,7 @@ class TrackResult:
         self.evaluations = np.append(self.evaluations, int(r.evaluations))
         self.seconds = np.append(self.seconds, float(r.seconds))
         self.recovered = np.append(self.recovered, int(getattr(r, "recovered", 0)))
+        self.restarted = np.append(self.restarted, bool(getattr(r, "restarted", False)))
         conf = getattr(r, "confidence", None)
         conf = np.full(len(r.points), np.nan) if conf is None else np.asarray(conf, float)
         self.confidence = np.concatenate([self.confidence.reshape(-1, len(conf)), conf[None]])
@@ -272,6 +281,11 @@ class TrackResult:
                 f"confidence has shape {conf.shape} / dtype {conf.dtype}, expected {arrays['points'].shape[:2]}",
                 path,
             )
+        restarted = arrays.get("restarted")
+        if restarted is not None and (restarted.shape != (T,) or restarted.dtype.kind not in "biu"):
+            raise ResultFileError(
+                f"restarted has shape {restarted.shape} / dtype {restarted.dtype}, expected ({T},) flags", path
+            )
         return cls(**arrays, meta=meta)
 
     # -- exports ----------------------------------------------------------------------
@@ -318,6 +332,7 @@ class TrackResult:
                     "evaluations": self.evaluations,
                     "seconds": self.seconds,
                     "recovered": self.recovered,
+                    "restarted": self.restarted,
                     "confidence": self.confidence,
                     "dof_names": np.array(self.dof_names, dtype=object),
                     "point_names": np.array(self.point_names, dtype=object),
@@ -354,6 +369,7 @@ class TrackResult:
                 "evaluations": self.evaluations.tolist(),
                 "seconds": self.seconds.tolist(),
                 "recovered": self.recovered.tolist(),
+                "restarted": self.restarted.tolist(),
                 "confidence": [[None if not np.isfinite(v) else float(v) for v in row] for row in self.confidence],
                 "diagnostics_columns": ["best", "mean", "std", "beta", "alpha", "evaluations", "seconds"],
                 "diagnostics": self.diagnostics.tolist(),

@@ -9,7 +9,10 @@ frame rate (thesis 4.4.4), the evaluation points by forward kinematics, and
 limb recovery (:mod:`core.tracking.recovery`) as a refinement step when
 ``partitioning.recovery`` is on. Each frame's result also carries a
 per-joint confidence (:meth:`Tracker.confidence`), computed after the
-estimate and without changing it.
+estimate and without changing it. With ``partitioning.restart`` on, a frame
+whose weight falls below that fraction of the recent frames' median is
+searched afresh from its voxels (:meth:`Tracker.restart`), and the result says
+whether it was (``restarted``).
 """
 
 from __future__ import annotations
@@ -71,6 +74,7 @@ class Tracker(AnnealedParticleFilter):
         self.recent_weights: list[float] = []
         #: each evaluation point's share of fitting model points in the run's first frame (:meth:`confidence`)
         self.confidence_reference: np.ndarray | None = None
+        self._restarted: np.ndarray | None = None  # the last re-started pose (the next frame has no motion prior)
         super().__init__(
             SearchSpace(body.lower, body.upper, body.circular),
             scorer,
@@ -86,10 +90,45 @@ class Tracker(AnnealedParticleFilter):
         return observe(grid, self.params.weighting)
 
     def track_frame(self, obs, previous: np.ndarray, before: np.ndarray | None = None) -> FrameResult:
-        """:meth:`AnnealedParticleFilter.track_frame`, its result with :meth:`confidence` added."""
+        """:meth:`AnnealedParticleFilter.track_frame`, its result with :meth:`confidence` added (and
+        ``restarted``: whether :meth:`restart` replaced the estimate).
+
+        The frame after a re-start has no motion prior (``before`` is dropped when ``previous`` is the
+        re-started pose): the jump to it is no motion."""
+        if before is not None and self._restarted is not None and np.array_equal(previous, self._restarted):
+            before = None
         r = super().track_frame(obs, previous, before)
+        r.restarted = False
+        if self.params.partitioning.restart > 0:
+            self.restart(obs, r)
         r.confidence = self.confidence(obs, r.state, r.weight)
         return r
+
+    def restart(self, obs: Observation, r: FrameResult) -> bool:
+        """Search the frame's pose afresh (:func:`core.tracking.auto_init.find_pose`) when its weight is below
+        ``partitioning.restart`` times the median of the last :data:`CONFIDENCE_WINDOW` frames' weights
+        (:attr:`recent_weights`; none at a run's first frame), and keep the found pose if it weighs more.
+
+        Changes ``r`` in place (state, points, weight, evaluations and seconds; ``restarted``) and returns
+        whether the pose was replaced. The search's seed is drawn from the filter's random stream.
+        """
+        recent = self.recent_weights[-CONFIDENCE_WINDOW:]
+        if not recent or r.weight >= self.params.partitioning.restart * float(np.median(recent)):
+            return False
+        import time
+
+        from core.tracking.auto_init import find_pose
+
+        t0, evals0 = time.perf_counter(), self.scorer.evaluations
+        found = find_pose(self.body, obs, self.params, seed=int(self.rng.integers(2**31)), scorer=self.scorer)
+        r.evaluations += self.scorer.evaluations - evals0
+        r.seconds += time.perf_counter() - t0
+        if not found.weight > r.weight:
+            return False
+        r.state, r.weight, r.points = found.state, float(found.weight), self.points(found.state)
+        r.restarted = True
+        self._restarted = found.state
+        return True
 
     def confidence(self, obs: Observation, state: np.ndarray, weight: float) -> np.ndarray:
         """How sure the estimate ``state`` (weighing ``weight``) is, per evaluation point: ``(J,)`` in [0, 1].

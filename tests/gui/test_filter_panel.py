@@ -70,7 +70,9 @@ def test_the_tree_is_generated_from_the_parameters(window, small_project):
     assert survival.opts["title"] == "survival rate α"
     assert survival.opts["tip"] == PARAMETERS["annealing"]["survival"].help.replace("``", "")
     starts = [panel.init_combo.itemData(i) for i in range(panel.init_combo.count())]
-    assert starts == ["auto", *(m.name for m in by_priority())] == ["auto", "gold", "truth", "rest"]
+    assert starts == ["default", *(m.name for m in by_priority())] == ["default", "gold", "truth", "rest", "auto"]
+    labels = [panel.init_combo.itemText(i) for i in range(panel.init_combo.count())]
+    assert labels[0] == "best available" and labels[-1] == "from the volume"
     assert panel.set_parameter("annealing", "layers", 4)  # a valid edit goes to the document
     assert doc.project.parameters.annealing.layers == 4 and doc.dirty
     assert panel.set_parameter("weighting", "overlap_detection", False)

@@ -124,3 +124,61 @@ def test_open_volumes_gives_the_checked_range(scene6):
         assert len(v.frames.frame(2).occupied_points()) > 0  # still open
         with pytest.raises(ValueError, match="opened for frames 1:3"):
             prepare(RunSpec(folder, None, PARAMS, start=1), volumes=v)
+
+
+def _truth_unreadable(folder, tmp_path, monkeypatch):
+    """A copy of the scene whose truth file is garbage, and every truth reader made to fail loudly."""
+    import shutil
+
+    import core.mocap
+    import core.mocap.truth
+
+    copy = tmp_path / "scene"
+    shutil.copytree(folder, copy)
+    (copy / "truth.npz").write_bytes(b"not a truth file")
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the truth was read")
+
+    monkeypatch.setattr(core.mocap, "load_truth_npz", refuse)
+    monkeypatch.setattr(core.mocap.truth, "load_truth_npz", refuse)
+    return copy
+
+
+def test_a_start_from_the_volume_reads_no_truth(scene6, tmp_path, monkeypatch):
+    """``init="auto"`` with ``adapt="none"``: the first pose from the voxels alone, the truth beside the volumes
+    never opened (it is garbage here, and the readers refuse)."""
+    folder, Q, J = scene6
+    copy = _truth_unreadable(folder, tmp_path, monkeypatch)
+    spec = RunSpec(copy, tmp_path / "r.npz", PARAMS, init="auto", adapt="none", start=1, stop=3)
+    assert not spec.needs_truth
+    with prepare(spec) as p:
+        init = p.meta["init"]
+        assert init["kind"] == "auto" and init["frame"] == 1 and init["evaluations"] > 0
+        assert init["weights"][0] == init["weight"] and len(init["headings_deg"]) == len(init["weights"])
+        assert p.meta["adapt"] == {"kind": "none"} and p.todo == [1, 2]
+        assert np.all(p.body.within_limits(p.state))
+        from core.model.kinematics import forward_kinematics
+
+        _, P = forward_kinematics(p.body, p.state)
+        assert np.linalg.norm(P - J[1], axis=1).mean() < 0.15  # 4 cm voxels of 4 small cameras: a coarse hull
+
+
+def test_a_start_from_the_volume_refines_the_pose_an_adaptation_found(scene6, tmp_path, monkeypatch):
+    """An adaptation that found the first pose (``Start.state``) hands it on: the start refines it, no search."""
+    from dataclasses import replace
+
+    import core.app.modes as modes
+
+    folder, Q, J = scene6
+    seen = {}
+
+    def adapt(s, info):
+        seen["state"] = Q[0].copy()
+        return replace(s, state=Q[0].copy())
+
+    monkeypatch.setitem(modes.ADAPTATIONS, "none", replace(modes.ADAPTATIONS["none"], apply=adapt))
+    with prepare(RunSpec(folder, tmp_path / "r.npz", PARAMS, init="auto", adapt="none", stop=2)) as p:
+        assert p.meta["init"]["origin"] == "hint" and p.meta["init"]["headings_deg"] == [p.meta["init"]["heading_deg"]]
+        assert p.meta["init"]["evaluations"] < 2000
+        assert np.abs(p.state - seen["state"]).max() < 0.5

@@ -6,7 +6,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from core.app import ADAPTATIONS, DEFAULT_ADAPTATION, DEFAULT_START, START_MODES, RunSpec, auto_start
+from core.app import (
+    ADAPTATIONS,
+    DEFAULT_ADAPTATION,
+    DEFAULT_START,
+    START_MODES,
+    RunSpec,
+    best_available_start,
+)
 from core.tracking.params import FilterParams
 
 
@@ -25,8 +32,12 @@ def test_defaults_and_normalised_values():
 @pytest.mark.parametrize(
     "kwargs, error, words",
     [
-        ({"init": "guess"}, ValueError, "init must be one of truth, gold, rest, got 'guess'"),
-        ({"adapt": "maybe"}, ValueError, "adapt must be one of truth, truth+shapes, truth+sizes, none, got 'maybe'"),
+        ({"init": "guess"}, ValueError, "init must be one of truth, gold, rest, auto, got 'guess'"),
+        (
+            {"adapt": "maybe"},
+            ValueError,
+            "adapt must be one of truth, truth+shapes, truth+sizes, volume, none, got 'maybe'",
+        ),
         ({"params": {"annealing": {}}}, TypeError, "params must be FilterParams, got dict"),
         ({"body": "default"}, TypeError, "body must be a Body"),
         ({"save_every": 0}, ValueError, "save_every must be a whole number of frames >= 1"),
@@ -51,12 +62,19 @@ def test_a_spec_changed_with_replace_is_checked_again():
         replace(s, start=1)
 
 
-def test_auto_start_prefers_gold_then_truth_then_rest(scene6):
+def test_best_available_start_prefers_gold_then_truth_then_rest(scene6):
     from core.mocap import load_truth_npz
 
     folder, Q, J = scene6
     truth = load_truth_npz(folder / "truth.npz")
-    assert auto_start(2, truth, {2: Q[2]}) == "gold"
-    assert auto_start(2, truth, {1: Q[1]}) == "truth"
-    assert auto_start(6, truth, None) == "rest"  # past the truth's end
-    assert auto_start(0, None, {}) == "rest"
+    assert best_available_start(2, truth, {2: Q[2]}) == "gold"
+    assert best_available_start(2, truth, {1: Q[1]}) == "truth"
+    assert best_available_start(6, truth, None) == "rest"  # past the truth's end
+    assert best_available_start(0, None, {}) == "rest"  # never the start from the volume: "auto" is its own choice
+
+
+def test_the_start_from_the_volume_and_the_volume_adaptation_need_no_truth():
+    assert not START_MODES["auto"].needs_truth and not ADAPTATIONS["volume"].needs_truth
+    assert not RunSpec("scene", init="auto", adapt="volume").needs_truth
+    assert not RunSpec("scene", init="auto", adapt="none").needs_truth
+    assert RunSpec("scene", init="auto").needs_truth  # the default adaptation reads the truth

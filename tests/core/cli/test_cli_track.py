@@ -557,3 +557,24 @@ def test_resuming_a_file_that_is_no_tracking_run_is_refused(scene, tmp_path, cap
     assert rc == 1
     err = capsys.readouterr().err
     assert "is not a tracking run that can be continued (no rng_state in it)" in err and "Traceback" not in err
+
+
+def test_a_start_from_the_volume_reads_no_truth_and_the_report_says_so(scene, tmp_path, capsys):
+    """``--init auto --adapt none``: the run reads no truth, though a broken one lies beside the volumes (read,
+    it would stop the run); the report after the run names it as not evaluated instead of failing."""
+    import shutil
+
+    folder = tmp_path / "walk"
+    shutil.copytree(scene, folder)
+    (folder / "truth.npz").write_bytes(b"\x00" * 64)
+    out = tmp_path / "r.npz"
+    args = ["track", "--volumes", str(folder), "--out", str(out), "--frames", "0:2", "--init", "auto"]
+    assert main([*args, "--adapt", "none", *TINY]) == 0
+    printed = capsys.readouterr().out
+    assert "tracked 2 frames" in printed and "mean joint error" not in printed
+    assert f"not evaluated: {folder / 'truth.npz'}" in printed
+    r = TrackResult.load(out)
+    assert len(r) == 2 and r.meta["init"]["kind"] == "auto" and r.meta["adapt"] == {"kind": "none"}
+    assert r.restarted.tolist() == [False, False]
+    # the same run from the truth stops at the broken file
+    assert main([*args[:-1], "truth", "--adapt", "none", *TINY]) == 1
