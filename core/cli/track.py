@@ -28,6 +28,7 @@ FILTER_OPTIONS = (
     "annealing.estimate",
     "partitioning.scheme",
     "partitioning.recovery",
+    "partitioning.restart",
     "weighting.fill_holes",
 )
 

@@ -507,10 +507,12 @@ def test_filter_options_are_made_from_the_parameters_declarations():
             assert action.type is param.value_type
     assert actions["scheme"].choices == ("global", "thesis", "hierarchical")
     assert actions["diffusion"].choices == PARAMETERS["annealing"]["diffusion"].choices
-    args = parser.parse_args(["--particles", "30", "--elites", "3", "--scheme", "thesis", "--recovery", "0.5"])
+    args = parser.parse_args(
+        ["--particles", "30", "--elites", "3", "--scheme", "thesis", "--recovery", "0.5", "--restart", "0.7"]
+    )
     p = _params(preset("wombat"), args)
     assert (p.annealing.particles, p.annealing.elites) == (30, 3)
-    assert (p.partitioning.scheme, p.partitioning.recovery) == ("thesis", 0.5)
+    assert (p.partitioning.scheme, p.partitioning.recovery, p.partitioning.restart) == ("thesis", 0.5, 0.7)
     assert p.partitioning.trunk_factor == preset("wombat").partitioning.trunk_factor
     assert _params(preset("thesis"), parser.parse_args([])) == preset("thesis")
 

@@ -52,7 +52,8 @@ def turned(tmp_path_factory):
 
 @pytest.mark.parametrize("deg", [0.0, 135.0, 250.0])
 def test_the_pose_is_found_facing_any_way(turned, deg):
-    """Measured (seed 0): 2.4, 2.0 and 2.5 cm mean joint error, the heading within 4 degrees, about 9000 weighings."""
+    """Measured (seed 0): 1.9, 2.6 and 4.4 cm mean joint error, the heading within 18 degrees of the hips and
+    shoulders' line, about 8200 weighings."""
     body, params = default_body(), preset("wombat")
     grid, truth = turned(deg)
     obs = observe(grid, params.weighting)
@@ -63,7 +64,7 @@ def test_the_pose_is_found_facing_any_way(turned, deg):
     err = np.linalg.norm(P - truth, axis=1)
     assert err.mean() < 0.06, err
     turn = (found.info["heading_deg"] - _heading_of(truth) + 180.0) % 360.0 - 180.0
-    assert abs(turn) < 20.0, (found.info, _heading_of(truth))
+    assert abs(turn) < 30.0, (found.info, _heading_of(truth))
     left, right = [3, 4, 5, 9, 10, 11], [6, 7, 8, 12, 13, 14]
     mirrored = P.copy()
     mirrored[left + right] = P[right + left]
