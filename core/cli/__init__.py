@@ -17,6 +17,7 @@
     wombat track --volumes V [--truth T] --init truth --adapt truth --out R
     wombat eval R [--truth T] [--json]
     wombat export R OUT [--format mat|csv|json|npz|c3d|trc|bvh]   (the format from OUT's suffix by default)
+    wombat refine R [--out NEW] [--threshold C] [--max-span S]     (go back over a run's unsure frames)
     wombat project new FILE --volumes V [--model M] [--truth T]
     wombat benchmark accuracy MOCAPFILE --out DIR [--frames N] [filter options]
     wombat bench [--json] [--scene DIR]
@@ -384,11 +385,18 @@ def build_parser() -> argparse.ArgumentParser:
     from_run.add_argument("--out", metavar="MODEL.xml", help="file to write (default: standard output)")
     from_run.set_defaults(func=_cmd_model_from_run)
 
-    from core.cli import benchmark as cli_benchmark, rig as cli_rig, scene as cli_scene, track as cli_track
+    from core.cli import (
+        benchmark as cli_benchmark,
+        refine as cli_refine,
+        rig as cli_rig,
+        scene as cli_scene,
+        track as cli_track,
+    )
 
     cli_scene.add_parser(sub)
     cli_rig.add_parser(sub)
     cli_track.add_parsers(sub)
+    cli_refine.add_parser(sub)
     cli_benchmark.add_parser(sub)
 
     bench = sub.add_parser("bench", help="measure the core kernels (--gui: the workbench window)")
