@@ -181,6 +181,10 @@ def measure(project: Path, frames: list[int], tolerance: float, passes: int | No
             )
             doc.discard_edit(k)
     panel.shutdown()
+    panel.close()
+    panel.deleteLater()
+    doc.discard_changes()
+    doc.close_project()  # its background inverse kinematics stops
     return rows
 
 

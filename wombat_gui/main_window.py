@@ -109,7 +109,7 @@ class MainWindow(QMainWindow):
         self.filter_panel.run_started.connect(self._on_run_started)
         self.filter_panel.run_ended.connect(self._on_run_ended)
         self.filter_panel.needs_file.connect(lambda what: self.ensure_file(what) and self.filter_panel.start())
-        self.pose_panel.needs_file.connect(lambda what: self.ensure_file(what) and self.pose_panel.save_gold())
+        self.pose_panel.needs_file.connect(lambda what: self.ensure_file(what) and self.pose_panel.retry())
         self.timeline.user_moved.connect(self._let_go)
         self.doc.runs_changed.connect(self._on_runs_changed)
         self.doc.body_changed.connect(self._on_body_changed)

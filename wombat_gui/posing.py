@@ -283,8 +283,8 @@ class PosePanel(QWidget):
     Signals
     -------
     needs_file(str)     the project has no file yet, which the named action needs (say, to
-                        store gold poses): the window offers Save As, then calls the action again
-                        (:meth:`save_gold`)
+                        store gold poses): the window offers Save As, then calls :meth:`retry`
+                        (which stores the gold pose, or accepts the proposals, again)
     """
 
     needs_file = Signal(str)
@@ -726,10 +726,10 @@ class PosePanel(QWidget):
     def accept(self) -> bool:
         """Store this frame's proposed pose as its gold pose, one undoable step."""
         doc = self.doc
-        if doc.untitled:
-            self.needs_file.emit("store gold poses")
-            return False
         if not doc.is_proposed(doc.frame):
+            return False
+        if doc.untitled:
+            self._needs_file(self.accept)
             return False
         self.undo_stack.push(_Accept(self, [doc.frame], f"accept the proposed pose of frame {doc.frame}"))
         ok = doc.frame in doc.gold_frames
@@ -740,11 +740,11 @@ class PosePanel(QWidget):
     def accept_all(self) -> list[int]:
         """Store every proposed pose as its frame's gold pose, one undoable step of this frame's history."""
         doc = self.doc
-        if doc.untitled:
-            self.needs_file.emit("store gold poses")
-            return []
         frames = doc.proposed_frames
         if not frames:
+            return []
+        if doc.untitled:
+            self._needs_file(self.accept_all)
             return []
         self.undo_stack.push(_Accept(self, None, f"accept {len(frames)} proposed poses"))
         done = [k for k in frames if k in doc.gold_frames]
@@ -846,6 +846,19 @@ class PosePanel(QWidget):
         self.accept_all_button.setEnabled(bool(proposed))
         self.discard_button.setEnabled(bool(proposed))
 
+    def _needs_file(self, action) -> None:
+        """The project has no file to store gold poses in: ask the window (:attr:`needs_file`), which
+        calls :meth:`retry` after Save As to do ``action`` then."""
+        self._retry = action
+        self.show_message("The project has no file yet: save it to store gold poses.", refused=True)
+        self.needs_file.emit("store gold poses")
+
+    def retry(self):
+        """Do again what waited for the project's file (:attr:`needs_file`): storing the gold pose, or
+        accepting the proposals."""
+        action, self._retry = getattr(self, "_retry", None) or self.save_gold, None
+        return action()
+
     # -- gold poses ----------------------------------------------------------------------
     def save_gold(self) -> bool:
         """Store the shown pose as this frame's gold pose (written to the project file alone).
@@ -856,8 +869,7 @@ class PosePanel(QWidget):
         if doc.project is None or doc.state is None:
             return False
         if doc.untitled:
-            self.needs_file.emit("store gold poses")
-            self.show_message("The project has no file yet: save it to store gold poses.", refused=True)
+            self._needs_file(self.save_gold)
             return False
         if not doc.save_gold():
             self.show_message(doc.last_error or "The gold pose was not stored.", refused=True)

@@ -195,3 +195,35 @@ def test_undo_keys_from_a_focused_field_undo_a_fit(window, project_file, qtbot):
     qtbot.waitUntil(spin.hasFocus)
     qtbot.keyClick(spin, Qt.Key.Key_Z, Qt.KeyboardModifier.ControlModifier)
     assert np.array_equal(doc.state, rough)
+
+
+def test_accept_all_in_an_untitled_project_offers_save_as_then_accepts(window, walk_scene, tmp_path):
+    assert window.doc.new_project(walk_scene[0])  # untitled
+    doc, panel = window.doc, window.pose_panel
+    panel.propose({k: doc.body.rest_state() for k in (1, 2)}, "test proposals")
+    target = tmp_path / "annotated.wombat.json"
+    window.dialogs.answers = ["Save As…"]
+    window.dialogs.save_paths = [str(target)]
+    panel.accept_all_button.click()
+    assert target.is_file() and not doc.untitled
+    assert doc.gold_frames == [1, 2] and doc.proposed_frames == []
+    assert sorted(load_project(target).gold_states()) == [1, 2]
+
+
+def test_annotation_cost_script_counts_clicks_on_the_real_panel(project_file, qtbot):
+    """The script's simulated users on one frame of the walk: both reach a pose nearer the truth than the
+    rest pose, and the fit user needs fewer clicks (the figures themselves are in docs/annotation.md)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "scripts" / "annotation_cost.py"
+    spec = importlib.util.spec_from_file_location("annotation_cost", path)
+    cost = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cost)
+    rows = {r["mode"]: r for r in cost.measure(project_file, [2], tolerance=0.05)}
+    assert set(rows) == {"manual", "manual, stopping at the tolerance", "fit"}
+    for r in rows.values():
+        assert r["reached"] and r["error_cm"] < r["start_cm"] and r["clicks"] >= 1
+    assert rows["fit"]["clicks"] < rows["manual"]["clicks"]
+    assert "| mean | fit |" in cost.table(list(rows.values()), 0.05)
+    assert not load_project(project_file).gold_states()  # the simulated users store nothing
