@@ -7,12 +7,14 @@ legs bend and stretch, which separates a segment's length from its neighbour's),
 
 1. the poses: each frame's pose searched again by annealing from the last one
    (the hierarchical scheme, down the tree, :class:`~core.tracking.tracker.Tracker`);
-2. the lengths: a factor per segment group, left and right tied
+2. where the hands' and feet's shapes sit on their joints
+   (:func:`core.tracking.shape_fit.fit_shapes`, :data:`EXTREMITIES`);
+3. the sizes: the shapes' cross-sections over the same frames
+   (:func:`core.tracking.shape_fit.fit_sizes` with several frames);
+4. the lengths: a factor per segment group, left and right tied
    (:data:`LENGTH_GROUPS`, :func:`core.model.adapt.scale_segments`), searched
    group after group on a grid, the poses' angles held, so that the summed
    weight over the frames is highest (:func:`fit_lengths`);
-3. the sizes: the shapes' cross-sections over the same frames
-   (:func:`core.tracking.shape_fit.fit_sizes` with several frames);
 
 and finally moves the trunk's shapes (:func:`core.tracking.shape_fit.fit_shapes`).
 The model is first scaled to the subject's height: the visual hull's height,
@@ -259,8 +261,9 @@ def calibrate(
     ``states (K, D)`` are first poses in the ``K`` observations (from the volume:
     :func:`~core.tracking.auto_init.find_pose`); ``params`` a
     :class:`~core.tracking.params.FilterParams` (its annealing refines the poses, its weighting weighs).
-    ``rounds`` times: the poses refined, the ``extremities`` ' shapes moved on their joints, the lengths
-    fitted, the sizes fitted; then the poses once more and the trunk's shapes moved.
+    ``rounds`` times: the poses refined, the ``extremities`` ' shapes moved on their joints, the sizes
+    fitted, the lengths fitted (sizes first: a limb's girth judged on a wrong length biases it less than
+    its length judged on a wrong girth); then the poses once more and the trunk's shapes moved.
     """
     observations = list(observations)
     if not observations or any(not isinstance(o, Observation) for o in observations):
@@ -285,17 +288,11 @@ def calibrate(
         history.append((f"poses {r + 1}", round(weigh_poses(body, states, observations, weighting), 4)))
         ends = [n for n in extremities if n in body.segment_names]
         if ends:  # where hands and feet sit on their joints biases the lengths of the limbs they end
-            ex = fit_shapes(body, states, observations, ends, reach=0.06, step=0.01, rounds=1, params=weighting)
+            ex = fit_shapes(body, states, observations, ends, reach=0.1, step=0.01, rounds=1, params=weighting)
             body = ex.body
             for n, d in ex.shifts.items():
                 shifts[n] = tuple(round(a + b, 6) for a, b in zip(shifts.get(n, (0.0, 0.0, 0.0)), d))
             history.append((f"ends {r + 1}", round(ex.weight_after, 4)))
-        step = 0.025 if r == 0 else 0.0125
-        lf = fit_lengths(body, states, observations, length_groups, 1 - 6 * step, 1 + 6 * step, step, params=weighting)
-        body, states = lf.body, lf.states
-        for g, v in lf.factors.items():
-            lengths[g] = round(lengths.get(g, 1.0) * v, 4)
-        history.append((f"lengths {r + 1}", round(lf.weight_after, 4)))
         sf = fit_sizes(body, states, observations, size_groups, rounds=1, params=weighting)
         body = sf.body
         for g, f in sf.factors.items():
@@ -303,6 +300,12 @@ def calibrate(
             for k, v in f.items():
                 mine[k] = round(mine.get(k, 1.0) * v, 4)
         history.append((f"sizes {r + 1}", round(sf.weight_after, 4)))
+        step = 0.025 if r == 0 else 0.0125
+        lf = fit_lengths(body, states, observations, length_groups, 1 - 6 * step, 1 + 6 * step, step, params=weighting)
+        body, states = lf.body, lf.states
+        for g, v in lf.factors.items():
+            lengths[g] = round(lengths.get(g, 1.0) * v, 4)
+        history.append((f"lengths {r + 1}", round(lf.weight_after, 4)))
     states = refine_poses(body, states, observations, params)
     history.append(("poses", round(weigh_poses(body, states, observations, weighting), 4)))
     from core.tracking.schemes import tree_partitions

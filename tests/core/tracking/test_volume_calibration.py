@@ -78,8 +78,8 @@ def test_calibrate_raises_the_weight_and_records_every_step(walk6):
         "start",
         "poses 1",
         "ends 1",
-        "lengths 1",
         "sizes 1",
+        "lengths 1",
         "poses",
         "trunk shapes",
     ]
