@@ -22,6 +22,12 @@ Gold poses are written to the project file alone (:meth:`Document.save_gold`); a
 untitled project has no file to hold them, so :meth:`PosePanel.save_gold` emits
 :attr:`PosePanel.needs_file` instead, for the window to offer Save As and try again.
 Deleting a gold pose is an undoable step of its frame's history.
+
+The *Assist* box proposes poses (:mod:`core.app.document.assist`, docs/annotation.md): *Fit to
+volume* searches around the shown pose on the frame's voxels (one undoable step); *Propagate* tracks
+on from it and *Interpolate* fills the frames between two gold poses, in a :class:`PoseWorker` thread
+where it takes time (progress and Cancel), their poses one undoable step of proposals; *Accept*,
+*Accept all* and *Discard* settle them. A proposal never goes over a gold pose or a hand edit.
 """
 
 from __future__ import annotations

@@ -27,3 +27,19 @@ def test_the_strip_marks_unsure_run_frames_and_unsaved_edits(window, project_wit
     window.grab()  # paints with every kind of mark
     doc.discard_changes()
     assert marks.edited == []
+
+
+def test_proposed_poses_have_marks_of_their_own_until_touched(window, project_file):
+    assert window.open_project(project_file)
+    doc, marks, panel = window.doc, window.timeline.marks, window.pose_panel
+    doc.set_frame(1)
+    panel.set_dof(panel.dof_index("knee_r.rx"), -30.0)  # a hand edit
+    doc.propose({k: doc.body.rest_state() for k in (2, 3)})
+    assert marks.proposed == [2, 3] and marks.edited == [1]
+    assert "Violet ticks: proposed poses" in marks.toolTip() and "frames 2, 3" in marks.toolTip()
+    doc.set_frame(3)
+    panel.set_dof(panel.dof_index("knee_r.rx"), -20.0)  # corrected: a hand edit now
+    assert marks.proposed == [2] and marks.edited == [1, 3]
+    window.grab()  # paints the violet ticks too
+    doc.accept()
+    assert marks.proposed == [] and marks.gold == [2]
