@@ -798,7 +798,7 @@ class PosePanel(QWidget):
         self.worker.finished.connect(self._job_ended)
         self.assist_progress.setRange(0, max(1, job.total))
         self.assist_progress.setValue(0)
-        self.assist_progress.setFormat(f"{job.kind}: %v of %m frames")
+        self.assist_progress.setFormat(f"{job.kind} %v/%m")
         self.assist_progress.show()
         self.assist_cancel_button.show()
         self.assist_cancel_button.setEnabled(True)
