@@ -227,3 +227,17 @@ def test_annotation_cost_script_counts_clicks_on_the_real_panel(project_file, qt
     assert rows["fit"]["clicks"] < rows["manual"]["clicks"]
     assert "| mean | fit |" in cost.table(list(rows.values()), 0.05)
     assert not load_project(project_file).gold_states()  # the simulated users store nothing
+
+
+def test_refusals_say_why(window, project_file):
+    window.open_project(project_file)
+    doc, panel = window.doc, window.pose_panel
+    doc.set_frame(doc.n_frames - 1)
+    assert not panel.propagate(3) and not panel.job_running
+    assert "Cannot propagate: propagation: no frames after frame 5" in panel.message_label.text()
+    assert not panel.interpolate_button.isEnabled() and not panel.interpolate(fit=False)
+    assert "gold poses either side" in panel.message_label.text()
+    assert not panel.fit_to_volume(joint_only=True)  # no joint selected
+    assert "Select a joint first" in panel.message_label.text()
+    assert not panel.accept() and panel.accept_all() == [] and panel.discard_proposals() == []
+    assert panel.undo_stack.count() == 0
