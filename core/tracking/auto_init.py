@@ -14,8 +14,9 @@ way a person would read it from the volume:
 3. **The legs.** From every kept trunk, each leg is searched over its whole joint range down its chain
    (:func:`core.tracking.recovery.limb_steps`), and from poses read off the voxels the trunk leaves
    unexplained (:class:`core.tracking.proposals.LimbProposer`); the limbs not yet placed are left out
-   of the weighting. The legs tell the front from the back (knees and feet bend one way), so the best
-   :attr:`AutoParams.keep` hypotheses by whole-body weight go on.
+   of the weighting. The legs tell the front from the back (knees and feet bend one way) when they are
+   bent: the best hypothesis by whole-body weight goes on, and the best facing the other way (more
+   than 90° away), up to :attr:`AutoParams.keep`.
 4. **The arms and the head** the same way, then :attr:`AutoParams.passes` passes of the hierarchical
    search over the whole body (the trunk, then each limb, each on its own parts).
 
@@ -61,7 +62,8 @@ class AutoParams:
     trunks : int
         Distinct headings kept after the trunk-only scan; each is also tried facing the other way.
     keep : int
-        Hypotheses kept after the legs (by whole-body weight) for the arms, the head and the passes.
+        Hypotheses kept after the legs for the arms, the head and the passes: the best by whole-body weight,
+        the best facing the other way, then by weight.
     particles, layers : int
         Each annealing search of the trunk and of a limb's chain step.
     passes : int
@@ -365,8 +367,8 @@ def _search_afresh(s: _Search) -> list:
             ignore &= ~p.parts
         found.append((q, origin))
     w = s.weigh(np.stack([q for q, _ in found]))
-    finished = []  # 4: the arms and the head on the best
-    for i in np.argsort(-w, kind="stable")[: s.auto.keep]:
+    finished = []  # 4: the arms and the head on the best, and on the best facing the other way
+    for i in _distinct(w, [_heading(body, q) for q, _ in found], s.auto.keep):
         q, origin = found[int(i)]
         ignore = np.zeros(body.n_segments, bool)
         for p in others:
@@ -376,6 +378,18 @@ def _search_afresh(s: _Search) -> list:
             ignore &= ~p.parts
         finished.append((q, origin))
     return finished
+
+
+def _distinct(weights, headings_deg, keep: int) -> list[int]:
+    """``keep`` indices by weight, the second the best facing more than 90° away from the first (the legs
+    may fit both ways: the arms and the head decide), then the rest by weight."""
+    order = [int(i) for i in np.argsort(-np.asarray(weights), kind="stable")]
+    chosen = order[:1]
+    away = [i for i in order[1:] if abs((headings_deg[i] - headings_deg[order[0]] + 180.0) % 360.0 - 180.0) > 90.0]
+    if away and keep > 1:
+        chosen.append(away[0])
+    chosen += [i for i in order if i not in chosen]
+    return chosen[:keep]
 
 
 def _hangs_below(body: Body, limb: Partition) -> bool:
