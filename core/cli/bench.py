@@ -144,6 +144,9 @@ def bench_tracking(repeats: int = 3, frames: int = 20, scene=None) -> dict:
         at full resolution, every part of every particle walked (the same result as the
         preset's, for the speed-up of weighing only what moves).
 
+    Each with its CPU seconds a frame (``*_cpu_s_per_frame``, all threads: the figure to
+    compare on a machine other jobs load) and evaluations a frame.
+
     The errors are the mean distance of the evaluation points to the truth's joints, in cm
     (the frames' mean). ``scene`` may name a scene folder (e.g. one made from real mocap);
     by default a scene from the project's own walk is built on the fly.
@@ -185,34 +188,40 @@ def bench_tracking(repeats: int = 3, frames: int = 20, scene=None) -> dict:
     evals = _best_rate(lambda: scorer.weigh(obs, states), len(states), repeats)
 
     def timed(params, moving_only=True):
-        """Best frames per second of a few runs, the last run's mean joint error (cm) and evaluations a frame."""
-        best = 0.0
+        """Best frames per second and least CPU seconds a frame of a few runs, the last run's mean joint
+        error (cm) and evaluations a frame."""
+        best, cpu = 0.0, np.inf
         for _ in range(max(1, repeats // 2)):
             tracker = Tracker(body, grids[0].voxel_size, params, fps=30.0)
             tracker.weigh_moving_only = moving_only
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             out = tracker.run(Frames(), init)
             best = max(best, len(grids) / (time.perf_counter() - t0))
+            cpu = min(cpu, (time.process_time() - c0) / len(grids))
         err = np.nanmean(np.linalg.norm(np.stack([r.points for r in out]) - truth, axis=2))
-        return best, round(100 * float(err), 2), round(float(np.mean([r.evaluations for r in out])))
+        evals = round(float(np.mean([r.evaluations for r in out])))
+        return round(best, 2), round(cpu, 3), round(100 * float(err), 2), evals
 
-    thesis_fps, _, _ = timed(FilterParams())
+    thesis_fps, _, _, _ = timed(FilterParams())
     wombat = preset("wombat")
     coarse = replace(wombat, annealing=replace(wombat.annealing, coarse_layers=BENCH_COARSE_LAYERS))
-    fast_fps, fast_err, fast_evals = timed(coarse)
-    full_fps, full_err, full_evals = timed(wombat)
-    every_fps, _, _ = timed(wombat, moving_only=False)
+    fast = timed(coarse)
+    full = timed(wombat)
+    every = timed(wombat, moving_only=False)
     return {
         "evals_per_s": round(evals),
-        "track_fps": round(thesis_fps, 2),
-        "wombat_fps": round(fast_fps, 2),
-        "wombat_error_cm": fast_err,
-        "wombat_evals_per_frame": fast_evals,
+        "track_fps": thesis_fps,
+        "wombat_fps": fast[0],
+        "wombat_cpu_s_per_frame": fast[1],
+        "wombat_error_cm": fast[2],
+        "wombat_evals_per_frame": fast[3],
         "wombat_coarse_layers": BENCH_COARSE_LAYERS,
-        "wombat_full_fps": round(full_fps, 2),
-        "wombat_full_error_cm": full_err,
-        "wombat_full_evals_per_frame": full_evals,
-        "wombat_every_part_fps": round(every_fps, 2),
+        "wombat_full_fps": full[0],
+        "wombat_full_cpu_s_per_frame": full[1],
+        "wombat_full_error_cm": full[2],
+        "wombat_full_evals_per_frame": full[3],
+        "wombat_every_part_fps": every[0],
+        "wombat_every_part_cpu_s_per_frame": every[1],
         "track_frames": len(grids),
         "track_scene": source,
     }

@@ -39,6 +39,13 @@ margin (default 5 cm) before weighting; that keeps the scratch grids in
 cache. Points outside the crop cannot land on observed voxels and count as
 model voxels in empty space (each point one voxel: the only approximation,
 and only for poses already far off).
+
+Evaluating less: a partition's search moves only some parts, so
+:meth:`Scorer.fixed` finds the other parts' cells once and walks only the
+moving parts' points per particle, with the same counts (:class:`FixedParts`);
+:meth:`Scorer.coarse` weighs the body rasterised at a multiple of the voxel
+size against the observation on a grid as much coarser (:func:`coarsen`), for
+the early layers of an annealing search.
 """
 
 from __future__ import annotations

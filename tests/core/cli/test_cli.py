@@ -62,7 +62,7 @@ def test_bench_json(capsys, monkeypatch):
     result = bench.run_bench(n_poses=500, repeats=1, frames=3)
     assert result["fk_poses_per_s"] > 0 and result["dofs"] == 39
     assert result["track_frames"] == 3 and result["wombat_coarse_layers"] == bench.BENCH_COARSE_LAYERS
-    for key in ("track_fps", "wombat_fps", "wombat_full_fps", "wombat_every_part_fps"):
+    for key in ("track_fps", "wombat_fps", "wombat_full_fps", "wombat_every_part_fps", "wombat_cpu_s_per_frame"):
         assert result[key] > 0, key
     assert 0 < result["wombat_full_error_cm"] < 10 and 0 < result["wombat_error_cm"] < 10
     assert result["wombat_evals_per_frame"] > 0 and result["wombat_full_evals_per_frame"] > 0
