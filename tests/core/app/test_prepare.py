@@ -182,3 +182,22 @@ def test_a_start_from_the_volume_refines_the_pose_an_adaptation_found(scene6, tm
         assert p.meta["init"]["origin"] == "hint" and p.meta["init"]["headings_deg"] == [p.meta["init"]["heading_deg"]]
         assert p.meta["init"]["evaluations"] < 2000
         assert np.abs(p.state - seen["state"]).max() < 0.5
+
+
+def test_the_volume_adaptation_with_the_start_from_the_volume_reads_no_truth(scene6, tmp_path, monkeypatch):
+    """``adapt="volume"``: the model calibrated from the first frames' voxels, the start refining the pose the
+    calibration found there; the truth beside the volumes (garbage, and the readers refuse) never opened."""
+    import functools
+
+    import core.tracking.auto_init as auto_init
+
+    folder, Q, J = scene6
+    copy = _truth_unreadable(folder, tmp_path, monkeypatch)
+    small = auto_init.AutoParams(headings=4, trunks=1, keep=1, particles=10, layers=2, passes=1)
+    monkeypatch.setattr(auto_init, "find_pose", functools.partial(auto_init.find_pose, auto=small))  # quick
+    spec = RunSpec(copy, tmp_path / "r.npz", PARAMS, init="auto", adapt="volume", stop=2)
+    assert not spec.needs_truth
+    with prepare(spec) as p:
+        assert p.meta["adapt"]["kind"] == "volume" and p.meta["init"]["kind"] == "auto"
+        assert p.meta["init"]["origin"] == "hint"  # the calibration's pose, refined
+        assert p.body != default_body() and np.all(p.body.within_limits(p.state))
