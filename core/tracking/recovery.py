@@ -235,7 +235,11 @@ class LimbRecovery:
         S = flt.seed_particles(candidate, limb.dofs)
         alt = search(S, limb.dofs, limb.parts, flt.sigma)
         candidates.append(candidate if alt is None else np.where(limb.dofs, alt.estimate, candidate))
-        for proposal in self.propose(flt, obs, estimate, limb):
+        room = (
+            not self.budget
+            or self.spent + getattr(scorer, "evaluations", 0) - mark + search_evaluations(a) <= self.budget
+        )
+        for proposal in self.propose(flt, obs, estimate, limb) if room else []:  # (none read off when none fits)
             S = flt.seed_particles(proposal, limb.dofs)
             S[0] = proposal
             alt = search(S, limb.dofs, limb.parts, flt.sigma)
