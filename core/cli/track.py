@@ -26,8 +26,11 @@ FILTER_OPTIONS = (
     "annealing.resampling",
     "annealing.elites",
     "annealing.estimate",
+    "annealing.coarse_layers",
+    "annealing.coarse_factor",
     "partitioning.scheme",
     "partitioning.recovery",
+    "partitioning.recovery_budget",
     "partitioning.restart",
     "weighting.fill_holes",
 )

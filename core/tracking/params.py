@@ -364,6 +364,7 @@ PARAMETERS = {
             _Int(2, 4),
             label="coarse voxel factor",
             unit="× voxel",
+            summary="how much coarser the coarse layers' voxels are, 2 to 4",
             help="How much coarser the coarse layers' voxels are than the observation's, 2 to 4 (2: an eighth "
             "of the points).",
         ),
