@@ -23,7 +23,10 @@ the adaptation's entry point; its poses come from the volume
 (:func:`core.tracking.auto_init.find_pose`), never from truth.
 
 Every candidate length or size rasterises only the segments it changes
-(:class:`~core.tracking.shape_fit.SegmentRasters`).
+(:class:`~core.tracking.shape_fit.SegmentRasters`). docs/calibration.md has what it
+achieves on the suite's subjects: the limbs' radii mostly within 1 cm of the subject's, the
+lengths not yet (where the model's shapes are not the subject's, the weight's best length is
+not the bone's).
 """
 
 from __future__ import annotations
