@@ -100,3 +100,35 @@ def test_a_file_without_restarted_loads_as_none_restarted_and_a_bad_one_is_refus
 
     with pytest.raises(ResultFileError, match=r"restarted has shape \(5,\).*expected \(2,\) flags"):
         TrackResult.load(tmp_path / "bad.npz")
+
+
+def test_a_run_interrupted_after_a_restarted_frame_resumes_bit_for_bit(scene8, tmp_path):
+    """The frame after a re-start has no motion prior in the run and in its resumed copy alike."""
+    from core.tracking.params import TransitionParams
+    from core.tracking.run import track
+
+    folder, Q, J = scene8
+    p = replace(_params(0.999), transition=TransitionParams(velocity=0.7))  # nearly every drop re-starts
+    whole = track(folder, tmp_path / "whole.npz", p, adapt="none", stop=4)
+    assert whole.restarted.any() and not whole.restarted[0]
+    first = int(np.flatnonzero(whole.restarted)[0])
+    polls = []
+    part = track(
+        folder,
+        tmp_path / "part.npz",
+        p,
+        adapt="none",
+        stop=4,
+        should_stop=lambda: polls.append(1) or len(polls) > first + 1,
+    )
+    assert len(part) == first + 1 and part.restarted[-1]
+    from core.app import RunSpec, prepare
+
+    spec = RunSpec(folder, tmp_path / "part.npz", p, adapt="none", stop=4, resume=True)
+    with prepare(spec, previous=TrackResult.load(tmp_path / "part.npz")) as ready:
+        assert ready.resumed and ready.before is None  # the last frame re-started: no motion prior from it
+    resumed = track(folder, tmp_path / "part.npz", p, adapt="none", stop=4, resume=True)
+    np.testing.assert_array_equal(resumed.restarted, whole.restarted)
+    for k in ("states", "points", "weights", "evaluations"):
+        np.testing.assert_array_equal(getattr(resumed, k), getattr(whole, k), err_msg=k)
+    assert TrackResult.load(tmp_path / "part.npz").restarted.tolist() == whole.restarted.tolist()
