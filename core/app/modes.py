@@ -320,4 +320,4 @@ ADAPTATIONS = {
 }
 
 #: The adaptation of a run that names none.
-DEFAULT_ADAPTATION = "truth"
+DEFAULT_ADAPTATION = "truth+sizes"

@@ -39,7 +39,7 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from core.app import MemorySink, ResultFile, RunSpec, Tee, best_available_start, run
+from core.app import DEFAULT_ADAPTATION, MemorySink, ResultFile, RunSpec, Tee, best_available_start, run
 from core.tracking.apf import DIAGNOSTICS
 from core.tracking.params import GROUP_TITLES, PARAMETERS, FilterParams
 from core.tracking.result import TrackResult
@@ -245,7 +245,7 @@ class FilterRun:
             body=project.body(),
             truth=project.resolve(project.truth),
             init=init,
-            adapt="truth" if self.adapt else "none",
+            adapt=DEFAULT_ADAPTATION if self.adapt else "none",
             gold=project.gold_states(),
             start=start,
             stop=stop,

@@ -549,6 +549,7 @@ RUN_ROW_SKIP = ("frame_seconds", "traceback")
 
 def summarise(plan: SuitePlan, scene_rows: list, run_rows: list) -> dict:
     """The suite's table, per-variation means, speed and targets (a JSON-ready dict)."""
+    from core.app import DEFAULT_ADAPTATION, DEFAULT_START
     from core.evaluate.confidence import auc_low_confidence
 
     scenes = {r["cell"]: r for r in scene_rows}
@@ -638,8 +639,8 @@ def summarise(plan: SuitePlan, scene_rows: list, run_rows: list) -> dict:
         "frames": plan.frames,
         "seeds": plan.seeds,
         "params": plan.params,
-        "adapt": plan.adapt or "truth",
-        "init": plan.init or "truth",
+        "adapt": plan.adapt or DEFAULT_ADAPTATION,
+        "init": plan.init or DEFAULT_START,
         "starts": plan.starts,
         "cells": cells,
         "per_variation": per_variation,

@@ -446,7 +446,8 @@ def add_parser(sub) -> None:
     su.add_argument(
         "--adapt",
         choices=tuple(ADAPTATIONS),
-        help="how the model is fitted to the subject at each run's first frame (default truth: segment lengths)",
+        help="how the model is fitted to the subject at each run's first frame (default: the runs' default, "
+        "truth+sizes)",
     )
     su.add_argument(
         "--init", choices=tuple(START_MODES), help="how each run's first pose is found (default truth: by IK)"

@@ -589,7 +589,7 @@ def _add_export_options(parser) -> None:
 
 
 def add_parsers(sub) -> None:
-    from core.app import ADAPTATIONS, DEFAULT_START, START_MODES
+    from core.app import ADAPTATIONS, DEFAULT_ADAPTATION, DEFAULT_START, START_MODES
 
     sw = sub.add_parser("sweep", help="batch runs and parameter sweeps on Dask")
     sw.add_argument("spec", nargs="?", help="sweep spec (.toml or .yaml)")
@@ -628,7 +628,11 @@ def add_parsers(sub) -> None:
     t.add_argument(
         "--adapt",
         choices=tuple(ADAPTATIONS),
-        help=_with_entries("adapt segment lengths to the truth at the first frame (the default)", ADAPTATIONS),
+        help=_with_entries(
+            f"how the model is fitted to the subject before the run (default {DEFAULT_ADAPTATION}); truth fits "
+            "the segment lengths to the truth at the first frame",
+            ADAPTATIONS,
+        ),
     )
     add_filter_options(t)
     t.add_argument(

@@ -614,7 +614,8 @@ def preset(name: str = "wombat") -> FilterParams:
         down the tree (100 particles × 7 layers per partition, 14 for the
         trunk) with limb recovery when a limb, or a step of its chain,
         explains less than 65 % of the share of points it explained in the
-        initial pose, a motion prior carrying 70 % of the last change
+        initial pose (its wide search also starting from limb poses read off the
+        voxels the rest of the body leaves unexplained), a motion prior carrying 70 % of the last change
         forward, and the body's orientation allowed to turn at 10 rad/s. It won on the walk, the kick and the dance
         (docs/accuracy.md); the thesis's setting stays one word away.
     """
@@ -622,7 +623,7 @@ def preset(name: str = "wombat") -> FilterParams:
         return FilterParams()
     if name == "wombat":
         return FilterParams(
-            partitioning=PartitionParams(scheme="hierarchical", recovery=0.65, trunk_factor=2.0),
+            partitioning=PartitionParams(scheme="hierarchical", recovery=0.65, trunk_factor=2.0, proposals=True),
             annealing=AnnealingParams(particles=100, layers=7),
             transition=TransitionParams(velocity=0.7, root_angular_speed=10.0),
         )

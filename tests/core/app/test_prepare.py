@@ -28,7 +28,7 @@ def test_from_truth_with_adaptation(scene6, tmp_path):
         np.testing.assert_array_equal(p.state, solve_ik(p.body, J[2]).state)  # IK on the adapted model
         m = p.meta
         assert m["init"]["kind"] == "truth" and m["init"]["frame"] == 2 and m["init"]["ik_max_error_m"] < 1e-3
-        assert m["adapt"]["kind"] == "truth" and m["adapt"]["frame"] == 2
+        assert m["adapt"]["kind"] == "truth+sizes" and m["adapt"]["frame"] == 2
         assert len(m["adapt"]["factors"]) == p.body.n_segments
         assert loads_body(m["model_xml"].encode(), "meta") == p.body
         assert m["params"] == PARAMS.to_dict() and m["seed"] == 3 and m["range"] == [2, 5]

@@ -332,7 +332,7 @@ def test_a_registered_run_is_in_the_project_while_it_goes(project, scene):
     job.register()
     (entry,) = load_project(project.path).runs  # on disk before the first frame
     assert entry["name"] == job.name and entry["status"] == "running" and entry["frames"] == [1, 3]
-    assert entry["init"] == "truth" and entry["adapt"] == "truth"
+    assert entry["init"] == "truth" and entry["adapt"] == "truth+sizes"
     job.execute()
     job.finish()
     (entry,) = load_project(project.path).runs

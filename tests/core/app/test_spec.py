@@ -21,9 +21,9 @@ def test_defaults_and_normalised_values():
     s = RunSpec("scene", "out/r.npz", start=np.int64(2), stop=5.0)
     assert s.volumes == Path("scene") and s.out == Path("out/r.npz") and s.truth is None
     assert (s.start, s.stop) == (2, 5) and type(s.start) is int and type(s.stop) is int
-    assert (s.init, s.adapt) == (DEFAULT_START, DEFAULT_ADAPTATION) == ("truth", "truth")
+    assert (s.init, s.adapt) == (DEFAULT_START, DEFAULT_ADAPTATION) == ("truth", "truth+sizes")
     assert s.params == FilterParams() and s.save_every == 10 and s.clamp and not s.resume
-    assert s.needs_truth and s.start_mode is START_MODES["truth"] and s.adaptation is ADAPTATIONS["truth"]
+    assert s.needs_truth and s.start_mode is START_MODES["truth"] and s.adaptation is ADAPTATIONS["truth+sizes"]
     assert not RunSpec("scene", init="rest", adapt="none").needs_truth
     with pytest.raises(FrozenInstanceError):
         s.start = 3

@@ -63,7 +63,7 @@ def test_project_new_and_track(scene, tmp_path, capsys):
     assert proj.runs[0]["parameters"]["annealing"]["layers"] == 3
     r = TrackResult.load(proj.resolve(proj.runs[0]["file"]))
     np.testing.assert_array_equal(r.frames, [0, 1, 2])
-    assert r.meta["init"]["kind"] == "truth" and r.meta["adapt"]["kind"] == "truth"
+    assert r.meta["init"]["kind"] == "truth" and r.meta["adapt"]["kind"] == "truth+sizes"
     assert proj.parameters.partitioning.scheme == "hierarchical"  # the wombat preset
     assert r.diagnostics.shape == (3, 6 + 5 * 3, 7)  # the trunk's six layers, five limbs' three
 
