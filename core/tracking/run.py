@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Callable
 
-from core.app import ADAPTATIONS, START_MODES, RunSpec, run
+from core.app import ADAPTATIONS, DEFAULT_ADAPTATION, DEFAULT_START, START_MODES, RunSpec, run
 from core.app.prepare import default_truth_path, frame_range
 from core.app.execute import rescue_path
 from core.model.body import Body
@@ -30,8 +30,8 @@ def track(
     params: FilterParams = FilterParams(),
     body: Body | None = None,
     truth=None,
-    init: str = "truth",
-    adapt: str = "truth",
+    init: str = DEFAULT_START,
+    adapt: str = DEFAULT_ADAPTATION,
     gold: dict | None = None,
     start: int = 0,
     stop: int | None = None,
