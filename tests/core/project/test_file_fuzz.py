@@ -108,7 +108,7 @@ json_values = st.recursive(
     | st.integers(-(2**70), 2**70)
     | st.floats(allow_nan=True, allow_infinity=True)
     | st.text(max_size=12)
-    | st.sampled_from(ODD),
+    | st.sampled_from(ODD).map(copy.deepcopy),  # a copy: a later mutation must not change ODD itself
     lambda children: (
         st.lists(children, max_size=5)
         | st.dictionaries(
