@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from core.tracking import _kernels
 from core.tracking.registry import Registry
 
 #: weights below this count as this (log 0 is -inf)
@@ -36,17 +37,13 @@ def normalised(logw, beta: float) -> np.ndarray:
 
 def survival(logw, beta: float) -> float:
     """The survival diagnostic ``D = (Σ π²)⁻¹`` divided by ``N``: the achieved survival rate."""
+    return float(_kernels.survival_rate(np.ascontiguousarray(logw, dtype=np.float64), float(beta)))
+
+
+def survival_numpy(logw, beta: float) -> float:
+    """Plain-numpy twin of :func:`survival`."""
     p = normalised(logw, beta)
     return float(1.0 / np.sum(p * p) / len(p))
-
-
-def _survival_many(logw: np.ndarray, betas: np.ndarray) -> np.ndarray:
-    """Survival rates for many exponents at once: ``(K,)`` for ``betas (K,)``."""
-    a = betas[:, None] * (logw - logw.max())[None, :]
-    p = np.exp(a)
-    s1 = p.sum(axis=1)
-    s2 = (p * p).sum(axis=1)
-    return s1 * s1 / s2 / logw.shape[0]
 
 
 def choose_beta(logw, alpha: float, beta_max: float = 1e6) -> float:
@@ -54,31 +51,19 @@ def choose_beta(logw, alpha: float, beta_max: float = 1e6) -> float:
 
     The survival rate falls monotonically from 1 at ``β = 0``. It is searched
     on log β: a coarse grid of 64 values over [1e-3, beta_max] brackets the
-    answer, a fine grid of 64 values inside the bracket pins it to 0.5 %
-    (two vectorised steps instead of a long bisection: the search runs once
-    per layer and must stay cheap). When even ``beta_max`` keeps more than
-    ``alpha`` alive (all weights nearly equal), ``beta_max`` is returned.
+    answer, a fine grid of 64 values inside the bracket pins it to 0.5 %, and
+    a linear interpolation inside the last bracket gives β. Each grid is
+    searched by bisection (the rate is monotone), so a layer's β costs about
+    16 survival rates (:mod:`core.tracking._kernels`). When even ``beta_max``
+    keeps more than ``alpha`` alive (all weights nearly equal), ``beta_max`` is
+    returned.
     """
     if not 0.0 < alpha < 1.0:
         raise ValueError(f"survival rate alpha must be in (0, 1), got {alpha}")
-    logw = np.asarray(logw, dtype=float)
+    logw = np.ascontiguousarray(logw, dtype=np.float64)
     if len(logw) < 2 or np.ptp(logw) == 0.0:
         return float(beta_max)
-    lo, hi = np.log(1e-3), np.log(beta_max)
-    for _ in range(2):
-        grid = np.linspace(lo, hi, 64)
-        s = _survival_many(logw, np.exp(grid))
-        above = np.flatnonzero(s > alpha)  # survival still above alpha: beta too small
-        if len(above) == 0:
-            return float(np.exp(grid[0]))
-        i = above[-1]
-        if i == len(grid) - 1:
-            return float(np.exp(grid[-1]))
-        lo, hi = grid[i], grid[i + 1]
-    # linear interpolation of the survival rate inside the last bracket
-    s_lo, s_hi = _survival_many(logw, np.exp(np.array([lo, hi])))
-    f = 0.0 if s_lo == s_hi else (s_lo - alpha) / (s_lo - s_hi)
-    return float(np.exp(lo + f * (hi - lo)))
+    return float(_kernels.choose_beta(logw, float(alpha), float(beta_max)))
 
 
 #: every rule choosing a layer's exponent by name: ``beta = BETA_RULES[name](logw, alpha)``

@@ -96,3 +96,37 @@ def test_beta_rules():
     assert tuple(BETA_RULES) == ("survival",) and BETA_RULES["survival"] is choose_beta
     with pytest.raises(ValueError, match="unknown β rule 'linear'; use one of survival"):
         BETA_RULES["linear"]
+
+
+def _choose_beta_by_scan(logw, alpha, beta_max=1e6):
+    """The search as two full scans of 64 values of log β (what the bisections must find)."""
+    logw = np.asarray(logw, dtype=float)
+    lo, hi = np.log(1e-3), np.log(beta_max)
+    for _ in range(2):
+        grid = np.linspace(lo, hi, 64)
+        s = np.array([survival(logw, b) for b in np.exp(grid)])
+        above = np.flatnonzero(s > alpha)
+        if len(above) == 0:
+            return float(np.exp(grid[0]))
+        i = above[-1]
+        if i == len(grid) - 1:
+            return float(np.exp(grid[-1]))
+        lo, hi = grid[i], grid[i + 1]
+    s_lo, s_hi = survival(logw, np.exp(lo)), survival(logw, np.exp(hi))
+    f = 0.0 if s_lo == s_hi else (s_lo - alpha) / (s_lo - s_hi)
+    return float(np.exp(lo + f * (hi - lo)))
+
+
+@pytest.mark.parametrize("alpha", [0.05, 0.2, 0.5, 0.8, 0.95])
+def test_choose_beta_bisection_finds_what_a_scan_finds(alpha):
+    for name, w in _distributions().items():
+        lw = log_weights(w)
+        assert choose_beta(lw, alpha) == pytest.approx(_choose_beta_by_scan(lw, alpha), rel=1e-12), name
+
+
+def test_survival_kernel_matches_numpy():
+    from core.tracking.annealing import survival_numpy
+
+    for name, w in _distributions().items():
+        for b in (0.0, 0.5, 7.0, 300.0):
+            assert survival(log_weights(w), b) == pytest.approx(survival_numpy(log_weights(w), b), rel=1e-12), name
