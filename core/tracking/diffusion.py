@@ -96,14 +96,27 @@ def variance(S, pi, M: int, layer: int, spread: Spread, rng: np.random.Generator
 
 
 def covariance(S, pi, M: int, layer: int, spread: Spread, rng: np.random.Generator) -> np.ndarray:
-    """Noise with ``scale²`` times the set's weighted covariance, plus the floor squared on the diagonal."""
-    lo = spread.least
-    C = spread.scale**2 * weighted_covariance(S, pi, spread.circular) + np.diag(lo**2)
+    """Noise with ``scale²`` times the set's weighted covariance, plus the floor squared on the diagonal.
+
+    Over the DOFs the search moves (``spread.base > 0``); the others get no noise. (Taken over every
+    DOF, the rows of the DOFs that hold are zero, so the matrix is singular and a partition's search
+    would fall back to the diagonal.) Numerically not positive definite: the diagonal.
+    """
+    base = np.asarray(spread.base, dtype=float)
+    moves = np.flatnonzero(base > 0)
+    if len(moves) == len(base):
+        moves = slice(None)
+    lo = spread.least[moves]
+    S = np.asarray(S, dtype=float)
+    circular = np.asarray(spread.circular, bool)[moves]
+    C = spread.scale**2 * weighted_covariance(S[:, moves], pi, circular) + np.diag(lo**2)
     try:
         L = np.linalg.cholesky(C)
-    except np.linalg.LinAlgError:  # numerically not positive definite: fall back to the diagonal
+    except np.linalg.LinAlgError:
         L = np.diag(np.sqrt(np.maximum(np.diag(C), lo**2)))
-    return rng.normal(size=(M, len(spread.base))) @ L.T
+    noise = np.zeros((M, len(base)))
+    noise[:, moves] = rng.normal(size=(M, len(base)))[:, moves] @ L.T
+    return noise
 
 
 #: every diffusion strategy by name: ``noise = DIFFUSIONS[name](S, pi, M, layer, spread, rng)``

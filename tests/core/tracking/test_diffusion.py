@@ -105,6 +105,22 @@ def test_covariance_spread():
     assert got[1, 0] > 0.5 * want[1, 0] > 0, "covariance noise keeps the correlation"
 
 
+def test_covariance_of_a_partition_keeps_the_correlation_of_the_dofs_it_moves():
+    rng = np.random.default_rng(9)
+    S3, pi = _set(rng)
+    S = np.zeros((len(S3), 5))
+    S[:, [0, 2, 4]] = S3
+    S[:, [1, 3]] = [0.4, -1.2]  # the DOFs this search holds: one value for every particle
+    base = np.array([1.0, 0.0, 1.0, 0.0, 1.0])
+    floor = 1e-3 * base
+    n = diffuse("covariance", rng, 50000, S, pi, np.zeros(5, bool), base, 0, scale=0.5, floor=floor)
+    assert np.all(n[:, [1, 3]] == 0.0), "the held DOFs get no noise"
+    want = 0.5**2 * weighted_covariance(S3, pi, np.zeros(3, bool)) + np.diag(floor[[0, 2, 4]] ** 2)
+    got = np.cov(n[:, [0, 2, 4]].T)
+    np.testing.assert_allclose(got, want, atol=0.04 * np.abs(want).max())
+    assert got[1, 0] > 0.5 * want[1, 0] > 0, "not the diagonal: the moving DOFs stay correlated"
+
+
 def test_covariance_degenerate_falls_back():
     rng = np.random.default_rng(7)
     S = np.zeros((5, 2))
