@@ -61,3 +61,29 @@ def choose_beta(logw, alpha, beta_max):
     s_hi = survival_rate(logw, np.exp(hi))
     f = 0.0 if s_lo == s_hi else (s_lo - alpha) / (s_lo - s_hi)
     return np.exp(lo + f * (hi - lo))
+
+
+@njit(cache=True, nogil=True)
+def respect_limits(S, lower, upper, circular):
+    """A copy of particles ``S (N, D)`` reflected into ``[lower, upper]`` once and then clipped there,
+    circular DOFs wrapped into [-π, π) instead (:func:`core.tracking.search.respect_limits`)."""
+    out = np.empty_like(S)
+    two_pi = 2 * np.pi
+    for n in range(S.shape[0]):
+        for d in range(S.shape[1]):
+            x = S[n, d]
+            if circular[d]:
+                x = (x + np.pi) % two_pi - np.pi
+            else:
+                lo = lower[d]
+                hi = upper[d]
+                if x < lo:
+                    x = 2 * lo - x
+                if x > hi:
+                    x = 2 * hi - x
+                if x < lo:
+                    x = lo
+                elif x > hi:
+                    x = hi
+            out[n, d] = x
+    return out

@@ -14,6 +14,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from core.tracking import _kernels
+
 
 def wrap_angles(a) -> np.ndarray:
     """Angles (radians) mapped into [-π, π)."""
@@ -21,17 +23,30 @@ def wrap_angles(a) -> np.ndarray:
 
 
 def respect_limits(S, lower, upper, circular) -> np.ndarray:
-    """Reflect particles back into their limits (then clip); wrap circular DOFs."""
+    """Reflect particles back into their limits (then clip); wrap circular DOFs (a copy, in a numba kernel)."""
+    S = np.ascontiguousarray(S, dtype=np.float64)
+    if S.ndim != 2:
+        return respect_limits_numpy(S, lower, upper, circular)
+    return _kernels.respect_limits(
+        S,
+        np.ascontiguousarray(lower, dtype=np.float64),
+        np.ascontiguousarray(upper, dtype=np.float64),
+        np.ascontiguousarray(circular, dtype=np.bool_),
+    )
+
+
+def respect_limits_numpy(S, lower, upper, circular) -> np.ndarray:
+    """Plain-numpy twin of :func:`respect_limits` (any leading shape)."""
     S = np.array(S, dtype=float, copy=True)
     c = np.asarray(circular, bool)
     nc = ~c
     lo, hi = np.asarray(lower)[nc], np.asarray(upper)[nc]
-    x = S[:, nc]
+    x = S[..., nc]
     x = np.where(x < lo, 2 * lo - x, x)
     x = np.where(x > hi, 2 * hi - x, x)
-    S[:, nc] = np.clip(x, lo, hi)
+    S[..., nc] = np.clip(x, lo, hi)
     if c.any():
-        S[:, c] = (S[:, c] + np.pi) % (2 * np.pi) - np.pi
+        S[..., c] = (S[..., c] + np.pi) % (2 * np.pi) - np.pi
     return S
 
 

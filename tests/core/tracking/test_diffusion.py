@@ -176,3 +176,19 @@ def test_respect_limits_keeps_inside_points():
     rng = np.random.default_rng(9)
     S = rng.uniform(-0.9, 0.9, (100, 3))
     np.testing.assert_array_equal(respect_limits(S, -np.ones(3), np.ones(3), np.zeros(3, bool)), S)
+
+
+def test_respect_limits_kernel_matches_numpy_bit_for_bit():
+    from core.tracking.search import respect_limits_numpy
+
+    rng = np.random.default_rng(10)
+    lower = rng.uniform(-2.0, 0.0, 7)
+    upper = lower + rng.uniform(0.1, 3.0, 7)
+    circ = np.array([False, True, False, False, True, False, False])
+    S = rng.normal(0.0, 4.0, (500, 7))
+    S[3, 2] = np.nan
+    S[4, :] = [lower[0], np.pi, upper[2], -np.pi, 7 * np.pi, 1e9, -1e9]
+    got = respect_limits(S, lower, upper, circ)
+    want = respect_limits_numpy(S, lower, upper, circ)
+    np.testing.assert_array_equal(got, want)
+    assert got.tobytes() == want.tobytes(), "bit for bit, signed zeros and NaNs included"
