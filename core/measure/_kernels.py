@@ -295,3 +295,27 @@ def count_moving(
                 hits_any[n, s] = ha
                 model[n, s] = md
                 overlap[n, s] = ov
+
+
+@njit(cache=True, nogil=True)
+def dice(hits, model, sel, whole, n_occupied, out):
+    """The Dice form of :func:`core.measure.weight.combine` per particle, into ``out (N,)``.
+
+    hits, model (N, S) int32 counts; sel (S,) bool, the parts weighed. ``whole``: every part weighed,
+    ``2 h / (model + occupied)``; otherwise the observed voxels the other parts claim are left out of
+    the occupied ones. Integer sums, so the weights are those of the numpy expression bit for bit.
+    """
+    N, S = hits.shape
+    for n in range(N):
+        h = 0
+        m = 0
+        elsewhere = 0
+        for s in range(S):
+            if sel[s]:
+                h += hits[n, s]
+                m += model[n, s]
+            else:
+                elsewhere += hits[n, s]
+        denom = m + n_occupied if whole else m + max(n_occupied - elsewhere, 0)
+        w = 2.0 * h / denom if denom > 0 else 0.0
+        out[n] = 0.0 if w < 0.0 else (1.0 if w > 1.0 else w)

@@ -192,3 +192,28 @@ def test_empty_observation(body):
     obs = Observation(np.zeros((4, 4, 4), np.uint8), (0, 0, 0), V)
     w = Scorer(body, V).weigh(obs, body.rest_state()[None])
     assert w[0] == 0.0
+
+
+def test_dice_kernel_gives_the_numpy_expression_bit_for_bit():
+    """The Dice form is combined by a kernel (integer sums); the expression it replaces, written out."""
+    from core.measure.weight import PartCounts
+
+    rng = np.random.default_rng(3)
+    N, S = 300, 18
+    hits = rng.integers(0, 400, (N, S)).astype(np.int32)
+    model = (hits + rng.integers(0, 200, (N, S))).astype(np.int32)
+    zero = np.zeros((N, S), np.int32)
+    params = WeightParams(form="dice")
+    for n_occupied in (0, 900, 5000, 40_000):
+        counts = PartCounts(hits, hits, model, zero, n_points=np.full(S, 500), n_occupied=n_occupied)
+        for parts in (None, np.arange(S) < 5, np.arange(S) == 7, np.zeros(S, bool)):
+            sel = np.ones(S, bool) if parts is None else parts
+            h = hits[:, sel].sum(axis=1).astype(np.float64)
+            if parts is None:
+                denom = model.sum(axis=1) + n_occupied
+            else:
+                denom = model[:, sel].sum(axis=1) + np.maximum(n_occupied - hits[:, ~sel].sum(axis=1), 0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                want = np.clip(np.where(denom > 0, 2.0 * h / denom, 0.0), 0.0, 1.0)
+            got = combine(counts, params, parts)
+            assert got.tobytes() == want.tobytes(), (n_occupied, parts)
