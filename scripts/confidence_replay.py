@@ -1,18 +1,20 @@
 #!/usr/bin/env python
 """Score candidate per-joint confidences on the stored runs of a robustness suite, without tracking again.
 
-    .venv/bin/python scripts/confidence_replay.py SUITE_OUT [--fill-holes N]
+    .venv/bin/python scripts/confidence_replay.py SUITE_OUT [--summary SUITE.json] [--every N]
 
 The confidence does not change the tracking, so a candidate can be computed afterwards from each run's
-states, its scene's volumes and its model. For every run listed in ``SUITE_OUT/suite.json`` (made by
-``wombat benchmark suite --out SUITE_OUT``) this prints, pooled over the runs' joint-frames, the area
-under the ROC curve of "error > 10 cm" predicted by a low confidence, and the median confidence of the
-good joint-frames, for: the confidence the runs stored; the share of a joint's parts' points on any
-observed voxel (the former default, without its weight fall); that share on unclaimed voxels; the
-unclaimed share against the run's first frame; the unexplained voxels near the joint; and their product
-(the default, :meth:`core.tracking.tracker.Tracker.confidence`, here without the weight fall). Then the
-share of frames the workbench would mark at a few thresholds. ``--fill-holes``: the closing the runs'
-weighting used (their ``weighting.fill_holes``).
+states, weights, its scene's volumes and its model. For every run listed in ``SUITE_OUT/suite.json`` (made
+by ``wombat benchmark suite --out SUITE_OUT``; ``--summary``: another summary naming runs there, such as
+a copy kept before the folder was run again) this prints, pooled over the runs' joint-frames, the area under
+the ROC curve of "error > 10 cm" predicted by a low confidence, and the median confidence of the good
+joint-frames, for: the confidence the runs stored; the former default (the unclaimed share of a joint's
+parts against the run's first frame, times the unexplained voxels near the joint, times the weight fall);
+its pieces; the unclaimed share against its highest so far in the run; that, chained down the body's tree
+(the least over the joint and the joints above it); the chained share times the unexplained voxels; and the
+default, :meth:`core.tracking.tracker.Tracker.confidence` itself, run over the stored frames in order. Then
+the share of frames the workbench would mark at a few thresholds, and among the frames with a joint over
+10 cm off, the share marked. ``--every N``: every N-th run of the summary only (a quick look).
 """
 
 from __future__ import annotations
@@ -27,99 +29,140 @@ sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
 
+#: the former default's unexplained-voxel term: metres around the joint, and the volume lowering it by 1/e
+LEFT_OVER_RADIUS, LEFT_OVER_VOLUME = 0.35, 0.0008
+DEFAULT = "default: chained share x fall, ^1.5"
 
-def main(argv=None) -> int:
+
+def chain_down(fit: np.ndarray, seg: np.ndarray, parents: np.ndarray) -> np.ndarray:
+    """Per point, the least of ``fit (J,)`` over the point and the points on the segments above its own."""
+    out = fit.copy()
+    for j, s in enumerate(seg):
+        s = parents[s]
+        while s >= 0:
+            out[j] = min(out[j], fit[seg == s].min(initial=1.0))
+            s = parents[s]
+    return out
+
+
+def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarray] | None:
+    """The candidates' confidences ``{name: (T, J)}`` and the bad joint-frames ``(T, J)`` of one run."""
     from scipy import ndimage
 
     from core.app.runs import run_body
-    from core.evaluate.confidence import THRESHOLD_CM, auc_low_confidence
+    from core.evaluate.confidence import THRESHOLD_CM
     from core.evaluate.joints import joint_errors
-    from core.measure.weight import Scorer, observe
-    from core.measure.weighting import WeightParams
     from core.mocap import load_truth_npz
     from core.model.kinematics import forward_kinematics
+    from core.tracking.params import FilterParams
     from core.tracking.proposals import unexplained_voxels
     from core.tracking.result import TrackResult
-    from core.tracking.tracker import UNEXPLAINED_RADIUS, UNEXPLAINED_VOLUME
+    from core.tracking.tracker import CONFIDENCE_WINDOW, Tracker
     from core.volume.scene import Frames
+
+    path = next((suite / "runs").glob(f"*-{row['id']}.npz"), None)
+    if path is None:
+        return None
+    r = TrackResult.load(path)
+    scene = suite / "scenes" / row["cell"]
+    truth = load_truth_npz(scene / "truth.npz")
+    bad = joint_errors(r.points, truth.positions[r.frames]) * 100.0 > THRESHOLD_CM
+    body = run_body(r)
+    try:
+        params = FilterParams.from_dict(r.meta.get("params", {}))
+    except Exception:  # a run from before some parameter: the defaults
+        params = FilterParams()
+    seg = body.point_segment
+    parent = body.parents[seg]
+    up = np.maximum(parent, 0)
+    cross = ndimage.generate_binary_structure(3, 1)
+    out: dict[str, list] = {}
+    first = best = None
+    w = np.asarray(r.weights, float)
+    with Frames(scene) as frames:
+        tracker = Tracker(body, frames.voxel_size, params, fps=frames.fps)
+        for k, f in enumerate(r.frames):
+            obs = tracker.observe(frames.frame(int(f)))
+            c = tracker.scorer.state_counts(obs, r.states[k][None])
+            n = np.maximum(c.n_points, 1)
+            share = np.where(c.n_points > 0, c.hits_first[0] / n, 1.0)
+            unclaimed = np.where(parent >= 0, 0.5 * (share[seg] + share[up]), share[seg])
+            first = np.maximum(unclaimed, 1e-3) if first is None else first
+            best = np.maximum(unclaimed, 1e-3) if best is None else np.maximum(best, unclaimed)
+            vs_first = np.minimum(1.0, unclaimed / first)
+            vs_best = np.minimum(1.0, unclaimed / best)
+            chained = chain_down(vs_best, seg, body.parents)
+            T, P = forward_kinematics(body, r.states[k])
+            free = unexplained_voxels(obs, tracker.scorer.raster.points, tracker.scorer.raster.segment, T)
+            idx = np.argwhere(ndimage.binary_opening(free, cross))
+            if len(idx):
+                X = obs.origin + obs.voxel_size * idx
+                close = (np.linalg.norm(X[None] - P[:, None], axis=2) < LEFT_OVER_RADIUS).sum(axis=1)
+            else:
+                close = np.zeros(len(P))
+            left_over = np.exp(-close * obs.voxel_size**3 / LEFT_OVER_VOLUME)
+            recent = w[max(0, k - CONFIDENCE_WINDOW) : k]
+            fall = min(1.0, w[k] / float(np.median(recent))) if len(recent) and np.median(recent) > 0 else 1.0
+            for name, value in (
+                ("stored in the runs", r.confidence[k]),
+                ("former: share / first frame's x left over x fall", vs_first * left_over * fall),
+                ("share on unclaimed voxels", unclaimed),
+                ("unclaimed share / first frame's", vs_first),
+                ("unexplained voxels near", left_over),
+                ("unclaimed share / best so far", vs_best),
+                ("that, chained down the tree", chained),
+                ("chained x left over", chained * left_over),
+                (DEFAULT, tracker.confidence(obs, r.states[k], w[k])),
+            ):
+                out.setdefault(name, []).append(np.asarray(value, float))
+    return {k: np.array(v) for k, v in out.items()}, bad
+
+
+def main(argv=None) -> int:
+    from core.evaluate.confidence import THRESHOLD_CM, auc_low_confidence
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("suite", type=Path, help="a suite's --out folder (suite.json, runs/, scenes/)")
-    ap.add_argument("--fill-holes", type=int, default=0, help="the runs' weighting.fill_holes (default 0)")
     ap.add_argument("--summary", type=Path, help="the suite.json naming the runs (default: SUITE_OUT/suite.json)")
+    ap.add_argument("--every", type=int, default=1, help="score every N-th run only (default 1: all)")
     args = ap.parse_args(argv)
-    summary = json.loads((args.summary or args.suite / "suite.json").read_text())
-    cross = ndimage.generate_binary_structure(3, 1)
-    weighting = WeightParams(fill_holes=args.fill_holes)
+    if args.every < 1:
+        ap.error(f"--every must be at least 1, got {args.every}")
+    summary_path = args.summary or args.suite / "suite.json"
+    try:
+        summary = json.loads(summary_path.read_text())
+    except (OSError, ValueError) as e:
+        print(f"{summary_path}: cannot read the suite's summary ({e})", file=sys.stderr)
+        return 1
     scores: dict[str, list] = {}
     bad = []
-    for row in summary["runs"]:
-        if row.get("error"):
+    for row in [r for r in summary.get("runs", []) if not r.get("error")][:: args.every]:
+        got = replay_run(row, args.suite)
+        if got is None:
             continue
-        path = next((args.suite / "runs").glob(f"*-{row['id']}.npz"), None)
-        if path is None:
-            continue
-        r = TrackResult.load(path)
-        scene = args.suite / "scenes" / row["cell"]
-        truth = load_truth_npz(scene / "truth.npz")
-        err = joint_errors(r.points, truth.positions[r.frames]) * 100.0
-        body = run_body(r)
-        seg = body.point_segment
-        parent = body.parents[seg]
-        up = np.maximum(parent, 0)
-        ref = None
-        with Frames(scene) as frames:
-            scorer = Scorer(body, frames.voxel_size, weighting)
-            for k, f in enumerate(r.frames):
-                obs = observe(frames.frame(int(f)), weighting)
-                c = scorer.state_counts(obs, r.states[k][None])
-                n = np.maximum(c.n_points, 1)
-
-                def near(share, seg=seg, up=up, parent=parent):
-                    return np.where(parent >= 0, 0.5 * (share[seg] + share[up]), share[seg])
-
-                on_any = near(np.where(c.n_points > 0, c.hits_any[0] / n, 1.0))
-                unclaimed = near(np.where(c.n_points > 0, c.hits_first[0] / n, 1.0))
-                ref = np.maximum(unclaimed, 1e-3) if ref is None else ref
-                fit = np.minimum(1.0, unclaimed / ref)
-                T, P = forward_kinematics(body, r.states[k])
-                free = unexplained_voxels(obs, scorer.raster.points, scorer.raster.segment, T)
-                idx = np.argwhere(ndimage.binary_opening(free, cross))
-                if len(idx):
-                    X = obs.origin + obs.voxel_size * idx
-                    close = (np.linalg.norm(X[None] - P[:, None], axis=2) < UNEXPLAINED_RADIUS).sum(axis=1)
-                else:
-                    close = np.zeros(len(P))
-                left_over = np.exp(-close * obs.voxel_size**3 / UNEXPLAINED_VOLUME)
-                for name, value in (
-                    ("stored in the runs", r.confidence[k]),
-                    ("share on any voxel", on_any),
-                    ("share on unclaimed voxels", unclaimed),
-                    ("unclaimed share / first frame's", fit),
-                    ("unexplained voxels near", left_over),
-                    ("fit x left over (default, no fall)", fit * left_over),
-                ):
-                    scores.setdefault(name, []).append(np.asarray(value, float))
-                bad.append(err[k] > THRESHOLD_CM)
+        for name, value in got[0].items():
+            scores.setdefault(name, []).append(value)
+        bad.append(got[1])
     if not bad:
         print(f"{args.suite}: no finished runs to score", file=sys.stderr)
         return 1
     B = np.concatenate(bad)
-    print(f"{len(bad)} frames, {B.size} joint-frames, {100 * B.mean():.1f} % over {THRESHOLD_CM:g} cm")
+    print(f"{len(bad)} runs, {len(B)} frames, {B.size} joint-frames, {100 * B.mean():.1f} % over {THRESHOLD_CM:g} cm")
     for name, values in scores.items():
         V = np.concatenate(values)
         auc = auc_low_confidence(V, B)
         shown = "–" if auc is None else f"{auc:.3f}"
-        print(f"  {name:38s} AUC {shown}   median good {np.median(V[~B]):.2f}")
-    V = np.concatenate(scores["fit x left over (default, no fall)"]).reshape(len(bad), -1)
-    Bf = B.reshape(len(bad), -1).any(axis=1)
-    for below in (0.2, 0.3, 0.5):
-        marked = (V < below).any(axis=1)
-        with_bad = marked[Bf].mean() if Bf.any() else float("nan")
-        print(
-            f"  frames marked below {below}: {100 * marked.mean():.0f} %, "
-            f"of those with a bad joint {100 * with_bad:.0f} %"
-        )
+        print(f"  {name:50s} AUC {shown}   median good {np.median(V[~B]):.2f}")
+    Bf = B.any(axis=1)
+    for name in ("stored in the runs", DEFAULT):
+        V = np.concatenate(scores[name])
+        for below in (0.2, 0.3, 0.5):
+            marked = (V < below).any(axis=1)
+            with_bad = f"{100 * marked[Bf].mean():.0f} %" if Bf.any() else "–"
+            print(
+                f"  {name}: frames marked below {below}: {100 * marked.mean():.0f} %, "
+                f"of those with a bad joint {with_bad}"
+            )
     return 0
 
 

@@ -31,11 +31,9 @@ from core.tracking.search import SearchSpace
 
 #: Frames of recent whole-body weights a frame's weight is compared with (:meth:`Tracker.confidence`).
 CONFIDENCE_WINDOW = 15
-#: Metres around a joint within which observed voxels no model point explains count against it.
-UNEXPLAINED_RADIUS = 0.35
-#: Cubic metres of unexplained voxels within that radius, once the hull's thin rind is opened away, that
-#: lower a joint's confidence by 1/e (0.8 litres, 100 voxels of 2 cm: about a forearm).
-UNEXPLAINED_VOLUME = 0.0008
+#: Power the confidence is raised to: it keeps the joints' order and puts the workbench's mark (below 0.3) on
+#: the frames whose worst joint keeps under about 45 % of its parts' best share so far.
+CONFIDENCE_POWER = 1.5
 
 
 def transition_sigma(body: Body, params: FilterParams, fps: float) -> np.ndarray:
@@ -133,17 +131,15 @@ class Tracker(AnnealedParticleFilter):
     def confidence(self, obs: Observation, state: np.ndarray, weight: float) -> np.ndarray:
         """How sure the estimate ``state`` (weighing ``weight``) is, per evaluation point: ``(J,)`` in [0, 1].
 
-        The product of three signs that a joint is where the voxels are:
+        The product of two signs that a joint is where the voxels are, raised to :data:`CONFIDENCE_POWER`:
 
-        * its parts fit: the share of the model points of the segment carrying the point, and of its
-          parent (the point is a joint between them; the root's point: the root alone), that land on
-          observed voxels no earlier part claimed (overlap detection: a limb hidden inside the trunk
-          finds its voxels claimed), as a fraction (at most 1) of that share in the run's first
-          frame (:attr:`confidence_reference`, set then);
-        * nothing is left over near it: ``exp(-V / UNEXPLAINED_VOLUME)``, ``V`` the volume of the
-          observed voxels no model point lands on or next to, opened by one voxel (the visual hull's
-          thin rind goes, a limb's worth of voxels stays), within :data:`UNEXPLAINED_RADIUS` of the
-          point (a limb that went elsewhere leaves its voxels behind);
+        * its parts fit, and those above it: the share of the model points of the segment carrying the
+          point, and of its parent (the point is a joint between them; the root's point: the root alone),
+          that land on observed voxels no earlier part claimed (overlap detection: a limb hidden inside
+          the trunk finds its voxels claimed), as a fraction of the highest that share has been in the run
+          so far (:attr:`confidence_reference`, raised to this frame's where it is higher); then the
+          least of that fraction over the point and the points above it in the body's tree (a wrist is
+          no surer than its elbow: a lost upper arm carries the forearm off with it);
         * the whole body did not fall: ``min(1, weight / median)`` over the last
           :data:`CONFIDENCE_WINDOW` frames' weights (1 at a run's first frame).
 
@@ -151,36 +147,31 @@ class Tracker(AnnealedParticleFilter):
         copy of ``state``; no random numbers, not in the frame's ``evaluations``): the tracked states
         and weights are those without it. Scored on the robustness suite in docs/accuracy.md.
         """
-        from scipy import ndimage
-
-        from core.tracking.proposals import unexplained_voxels
-
         state = np.array(state, dtype=float)
         counts = self.scorer.state_counts(obs, state[None])
         share = counts.part_scores(overlap_detection=True)[0]
         share = np.where(np.isfinite(share), share, 1.0)  # parts without points say nothing
         seg = self.body.point_segment
-        parent = self.body.parents[seg]
+        parents = self.body.parents
+        parent = parents[seg]
         near = np.where(parent >= 0, 0.5 * (share[seg] + share[np.maximum(parent, 0)]), share[seg])
-        if self.confidence_reference is None:
-            self.confidence_reference = np.maximum(near, 1e-3)
-        fit = np.minimum(1.0, near / self.confidence_reference)
-        T, P = forward_kinematics(self.body, state)
-        raster = self.scorer.raster
-        free = unexplained_voxels(obs, raster.points, raster.segment, T)
-        free = np.argwhere(ndimage.binary_opening(free, ndimage.generate_binary_structure(3, 1)))
-        if len(free):
-            X = obs.origin + obs.voxel_size * free
-            close = (np.linalg.norm(X[None] - P[:, None], axis=2) < UNEXPLAINED_RADIUS).sum(axis=1)
-            left_over = np.exp(-close * obs.voxel_size**3 / UNEXPLAINED_VOLUME)
-        else:
-            left_over = np.ones(len(P))
+        best = np.maximum(near, 1e-3)
+        if self.confidence_reference is not None:
+            best = np.maximum(best, self.confidence_reference)
+        self.confidence_reference = best
+        fit = np.minimum(1.0, near / best)
+        chained = fit.copy()
+        for j, s in enumerate(seg):
+            s = parents[s]
+            while s >= 0:
+                chained[j] = min(chained[j], fit[seg == s].min(initial=1.0))
+                s = parents[s]
         recent = self.recent_weights[-CONFIDENCE_WINDOW:]
         ref = float(np.median(recent)) if recent else 0.0
         fall = min(1.0, float(weight) / ref) if ref > 0 else 1.0
         self.recent_weights.append(float(weight))
         del self.recent_weights[:-CONFIDENCE_WINDOW]
-        return np.clip(fit * left_over * fall, 0.0, 1.0)
+        return np.clip(chained * fall, 0.0, 1.0) ** CONFIDENCE_POWER
 
     @property
     def reference_shares(self) -> dict[str, float]:
@@ -196,9 +187,8 @@ class Tracker(AnnealedParticleFilter):
 
 
 __all__ = [
+    "CONFIDENCE_POWER",
     "CONFIDENCE_WINDOW",
-    "UNEXPLAINED_RADIUS",
-    "UNEXPLAINED_VOLUME",
     "DIAGNOSTICS",
     "FrameResult",
     "Partition",

@@ -1,5 +1,6 @@
 """The tracker's per-joint confidence: computed after the estimate without changing it, low where a limb is off
-its voxels or the weight falls, saved in the result and read back (NaN from files without it)."""
+its voxels (and below it in the body's tree) or the weight falls, against the best fit so far rather than the
+first frame's, saved in the result and read back (NaN from files without it)."""
 
 from dataclasses import replace
 
@@ -11,7 +12,7 @@ from core.tracking.filter import AnnealedParticleFilter
 from core.tracking.params import AnnealingParams, FilterParams
 from core.tracking.result import ARRAYS, TrackResult
 from core.tracking.run import track
-from core.tracking.tracker import CONFIDENCE_WINDOW, Tracker
+from core.tracking.tracker import CONFIDENCE_POWER, CONFIDENCE_WINDOW, Tracker
 
 PARAMS = replace(FilterParams(), annealing=AnnealingParams(particles=30, layers=4, seed=3))
 
@@ -65,7 +66,7 @@ def test_a_falling_weight_lowers_every_joint(walk6):
     steady = tr.confidence(obs, Q[1], 0.8)
     np.testing.assert_allclose(first, steady)
     tr.recent_weights = [0.8] * CONFIDENCE_WINDOW
-    np.testing.assert_allclose(tr.confidence(obs, Q[1], 0.4), steady * 0.5)
+    np.testing.assert_allclose(tr.confidence(obs, Q[1], 0.4), steady * 0.5**CONFIDENCE_POWER)
     assert len(tr.recent_weights) == CONFIDENCE_WINDOW
 
 
@@ -113,26 +114,45 @@ def test_points_and_result_rows_agree(walk6):
     assert P.shape[1] == res.confidence.shape[1]
 
 
-def test_voxels_left_over_near_a_joint_lower_it(walk6):
-    """A forearm's worth of occupied voxels that no part explains, beside the right wrist: the wrist and
-    elbow are less sure, the far ankle is not; the hull's thin rind alone lowers nothing much."""
-    from core.measure.weight import Observation
-
+def test_a_lost_upper_arm_takes_the_forearm_with_it(walk6):
+    """The confidence is chained down the body's tree: a joint is no surer than the joints above it. The upper
+    arm swung off its voxels lowers the elbow and the wrist alike; the forearm alone swung off lowers the
+    wrist, not the shoulder."""
     body, Q, frames, J = walk6
     tr = Tracker(body, 0.02, PARAMS, fps=30.0)
-    grid = frames.frame(2)
-    obs = tr.observe(grid)
+    obs = tr.observe(frames.frame(2))
     good = tr.confidence(obs, Q[2], 0.8)
-    assert np.median(good) > 0.8  # the true pose: nothing left over but the hull's rind
-    occ = np.array(grid.occupancy, copy=True)
-    wrist = J[2][body.point("wrist_r")]
-    out = wrist - J[2][body.point("pelvis")]
-    out[2] = 0.0
-    out *= 0.15 / np.linalg.norm(out)  # 15 cm out from the body, level with the wrist
-    centre = np.rint((wrist + out - grid.origin) / grid.voxel_size).astype(int)
-    occ[centre[0] - 2 : centre[0] + 3, centre[1] - 2 : centre[1] + 3, centre[2] - 6 : centre[2] + 6] = 1
-    blob = Observation(occ, grid.origin, grid.voxel_size)
-    c = tr.confidence(blob, Q[2], 0.8)
-    for n in ("wrist_r", "elbow_r"):
-        assert c[body.point(n)] < 0.6 * good[body.point(n)], n
-    assert c[body.point("ankle_l")] == pytest.approx(good[body.point("ankle_l")], abs=0.02)
+    shoulder, elbow, wrist = (body.point(n) for n in ("shoulder_r", "elbow_r", "wrist_r"))
+    upper = Q[2].copy()
+    upper[body.dof("shoulder_r.rx")] += np.radians(90)
+    c = tr.confidence(obs, upper, 0.8)
+    assert c[wrist] <= c[elbow] + 1e-12 and c[elbow] < good[elbow] - 0.2
+    fore = Q[2].copy()
+    fore[body.dof("elbow_r.rx")] += np.radians(90)
+    c = tr.confidence(obs, fore, 0.8)
+    assert c[wrist] < good[wrist] - 0.2
+    assert c[shoulder] == pytest.approx(good[shoulder], abs=0.02)
+    for j, s in enumerate(body.point_segment):  # everywhere: no joint surer than the one above it
+        p = body.parents[s]
+        while p >= 0 and p not in body.point_segment:
+            p = body.parents[p]
+        if p >= 0:
+            assert c[j] <= c[list(body.point_segment).index(p)] + 1e-12
+
+
+def test_a_wrong_first_frame_does_not_spoil_the_reference(walk6):
+    """The fit is against the best share so far: a run whose first pose has the arm off its voxels is sure of
+    the arm once it fits, and unsure of it again when it goes off; the reference never falls."""
+    body, Q, frames, J = walk6
+    obs = Tracker(body, 0.02, PARAMS).observe(frames.frame(2))
+    fresh = Tracker(body, 0.02, PARAMS, fps=30.0).confidence(obs, Q[2], 0.8)
+    off = Q[2].copy()
+    off[body.dof("shoulder_r.rx")] += np.radians(90)
+    tr = Tracker(body, 0.02, PARAMS, fps=30.0)
+    first = tr.confidence(obs, off, 0.8)  # a wrong first frame: nothing better seen yet
+    ref = tr.confidence_reference.copy()
+    arm = [body.point(n) for n in ("elbow_r", "wrist_r")]
+    np.testing.assert_allclose(np.delete(first, arm), 1.0)
+    np.testing.assert_allclose(tr.confidence(obs, Q[2], 0.8), fresh)  # the arm fits: as sure as a fresh run
+    assert np.all(tr.confidence_reference >= ref)
+    assert tr.confidence(obs, off, 0.8)[arm].max() < fresh[arm].min() - 0.2
