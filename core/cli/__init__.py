@@ -154,8 +154,9 @@ def _cmd_bench(args) -> int:
     if args.json:
         print(json.dumps(result, indent=2))
     else:
+        width = max(map(len, result))
         for k, v in result.items():
-            print(f"{k:>22}: {v}")
+            print(f"{k:>{width}}: {v}")
     return 0
 
 

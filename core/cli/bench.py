@@ -125,27 +125,37 @@ def _walk_scene(frames: int):
     return body, Q, grids
 
 
-#: The early annealing layers the fast wombat run of :func:`bench_tracking` weighs coarse.
-BENCH_COARSE_LAYERS = 3
+#: The early annealing layers the fast runs of :func:`bench_tracking` weigh coarse when the preset does not:
+#: every layer of each search but its last (the trunk's search anneals 14 layers, a limb's 7).
+BENCH_COARSE_LAYERS = 13
+
+
+def _coarse(params, layers: int):
+    """``params`` with its first ``layers`` annealing layers of each search weighed coarse."""
+    return replace(params, annealing=replace(params.annealing, coarse_layers=layers))
 
 
 def bench_tracking(repeats: int = 3, frames: int = 20, scene=None) -> dict:
     """Particle evaluations per second (FK + weighting, all cores) and frames per second of
-    whole tracking runs: the thesis's setting (100 particles x 20 layers, global search,
-    ``track_fps``) and the wombat preset, three times on the same frames from the same seed:
+    whole tracking runs, on the same frames from the same seed:
 
     ``wombat_fps``, ``wombat_error_cm``
-        with the faster evaluation: each search's particles weighed walking only the parts it
-        moves (as always) and its first :data:`BENCH_COARSE_LAYERS` layers on a grid twice as
-        coarse (``annealing.coarse_layers``);
+        the wombat preset with the faster evaluation: each search's particles weighed walking
+        only the parts it moves (as always) and its early layers on a grid twice as coarse (the
+        preset's ``annealing.coarse_layers``, or :data:`BENCH_COARSE_LAYERS` where it has none);
     ``wombat_full_fps``, ``wombat_full_error_cm``
-        at full resolution everywhere (the preset as it is);
-    ``wombat_every_part_fps``
-        at full resolution, every part of every particle walked (the same result as the
-        preset's, for the speed-up of weighing only what moves).
+        the same at full resolution everywhere (``coarse_layers=0``);
+    ``wombat_every_part_fps``, ``wombat_every_part_error_cm``
+        at full resolution, every part of every particle walked: the evaluation before
+        either saving (the same result as ``wombat_full``);
+    ``track_fps``, ``track_error_cm``
+        the thesis's setting (100 particles x 20 layers, global search), as it is;
+    ``track_fast_fps``, ``track_fast_error_cm``
+        the thesis's setting with all its layers but the last weighed coarse.
 
     Each with its CPU seconds a frame (``*_cpu_s_per_frame``, all threads: the figure to
-    compare on a machine other jobs load) and evaluations a frame.
+    compare on a machine other jobs load) and evaluations a frame; ``*_speedup`` keys give
+    the fast runs' frames per second over the full ones'.
 
     The errors are the mean distance of the evaluation points to the truth's joints, in cm
     (the frames' mean). ``scene`` may name a scene folder (e.g. one made from real mocap);
@@ -174,11 +184,14 @@ def bench_tracking(repeats: int = 3, frames: int = 20, scene=None) -> dict:
         body, init, source = fit.body, fit.state, str(scene)
 
     class Frames:
+        def __init__(self, n=len(grids)):
+            self.n = n
+
         def frame(self, k):
             return grids[k]
 
         def __len__(self):
-            return len(grids)
+            return self.n
 
     scorer = Scorer(body, 0.02)
     obs = Observation.from_grid(grids[0])
@@ -187,41 +200,55 @@ def bench_tracking(repeats: int = 3, frames: int = 20, scene=None) -> dict:
     scorer.weigh(obs, states)
     evals = _best_rate(lambda: scorer.weigh(obs, states), len(states), repeats)
 
-    def timed(params, moving_only=True):
-        """Best frames per second and least CPU seconds a frame of a few runs, the last run's mean joint
-        error (cm) and evaluations a frame."""
-        best, cpu = 0.0, np.inf
-        for _ in range(max(1, repeats // 2)):
-            tracker = Tracker(body, grids[0].voxel_size, params, fps=30.0)
-            tracker.weigh_moving_only = moving_only
-            c0, t0 = time.process_time(), time.perf_counter()
-            out = tracker.run(Frames(), init)
-            best = max(best, len(grids) / (time.perf_counter() - t0))
-            cpu = min(cpu, (time.process_time() - c0) / len(grids))
+    def once(params, moving_only=True):
+        """Seconds, CPU seconds, the mean joint error (cm) and evaluations a frame of one run."""
+        tracker = Tracker(body, grids[0].voxel_size, params, fps=30.0)
+        tracker.weigh_moving_only = moving_only
+        c0, t0 = time.process_time(), time.perf_counter()
+        out = tracker.run(Frames(), init)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         err = np.nanmean(np.linalg.norm(np.stack([r.points for r in out]) - truth, axis=2))
-        evals = round(float(np.mean([r.evaluations for r in out])))
-        return round(best, 2), round(cpu, 3), round(100 * float(err), 2), evals
+        return wall, cpu, round(100 * float(err), 2), round(float(np.mean([r.evaluations for r in out])))
 
-    thesis_fps, _, _, _ = timed(FilterParams())
     wombat = preset("wombat")
-    coarse = replace(wombat, annealing=replace(wombat.annealing, coarse_layers=BENCH_COARSE_LAYERS))
-    fast = timed(coarse)
-    full = timed(wombat)
-    every = timed(wombat, moving_only=False)
-    return {
-        "evals_per_s": round(evals),
-        "track_fps": thesis_fps,
-        "wombat_fps": fast[0],
-        "wombat_cpu_s_per_frame": fast[1],
-        "wombat_error_cm": fast[2],
-        "wombat_evals_per_frame": fast[3],
-        "wombat_coarse_layers": BENCH_COARSE_LAYERS,
-        "wombat_full_fps": full[0],
-        "wombat_full_cpu_s_per_frame": full[1],
-        "wombat_full_error_cm": full[2],
-        "wombat_full_evals_per_frame": full[3],
-        "wombat_every_part_fps": every[0],
-        "wombat_every_part_cpu_s_per_frame": every[1],
+    fast_layers = wombat.annealing.coarse_layers or BENCH_COARSE_LAYERS
+    thesis = FilterParams()
+    configs = {
+        "track": (thesis, True),
+        "track_fast": (_coarse(thesis, thesis.annealing.layers - 1), True),
+        "wombat": (_coarse(wombat, fast_layers), True),
+        "wombat_full": (_coarse(wombat, 0), True),
+        "wombat_every_part": (_coarse(wombat, 0), False),
+    }
+    for params, moving_only in configs.values():  # warm-up: every kernel compiled or loaded from the cache
+        tracker = Tracker(body, grids[0].voxel_size, params, fps=30.0)
+        tracker.weigh_moving_only = moving_only
+        tracker.run(Frames(min(2, len(grids))), init)
+    # rounds interleave the runs, so a load that comes and goes falls on each alike; the best round counts
+    rounds = [{name: once(*c) for name, c in configs.items()} for _ in range(max(1, repeats // 2))]
+    runs = {}
+    for name in configs:
+        wall = min(r[name][0] for r in rounds)
+        cpu = min(r[name][1] for r in rounds)
+        runs[name] = (round(len(grids) / wall, 2), round(cpu / len(grids), 3), *rounds[-1][name][2:])
+    out = {"evals_per_s": round(evals)}
+    for name, (fps, cpu, err, n) in runs.items():
+        out |= {f"{name}_fps": fps, f"{name}_cpu_s_per_frame": cpu, f"{name}_error_cm": err}
+        out |= {f"{name}_evals_per_frame": n}
+
+    def ratio(a, b):
+        """Frames a second of run ``a`` over run ``b``'s, and the same from their CPU seconds."""
+        return {"": round(runs[a][0] / runs[b][0], 2), "_cpu": round(runs[b][1] / max(runs[a][1], 1e-9), 2)}
+
+    for key, (a, b) in {
+        "wombat_speedup_over_full": ("wombat", "wombat_full"),
+        "wombat_speedup_over_every_part": ("wombat", "wombat_every_part"),
+        "track_fast_speedup": ("track_fast", "track"),
+    }.items():
+        out |= {key + tag: v for tag, v in ratio(a, b).items()}
+    return out | {
+        "wombat_coarse_layers": fast_layers,
+        "track_fast_coarse_layers": thesis.annealing.layers - 1,
         "track_frames": len(grids),
         "track_scene": source,
     }

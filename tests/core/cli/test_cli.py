@@ -56,16 +56,29 @@ def test_resource_file_is_generated_from_builder():
     assert DEFAULT_MODEL_PATH.read_bytes() == dumps_body(build_default_body())
 
 
+def _base(speedup_key: str) -> str:
+    """The run a speed-up key divides by."""
+    return {"full": "wombat_full", "every_part": "wombat_every_part"}.get(speedup_key.rsplit("_over_", 1)[-1], "track")
+
+
 def test_bench_json(capsys, monkeypatch):
     import core.cli.bench as bench
 
     result = bench.run_bench(n_poses=500, repeats=1, frames=3)
     assert result["fk_poses_per_s"] > 0 and result["dofs"] == 39
-    assert result["track_frames"] == 3 and result["wombat_coarse_layers"] == bench.BENCH_COARSE_LAYERS
-    for key in ("track_fps", "wombat_fps", "wombat_full_fps", "wombat_every_part_fps", "wombat_cpu_s_per_frame"):
-        assert result[key] > 0, key
-    assert 0 < result["wombat_full_error_cm"] < 10 and 0 < result["wombat_error_cm"] < 10
-    assert result["wombat_evals_per_frame"] > 0 and result["wombat_full_evals_per_frame"] > 0
+    from core.tracking.params import preset
+
+    coarse = preset("wombat").annealing.coarse_layers or bench.BENCH_COARSE_LAYERS
+    assert result["track_frames"] == 3 and result["wombat_coarse_layers"] == coarse
+    assert result["track_fast_coarse_layers"] == 19
+    for run in ("track", "track_fast", "wombat", "wombat_full", "wombat_every_part"):
+        for what in ("fps", "cpu_s_per_frame", "evals_per_frame"):
+            assert result[f"{run}_{what}"] > 0, (run, what)
+        assert 0 < result[f"{run}_error_cm"] < 10, run
+    assert result["wombat_every_part_error_cm"] == result["wombat_full_error_cm"], "the same result, walked two ways"
+    for key in ("wombat_speedup_over_full", "wombat_speedup_over_every_part", "track_fast_speedup"):
+        assert result[key] == round(result[key.split("_speedup")[0] + "_fps"] / result[_base(key) + "_fps"], 2)
+        assert result[key + "_cpu"] > 0
     assert json.loads(json.dumps(result)) == result
 
 
