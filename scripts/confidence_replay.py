@@ -31,7 +31,7 @@ import numpy as np  # noqa: E402
 
 #: the former default's unexplained-voxel term: metres around the joint, and the volume lowering it by 1/e
 LEFT_OVER_RADIUS, LEFT_OVER_VOLUME = 0.35, 0.0008
-DEFAULT = "default: chained share x fall, ^1.5"
+DEFAULT = "default: least of the two, chained, x fall, ^1.5"
 
 
 def chain_down(fit: np.ndarray, seg: np.ndarray, parents: np.ndarray) -> np.ndarray:
@@ -43,6 +43,14 @@ def chain_down(fit: np.ndarray, seg: np.ndarray, parents: np.ndarray) -> np.ndar
             out[j] = min(out[j], fit[seg == s].min(initial=1.0))
             s = parents[s]
     return out
+
+
+def mirror(names, j: int) -> int:
+    """The point paired with point ``j`` on the other side of the body (``_l`` and ``_r``), or ``j``."""
+    from core.tracking.tracker import CONFIDENCE_SIDES
+
+    other = names[j][:-2] + CONFIDENCE_SIDES.get(names[j][-2:], names[j][-2:])
+    return names.index(other) if other in names else j
 
 
 def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarray] | None:
@@ -75,9 +83,11 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
     seg = body.point_segment
     parent = body.parents[seg]
     up = np.maximum(parent, 0)
+    other = np.array([mirror(body.point_names, j) for j in range(len(seg))])
     cross = ndimage.generate_binary_structure(3, 1)
     out: dict[str, list] = {}
-    first = best = None
+    first = best = last = None
+    steps = []
     w = np.asarray(r.weights, float)
     with Frames(scene) as frames:
         tracker = Tracker(body, frames.voxel_size, params, fps=frames.fps)
@@ -91,7 +101,9 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
             best = np.maximum(unclaimed, 1e-3) if best is None else np.maximum(best, unclaimed)
             vs_first = np.minimum(1.0, unclaimed / first)
             vs_best = np.minimum(1.0, unclaimed / best)
+            vs_other = np.minimum(1.0, unclaimed / np.maximum(unclaimed[other], 1e-3))
             chained = chain_down(vs_best, seg, body.parents)
+            both = chain_down(np.minimum(vs_best, vs_other), seg, body.parents)
             T, P = forward_kinematics(body, r.states[k])
             free = unexplained_voxels(obs, tracker.scorer.raster.points, tracker.scorer.raster.segment, T)
             idx = np.argwhere(ndimage.binary_opening(free, cross))
@@ -101,6 +113,11 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
             else:
                 close = np.zeros(len(P))
             left_over = np.exp(-close * obs.voxel_size**3 / LEFT_OVER_VOLUME)
+            step = np.zeros(len(P)) if k == 0 else np.linalg.norm(P - last, axis=1)
+            steps.append(step)
+            typical = np.median(steps[1:], axis=0) + 0.005 if k > 1 else np.full(len(P), np.inf)
+            jump = np.minimum(1.0, np.exp(-(step - 3 * typical).clip(0) / (3 * typical)) ** 0.3)
+            last = P
             recent = w[max(0, k - CONFIDENCE_WINDOW) : k]
             fall = min(1.0, w[k] / float(np.median(recent))) if len(recent) and np.median(recent) > 0 else 1.0
             for name, value in (
@@ -112,6 +129,10 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
                 ("unclaimed share / best so far", vs_best),
                 ("that, chained down the tree", chained),
                 ("chained x left over", chained * left_over),
+                ("chained x jump", chained * jump),
+                ("unclaimed share / the other side's", vs_other),
+                ("least of the two, chained", both),
+                ("least of the two, chained, x fall", both * fall),
                 (DEFAULT, tracker.confidence(obs, r.states[k], w[k])),
             ):
                 out.setdefault(name, []).append(np.asarray(value, float))

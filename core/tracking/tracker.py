@@ -34,6 +34,8 @@ CONFIDENCE_WINDOW = 15
 #: Power the confidence is raised to: it keeps the joints' order and puts the workbench's mark (below 0.3) on
 #: the frames whose worst joint keeps under about 45 % of its parts' best share so far.
 CONFIDENCE_POWER = 1.5
+#: The ends of evaluation points' names that pair a limb's joint with its fellow on the other side.
+CONFIDENCE_SIDES = {"_l": "_r", "_r": "_l"}
 
 
 def transition_sigma(body: Body, params: FilterParams, fps: float) -> np.ndarray:
@@ -137,9 +139,11 @@ class Tracker(AnnealedParticleFilter):
           point, and of its parent (the point is a joint between them; the root's point: the root alone),
           that land on observed voxels no earlier part claimed (overlap detection: a limb hidden inside
           the trunk finds its voxels claimed), as a fraction of the highest that share has been in the run
-          so far (:attr:`confidence_reference`, raised to this frame's where it is higher); then the
-          least of that fraction over the point and the points above it in the body's tree (a wrist is
-          no surer than its elbow: a lost upper arm carries the forearm off with it);
+          so far (:attr:`confidence_reference`, raised to this frame's where it is higher), and at most
+          that share against the same share of its fellow on the other side (``wrist_l`` and ``wrist_r``:
+          a limb off its voxels fits worse than the other one does); then the least of that over the
+          point and the points above it in the body's tree (a wrist is no surer than its elbow: a lost
+          upper arm carries the forearm off with it);
         * the whole body did not fall: ``min(1, weight / median)`` over the last
           :data:`CONFIDENCE_WINDOW` frames' weights (1 at a run's first frame).
 
@@ -160,6 +164,11 @@ class Tracker(AnnealedParticleFilter):
             best = np.maximum(best, self.confidence_reference)
         self.confidence_reference = best
         fit = np.minimum(1.0, near / best)
+        names = self.body.point_names
+        for j, name in enumerate(names):  # a limb fits no better than its fellow on the other side does
+            other = name[:-2] + CONFIDENCE_SIDES.get(name[-2:], name[-2:])
+            if other != name and other in names:
+                fit[j] = min(fit[j], near[j] / max(near[names.index(other)], 1e-3))
         chained = fit.copy()
         for j, s in enumerate(seg):
             s = parents[s]
@@ -188,6 +197,7 @@ class Tracker(AnnealedParticleFilter):
 
 __all__ = [
     "CONFIDENCE_POWER",
+    "CONFIDENCE_SIDES",
     "CONFIDENCE_WINDOW",
     "DIAGNOSTICS",
     "FrameResult",

@@ -141,18 +141,23 @@ def test_a_lost_upper_arm_takes_the_forearm_with_it(walk6):
 
 
 def test_a_wrong_first_frame_does_not_spoil_the_reference(walk6):
-    """The fit is against the best share so far: a run whose first pose has the arm off its voxels is sure of
-    the arm once it fits, and unsure of it again when it goes off; the reference never falls."""
+    """The fit is against the best share so far and the other side's: a run whose first pose has the arm off its
+    voxels is unsure of it there (the other arm fits), sure of it once it fits, and unsure again when it goes off;
+    the reference never falls."""
     body, Q, frames, J = walk6
     obs = Tracker(body, 0.02, PARAMS).observe(frames.frame(2))
     fresh = Tracker(body, 0.02, PARAMS, fps=30.0).confidence(obs, Q[2], 0.8)
     off = Q[2].copy()
     off[body.dof("shoulder_r.rx")] += np.radians(90)
     tr = Tracker(body, 0.02, PARAMS, fps=30.0)
-    first = tr.confidence(obs, off, 0.8)  # a wrong first frame: nothing better seen yet
+    first = tr.confidence(obs, off, 0.8)  # a wrong first frame: nothing better seen yet but the other arm
     ref = tr.confidence_reference.copy()
     arm = [body.point(n) for n in ("elbow_r", "wrist_r")]
-    np.testing.assert_allclose(np.delete(first, arm), 1.0)
+    fellow = [body.point(n) for n in ("elbow_l", "wrist_l")]
+    np.testing.assert_allclose(first[fellow], 1.0)
+    assert first[arm].max() < 0.5  # the left arm fits where the right one does not
+    legs = [body.point(n) for n in ("hip_l", "knee_l", "ankle_l", "hip_r", "knee_r", "ankle_r")]
+    assert first[legs].min() > 0.7  # the legs fit on both sides, much alike
     np.testing.assert_allclose(tr.confidence(obs, Q[2], 0.8), fresh)  # the arm fits: as sure as a fresh run
     assert np.all(tr.confidence_reference >= ref)
     assert tr.confidence(obs, off, 0.8)[arm].max() < fresh[arm].min() - 0.2
