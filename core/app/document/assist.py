@@ -416,12 +416,12 @@ class AssistMixin:
         is); the pose is not changed (the caller shows ``fit.state``). ``None`` without a pose or voxels."""
         if self.body is None or self._state is None or self._grid is None:
             return None
-        from core.measure.weight import Observation, Scorer
+        from core.measure.weight import Scorer, observe
 
         if self._scorer is None or abs(self._scorer.voxel_size - self._grid.voxel_size) > 1e-12:
             self._scorer = Scorer(self.body, self._grid.voxel_size, self.project.parameters.weighting)
         if getattr(self, "_obs", None) is None:
-            self._obs = Observation.from_grid(self._grid)
+            self._obs = observe(self._grid, self.project.parameters.weighting)
         return fit_to_volume(
             self.body,
             self._state,

@@ -23,6 +23,7 @@ class ParametersMixin:
             self._set_base = (self.project, base)
         self.project.parameters = params
         self._scorer = None
+        self._obs = None  # the region and the closing of the voxels are the weighting's
         self._set_dirty(True)
         self.parameters_changed.emit()
         self._update_pose()

@@ -335,7 +335,7 @@ class PosesMixin:
         self.pose_changed.emit()
 
     def _weigh(self) -> float:
-        from core.measure.weight import Observation, Scorer, combine
+        from core.measure.weight import Scorer, combine, observe
 
         if self._grid is None or self._state is None:
             return float("nan")
@@ -343,7 +343,7 @@ class PosesMixin:
             if self._scorer is None or abs(self._scorer.voxel_size - self._grid.voxel_size) > 1e-12:
                 self._scorer = Scorer(self.body, self._grid.voxel_size, self.project.parameters.weighting)
             if getattr(self, "_obs", None) is None:
-                self._obs = Observation.from_grid(self._grid)
+                self._obs = observe(self._grid, self.project.parameters.weighting)
             counts = self._scorer.counts(self._obs, self._T[None])
             self._part_scores = counts.part_scores(self._scorer.params.overlap_detection)[0]
             return float(combine(counts, self._scorer.params)[0])

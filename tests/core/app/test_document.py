@@ -287,3 +287,27 @@ def test_show_gold_goes_to_the_frame_and_replaces_its_edits(project_file):
     assert doc.show_gold(3)
     assert doc.frame == 3 and doc.pose_source == "gold" and np.array_equal(doc.state, gold)
     assert not doc.show_gold(4)
+
+
+def test_the_shown_weight_sees_the_voxels_as_the_tracker_does(project_file):
+    """The weight of the shown pose uses the weighting's region and closing, and follows their change."""
+    from dataclasses import replace
+
+    from core.measure.weight import Scorer, observe
+
+    doc = Document()
+    assert doc.open_project(project_file)
+
+    def tracker_weight():
+        w = doc.project.parameters.weighting
+        return float(Scorer(doc.body, doc.grid.voxel_size, w).weigh(observe(doc.grid, w), doc.state[None])[0])
+
+    assert doc.weight == pytest.approx(tracker_weight(), abs=1e-12)
+    params = doc.project.parameters
+    closed = replace(params, weighting=replace(params.weighting, fill_holes=2, roi_margin=0.02))
+    doc.set_parameters(closed)
+    assert doc.weight == pytest.approx(tracker_weight(), abs=1e-12)
+    assert doc.weight != pytest.approx(
+        float(Scorer(doc.body, doc.grid.voxel_size).weigh(observe(doc.grid, params.weighting), doc.state[None])[0]),
+        abs=1e-9,
+    )
