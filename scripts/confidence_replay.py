@@ -11,8 +11,11 @@ the ROC curve of "error > 10 cm" predicted by a low confidence, and the median c
 joint-frames, for: the confidence the runs stored; the former default (the unclaimed share of a joint's
 parts against the run's first frame, times the unexplained voxels near the joint, times the weight fall);
 its pieces; the unclaimed share against its highest so far in the run; that, chained down the body's tree
-(the least over the joint and the joints above it); the chained share times the unexplained voxels; and the
-default, :meth:`core.tracking.tracker.Tracker.confidence` itself, run over the stored frames in order. Then
+(the least over the joint and the joints above it); the chained share times the unexplained voxels, and
+times a jump term (a joint moving more than three times its typical step so far); the share against the
+joint's fellow on the other side; the least of that and the share against the best so far, chained, alone
+and times the weight fall; and the default, :meth:`core.tracking.tracker.Tracker.confidence` itself (that
+product over 0.9, at most 1, to the power 1.75), run over the stored frames in order. Then
 the share of frames the workbench would mark at a few thresholds, and among the frames with a joint over
 10 cm off, the share marked. ``--every N``: every N-th run of the summary only (a quick look).
 """
@@ -31,7 +34,7 @@ import numpy as np  # noqa: E402
 
 #: the former default's unexplained-voxel term: metres around the joint, and the volume lowering it by 1/e
 LEFT_OVER_RADIUS, LEFT_OVER_VOLUME = 0.35, 0.0008
-DEFAULT = "default: least of the two, chained, x fall, ^1.5"
+DEFAULT = "default: that over 0.9, ^1.75 (Tracker.confidence)"
 
 
 def chain_down(fit: np.ndarray, seg: np.ndarray, parents: np.ndarray) -> np.ndarray:

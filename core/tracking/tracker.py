@@ -31,9 +31,11 @@ from core.tracking.search import SearchSpace
 
 #: Frames of recent whole-body weights a frame's weight is compared with (:meth:`Tracker.confidence`).
 CONFIDENCE_WINDOW = 15
-#: Power the confidence is raised to: it keeps the joints' order and puts the workbench's mark (below 0.3) on
-#: the frames whose worst joint keeps under about 45 % of its parts' best share so far.
-CONFIDENCE_POWER = 1.5
+#: Fraction of its parts' best share so far that a joint keeping it is fully sure at (confidence 1).
+CONFIDENCE_FULL = 0.9
+#: Power the confidence is raised to below that: it keeps the joints' order and puts the workbench's mark
+#: (below 0.3) on the frames whose worst joint keeps under 45 % of its parts' best share so far.
+CONFIDENCE_POWER = 1.75
 #: The ends of evaluation points' names that pair a limb's joint with its fellow on the other side.
 CONFIDENCE_SIDES = {"_l": "_r", "_r": "_l"}
 
@@ -133,7 +135,8 @@ class Tracker(AnnealedParticleFilter):
     def confidence(self, obs: Observation, state: np.ndarray, weight: float) -> np.ndarray:
         """How sure the estimate ``state`` (weighing ``weight``) is, per evaluation point: ``(J,)`` in [0, 1].
 
-        The product of two signs that a joint is where the voxels are, raised to :data:`CONFIDENCE_POWER`:
+        The product of two signs that a joint is where the voxels are, over :data:`CONFIDENCE_FULL` (at
+        most 1), raised to :data:`CONFIDENCE_POWER`:
 
         * its parts fit, and those above it: the share of the model points of the segment carrying the
           point, and of its parent (the point is a joint between them; the root's point: the root alone),
@@ -180,7 +183,7 @@ class Tracker(AnnealedParticleFilter):
         fall = min(1.0, float(weight) / ref) if ref > 0 else 1.0
         self.recent_weights.append(float(weight))
         del self.recent_weights[:-CONFIDENCE_WINDOW]
-        return np.clip(chained * fall, 0.0, 1.0) ** CONFIDENCE_POWER
+        return np.clip(chained * fall / CONFIDENCE_FULL, 0.0, 1.0) ** CONFIDENCE_POWER
 
     @property
     def reference_shares(self) -> dict[str, float]:
@@ -196,6 +199,7 @@ class Tracker(AnnealedParticleFilter):
 
 
 __all__ = [
+    "CONFIDENCE_FULL",
     "CONFIDENCE_POWER",
     "CONFIDENCE_SIDES",
     "CONFIDENCE_WINDOW",

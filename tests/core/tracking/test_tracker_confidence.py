@@ -12,7 +12,7 @@ from core.tracking.filter import AnnealedParticleFilter
 from core.tracking.params import AnnealingParams, FilterParams
 from core.tracking.result import ARRAYS, TrackResult
 from core.tracking.run import track
-from core.tracking.tracker import CONFIDENCE_POWER, CONFIDENCE_WINDOW, Tracker
+from core.tracking.tracker import CONFIDENCE_FULL, CONFIDENCE_POWER, CONFIDENCE_WINDOW, Tracker
 
 PARAMS = replace(FilterParams(), annealing=AnnealingParams(particles=30, layers=4, seed=3))
 
@@ -66,7 +66,8 @@ def test_a_falling_weight_lowers_every_joint(walk6):
     steady = tr.confidence(obs, Q[1], 0.8)
     np.testing.assert_allclose(first, steady)
     tr.recent_weights = [0.8] * CONFIDENCE_WINDOW
-    np.testing.assert_allclose(tr.confidence(obs, Q[1], 0.4), steady * 0.5**CONFIDENCE_POWER)
+    fallen = tr.confidence(obs, Q[1], 0.4)
+    assert np.all(fallen < steady) and np.all(fallen <= (0.5 / CONFIDENCE_FULL) ** CONFIDENCE_POWER + 1e-12)
     assert len(tr.recent_weights) == CONFIDENCE_WINDOW
 
 
