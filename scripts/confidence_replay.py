@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """Score candidate per-joint confidences on the stored runs of a robustness suite, without tracking again.
 
-    .venv/bin/python scripts/confidence_replay.py SUITE_OUT [--summary SUITE.json] [--every N]
+    .venv/bin/python scripts/confidence_replay.py SUITE_OUT [SUITE_OUT|SUMMARY.json ...] [--every N]
+        [--leave-out POINT,...]
 
 The confidence does not change the tracking, so a candidate can be computed afterwards from each run's
 states, weights, its scene's volumes and its model. For every run listed in ``SUITE_OUT/suite.json`` (made
@@ -17,7 +18,9 @@ joint's fellow on the other side; the least of that and the share against the be
 and times the weight fall; and the default, :meth:`core.tracking.tracker.Tracker.confidence` itself (that
 product over 0.9, at most 1, to the power 1.75), run over the stored frames in order. Then
 the share of frames the workbench would mark at a few thresholds, and among the frames with a joint over
-10 cm off, the share marked. ``--every N``: every N-th run of the summary only (a quick look).
+10 cm off, the share marked. Given several suites (a folder, or a summary ``.json`` in one), each is
+scored and then all their joint-frames pooled. ``--every N``: every N-th run of a summary only (a quick
+look); ``--leave-out``: evaluation points not scored.
 """
 
 from __future__ import annotations
@@ -56,8 +59,9 @@ def mirror(names, j: int) -> int:
     return names.index(other) if other in names else j
 
 
-def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarray] | None:
-    """The candidates' confidences ``{name: (T, J)}`` and the bad joint-frames ``(T, J)`` of one run."""
+def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarray, list[str]] | None:
+    """The candidates' confidences ``{name: (T, J)}``, the bad joint-frames ``(T, J)`` and the evaluation
+    points' names of one run (``None`` when its file is missing)."""
     from scipy import ndimage
 
     from core.app.runs import run_body
@@ -139,39 +143,18 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
                 (DEFAULT, tracker.confidence(obs, r.states[k], w[k])),
             ):
                 out.setdefault(name, []).append(np.asarray(value, float))
-    return {k: np.array(v) for k, v in out.items()}, bad
+    return {k: np.array(v) for k, v in out.items()}, bad, list(body.point_names)
 
 
-def main(argv=None) -> int:
+def print_scores(title: str, scores: dict[str, list], bad: list) -> None:
+    """The pooled AUC and median good confidence per candidate, and the frames the default marks."""
     from core.evaluate.confidence import THRESHOLD_CM, auc_low_confidence
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("suite", type=Path, help="a suite's --out folder (suite.json, runs/, scenes/)")
-    ap.add_argument("--summary", type=Path, help="the suite.json naming the runs (default: SUITE_OUT/suite.json)")
-    ap.add_argument("--every", type=int, default=1, help="score every N-th run only (default 1: all)")
-    args = ap.parse_args(argv)
-    if args.every < 1:
-        ap.error(f"--every must be at least 1, got {args.every}")
-    summary_path = args.summary or args.suite / "suite.json"
-    try:
-        summary = json.loads(summary_path.read_text())
-    except (OSError, ValueError) as e:
-        print(f"{summary_path}: cannot read the suite's summary ({e})", file=sys.stderr)
-        return 1
-    scores: dict[str, list] = {}
-    bad = []
-    for row in [r for r in summary.get("runs", []) if not r.get("error")][:: args.every]:
-        got = replay_run(row, args.suite)
-        if got is None:
-            continue
-        for name, value in got[0].items():
-            scores.setdefault(name, []).append(value)
-        bad.append(got[1])
-    if not bad:
-        print(f"{args.suite}: no finished runs to score", file=sys.stderr)
-        return 1
     B = np.concatenate(bad)
-    print(f"{len(bad)} runs, {len(B)} frames, {B.size} joint-frames, {100 * B.mean():.1f} % over {THRESHOLD_CM:g} cm")
+    print(
+        f"{title}: {len(bad)} runs, {len(B)} frames, {B.size} joint-frames, "
+        f"{100 * B.mean():.1f} % over {THRESHOLD_CM:g} cm"
+    )
     for name, values in scores.items():
         V = np.concatenate(values)
         auc = auc_low_confidence(V, B)
@@ -187,6 +170,60 @@ def main(argv=None) -> int:
                 f"  {name}: frames marked below {below}: {100 * marked.mean():.0f} %, "
                 f"of those with a bad joint {with_bad}"
             )
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument(
+        "suite",
+        type=Path,
+        nargs="+",
+        help="a suite's --out folder (suite.json, runs/, scenes/), or a summary .json in one (the runs it names); "
+        "with several, each is scored and then all pooled",
+    )
+    ap.add_argument("--summary", type=Path, help="the suite.json naming the runs of a single SUITE_OUT")
+    ap.add_argument("--every", type=int, default=1, help="score every N-th run only (default 1: all)")
+    ap.add_argument("--leave-out", default="", help="evaluation points not scored, comma-separated (e.g. pelvis)")
+    args = ap.parse_args(argv)
+    if args.every < 1:
+        ap.error(f"--every must be at least 1, got {args.every}")
+    if args.summary is not None and len(args.suite) > 1:
+        ap.error("--summary names the runs of one suite: give each suite's summary .json instead")
+    leave_out = {n.strip() for n in args.leave_out.split(",") if n.strip()}
+    pooled: dict[str, list] = {}
+    pooled_bad = []
+    for given in args.suite:
+        folder, summary_path = (given.parent, given) if given.suffix == ".json" else (given, given / "suite.json")
+        summary_path = args.summary or summary_path
+        try:
+            summary = json.loads(summary_path.read_text())
+        except (OSError, ValueError) as e:
+            print(f"{summary_path}: cannot read the suite's summary ({e})", file=sys.stderr)
+            return 1
+        scores: dict[str, list] = {}
+        bad = []
+        for row in [r for r in summary.get("runs", []) if not r.get("error")][:: args.every]:
+            got = replay_run(row, folder)
+            if got is None:
+                continue
+            values, b, names = got
+            unknown = leave_out - set(names)
+            if unknown:
+                print(f"--leave-out: no evaluation point {sorted(unknown)} in {row['id']}", file=sys.stderr)
+                return 1
+            keep = [j for j, n in enumerate(names) if n not in leave_out]
+            for name, value in values.items():
+                scores.setdefault(name, []).append(value[:, keep])
+            bad.append(b[:, keep])
+        if not bad:
+            print(f"{given}: no finished runs to score", file=sys.stderr)
+            return 1
+        print_scores(str(given), scores, bad)
+        for name, value in scores.items():
+            pooled.setdefault(name, []).extend(value)
+        pooled_bad.extend(bad)
+    if len(args.suite) > 1:
+        print_scores("all pooled", pooled, pooled_bad)
     return 0
 
 
