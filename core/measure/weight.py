@@ -88,12 +88,14 @@ class Observation:
         if not (np.isfinite(self.voxel_size) and self.voxel_size > 0):
             raise ValueError(f"voxel size must be positive, got {voxel_size!r}")
         origin = np.asarray(origin, dtype=np.float64)
-        occupied = occ != 0
+        occupied = occ if occ.dtype == np.bool_ else occ != 0
         self.n_occupied = int(np.count_nonzero(occupied))
         m = int(np.ceil(margin / self.voxel_size))
         if self.n_occupied:
-            lo = [int(np.flatnonzero(occupied.any(axis=tuple(a for a in range(3) if a != k)))[0]) for k in range(3)]
-            hi = [int(np.flatnonzero(occupied.any(axis=tuple(a for a in range(3) if a != k)))[-1]) for k in range(3)]
+            columns = occupied.any(axis=2)  # two passes over the grid give the three axes' extents
+            along = [columns.any(axis=1), columns.any(axis=0), occupied.any(axis=(0, 1))]
+            lo = [int(np.flatnonzero(a)[0]) for a in along]
+            hi = [int(np.flatnonzero(a)[-1]) for a in along]
             lo = [max(0, x - m) for x in lo]
             hi = [min(occ.shape[k] - 1, x + m) for k, x in enumerate(hi)]
         else:
