@@ -225,7 +225,7 @@ def test_observation_keeps_the_occupied_box_and_its_margin(dtype):
     occ[3, 5:9, 30] = 1
     occ[11, 7, 2] = 2
     obs = Observation(occ, (1.0, 2.0, 3.0), 0.1, margin=0.15)  # two voxels of margin, cut at the grid's border
-    assert obs.offset.tolist() == [1, 3, 0] and obs.occupancy.shape == (13, 9, 33)
+    assert obs.offset.tolist() == [1, 3, 0] and obs.occupancy.shape == (13, 8, 33)
     np.testing.assert_allclose(obs.origin, [1.1, 2.3, 3.0])
     assert obs.n_occupied == 5 and obs.occupancy.sum() == 5 and obs.occupancy.dtype == np.uint8
     assert obs.occupancy[3 - 1, 5 - 3, 30] == 1 and obs.occupancy[11 - 1, 7 - 3, 2] == 1
