@@ -54,6 +54,12 @@ def _twin(name: str) -> str:
     return name[:-2] + "_r" if name.endswith("_l") else name
 
 
+def _pairs(a: str, b: str) -> set:
+    """The point pairs of a length: its left side's and its right side's twin, or one pair for a width
+    (shoulder to shoulder), whose twin would be the right shoulder to itself."""
+    return {(a, b)} if _twin(a) == b else {(a, b), (_twin(a), _twin(b))}
+
+
 def model_lengths(body) -> dict:
     from core.model.kinematics import forward_kinematics
 
@@ -61,7 +67,7 @@ def model_lengths(body) -> dict:
     i = {n: k for k, n in enumerate(body.point_names)}
     out = {}
     for name, a, b in LENGTHS:
-        pairs = {(a, b), (_twin(a), _twin(b))}
+        pairs = _pairs(a, b)
         out[name] = float(np.mean([np.linalg.norm(P[i[x]] - P[i[y]]) for x, y in pairs]))
     return out
 
@@ -70,7 +76,7 @@ def truth_lengths(joints, names) -> dict:
     i = {n: k for k, n in enumerate(names)}
     out = {}
     for name, a, b in LENGTHS:
-        pairs = {(a, b), (_twin(a), _twin(b))}
+        pairs = _pairs(a, b)
         d = [np.nanmean(np.linalg.norm(joints[:, i[x]] - joints[:, i[y]], axis=1)) for x, y in pairs]
         out[name] = float(np.mean(d))
     return out
@@ -104,13 +110,13 @@ def generator_radii(joints0, body_kind: str, subject: str) -> dict:
 
 def prepare_body(scene: Path, adapt: str, params, stop: int):
     """The adapted model of a run of ``scene`` (its start prepared as ``wombat track`` does), the
-    adaptation's record and seconds."""
+    adaptation's record, its wall seconds and this process's CPU seconds (``time.process_time``)."""
     from core.app import RunSpec, prepare
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     with prepare(RunSpec(scene, None, params, adapt=adapt, init="truth", start=0, stop=stop)) as p:
         body, info = p.body, dict(p.meta["adapt"])
-    return body, info, time.perf_counter() - t0
+    return body, info, time.perf_counter() - t0, time.process_time() - c0
 
 
 def tracked(scene: Path, adapt: str, params, frames: int, out: Path) -> dict:
@@ -143,7 +149,7 @@ def check(scene: Path, adapts, track_frames: int, workdir: Path, params) -> list
     radii_true = generator_radii(truth.positions[0], body_kind, subject)
     rows = []
     for adapt in adapts:
-        body, info, seconds = prepare_body(scene, adapt, params, track_frames or 10)
+        body, info, seconds, cpu = prepare_body(scene, adapt, params, track_frames or 10)
         lengths = model_lengths(body)
         radii = model_radii(body)
         dl = {k: 100 * (lengths[k] - lengths_true[k]) for k in lengths}
@@ -158,6 +164,7 @@ def check(scene: Path, adapts, track_frames: int, workdir: Path, params) -> list
             "max_length_err_cm": round(max(abs(v) for v in dl.values()), 2),
             "max_radius_err_cm": round(max(abs(v) for v in dr.values()), 2),
             "adapt_s": round(seconds, 1),
+            "adapt_cpu_s": round(cpu, 1),
             "adapt_info": info,
         }
         if track_frames:
@@ -174,7 +181,7 @@ def table(rows) -> str:
         + [f"{n} cm" for n in lengths]
         + ["max len cm"]
         + [f"r {n} cm" for n in LIMBS]
-        + ["max r cm", "adapt s"]
+        + ["max r cm", "adapt s", "adapt cpu s"]
     )
     tracked_ = any("raw_cm" in r for r in rows)
     if tracked_:
@@ -184,7 +191,7 @@ def table(rows) -> str:
         cells = [r["scene"], r["adapt"]]
         cells += [f"{r['length_err_cm'][n]:+.1f}" for n in lengths] + [f"{r['max_length_err_cm']:.1f}"]
         cells += [f"{r['radius_err_cm'][n]:+.1f}" for n in LIMBS] + [f"{r['max_radius_err_cm']:.1f}"]
-        cells += [f"{r['adapt_s']:.0f}"]
+        cells += [f"{r['adapt_s']:.0f}", f"{r['adapt_cpu_s']:.0f}"]
         if tracked_:
             cells += [f"{r.get('raw_cm', float('nan')):.2f}", f"{r.get('corrected_cm', float('nan')):.2f}"]
         lines.append("| " + " | ".join(cells) + " |")

@@ -119,6 +119,8 @@ def fit_lengths(
     step: float = 0.025,
     rounds: int = 1,
     params: WeightParams = WeightParams(),
+    fine: float | None = None,
+    trade=None,
 ) -> LengthFit:
     """Scale the lengths of the ``groups`` ' segments so that ``body`` in ``states`` weighs most.
 
@@ -129,11 +131,22 @@ def fit_lengths(
     the frame's lowest evaluation point keeps its height (a longer shank need not push the standing foot
     into the floor), whichever weighs more; the result's states are so placed. Groups naming segments
     the body lacks are left out.
+
+    ``fine`` (a step smaller than ``step``): after a group's grid, the factors within one ``step`` of its
+    best by ``fine`` (coarse to fine). ``trade`` (leg factors, e.g. ``(0.95, 1.05, 1.1)``): before the
+    groups, the legs (:data:`LEGS`) scaled by each factor and the trunk (:data:`TRUNK`) by the factor that
+    keeps the body's standing height (:func:`trade_factor`), the roots placed as above: a longer leg
+    under a shorter trunk, which one group at a time cannot reach (each alone changes the height).
     """
     if not 0 < low <= 1 <= high or not 0 < step <= high - low:
         raise ValueError(f"length fit: need 0 < low <= 1 <= high and 0 < step <= high - low, got {low}, {high}, {step}")
     if int(rounds) < 1:
         raise ValueError(f"length fit: rounds must be at least 1, got {rounds}")
+    if fine is not None and not 0 < fine < step:
+        raise ValueError(f"length fit: fine must be in (0, step), got {fine} for step {step}")
+    trade = () if trade is None else tuple(float(f) for f in trade)
+    if any(not (np.isfinite(f) and f > 0) for f in trade):
+        raise ValueError(f"length fit: trade factors must be positive, got {trade}")
     observations = list(observations)
     states = np.asarray(states, dtype=float)
     if states.ndim != 2 or len(states) != len(observations) or not observations:
@@ -144,16 +157,9 @@ def fit_lengths(
     voxel = observations[0].voxel_size
     scorer = Scorer(body, voxel, params)
     rasters = SegmentRasters(body, voxel)
-    factors = {g: 1.0 for g in groups}
     tz = int(body.dof_index[0, 2])
     _, P0 = forward_kinematics_batch(body, states)
-
-    def candidate(fs):
-        k = np.ones(body.n_segments)
-        for g, v in fs.items():
-            for n in g:
-                k[body.segment_index(n)] = v
-        return scale_segments(body, k)
+    seg = {g: [body.segment_index(n) for n in g] for g in groups}
 
     def placed(b):
         """Each frame's weight and state for ``b``: the root where it was, or moved up or down so that the
@@ -169,34 +175,85 @@ def fit_lengths(
         up = w2 > w
         return np.where(up, w2, w), np.where(up[:, None], q, states)
 
-    def weigh(fs):
+    def weigh(k):
         try:
-            b = candidate(fs)
+            b = scale_segments(body, k)
         except ModelError:  # a length out of the model's human-scale bounds
             return -np.inf
-        replaced = {}
-        for g, v in fs.items():
-            if v != 1.0:
-                for n in g:
-                    s = body.segment_index(n)
-                    replaced[s] = rasters.segment_points(s, b.segments[s].shapes, v)
+        replaced = {s: rasters.segment_points(s, b.segments[s].shapes, float(k[s])) for s in np.flatnonzero(k != 1.0)}
         scorer.points, scorer.offsets = rasters.assemble(replaced)
         return float(np.mean(placed(b)[0]))
 
+    def with_group(k, g, v):
+        out = k.copy()
+        out[seg[g]] = v
+        return out
+
+    factors = np.ones(body.n_segments)
     before = best = weigh(factors)
+    for f in trade:
+        try:
+            k = trade_factors(body, f)
+        except ModelError:  # no trunk keeps the height: out of the model's bounds
+            continue
+        w = weigh(k)
+        if w > best + 1e-12:
+            best, factors = w, k
     for _ in range(int(rounds)):
         for g in groups:
             for v in grid:
-                if v == factors[g]:
+                if v == factors[seg[g][0]]:
                     continue
-                trial = {**factors, g: float(v)}
+                trial = with_group(factors, g, float(v))
                 w = weigh(trial)
                 if w > best + 1e-12:
                     best, factors = w, trial
-    kept = {"+".join(g): round(v, 4) for g, v in factors.items() if v != 1.0}
-    b = candidate(factors)
+            if fine is not None:
+                c = factors[seg[g][0]]
+                for v in np.round(np.arange(c - step + fine, c + step - 1e-9, fine), 6):
+                    if v == factors[seg[g][0]] or v <= 0:
+                        continue
+                    trial = with_group(factors, g, float(v))
+                    w = weigh(trial)
+                    if w > best + 1e-12:
+                        best, factors = w, trial
+    known = [g for g in LENGTH_GROUPS if all(n in names for n in g) and g not in groups]
+    kept = {}
+    for g in groups + known:  # a trade changes the legs' and trunk's lengths, searched or not
+        v = float(factors[body.segment_index(g[0])])
+        if v != 1.0:
+            kept["+".join(g)] = round(v, 4)
+    b = scale_segments(body, factors)
     weigh(factors)  # the scorer's points: the fitted body's
     return LengthFit(b, placed(b)[1], kept, before, best)
+
+
+#: the legs' segments :func:`trade_factors` lengthens or shortens together, and the trunk's that make up
+#: for it so that the body keeps its height
+LEGS = ("thigh_l", "thigh_r", "shank_l", "shank_r")
+TRUNK = ("abdomen", "thorax")
+
+
+def trade_factors(body: Body, leg: float, legs=LEGS, trunk=TRUNK) -> np.ndarray:
+    """Length factors ``(S,)``: ``legs`` ' segments scaled by ``leg``, ``trunk`` ' by the factor that keeps
+    ``body``'s standing height (:func:`~core.model.adapt.body_height`). Raises
+    :class:`~core.errors.ModelError` where no positive factor does, or a length leaves the model's bounds."""
+    k = np.ones(body.n_segments)
+    k[[body.segment_index(n) for n in legs]] = float(leg)
+    h0 = body_height(body)
+    h1 = body_height(scale_segments(body, k))
+    t = [body.segment_index(n) for n in trunk]
+    k2 = k.copy()
+    k2[t] = 0.9
+    h2 = body_height(scale_segments(body, k2))
+    if abs(h1 - h2) < 1e-9:
+        raise ModelError("trade of lengths: the trunk's segments do not change the height")
+    g = 1.0 + 0.1 * (h0 - h1) / (h1 - h2)  # the height is linear in the trunk's factor
+    if not g > 0:
+        raise ModelError(f"trade of lengths: legs x{leg} leave no trunk to keep the height")
+    k[t] = g
+    scale_segments(body, k)  # raises where a length leaves the bounds
+    return k
 
 
 def refine_poses(body: Body, states, observations, params, passes: int = 1) -> np.ndarray:
@@ -321,6 +378,86 @@ def calibrate(
     return Calibration(body, states, lengths, sizes, shifts, before, sh.weight_after, history)
 
 
+#: the proportions :func:`search_proportions` tries, one after the other, each a name and its factors:
+#: the legs' length (the trunk making up the height, :func:`trade_factors`), then the clavicles' (the
+#: shoulders' width); 1 is the body as it is (:func:`proportion_factors` also knows ``arms``, left out:
+#: shorter arms weighed less on every subject of docs/calibration.md)
+PROPORTIONS = (("legs", (1.0, 1.05, 1.1, 1.15)), ("clavicles", (1.0, 0.85, 0.7, 0.55)))
+CLAVICLES = ("clavicle_l", "clavicle_r")
+ARMS = ("upperarm_l", "upperarm_r", "forearm_l", "forearm_r")
+
+
+def proportion_factors(body: Body, legs: float = 1.0, clavicles: float = 1.0, arms: float = 1.0) -> np.ndarray:
+    """Length factors ``(S,)`` of a proportion: the legs by ``legs`` under a trunk that keeps the
+    height (:func:`trade_factors`), the clavicles by ``clavicles``, the upper arms and forearms by ``arms``."""
+    k = trade_factors(body, legs) if legs != 1.0 else np.ones(body.n_segments)
+    for names, v in ((CLAVICLES, clavicles), (ARMS, arms)):
+        k[[body.segment_index(n) for n in names if n in body.segment_names]] = float(v)
+    return k
+
+
+def keep_lowest(body: Body, other: Body, states) -> np.ndarray:
+    """``states (K, D)`` of ``body`` with each root moved up or down so that ``other`` in them has its
+    lowest evaluation point where ``body`` has it (a longer leg stands on the same floor)."""
+    states = np.array(states, dtype=float)
+    tz = int(body.dof_index[0, 2])
+    if tz >= 0:
+        _, P0 = forward_kinematics_batch(body, states)
+        _, P = forward_kinematics_batch(other, states)
+        states[:, tz] += P0[:, :, 2].min(axis=1) - P[:, :, 2].min(axis=1)
+    return states
+
+
+@dataclass(frozen=True)
+class ProportionSearch:
+    """Result of :func:`search_proportions`: the body in the best proportion, its states, the
+    proportion (``{"legs": 1.1, "clavicles": 0.7}``), the length factors it gave each group of
+    :data:`LENGTH_GROUPS` and the ``(proportion, weight)`` of every one tried."""
+
+    body: Body
+    states: np.ndarray
+    proportion: dict
+    length_factors: dict
+    tried: list
+
+
+def search_proportions(body: Body, observations, states, params, proportions=PROPORTIONS) -> ProportionSearch:
+    """The proportion of ``body`` whose short calibration weighs most (coordinate search over ``proportions``).
+
+    :func:`fit_lengths` moves one group a little at a time with the poses' angles held, so it keeps the
+    legs' and the shoulders' proportions of the body it starts from (a longer leg alone lifts the body
+    off its trunk's volume, narrower clavicles alone move the arms off theirs). Here each proportion
+    (``proportions``: a name of :func:`proportion_factors` and its factors, tried in turn, the best of
+    each kept) is calibrated for a round (:func:`calibrate`, ``rounds=1``, from ``states`` with the
+    roots kept on the floor, :func:`keep_lowest`), and the frames' weight after it decides.
+    """
+    best = {name: 1.0 for name, _ in proportions}
+    scores: dict = {}
+    for name, values in proportions:
+        for v in values:
+            trial = {**best, name: float(v)}
+            key = tuple(sorted(trial.items()))
+            if key not in scores:
+                try:
+                    k = proportion_factors(body, **trial)
+                    b = scale_segments(body, k)
+                except ModelError:  # out of the model's bounds
+                    scores[key] = -np.inf
+                    continue
+                scores[key] = calibrate(b, observations, keep_lowest(body, b, states), params, rounds=1).weight_after
+            if scores[key] > scores.get(tuple(sorted(best.items())), -np.inf):
+                best = trial
+    k = proportion_factors(body, **best)
+    b = scale_segments(body, k)
+    names = set(body.segment_names)
+    factors = {}
+    for g in LENGTH_GROUPS:
+        if all(n in names for n in g) and k[body.segment_index(g[0])] != 1.0:
+            factors["+".join(g)] = round(float(k[body.segment_index(g[0])]), 4)
+    tried = [[dict(key), round(float(w), 4)] for key, w in scores.items()]
+    return ProportionSearch(b, keep_lowest(body, b, states), best, factors, tried)
+
+
 def _find_pose():
     try:
         from core.tracking.auto_init import find_pose
@@ -343,7 +480,7 @@ def adapt_from_volume(s, info: dict):
     factors, the trunk's shapes' shifts, the weights before and after (and after each step), seconds.
     The start's ``state`` (where the start has one) is the calibrated body's pose at ``s.start``.
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     find_pose = _find_pose()
     fps = float(getattr(s.frames, "fps", 30.0) or 30.0)
     idx = calibration_frames(len(s.frames), s.start, fps, DEFAULT_FRAMES, DEFAULT_SPAN_S)
@@ -358,17 +495,24 @@ def adapt_from_volume(s, info: dict):
     scale = height / body_height(body)
     body = scale_to_height(body, height)
     states = np.stack([find_pose(body, o, s.params, seed=i).state for i, o in enumerate(observations)])
-    cal = calibrate(body, observations, states, s.params)
+    prop = search_proportions(body, observations, states, s.params, PROPORTIONS)
+    cal = calibrate(prop.body, observations, prop.states, s.params)
+    lengths = dict(prop.length_factors)
+    for g, v in cal.length_factors.items():
+        lengths[g] = round(lengths.get(g, 1.0) * v, 4)
     info.update(
         frames=idx,
         hull_height_m=round(height, 4),
         scale=round(scale, 4),
-        length_factors=cal.length_factors,
+        proportion=prop.proportion,
+        proportions_tried=prop.tried,
+        length_factors=lengths,
         size_factors=cal.size_factors,
         shape_shifts_m=cal.shape_shifts,
         weight=[round(cal.weight_before, 4), round(cal.weight_after, 4)],
         steps=[[n, w] for n, w in cal.history],
         seconds=round(time.perf_counter() - t0, 1),
+        cpu_seconds=round(time.process_time() - c0, 1),
     )
     changes = {"body": cal.body, "ik": None}
     if any(f.name == "state" for f in dataclasses.fields(s)):

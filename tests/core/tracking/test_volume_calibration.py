@@ -125,7 +125,7 @@ def test_adapt_from_volume_reads_no_truth_and_records_what_it_did(walk6, monkeyp
         state: object = None
 
     monkeypatch.setattr(vc, "DEFAULT_FRAMES", 2)
-    monkeypatch.setattr(vc, "calibrate", lambda b, o, s, p: vc.Calibration(b, s, {}, {}, {}, 0.5, 0.6, []))
+    monkeypatch.setattr(vc, "calibrate", lambda b, o, s, p, **kw: vc.Calibration(b, s, {}, {}, {}, 0.5, 0.6, []))
     info = {"kind": "volume"}
     s = Start(default_body(), 0, frames, SMALL)
     out = vc.adapt_from_volume(s, info)
@@ -134,9 +134,81 @@ def test_adapt_from_volume_reads_no_truth_and_records_what_it_did(walk6, monkeyp
     assert info["frames"] == [0, 5] and info["weight"] == [0.5, 0.6]
     assert info["hull_height_m"] > 1.5
     assert info["scale"] == pytest.approx(info["hull_height_m"] / body_height(default_body()), abs=1e-4)
+    # no proportion weighs more than the body's own (every calibration weighs 0.6): it is kept, each tried once
+    assert info["proportion"] == {"legs": 1.0, "clavicles": 1.0}
+    assert len(info["proportions_tried"]) == 7
+    assert info["cpu_seconds"] >= 0
 
 
 def test_without_poses_from_the_volume_it_says_what_is_missing(walk6, monkeypatch):
     monkeypatch.setitem(sys.modules, "core.tracking.auto_init", None)
     with pytest.raises(ModelError, match="find_pose"):
         vc.adapt_from_volume(_Start(walk6[0], walk6[2], SMALL), {})
+
+
+def test_a_trade_of_lengths_keeps_the_height():
+    from core.model.adapt import body_height
+    from core.model.default import default_body
+
+    body = default_body()
+    k = vc.trade_factors(body, 1.1)
+    assert body_height(scale_segments(body, k)) == pytest.approx(body_height(body), abs=1e-6)
+    assert k[body.segment_index("thigh_l")] == k[body.segment_index("shank_r")] == 1.1
+    assert k[body.segment_index("abdomen")] == k[body.segment_index("thorax")] < 1
+    assert k[body.segment_index("forearm_l")] == 1.0
+    with pytest.raises(ModelError):
+        vc.trade_factors(body, 2.5)  # no trunk is short enough
+    p = vc.proportion_factors(body, legs=1.1, clavicles=0.7, arms=0.9)
+    assert p[body.segment_index("clavicle_r")] == 0.7 and p[body.segment_index("upperarm_l")] == 0.9
+    assert np.array_equal(vc.proportion_factors(body), np.ones(body.n_segments))
+
+
+def test_keep_lowest_stands_a_longer_leg_on_the_same_floor(walk6):
+    from core.model.kinematics import forward_kinematics_batch
+
+    body, Q, frames, J = walk6
+    long_legs = scale_segments(body, vc.trade_factors(body, 1.1))
+    q = vc.keep_lowest(body, long_legs, Q[:3])
+    low = forward_kinematics_batch(body, Q[:3])[1][:, :, 2].min(axis=1)
+    assert np.allclose(forward_kinematics_batch(long_legs, q)[1][:, :, 2].min(axis=1), low)
+    assert np.all(q[:, 3:] == Q[:3, 3:])  # the angles are held
+
+
+def test_fit_lengths_trade_and_fine_grid_bring_short_legs_back(walk6):
+    """The walk's body with its legs 10 % short under a trunk that keeps the height: a group at a time
+    cannot lengthen the legs (the body would rise off its trunk's volume); the trade does."""
+    body, Q, frames, J = walk6
+    short = scale_segments(body, vc.trade_factors(body, 0.9))
+    idx = [0, 2, 4]
+    obs = [Observation.from_grid(frames.frame(k)) for k in idx]
+    q = vc.keep_lowest(body, short, Q[idx])
+    legs = (("thigh_l", "thigh_r"), ("shank_l", "shank_r"))
+    fit = vc.fit_lengths(short, q, obs, groups=legs, trade=(1.05, 1.1, 1.15), fine=0.0125)
+    assert fit.weight_after > fit.weight_before
+    assert 0.9 * fit.factors["thigh_l+thigh_r"] == pytest.approx(1.0, abs=0.04)
+    assert 0.9 * fit.factors["shank_l+shank_r"] == pytest.approx(1.0, abs=0.04)
+    assert fit.factors["abdomen"] < 1  # the trunk made up for the legs: shorter again
+    assert vc.weigh_poses(fit.body, fit.states, obs) == pytest.approx(fit.weight_after, abs=1e-9)
+    with pytest.raises(ValueError, match="fine"):
+        vc.fit_lengths(short, q, obs, groups=legs, fine=0.05)
+    with pytest.raises(ValueError, match="trade"):
+        vc.fit_lengths(short, q, obs, groups=legs, trade=(0.0,))
+
+
+def test_search_proportions_picks_the_legs_the_volume_has(walk6):
+    """The same short legs: of the proportions tried, the calibration of the legs 10 % longer weighs
+    most; its body is that proportion's and its states stand on the floor."""
+    body, Q, frames, J = walk6
+    short = scale_segments(body, vc.trade_factors(body, 0.9))
+    idx = [0, 3]
+    obs = [Observation.from_grid(frames.frame(k)) for k in idx]
+    q = vc.keep_lowest(body, short, Q[idx])
+    found = vc.search_proportions(short, obs, q, SMALL, proportions=(("legs", (1.0, 1.1)),))
+    assert found.proportion == {"legs": 1.1}
+    assert [p for p, _ in found.tried] == [{"legs": 1.0}, {"legs": 1.1}]
+    assert found.tried[1][1] > found.tried[0][1]
+    assert found.length_factors["thigh_l+thigh_r"] == 1.1 and found.length_factors["abdomen"] < 1
+    assert found.body.segments[short.segment_index("thigh_l")].points[0].position == pytest.approx(
+        scale_segments(short, vc.trade_factors(short, 1.1)).segments[short.segment_index("thigh_l")].points[0].position
+    )
+    assert np.allclose(found.states, vc.keep_lowest(short, found.body, q))
