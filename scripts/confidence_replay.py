@@ -16,9 +16,10 @@ its pieces; the unclaimed share against its highest so far in the run; that, cha
 times a jump term (a joint moving more than three times its typical step so far); the share against the
 joint's fellow on the other side; the least of that and the share against the best so far, chained, alone
 and times the weight fall; and the default, :meth:`core.tracking.tracker.Tracker.confidence` itself (that
-product over 0.9, at most 1, to the power 1.75), run over the stored frames in order. Then
-the share of frames the workbench would mark at a few thresholds, and among the frames with a joint over
-10 cm off, the share marked. Given several suites (a folder, or a summary ``.json`` in one), each is
+product over 0.9, at most 1, to the power 1.75), run over the stored frames in order. Then the share of
+frames the workbench would mark at a few thresholds, the share of those with a joint over 10 cm off, the
+share of the frames with a joint over 10 cm off that are marked, and the AUC of such a frame predicted by
+the frame's least confidence. Given several suites (a folder, or a summary ``.json`` in one), each is
 scored and then all their joint-frames pooled. ``--every N``: every N-th run of a summary only (a quick
 look); ``--leave-out``: evaluation points not scored.
 """
@@ -163,12 +164,16 @@ def print_scores(title: str, scores: dict[str, list], bad: list) -> None:
     Bf = B.any(axis=1)
     for name in ("stored in the runs", DEFAULT):
         V = np.concatenate(scores[name])
+        frame_auc = auc_low_confidence(V.min(axis=1), Bf)
+        shown = "–" if frame_auc is None else f"{frame_auc:.3f}"
+        print(f"  {name}: frames by their least confidence, AUC of a joint over {THRESHOLD_CM:g} cm: {shown}")
         for below in (0.2, 0.3, 0.5):
             marked = (V < below).any(axis=1)
             with_bad = f"{100 * marked[Bf].mean():.0f} %" if Bf.any() else "–"
+            bad_of_marked = f"{100 * Bf[marked].mean():.0f} %" if marked.any() else "–"
             print(
-                f"  {name}: frames marked below {below}: {100 * marked.mean():.0f} %, "
-                f"of those with a bad joint {with_bad}"
+                f"  {name}: frames marked below {below}: {100 * marked.mean():.0f} % "
+                f"(of them with a bad joint {bad_of_marked}); of the frames with a bad joint {with_bad}"
             )
 
 
