@@ -9,14 +9,16 @@ states, weights, its scene's volumes and its model. For every run listed in ``SU
 by ``wombat benchmark suite --out SUITE_OUT``; ``--summary``: another summary naming runs there, such as
 a copy kept before the folder was run again) this prints, pooled over the runs' joint-frames, the area under
 the ROC curve of "error > 10 cm" predicted by a low confidence, and the median confidence of the good
-joint-frames, for: the confidence the runs stored; the former default (the unclaimed share of a joint's
-parts against the run's first frame, times the unexplained voxels near the joint, times the weight fall);
-its pieces; the unclaimed share against its highest so far in the run; that, chained down the body's tree
-(the least over the joint and the joints above it); the chained share times the unexplained voxels, and
-times a jump term (a joint moving more than three times its typical step so far); the share against the
-joint's fellow on the other side; the least of that and the share against the best so far, chained, alone
-and times the weight fall; and the default, :meth:`core.tracking.tracker.Tracker.confidence` itself (that
-product over 0.9, at most 1, to the power 1.75), run over the stored frames in order. Then the share of
+joint-frames, for: the confidence the runs stored; the former default (the mean of the unclaimed shares of
+a joint's two parts against the run's first frame, times the unexplained voxels near the joint, times the
+weight fall); the share of the two parts' points together on unclaimed voxels, alone, against the run's
+first frame and against its highest so far in the run; the unexplained voxels alone; the share against the
+best so far chained down the body's tree (the least over the joint and the joints above it), alone, times
+the unexplained voxels and times a jump term (a joint moving more than three times its typical step so
+far); the share against the joint's fellow on the other side; the least of that and the share against the
+best so far, chained, alone and times the weight fall (also with the mean of the two parts' shares); and the
+default, :meth:`core.tracking.tracker.Tracker.confidence` itself (that product over 0.9, at most 1,
+squared), run over the stored frames in order. Then the share of
 frames the workbench would mark at a few thresholds, the share of those with a joint over 10 cm off, the
 share of the frames with a joint over 10 cm off that are marked, and the AUC of such a frame predicted by
 the frame's least confidence. Given several suites (a folder, or a summary ``.json`` in one), each is
@@ -38,7 +40,7 @@ import numpy as np  # noqa: E402
 
 #: the former default's unexplained-voxel term: metres around the joint, and the volume lowering it by 1/e
 LEFT_OVER_RADIUS, LEFT_OVER_VOLUME = 0.35, 0.0008
-DEFAULT = "default: that over 0.9, ^1.75 (Tracker.confidence)"
+DEFAULT = "default: that over 0.9, ^2 (Tracker.confidence)"
 
 
 def chain_down(fit: np.ndarray, seg: np.ndarray, parents: np.ndarray) -> np.ndarray:
@@ -94,7 +96,7 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
     other = np.array([mirror(body.point_names, j) for j in range(len(seg))])
     cross = ndimage.generate_binary_structure(3, 1)
     out: dict[str, list] = {}
-    first = best = last = None
+    first = best = last = first_mean = best_mean = None
     steps = []
     w = np.asarray(r.weights, float)
     with Frames(scene) as frames:
@@ -104,14 +106,27 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
             c = tracker.scorer.state_counts(obs, r.states[k][None])
             n = np.maximum(c.n_points, 1)
             share = np.where(c.n_points > 0, c.hits_first[0] / n, 1.0)
-            unclaimed = np.where(parent >= 0, 0.5 * (share[seg] + share[up]), share[seg])
+            mean_of_two = np.where(parent >= 0, 0.5 * (share[seg] + share[up]), share[seg])  # the former's
+            first_mean = np.maximum(mean_of_two, 1e-3) if first_mean is None else first_mean
+            hits = np.where(parent >= 0, c.hits_first[0][seg] + c.hits_first[0][up], c.hits_first[0][seg])
+            count = np.where(parent >= 0, c.n_points[seg] + c.n_points[up], c.n_points[seg])
+            unclaimed = np.where(count > 0, hits / np.maximum(count, 1), 1.0)  # the two parts' points together
             first = np.maximum(unclaimed, 1e-3) if first is None else first
             best = np.maximum(unclaimed, 1e-3) if best is None else np.maximum(best, unclaimed)
+            best_mean = np.maximum(mean_of_two, 1e-3) if best_mean is None else np.maximum(best_mean, mean_of_two)
             vs_first = np.minimum(1.0, unclaimed / first)
             vs_best = np.minimum(1.0, unclaimed / best)
             vs_other = np.minimum(1.0, unclaimed / np.maximum(unclaimed[other], 1e-3))
             chained = chain_down(vs_best, seg, body.parents)
             both = chain_down(np.minimum(vs_best, vs_other), seg, body.parents)
+            both_mean = chain_down(
+                np.minimum(
+                    np.minimum(1.0, mean_of_two / best_mean),
+                    np.minimum(1.0, mean_of_two / np.maximum(mean_of_two[other], 1e-3)),
+                ),
+                seg,
+                body.parents,
+            )
             T, P = forward_kinematics(body, r.states[k])
             free = unexplained_voxels(obs, tracker.scorer.raster.points, tracker.scorer.raster.segment, T)
             idx = np.argwhere(ndimage.binary_opening(free, cross))
@@ -130,7 +145,10 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
             fall = min(1.0, w[k] / float(np.median(recent))) if len(recent) and np.median(recent) > 0 else 1.0
             for name, value in (
                 ("stored in the runs", r.confidence[k]),
-                ("former: share / first frame's x left over x fall", vs_first * left_over * fall),
+                (
+                    "former: share / first frame's x left over x fall",
+                    np.minimum(1.0, mean_of_two / first_mean) * left_over * fall,
+                ),
                 ("share on unclaimed voxels", unclaimed),
                 ("unclaimed share / first frame's", vs_first),
                 ("unexplained voxels near", left_over),
@@ -140,6 +158,7 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
                 ("chained x jump", chained * jump),
                 ("unclaimed share / the other side's", vs_other),
                 ("least of the two, chained", both),
+                ("the same, the two parts' shares' mean, x fall", both_mean * fall),
                 ("least of the two, chained, x fall", both * fall),
                 (DEFAULT, tracker.confidence(obs, r.states[k], w[k])),
             ):

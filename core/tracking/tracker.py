@@ -34,8 +34,8 @@ CONFIDENCE_WINDOW = 15
 #: Fraction of its parts' best share so far that a joint keeping it is fully sure at (confidence 1).
 CONFIDENCE_FULL = 0.9
 #: Power the confidence is raised to below that: it keeps the joints' order and puts the workbench's mark
-#: (below 0.3) on the frames whose worst joint keeps under 45 % of its parts' best share so far.
-CONFIDENCE_POWER = 1.75
+#: (below 0.3) on the frames whose worst joint keeps under 49 % of its parts' best share so far.
+CONFIDENCE_POWER = 2.0
 #: The ends of evaluation points' names that pair a limb's joint with its fellow on the other side.
 CONFIDENCE_SIDES = {"_l": "_r", "_r": "_l"}
 
@@ -139,8 +139,8 @@ class Tracker(AnnealedParticleFilter):
         most 1), raised to :data:`CONFIDENCE_POWER`:
 
         * its parts fit, and those above it: the share of the model points of the segment carrying the
-          point, and of its parent (the point is a joint between them; the root's point: the root alone),
-          that land on observed voxels no earlier part claimed (overlap detection: a limb hidden inside
+          point and of its parent together (the point is a joint between them; the root's point: the root
+          alone), that land on observed voxels no earlier part claimed (overlap detection: a limb hidden inside
           the trunk finds its voxels claimed), as a fraction of the highest that share has been in the run
           so far (:attr:`confidence_reference`, raised to this frame's where it is higher), and at most
           that share against the same share of its fellow on the other side (``wrist_l`` and ``wrist_r``:
@@ -156,12 +156,14 @@ class Tracker(AnnealedParticleFilter):
         """
         state = np.array(state, dtype=float)
         counts = self.scorer.state_counts(obs, state[None])
-        share = counts.part_scores(overlap_detection=True)[0]
-        share = np.where(np.isfinite(share), share, 1.0)  # parts without points say nothing
+        hits, n = counts.hits_first[0].astype(float), counts.n_points.astype(float)
         seg = self.body.point_segment
         parents = self.body.parents
         parent = parents[seg]
-        near = np.where(parent >= 0, 0.5 * (share[seg] + share[np.maximum(parent, 0)]), share[seg])
+        up = np.maximum(parent, 0)
+        hits = np.where(parent >= 0, hits[seg] + hits[up], hits[seg])
+        n = np.where(parent >= 0, n[seg] + n[up], n[seg])
+        near = np.where(n > 0, hits / np.maximum(n, 1.0), 1.0)  # parts without points say nothing
         best = np.maximum(near, 1e-3)
         if self.confidence_reference is not None:
             best = np.maximum(best, self.confidence_reference)
