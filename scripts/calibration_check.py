@@ -6,15 +6,18 @@ track`` prepares it (:func:`core.app.prepare`, the start from truth) and the ada
 compared with the body the scene was made of:
 
 * segment lengths: the distances between the model's evaluation points (upper arm shoulder-elbow,
-  forearm elbow-wrist, thigh hip-knee, shank knee-ankle, the shoulder and hip widths; left and right
-  averaged) against the truth joints' (their mean over the scene's frames: the generator's bones);
+  forearm elbow-wrist, thigh hip-knee, shank knee-ankle, left and right averaged; the shoulder and hip
+  widths, shoulder to shoulder and hip to hip) against the truth joints' (their mean over the scene's
+  frames: the generator's bones);
 * limb radii: each limb's elliptic cylinder, the mean of its two radii, against the generator's
   (:func:`core.volume.bodies.body_from_joints` at the first frame: a capsule's radius, a tapered
   limb's mean of its two end radii).
 
 With ``--track N`` each adaptation also tracks frames ``0:N`` (the wombat preset) and the table gains
 the raw and the offset-corrected mean error (cm, :func:`core.evaluate.protocol.evaluate_run`, offsets
-fitted on the first second). Prints a Markdown table; ``--json`` writes every figure.
+fitted on the first second). Each adaptation's seconds: wall, and CPU (``time.process_time``: the
+adaptation's own record where it keeps one, ``--adapt volume``, else the whole preparation's), the
+figure to compare on a shared machine. Prints a Markdown table; ``--json`` writes every figure.
 
     .venv/bin/python scripts/calibration_check.py SCENE [SCENE ...] [--adapt truth,volume] [--track 60]
 """
@@ -164,7 +167,8 @@ def check(scene: Path, adapts, track_frames: int, workdir: Path, params) -> list
             "max_length_err_cm": round(max(abs(v) for v in dl.values()), 2),
             "max_radius_err_cm": round(max(abs(v) for v in dr.values()), 2),
             "adapt_s": round(seconds, 1),
-            "adapt_cpu_s": round(cpu, 1),
+            # the adaptation's own CPU seconds where it records them (--adapt volume), else the preparation's
+            "adapt_cpu_s": round(info.get("cpu_seconds", cpu), 1),
             "adapt_info": info,
         }
         if track_frames:

@@ -315,6 +315,8 @@ def calibrate(
     length_groups=LENGTH_GROUPS,
     size_groups=SIZE_GROUPS,
     extremities=EXTREMITIES,
+    first_round: int = 1,
+    finish: bool = True,
 ) -> Calibration:
     """Calibrate ``body``'s lengths and sizes to the subject seen in ``observations`` (see the module doc).
 
@@ -324,7 +326,13 @@ def calibrate(
     ``rounds`` times: the poses refined, the ``extremities`` ' shapes moved on their joints, the sizes
     fitted, the lengths fitted (sizes first: a limb's girth judged on a wrong length biases it less than
     its length judged on a wrong girth); then the poses once more and the trunk's shapes moved.
+
+    The rounds are numbered from ``first_round`` (the first round's lengths are searched by 2.5 %, later
+    ones' by 1.25 %): a calibration goes on from another's result (:func:`resume`). ``finish=False``
+    leaves out the last poses and the trunk's shapes (a calibration to be resumed).
     """
+    if int(first_round) < 1:
+        raise ValueError(f"volume calibration: first_round must be at least 1, got {first_round}")
     observations = list(observations)
     if not observations or any(not isinstance(o, Observation) for o in observations):
         raise ValueError("volume calibration: needs one or more core.measure.weight.Observation")
@@ -343,7 +351,7 @@ def calibrate(
     lengths: dict = {}
     sizes: dict = {}
     shifts: dict = {}
-    for r in range(int(rounds)):
+    for r in range(int(first_round) - 1, int(first_round) - 1 + int(rounds)):
         states = refine_poses(body, states, observations, params)
         history.append((f"poses {r + 1}", round(weigh_poses(body, states, observations, weighting), 4)))
         ends = [n for n in extremities if n in body.segment_names]
@@ -366,6 +374,8 @@ def calibrate(
         for g, v in lf.factors.items():
             lengths[g] = round(lengths.get(g, 1.0) * v, 4)
         history.append((f"lengths {r + 1}", round(lf.weight_after, 4)))
+    if not finish:
+        return Calibration(body, states, lengths, sizes, shifts, before, lf.weight_after, history)
     states = refine_poses(body, states, observations, params)
     history.append(("poses", round(weigh_poses(body, states, observations, weighting), 4)))
     from core.tracking.schemes import tree_partitions
@@ -412,40 +422,44 @@ def keep_lowest(body: Body, other: Body, states) -> np.ndarray:
 class ProportionSearch:
     """Result of :func:`search_proportions`: the body in the best proportion, its states, the
     proportion (``{"legs": 1.1, "clavicles": 0.7}``), the length factors it gave each group of
-    :data:`LENGTH_GROUPS` and the ``(proportion, weight)`` of every one tried."""
+    :data:`LENGTH_GROUPS`, the ``(proportion, weight)`` of every one tried, and the best one's first
+    round of calibration (unfinished, to :func:`resume`; ``None`` where none was tried)."""
 
     body: Body
     states: np.ndarray
     proportion: dict
     length_factors: dict
     tried: list
+    calibration: Calibration | None
 
 
 def search_proportions(body: Body, observations, states, params, proportions=PROPORTIONS) -> ProportionSearch:
-    """The proportion of ``body`` whose short calibration weighs most (coordinate search over ``proportions``).
+    """The proportion of ``body`` whose first round of calibration weighs most (coordinate search over
+    ``proportions``).
 
     :func:`fit_lengths` moves one group a little at a time with the poses' angles held, so it keeps the
     legs' and the shoulders' proportions of the body it starts from (a longer leg alone lifts the body
     off its trunk's volume, narrower clavicles alone move the arms off theirs). Here each proportion
     (``proportions``: a name of :func:`proportion_factors` and its factors, tried in turn, the best of
-    each kept) is calibrated for a round (:func:`calibrate`, ``rounds=1``, from ``states`` with the
-    roots kept on the floor, :func:`keep_lowest`), and the frames' weight after it decides.
+    each kept) is calibrated for a round (:func:`calibrate`, ``rounds=1, finish=False``, from ``states``
+    with the roots kept on the floor, :func:`keep_lowest`), and the frames' weight after it decides.
     """
+    key_of = lambda p: tuple(sorted(p.items()))  # noqa: E731
     best = {name: 1.0 for name, _ in proportions}
-    scores: dict = {}
+    runs: dict = {}
     for name, values in proportions:
         for v in values:
             trial = {**best, name: float(v)}
-            key = tuple(sorted(trial.items()))
-            if key not in scores:
+            key = key_of(trial)
+            if key not in runs:
                 try:
-                    k = proportion_factors(body, **trial)
-                    b = scale_segments(body, k)
+                    b = scale_segments(body, proportion_factors(body, **trial))
                 except ModelError:  # out of the model's bounds
-                    scores[key] = -np.inf
+                    runs[key] = None
                     continue
-                scores[key] = calibrate(b, observations, keep_lowest(body, b, states), params, rounds=1).weight_after
-            if scores[key] > scores.get(tuple(sorted(best.items())), -np.inf):
+                runs[key] = calibrate(b, observations, keep_lowest(body, b, states), params, rounds=1, finish=False)
+            mine, top = runs[key], runs.get(key_of(best))
+            if mine is not None and (top is None or mine.weight_after > top.weight_after):
                 best = trial
     k = proportion_factors(body, **best)
     b = scale_segments(body, k)
@@ -454,8 +468,28 @@ def search_proportions(body: Body, observations, states, params, proportions=PRO
     for g in LENGTH_GROUPS:
         if all(n in names for n in g) and k[body.segment_index(g[0])] != 1.0:
             factors["+".join(g)] = round(float(k[body.segment_index(g[0])]), 4)
-    tried = [[dict(key), round(float(w), 4)] for key, w in scores.items()]
-    return ProportionSearch(b, keep_lowest(body, b, states), best, factors, tried)
+    tried = [[dict(key), None if c is None else round(float(c.weight_after), 4)] for key, c in runs.items()]
+    return ProportionSearch(b, keep_lowest(body, b, states), best, factors, tried, runs.get(key_of(best)))
+
+
+def resume(first: Calibration, observations, params, rounds: int = 1, **kwargs) -> Calibration:
+    """``first`` (a :func:`calibrate` with ``finish=False``) calibrated ``rounds`` more rounds and finished:
+    one calibration, its factors multiplied, its shifts added, its history the two's in order."""
+    done = sum(1 for n, _ in first.history if n.startswith("lengths "))
+    more = calibrate(first.body, observations, first.states, params, rounds=rounds, first_round=done + 1, **kwargs)
+    lengths = dict(first.length_factors)
+    for g, v in more.length_factors.items():
+        lengths[g] = round(lengths.get(g, 1.0) * v, 4)
+    sizes = {g: dict(f) for g, f in first.size_factors.items()}
+    for g, f in more.size_factors.items():
+        mine = sizes.setdefault(g, {})
+        for k, v in f.items():
+            mine[k] = round(mine.get(k, 1.0) * v, 4)
+    shifts = dict(first.shape_shifts)
+    for n, d in more.shape_shifts.items():
+        shifts[n] = tuple(round(a + b, 6) for a, b in zip(shifts.get(n, (0.0, 0.0, 0.0)), d))
+    history = list(first.history) + list(more.history[1:])
+    return Calibration(more.body, more.states, lengths, sizes, shifts, first.weight_before, more.weight_after, history)
 
 
 def _find_pose():
@@ -496,7 +530,10 @@ def adapt_from_volume(s, info: dict):
     body = scale_to_height(body, height)
     states = np.stack([find_pose(body, o, s.params, seed=i).state for i, o in enumerate(observations)])
     prop = search_proportions(body, observations, states, s.params, PROPORTIONS)
-    cal = calibrate(prop.body, observations, prop.states, s.params)
+    if prop.calibration is None:
+        cal = calibrate(prop.body, observations, prop.states, s.params)
+    else:
+        cal = resume(prop.calibration, observations, s.params)
     lengths = dict(prop.length_factors)
     for g, v in cal.length_factors.items():
         lengths[g] = round(lengths.get(g, 1.0) * v, 4)

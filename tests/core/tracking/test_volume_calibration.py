@@ -96,6 +96,43 @@ def test_calibrate_raises_the_weight_and_records_every_step(walk6):
         vc.calibrate(tall, obs, states[:2], SMALL)
 
 
+def test_a_calibration_resumed_goes_on_where_the_first_round_stopped(walk6):
+    """One round left unfinished, then resumed: the history reads as one calibration of two rounds, the
+    factors are the two parts' products, and the body weighs what the calibration says."""
+    from core.model.adapt import scale_body
+
+    body, Q, frames, J = walk6
+    tall = scale_body(body, 1.1)
+    idx = [0, 3]
+    obs = [Observation.from_grid(frames.frame(k)) for k in idx]
+    states = np.array([tall.clip(q) for q in Q[idx]])
+    first = vc.calibrate(tall, obs, states, SMALL, rounds=1, finish=False)
+    assert [n for n, _ in first.history] == ["start", "poses 1", "ends 1", "sizes 1", "lengths 1"]
+    assert vc.weigh_poses(first.body, first.states, obs, WeightParams()) == pytest.approx(first.weight_after, abs=1e-9)
+    cal = vc.resume(first, obs, SMALL)
+    assert [n for n, _ in cal.history] == [
+        "start",
+        "poses 1",
+        "ends 1",
+        "sizes 1",
+        "lengths 1",
+        "poses 2",
+        "ends 2",
+        "sizes 2",
+        "lengths 2",
+        "poses",
+        "trunk shapes",
+    ]
+    assert cal.weight_before == first.weight_before and cal.weight_after >= first.weight_after - 0.02
+    assert vc.weigh_poses(cal.body, cal.states, obs, WeightParams()) == pytest.approx(cal.weight_after, abs=1e-9)
+    assert set(first.length_factors) <= set(
+        cal.length_factors
+    )  # the first round's factors are kept, times the second's
+    assert set(first.size_factors) <= set(cal.size_factors)
+    with pytest.raises(ValueError, match="first_round"):
+        vc.calibrate(tall, obs, states, SMALL, first_round=0)
+
+
 class _Start:
     """The fields of core.app.modes.Start an adaptation reads (and a ``state`` it may set)."""
 
@@ -212,3 +249,8 @@ def test_search_proportions_picks_the_legs_the_volume_has(walk6):
         scale_segments(short, vc.trade_factors(short, 1.1)).segments[short.segment_index("thigh_l")].points[0].position
     )
     assert np.allclose(found.states, vc.keep_lowest(short, found.body, q))
+    assert found.calibration.history[-1][0] == "lengths 1"  # the best one's round, to resume
+    assert found.calibration.weight_after == pytest.approx(found.tried[1][1], abs=1e-4)
+    none = vc.search_proportions(short, obs, q, SMALL, proportions=())
+    assert none.proportion == {} and none.calibration is None and none.tried == []
+    assert np.allclose(none.states, q)
