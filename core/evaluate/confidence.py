@@ -119,8 +119,8 @@ def format_confidence(score: dict) -> str:
 
 
 #: a frame is worth checking by hand where some joint's confidence is below this (the workbench marks it).
-#: On the robustness suite's runs with the truth's model it marks 5 to 23 % of the frames, among them 16 to
-#: 70 % of those with a joint more than 10 cm off (docs/accuracy.md, "Confidence"); 0.5 marks 30 to 60 %.
+#: On the robustness suite's runs with the truth's model it marks 4 to 21 % of the frames, among them 18 to
+#: 72 % of those with a joint more than 10 cm off (docs/accuracy.md, "Confidence"); 0.5 marks 24 to 57 %.
 UNSURE_BELOW = 0.3
 
 
