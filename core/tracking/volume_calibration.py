@@ -22,11 +22,17 @@ the largest over the frames (:func:`hull_height`). :func:`adapt_from_volume` is
 the adaptation's entry point; its poses come from the volume
 (:func:`core.tracking.auto_init.find_pose`), never from truth.
 
+The length search moves one group a little at a time with the angles held, so it
+keeps the proportions it starts from: a longer leg alone lifts the body off its
+trunk's volume, narrower clavicles alone move the arms off theirs. Before it,
+:func:`search_proportions` tries a few proportions of the scaled model (the legs
+longer under a trunk that keeps the height, :func:`trade_factors`; the clavicles
+narrower: :data:`PROPORTIONS`), each calibrated for one round, and goes on
+(:func:`resume`) with the one that weighs most after it.
+
 Every candidate length or size rasterises only the segments it changes
 (:class:`~core.tracking.shape_fit.SegmentRasters`). docs/calibration.md has what it
-achieves on the suite's subjects: the limbs' radii mostly within 1 cm of the subject's, the
-lengths not yet (where the model's shapes are not the subject's, the weight's best length is
-not the bone's).
+achieves on the suite's subjects and what it costs.
 """
 
 from __future__ import annotations
@@ -509,9 +515,12 @@ def adapt_from_volume(s, info: dict):
 
     The frames: :data:`DEFAULT_FRAMES` spread over the first :data:`DEFAULT_SPAN_S` seconds from
     ``s.start`` (empty ones left out). The body is scaled to the tallest of their visual hulls, each
-    frame's first pose found in its volume (:func:`~core.tracking.auto_init.find_pose`), then
-    calibrated. Records in ``info``: the frames, the hull's height and the scale, the length and size
-    factors, the trunk's shapes' shifts, the weights before and after (and after each step), seconds.
+    frame's first pose found in its volume (:func:`~core.tracking.auto_init.find_pose`), the
+    proportions searched (:func:`search_proportions`, :data:`PROPORTIONS`) and the best one's
+    calibration resumed (:func:`resume`). Records in ``info``: the frames, the hull's height and the
+    scale, the proportion and each one tried with its weight, the length factors (over the scaled body:
+    the proportion's times the calibration's) and size factors, the shapes' shifts, the weights before
+    and after (and after each step), wall and CPU seconds (``time.process_time``).
     The start's ``state`` (where the start has one) is the calibrated body's pose at ``s.start``.
     """
     t0, c0 = time.perf_counter(), time.process_time()
@@ -558,16 +567,27 @@ def adapt_from_volume(s, info: dict):
 
 
 __all__ = [
+    "ARMS",
+    "CLAVICLES",
     "Calibration",
     "DEFAULT_FRAMES",
     "DEFAULT_SPAN_S",
+    "LEGS",
     "LENGTH_GROUPS",
     "LengthFit",
+    "PROPORTIONS",
+    "ProportionSearch",
+    "TRUNK",
     "adapt_from_volume",
     "calibrate",
     "calibration_frames",
     "fit_lengths",
     "hull_height",
+    "keep_lowest",
+    "proportion_factors",
     "refine_poses",
+    "resume",
+    "search_proportions",
+    "trade_factors",
     "weigh_poses",
 ]
