@@ -28,6 +28,7 @@ FILTER_OPTIONS = (
     "annealing.estimate",
     "annealing.coarse_layers",
     "annealing.coarse_factor",
+    "annealing.coarse_limbs",
     "partitioning.scheme",
     "partitioning.recovery",
     "partitioning.recovery_budget",
@@ -561,6 +562,10 @@ def _add_parameter_option(parser, group: str, name: str) -> None:
         kwargs["choices"] = tuple(c for c in param.choices if param.choice_needs.get(c, name) in given)
     elif param.value_type in (int, float):
         kwargs["type"] = param.value_type
+    elif param.value_type is bool:
+        import argparse
+
+        kwargs["action"] = argparse.BooleanOptionalAction
     else:
         raise ValueError(f"{group}.{name} has no command-line form")
     parser.add_argument(f"--{name.replace('_', '-')}", dest=name, **kwargs)

@@ -121,6 +121,15 @@ def coarse_layers(params: AnnealingParams) -> int:
     return min(params.coarse_layers, params.layers - 1)
 
 
+def coarse_factor(params: AnnealingParams, moves_root: bool) -> int | None:
+    """The voxel factor of a search's coarse weighing under ``params``, ``None`` where it weighs fine
+    throughout: coarse layers on and more than one layer, and the search moves the root (the trunk's, a
+    global one) or ``coarse_limbs`` is on."""
+    if params.coarse_layers <= 0 or params.layers <= 1 or not (moves_root or params.coarse_limbs):
+        return None
+    return params.coarse_factor
+
+
 def search_evaluations(params: AnnealingParams, n: int | None = None, coarse: bool = False) -> int:
     """The evaluations one :func:`anneal` search under ``params`` costs with ``n`` particles (default
     ``params.particles``), ``coarse`` when it is given a coarse weighing."""

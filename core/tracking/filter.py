@@ -23,7 +23,7 @@ from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
-from core.tracking.apf import SearchResult, anneal
+from core.tracking.apf import SearchResult, anneal, coarse_factor
 from core.tracking.params import AnnealingParams, FilterParams
 from core.tracking.search import SearchSpace
 
@@ -101,7 +101,8 @@ class AnnealedParticleFilter:
         """``(weigh, coarse)``: a search's weighings, fine and coarse (:meth:`core.measure.weight.Scorer.weighing`)."""
         if not hasattr(self.scorer, "weighing"):
             return (lambda X: self.scorer.weigh(obs, X, parts)), None
-        coarse = annealing.coarse_factor if annealing.coarse_layers > 0 and annealing.layers > 1 else None
+        body = self.scorer.body
+        coarse = coarse_factor(annealing, bool(np.any(dofs & (body.parents[body.dof_segment] < 0))))
         return self.scorer.weighing(obs, parts, dofs, base, self.weigh_moving_only, coarse)
 
     def seed_particles(self, centre: np.ndarray, active: np.ndarray, last: np.ndarray | None = None) -> np.ndarray:

@@ -368,6 +368,14 @@ PARAMETERS = {
             help="How much coarser the coarse layers' voxels are than the observation's, 2 to 4 (2: an eighth "
             "of the points).",
         ),
+        "coarse_limbs": Param(
+            _bool,
+            label="coarse limbs too",
+            summary="the limbs' and the head's searches weigh coarse too (off: only those moving the root)",
+            help="With coarse layers: the searches that hold the root (a limb's, the head's, their recoveries) "
+            "weigh their early layers coarse too. Off, only the searches that move the whole body (the trunk's, "
+            "a global search) do: a thin limb is a few coarse voxels across, the trunk many.",
+        ),
     },
     "transition": {
         "angular_speed": Param(
@@ -457,6 +465,7 @@ class AnnealingParams:
     seed: int = 0
     coarse_layers: int = 0
     coarse_factor: int = 2
+    coarse_limbs: bool = False
 
     def __post_init__(self):
         _validate(self, "annealing")

@@ -489,6 +489,7 @@ def test_broken_project_fields_are_one_line_errors(scene, tmp_path, capsys):
 def test_filter_options_are_made_from_the_parameters_declarations():
     """--particles, --diffusion, ...: type, choices and help as core.tracking.params.PARAMETERS declares them."""
     import argparse
+    from dataclasses import replace
 
     from core.cli.track import FILTER_OPTIONS, _params, add_filter_options
     from core.tracking.params import PARAMETERS, preset
@@ -499,8 +500,12 @@ def test_filter_options_are_made_from_the_parameters_declarations():
     for option in FILTER_OPTIONS:
         group, name = option.split(".")
         param, action = PARAMETERS[group][name], actions[name]
-        assert action.option_strings == [f"--{name.replace('_', '-')}"]
+        flag = f"--{name.replace('_', '-')}"
         assert action.help == (param.summary or None)
+        if param.value_type is bool:  # on and off: --coarse-limbs, --no-coarse-limbs
+            assert action.option_strings == [flag, f"--no-{name.replace('_', '-')}"]
+            continue
+        assert action.option_strings == [flag]
         if param.choices:  # a custom partition scheme needs partitions, which no option gives
             assert action.choices == tuple(c for c in param.choices if c not in param.choice_needs)
         else:
@@ -515,6 +520,9 @@ def test_filter_options_are_made_from_the_parameters_declarations():
     assert (p.partitioning.scheme, p.partitioning.recovery, p.partitioning.restart) == ("thesis", 0.5, 0.7)
     assert p.partitioning.trunk_factor == preset("wombat").partitioning.trunk_factor
     assert _params(preset("thesis"), parser.parse_args([])) == preset("thesis")
+    assert _params(preset("thesis"), parser.parse_args(["--coarse-limbs"])).annealing.coarse_limbs is True
+    on = replace(preset("thesis"), annealing=replace(preset("thesis").annealing, coarse_limbs=True))
+    assert _params(on, parser.parse_args(["--no-coarse-limbs"])).annealing.coarse_limbs is False
 
 
 def test_init_and_adapt_choices_are_the_registries(capsys):

@@ -49,19 +49,21 @@ def test_weighing_only_what_moves_changes_no_result(walk6):
         np.testing.assert_array_equal(a.confidence, b.confidence)
 
 
-def test_coarse_layers_track_and_weigh_the_elites_again(walk6):
+@pytest.mark.parametrize("limbs", [False, True])
+def test_coarse_layers_track_and_weigh_the_elites_again(walk6, limbs):
     body, Q, _, J = walk6
-    params = _params(coarse_layers=2)
+    params = _params(coarse_layers=2, coarse_limbs=limbs)
     params = replace(params, partitioning=replace(params.partitioning, recovery=0.0))
     tracker, out = _run(walk6, params)
     _, fine = _run(walk6, replace(params, annealing=replace(params.annealing, coarse_layers=0)))
-    searches = len(tracker.partitions)
-    for r, f in zip(out, fine):  # the same searches, each weighing its elites once more at the switch
+    searches = len(tracker.partitions) if limbs else 1  # without the limbs: the trunk's search alone
+    for r, f in zip(out, fine):  # the same searches, each coarse one weighing its elites once more at the switch
         assert r.evaluations == f.evaluations + searches * params.annealing.elites
         evals = r.diagnostics[:, DIAGNOSTICS.index("evaluations")]
-        assert (evals == 30).sum() == 2 * searches  # each search's first layer, and its first fine one
+        assert (evals == 30).sum() == len(tracker.partitions) + searches  # every first layer, each first fine one
     errors = [np.linalg.norm(r.points - j, axis=1).mean() for r, j in zip(out, J)]
-    assert max(errors) < 0.05
+    fine_errors = [np.linalg.norm(r.points - j, axis=1).mean() for r, j in zip(fine, J)]
+    assert max(errors) < max(fine_errors) + 0.03, "30 particles x 3 layers: tracking, coarse as fine"
     assert tracker.scorer.coarse(2).evaluations > 0
 
 
