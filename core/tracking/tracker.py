@@ -74,7 +74,7 @@ class Tracker(AnnealedParticleFilter):
         self._reference: dict[str, float] = {}
         #: the weights of the frames tracked so far (the last :data:`CONFIDENCE_WINDOW` are used)
         self.recent_weights: list[float] = []
-        #: each evaluation point's share of fitting model points in the run's first frame (:meth:`confidence`)
+        #: each evaluation point's highest share of fitting model points so far in the run (:meth:`confidence`)
         self.confidence_reference: np.ndarray | None = None
         self._restarted: np.ndarray | None = None  # the last re-started pose (the next frame has no motion prior)
         super().__init__(
