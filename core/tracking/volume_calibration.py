@@ -244,6 +244,9 @@ def trade_factors(body: Body, leg: float, legs=LEGS, trunk=TRUNK) -> np.ndarray:
     """Length factors ``(S,)``: ``legs`` ' segments scaled by ``leg``, ``trunk`` ' by the factor that keeps
     ``body``'s standing height (:func:`~core.model.adapt.body_height`). Raises
     :class:`~core.errors.ModelError` where no positive factor does, or a length leaves the model's bounds."""
+    missing = [n for n in (*legs, *trunk) if n not in body.segment_names]
+    if missing:
+        raise ModelError(f"trade of lengths: body {body.name!r} has no segment {', '.join(missing)}")
     k = np.ones(body.n_segments)
     k[[body.segment_index(n) for n in legs]] = float(leg)
     h0 = body_height(body)
@@ -450,6 +453,10 @@ def search_proportions(body: Body, observations, states, params, proportions=PRO
     each kept) is calibrated for a round (:func:`calibrate`, ``rounds=1, finish=False``, from ``states``
     with the roots kept on the floor, :func:`keep_lowest`), and the frames' weight after it decides.
     """
+    known = ("legs", "clavicles", "arms")
+    unknown = [name for name, _ in proportions if name not in known]
+    if unknown:
+        raise ValueError(f"proportion search: unknown proportion {', '.join(unknown)}; known: {', '.join(known)}")
     key_of = lambda p: tuple(sorted(p.items()))  # noqa: E731
     best = {name: 1.0 for name, _ in proportions}
     runs: dict = {}

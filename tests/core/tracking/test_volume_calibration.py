@@ -195,6 +195,8 @@ def test_a_trade_of_lengths_keeps_the_height():
     assert k[body.segment_index("forearm_l")] == 1.0
     with pytest.raises(ModelError):
         vc.trade_factors(body, 2.5)  # no trunk is short enough
+    with pytest.raises(ModelError, match="no segment"):
+        vc.trade_factors(body, 1.1, trunk=("spine",))
     p = vc.proportion_factors(body, legs=1.1, clavicles=0.7, arms=0.9)
     assert p[body.segment_index("clavicle_r")] == 0.7 and p[body.segment_index("upperarm_l")] == 0.9
     assert np.array_equal(vc.proportion_factors(body), np.ones(body.n_segments))
@@ -251,6 +253,8 @@ def test_search_proportions_picks_the_legs_the_volume_has(walk6):
     assert np.allclose(found.states, vc.keep_lowest(short, found.body, q))
     assert found.calibration.history[-1][0] == "lengths 1"  # the best one's round, to resume
     assert found.calibration.weight_after == pytest.approx(found.tried[1][1], abs=1e-4)
+    with pytest.raises(ValueError, match="unknown proportion neck"):
+        vc.search_proportions(short, obs, q, SMALL, proportions=(("neck", (1.0, 0.9)),))
     none = vc.search_proportions(short, obs, q, SMALL, proportions=())
     assert none.proportion == {} and none.calibration is None and none.tried == []
     assert np.allclose(none.states, q)
