@@ -313,7 +313,8 @@ ADAPTATIONS = {
             "segment lengths and shapes' sizes from the volume",
             needs_truth=False,
             apply=_adapt_from_volume,
-            help="volume scales the lengths and the shapes' sizes to the first frames' volumes alone (no truth read)",
+            help="volume fits the lengths (legs, trunk and shoulders' proportions first) and the shapes' sizes to "
+            "the first frames' volumes alone (no truth read)",
         ),
         Adaptation("none", "none", needs_truth=False, apply=lambda s, info: s),
     )
