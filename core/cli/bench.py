@@ -125,9 +125,10 @@ def _walk_scene(frames: int):
     return body, Q, grids
 
 
-#: The early annealing layers the fast runs of :func:`bench_tracking` weigh coarse when the preset does not:
-#: every layer of each search but its last (the trunk's search anneals 14 layers, a limb's 7).
-BENCH_COARSE_LAYERS = 13
+#: The early annealing layers the fast wombat run of :func:`bench_tracking` weighs coarse when the preset
+#: does not: 12 of the trunk's 14 (the limbs' searches weigh fine, ``annealing.coarse_limbs`` off), as
+#: measured on the robustness suite (docs/accuracy.md).
+BENCH_COARSE_LAYERS = 12
 
 
 def _coarse(params, layers: int):

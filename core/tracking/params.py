@@ -354,8 +354,9 @@ PARAMETERS = {
             _Int(0, 10_000),
             label="coarse layers",
             summary="early annealing layers of each search weighed on a coarser grid (0 = off)",
-            help="Coarse to fine (0 = off): the first this many layers of each annealing search (at most all "
-            "but its last) weigh the model rasterised at ``coarse_factor`` times the voxel size against the "
+            help="Coarse to fine (0 = off): the first this many layers of each annealing search that moves the "
+            "whole body (the trunk's, a global one; every search with ``coarse_limbs``), at most all but its "
+            "last, weigh the model rasterised at ``coarse_factor`` times the voxel size against the "
             "observed voxels on a grid as much coarser (a block is occupied when at least half its voxels "
             "are), a fraction of the points; the later layers weigh at full resolution, and at the switch "
             "the carried-over elites are weighed again, so every layer compares weights of one scale.",
