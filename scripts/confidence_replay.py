@@ -43,17 +43,6 @@ LEFT_OVER_RADIUS, LEFT_OVER_VOLUME = 0.35, 0.0008
 DEFAULT = "default: that over 0.9, ^2 (Tracker.confidence)"
 
 
-def chain_down(fit: np.ndarray, seg: np.ndarray, parents: np.ndarray) -> np.ndarray:
-    """Per point, the least of ``fit (J,)`` over the point and the points on the segments above its own."""
-    out = fit.copy()
-    for j, s in enumerate(seg):
-        s = parents[s]
-        while s >= 0:
-            out[j] = min(out[j], fit[seg == s].min(initial=1.0))
-            s = parents[s]
-    return out
-
-
 def mirror(names, j: int) -> int:
     """The point paired with point ``j`` on the other side of the body (``_l`` and ``_r``), or ``j``."""
     from core.tracking.tracker import CONFIDENCE_SIDES
@@ -75,7 +64,7 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
     from core.tracking.params import FilterParams
     from core.tracking.proposals import unexplained_voxels
     from core.tracking.result import TrackResult
-    from core.tracking.tracker import CONFIDENCE_WINDOW, Tracker
+    from core.tracking.tracker import CONFIDENCE_WINDOW, Tracker, chain_down
     from core.volume.scene import Frames
 
     path = next((suite / "runs").glob(f"*-{row['id']}.npz"), None)

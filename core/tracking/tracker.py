@@ -47,6 +47,18 @@ def transition_sigma(body: Body, params: FilterParams, fps: float) -> np.ndarray
     return np.where(body.dof_axis < 3, t.linear_speed, angular) / float(fps)
 
 
+def chain_down(fit: np.ndarray, seg: np.ndarray, parents: np.ndarray) -> np.ndarray:
+    """Per evaluation point, the least of ``fit (J,)`` over the point and the points on the segments above
+    its own (``seg (J,)`` each point's segment, ``parents (S,)``): a wrist is never surer than its elbow."""
+    out = np.array(fit, dtype=float, copy=True)
+    for j, s in enumerate(seg):
+        s = parents[s]
+        while s >= 0:
+            out[j] = min(out[j], fit[seg == s].min(initial=1.0))
+            s = parents[s]
+    return out
+
+
 class Tracker(AnnealedParticleFilter):
     """Tracks a body through observed frames with the annealed particle filter.
 
@@ -174,12 +186,7 @@ class Tracker(AnnealedParticleFilter):
             other = name[:-2] + CONFIDENCE_SIDES.get(name[-2:], name[-2:])
             if other != name and other in names:
                 fit[j] = min(fit[j], near[j] / max(near[names.index(other)], 1e-3))
-        chained = fit.copy()
-        for j, s in enumerate(seg):
-            s = parents[s]
-            while s >= 0:
-                chained[j] = min(chained[j], fit[seg == s].min(initial=1.0))
-                s = parents[s]
+        chained = chain_down(fit, seg, parents)
         recent = self.recent_weights[-CONFIDENCE_WINDOW:]
         ref = float(np.median(recent)) if recent else 0.0
         fall = min(1.0, float(weight) / ref) if ref > 0 else 1.0
@@ -209,6 +216,7 @@ __all__ = [
     "FrameResult",
     "Partition",
     "Tracker",
+    "chain_down",
     "parts_of",
     "resolve_partitions",
     "transition_sigma",
