@@ -43,14 +43,6 @@ LEFT_OVER_RADIUS, LEFT_OVER_VOLUME = 0.35, 0.0008
 DEFAULT = "default: that over 0.9, ^2 (Tracker.confidence)"
 
 
-def mirror(names, j: int) -> int:
-    """The point paired with point ``j`` on the other side of the body (``_l`` and ``_r``), or ``j``."""
-    from core.tracking.tracker import CONFIDENCE_SIDES
-
-    other = names[j][:-2] + CONFIDENCE_SIDES.get(names[j][-2:], names[j][-2:])
-    return names.index(other) if other in names else j
-
-
 def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarray, list[str]] | None:
     """The candidates' confidences ``{name: (T, J)}``, the bad joint-frames ``(T, J)`` and the evaluation
     points' names of one run (``None`` when its file is missing)."""
@@ -64,7 +56,7 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
     from core.tracking.params import FilterParams
     from core.tracking.proposals import unexplained_voxels
     from core.tracking.result import TrackResult
-    from core.tracking.tracker import CONFIDENCE_WINDOW, Tracker, chain_down
+    from core.tracking.tracker import CONFIDENCE_WINDOW, Tracker, chain_down, mirror_points
     from core.volume.scene import Frames
 
     path = next((suite / "runs").glob(f"*-{row['id']}.npz"), None)
@@ -82,7 +74,7 @@ def replay_run(row: dict, suite: Path) -> tuple[dict[str, np.ndarray], np.ndarra
     seg = body.point_segment
     parent = body.parents[seg]
     up = np.maximum(parent, 0)
-    other = np.array([mirror(body.point_names, j) for j in range(len(seg))])
+    other = mirror_points(body.point_names)
     cross = ndimage.generate_binary_structure(3, 1)
     out: dict[str, list] = {}
     first = best = last = first_mean = best_mean = None

@@ -170,11 +170,11 @@ def combine(counts: PartCounts, params: WeightParams, parts=None) -> np.ndarray:
     """
     S = counts.n_points.shape[0]
     sel = np.ones(S, bool) if parts is None else np.asarray(parts, bool)
-    if params.form == "dice" and params.overlap_detection and not params.part_volumes:
-        if params.self_overlap_penalty == 0 and sel.shape == (S,) and counts.hits_first.ndim == 2:
-            out = np.empty(counts.hits_first.shape[0])
-            _kernels.dice(counts.hits_first, counts.model, sel, parts is None, int(counts.n_occupied), out)
-            return out
+    plain_dice = params.form == "dice" and params.overlap_detection and not params.part_volumes
+    if plain_dice and params.self_overlap_penalty == 0 and sel.shape == (S,):  # the tracker's case: a kernel
+        out = np.empty(counts.hits_first.shape[0])
+        _kernels.dice(counts.hits_first, counts.model, sel, parts is None, int(counts.n_occupied), out)
+        return out
     n = counts.n_points[sel].sum()
     if params.overlap_detection:
         hits = counts.hits_first

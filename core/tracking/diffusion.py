@@ -104,7 +104,7 @@ def covariance(S, pi, M: int, layer: int, spread: Spread, rng: np.random.Generat
     """
     base = np.asarray(spread.base, dtype=float)
     moves = np.flatnonzero(base > 0)
-    if len(moves) == len(base):
+    if len(moves) == len(base):  # a global search: every DOF, as the matrix always was
         moves = slice(None)
     lo = spread.least[moves]
     S = np.asarray(S, dtype=float)
@@ -115,6 +115,7 @@ def covariance(S, pi, M: int, layer: int, spread: Spread, rng: np.random.Generat
     except np.linalg.LinAlgError:
         L = np.diag(np.sqrt(np.maximum(np.diag(C), lo**2)))
     noise = np.zeros((M, len(base)))
+    # a draw for every DOF, moving or not: the random stream stays as it was, whatever the partition
     noise[:, moves] = rng.normal(size=(M, len(base)))[:, moves] @ L.T
     return noise
 

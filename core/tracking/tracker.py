@@ -47,6 +47,18 @@ def transition_sigma(body: Body, params: FilterParams, fps: float) -> np.ndarray
     return np.where(body.dof_axis < 3, t.linear_speed, angular) / float(fps)
 
 
+def mirror_points(names) -> np.ndarray:
+    """``(J,)``: for each evaluation point named in ``names``, the index of its fellow on the other side
+    of the body (``wrist_l`` and ``wrist_r``, :data:`CONFIDENCE_SIDES`), or its own where it has none."""
+    names = list(names)
+    out = np.arange(len(names))
+    for j, name in enumerate(names):
+        other = name[:-2] + CONFIDENCE_SIDES.get(name[-2:], name[-2:])
+        if other in names:
+            out[j] = names.index(other)
+    return out
+
+
 def chain_down(fit: np.ndarray, seg: np.ndarray, parents: np.ndarray) -> np.ndarray:
     """Per evaluation point, the least of ``fit (J,)`` over the point and the points on the segments above
     its own (``seg (J,)`` each point's segment, ``parents (S,)``): a wrist is never surer than its elbow."""
@@ -181,11 +193,9 @@ class Tracker(AnnealedParticleFilter):
             best = np.maximum(best, self.confidence_reference)
         self.confidence_reference = best
         fit = np.minimum(1.0, near / best)
-        names = self.body.point_names
-        for j, name in enumerate(names):  # a limb fits no better than its fellow on the other side does
-            other = name[:-2] + CONFIDENCE_SIDES.get(name[-2:], name[-2:])
-            if other != name and other in names:
-                fit[j] = min(fit[j], near[j] / max(near[names.index(other)], 1e-3))
+        other = mirror_points(self.body.point_names)  # a limb fits no better than its fellow does
+        paired = other != np.arange(len(other))
+        fit = np.where(paired, np.minimum(fit, near / np.maximum(near[other], 1e-3)), fit)
         chained = chain_down(fit, seg, parents)
         recent = self.recent_weights[-CONFIDENCE_WINDOW:]
         ref = float(np.median(recent)) if recent else 0.0
@@ -217,6 +227,7 @@ __all__ = [
     "Partition",
     "Tracker",
     "chain_down",
+    "mirror_points",
     "parts_of",
     "resolve_partitions",
     "transition_sigma",

@@ -36,6 +36,16 @@ def test_hull_height_counts_the_voxels_extent():
     assert vc.hull_height(Observation.from_grid(g)) == pytest.approx(45 * 0.02)
 
 
+def _too_tall(walk6, idx):
+    """The walk's body, the same 10 % too tall, the observations of frames ``idx`` and the true poses there."""
+    from core.model.adapt import scale_body
+
+    body, Q, frames, _ = walk6
+    tall = scale_body(body, 1.1)
+    obs = [Observation.from_grid(frames.frame(k)) for k in idx]
+    return body, tall, obs, np.array([tall.clip(q) for q in Q[idx]])
+
+
 def _legs_scaled(body, factor):
     k = np.ones(body.n_segments)
     for n in ("thigh_l", "thigh_r", "shank_l", "shank_r"):
@@ -64,14 +74,9 @@ def test_lengths_made_too_long_are_fitted_back(walk6):
 def test_calibrate_raises_the_weight_and_records_every_step(walk6):
     """From a body 10 % too tall in the walk's poses: the calibration's weight rises step by step to above
     the start's, its body weighs what it says in its states, and the joints' lengths come nearer."""
-    from core.model.adapt import scale_body
     from core.model.kinematics import forward_kinematics
 
-    body, Q, frames, J = walk6
-    tall = scale_body(body, 1.1)
-    idx = [0, 2, 5]
-    obs = [Observation.from_grid(frames.frame(k)) for k in idx]
-    states = np.array([tall.clip(q) for q in Q[idx]])
+    body, tall, obs, states = _too_tall(walk6, [0, 2, 5])
     cal = vc.calibrate(tall, obs, states, SMALL, rounds=1)
     assert cal.weight_after > cal.weight_before
     assert [n for n, _ in cal.history] == [
@@ -99,13 +104,7 @@ def test_calibrate_raises_the_weight_and_records_every_step(walk6):
 def test_a_calibration_resumed_goes_on_where_the_first_round_stopped(walk6):
     """One round left unfinished, then resumed: the history reads as one calibration of two rounds, the
     factors are the two parts' products, and the body weighs what the calibration says."""
-    from core.model.adapt import scale_body
-
-    body, Q, frames, J = walk6
-    tall = scale_body(body, 1.1)
-    idx = [0, 3]
-    obs = [Observation.from_grid(frames.frame(k)) for k in idx]
-    states = np.array([tall.clip(q) for q in Q[idx]])
+    body, tall, obs, states = _too_tall(walk6, [0, 3])
     first = vc.calibrate(tall, obs, states, SMALL, rounds=1, finish=False)
     assert [n for n, _ in first.history] == ["start", "poses 1", "ends 1", "sizes 1", "lengths 1"]
     assert vc.weigh_poses(first.body, first.states, obs, WeightParams()) == pytest.approx(first.weight_after, abs=1e-9)
