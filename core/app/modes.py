@@ -6,7 +6,8 @@ pose, the rest pose on the volume's centre, or the pose found in the first
 frame's volume alone (``auto``, :mod:`core.tracking.auto_init`). An
 **adaptation** changes the model to fit the subject before tracking
 (``meta["adapt"]``): the segment lengths to the first frame's truth joints
-(thesis 3.1.2), optionally the trunk's shapes too, the lengths and sizes from
+(thesis 3.1.2), optionally the shapes' sizes and the trunk's shapes too (fitted to
+the first two seconds' volumes, each frame posed from its truth), the lengths and sizes from
 the volume alone (``volume``), or nothing. :func:`best_available_start` is the
 start a run that names none takes in the workbench: the first available by
 priority (a gold pose, else the truth, else the rest pose).
@@ -242,25 +243,42 @@ def _adapt_lengths(s: Start, info: dict) -> Start:
     return Start(fit.body, s.start, s.frames, s.params, s.joints, s.gold)
 
 
-def _adapt_shapes(s: Start, info: dict) -> Start:
-    """The trunk's shapes moved to where the start frame's volume has them (the pose: the truth's, by IK)."""
+def _truth_frames(s: Start, ik) -> tuple[list, np.ndarray, list]:
+    """The frames a shape fit from truth uses: those of the volume calibration
+    (:func:`core.tracking.volume_calibration.calibration_frames`, five over the first two seconds, the start
+    first) where every truth joint is known, with the truth's poses (inverse kinematics, each warm from the
+    frame before; ``ik`` the start frame's) and their observations. A single frame's volume is where the
+    subject's arms happen to be: arms held before the chest look like a deeper trunk, arms beside it like a
+    wider one."""
     from core.measure.weight import observe
+    from core.model.ik import solve_ik_warm
+    from core.tracking.volume_calibration import calibration_frames
+
+    n = min(len(s.frames), len(s.joints))
+    idx = [i for i in calibration_frames(n, s.start, s.frames.fps) if np.isfinite(s.joints[i]).all()]
+    idx = [s.start] + [i for i in idx if i != s.start]
+    states = [ik.state]
+    for i in idx[1:]:
+        states.append(solve_ik_warm(s.body, s.joints[i], x0=states[-1]).state)
+    w = s.params.weighting
+    observations = [observe(s.grid(), w)] + [observe(s.frames.frame(i), w) for i in idx[1:]]
+    return idx, np.stack(states), observations
+
+
+def _adapt_shapes(s: Start, info: dict) -> Start:
+    """The trunk's shapes moved to where the first frames' volumes have them (the poses: the truth's, by IK)."""
     from core.model.ik import solve_ik
     from core.tracking.shape_fit import fit_shapes
     from core.tracking.tracker import tree_partitions
 
     body = s.body
     trunk = np.unique(body.dof_segment[tree_partitions(body)[0][1]])
-    ik = solve_ik(body, s.joints[s.start])  # shapes do not move joints: the initial state too
-    weighting = s.params.weighting
-    sf = fit_shapes(
-        body,
-        ik.state,
-        observe(s.grid(), weighting),
-        [body.segment_names[i] for i in trunk],
-        params=weighting,
+    ik = s.ik if s.ik is not None else solve_ik(body, s.joints[s.start])  # shapes move no joint: the start too
+    idx, states, observations = _truth_frames(s, ik)
+    sf = fit_shapes(body, states, observations, [body.segment_names[i] for i in trunk], params=s.params.weighting)
+    info.update(
+        shape_frames=idx, shape_shifts_m=sf.shifts, shape_weight=[round(sf.weight_before, 4), round(sf.weight_after, 4)]
     )
-    info.update(shape_shifts_m=sf.shifts, shape_weight=[round(sf.weight_before, 4), round(sf.weight_after, 4)])
     return Start(sf.body, s.start, s.frames, s.params, s.joints, s.gold, ik=ik)
 
 
@@ -269,15 +287,17 @@ def _adapt_lengths_and_shapes(s: Start, info: dict) -> Start:
 
 
 def _adapt_lengths_and_sizes(s: Start, info: dict) -> Start:
-    """Lengths from the truth, then the shapes' cross-sections and the trunk's shapes from the first frame."""
-    from core.measure.weight import observe
+    """Lengths from the truth, then the shapes' cross-sections and the trunk's shapes from the first frames."""
     from core.model.ik import solve_ik
     from core.tracking.shape_fit import fit_sizes
 
     s = _adapt_lengths(s, info)
     ik = solve_ik(s.body, s.joints[s.start])
-    fit = fit_sizes(s.body, ik.state, observe(s.grid(), s.params.weighting), params=s.params.weighting)
-    info.update(size_factors=fit.factors, size_weight=[round(fit.weight_before, 4), round(fit.weight_after, 4)])
+    idx, states, observations = _truth_frames(s, ik)
+    fit = fit_sizes(s.body, states, observations, params=s.params.weighting)
+    info.update(
+        size_frames=idx, size_factors=fit.factors, size_weight=[round(fit.weight_before, 4), round(fit.weight_after, 4)]
+    )
     return _adapt_shapes(Start(fit.body, s.start, s.frames, s.params, s.joints, s.gold, ik=ik), info)
 
 
@@ -298,7 +318,8 @@ ADAPTATIONS = {
             "segment lengths and the trunk's shapes",
             needs_truth=True,
             apply=_adapt_lengths_and_shapes,
-            help="truth+shapes also moves the trunk's shapes to where the first frame's volume has them",
+            help="truth+shapes also moves the trunk's shapes to where the first two seconds' volumes (five frames, each "
+            "posed from its truth) have them",
         ),
         Adaptation(
             "truth+sizes",
@@ -306,7 +327,7 @@ ADAPTATIONS = {
             needs_truth=True,
             apply=_adapt_lengths_and_sizes,
             help="truth+sizes also scales the trunk's and limbs' cross-sections (each radius apart) to fill the "
-            "first frame's volume, then moves the trunk's shapes",
+            "first two seconds' volumes (five frames, each posed from its truth), then moves the trunk's shapes",
         ),
         Adaptation(
             "volume",

@@ -96,3 +96,43 @@ def test_track_adapts_sizes_and_records_them(scene8, tmp_path):
     assert a["kind"] == "truth+sizes" and "factors" in a and "shape_shifts_m" in a
     assert a["size_weight"][1] >= a["size_weight"][0]
     assert all(0.7 <= v <= 1.5 for f in a["size_factors"].values() for v in f.values())
+
+
+def test_sizes_and_shapes_are_fitted_over_the_first_frames(scene8, tmp_path):
+    """``truth+sizes`` fits the cross-sections and the trunk's shapes over the volume calibration's frames
+    (the run's first frame first), each posed from its truth joints: the weight it records at the end is
+    the adapted model's mean weight over those frames, and it is more than the first frame alone gives the
+    model adapted to the lengths only."""
+    from core.measure.weight import observe
+    from core.model.ik import solve_ik, solve_ik_warm
+    from core.model.xml import loads_body
+    from core.tracking.params import FilterParams
+    from core.tracking.result import TrackResult
+    from core.tracking.run import track
+    from core.tracking.shape_fit import weigh_frames
+    from core.tracking.volume_calibration import calibration_frames
+    from core.volume.scene import Frames
+    from core.model.kinematics import forward_kinematics_batch
+
+    folder, Q, J = scene8
+    p = FilterParams.from_dict(
+        {"partitioning": {"scheme": "hierarchical"}, "annealing": {"particles": 10, "layers": 2}}
+    )
+    track(folder, tmp_path / "s.npz", p, adapt="truth+sizes", stop=2)
+    r = TrackResult.load(tmp_path / "s.npz")
+    a = r.meta["adapt"]
+    frames = Frames(folder)
+    try:
+        expected = calibration_frames(len(frames), 0, frames.fps)
+        assert a["size_frames"] == a["shape_frames"] == expected and len(expected) == 5
+        body = loads_body(r.meta["model_xml"])
+        states = [solve_ik(body, J[0]).state]
+        for i in expected[1:]:
+            states.append(solve_ik_warm(body, J[i], x0=states[-1]).state)
+        observations = [observe(frames.frame(i), p.weighting) for i in expected]
+        T, _ = forward_kinematics_batch(body, np.stack(states))
+        w = weigh_frames(Scorer(body, frames.voxel_size, p.weighting), observations, T)
+    finally:
+        frames.close()
+    assert w == pytest.approx(a["shape_weight"][1], abs=2e-3)
+    assert a["shape_weight"][1] >= a["shape_weight"][0] >= a["size_weight"][0]
