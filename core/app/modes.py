@@ -318,8 +318,8 @@ ADAPTATIONS = {
             "segment lengths and the trunk's shapes",
             needs_truth=True,
             apply=_adapt_lengths_and_shapes,
-            help="truth+shapes also moves the trunk's shapes to where the first two seconds' volumes (five frames, each "
-            "posed from its truth) have them",
+            help="truth+shapes also moves the trunk's shapes to where the first two seconds' volumes (five "
+            "frames, each posed from its truth) have them",
         ),
         Adaptation(
             "truth+sizes",
