@@ -244,37 +244,36 @@ def _adapt_lengths(s: Start, info: dict) -> Start:
 
 
 def _truth_frames(s: Start, ik) -> tuple[list, np.ndarray, list]:
-    """The frames a shape fit from truth uses: those of the volume calibration
-    (:func:`core.tracking.volume_calibration.calibration_frames`, five over the first two seconds, the start
-    first) where every truth joint is known, with the truth's poses (inverse kinematics, each warm from the
-    frame before; ``ik`` the start frame's) and their observations. A single frame's volume is where the
-    subject's arms happen to be: arms held before the chest look like a deeper trunk, arms beside it like a
-    wider one."""
+    """``(frames, states (K, D), observations)`` a shape fit from truth uses: the volume calibration's
+    frames (:func:`core.tracking.volume_calibration.calibration_frames`, five over the first two seconds,
+    the start first), each posed from its truth joints (the start by ``ik``, the others by inverse
+    kinematics warm from the frame before; a frame other than the start with an unknown joint is left
+    out), with their observations. A single frame's volume is where the subject's arms happen to be:
+    arms held before the chest look like a deeper trunk, hands on the belly like a thicker abdomen."""
     from core.measure.weight import observe
     from core.model.ik import solve_ik_warm
     from core.tracking.volume_calibration import calibration_frames
 
     n = min(len(s.frames), len(s.joints))
-    idx = [i for i in calibration_frames(n, s.start, s.frames.fps) if np.isfinite(s.joints[i]).all()]
-    idx = [s.start] + [i for i in idx if i != s.start]
+    idx = [s.start] + [
+        i for i in calibration_frames(n, s.start, s.frames.fps) if i != s.start and np.isfinite(s.joints[i]).all()
+    ]
     states = [ik.state]
     for i in idx[1:]:
         states.append(solve_ik_warm(s.body, s.joints[i], x0=states[-1]).state)
     w = s.params.weighting
-    observations = [observe(s.grid(), w)] + [observe(s.frames.frame(i), w) for i in idx[1:]]
-    return idx, np.stack(states), observations
+    return idx, np.stack(states), [observe(s.frames.frame(i), w) for i in idx]
 
 
-def _adapt_shapes(s: Start, info: dict) -> Start:
-    """The trunk's shapes moved to where the first frames' volumes have them (the poses: the truth's, by IK)."""
-    from core.model.ik import solve_ik
+def _fit_trunk_shapes(s: Start, info: dict, ik, frames) -> Start:
+    """The trunk's shapes moved to where the ``frames`` (:func:`_truth_frames`) have them; ``ik`` the start
+    frame's pose (shapes move no joint: the start from truth uses it as it is)."""
     from core.tracking.shape_fit import fit_shapes
     from core.tracking.tracker import tree_partitions
 
     body = s.body
     trunk = np.unique(body.dof_segment[tree_partitions(body)[0][1]])
-    ik = s.ik if s.ik is not None else solve_ik(body, s.joints[s.start])  # shapes move no joint: the start too
-    idx, states, observations = _truth_frames(s, ik)
+    idx, states, observations = frames
     sf = fit_shapes(body, states, observations, [body.segment_names[i] for i in trunk], params=s.params.weighting)
     info.update(
         shape_frames=idx, shape_shifts_m=sf.shifts, shape_weight=[round(sf.weight_before, 4), round(sf.weight_after, 4)]
@@ -283,22 +282,30 @@ def _adapt_shapes(s: Start, info: dict) -> Start:
 
 
 def _adapt_lengths_and_shapes(s: Start, info: dict) -> Start:
-    return _adapt_shapes(_adapt_lengths(s, info), info)
+    """Lengths from the truth, then the trunk's shapes from the first frames."""
+    from core.model.ik import solve_ik
+
+    s = _adapt_lengths(s, info)
+    ik = solve_ik(s.body, s.joints[s.start])
+    return _fit_trunk_shapes(s, info, ik, _truth_frames(s, ik))
 
 
 def _adapt_lengths_and_sizes(s: Start, info: dict) -> Start:
-    """Lengths from the truth, then the shapes' cross-sections and the trunk's shapes from the first frames."""
+    """Lengths from the truth, then the shapes' cross-sections and the trunk's shapes from the first frames
+    (the same frames and poses for both: sizes move no joint)."""
     from core.model.ik import solve_ik
     from core.tracking.shape_fit import fit_sizes
 
     s = _adapt_lengths(s, info)
     ik = solve_ik(s.body, s.joints[s.start])
-    idx, states, observations = _truth_frames(s, ik)
+    frames = _truth_frames(s, ik)
+    idx, states, observations = frames
     fit = fit_sizes(s.body, states, observations, params=s.params.weighting)
     info.update(
         size_frames=idx, size_factors=fit.factors, size_weight=[round(fit.weight_before, 4), round(fit.weight_after, 4)]
     )
-    return _adapt_shapes(Start(fit.body, s.start, s.frames, s.params, s.joints, s.gold, ik=ik), info)
+    sized = Start(fit.body, s.start, s.frames, s.params, s.joints, s.gold)
+    return _fit_trunk_shapes(sized, info, ik, frames)
 
 
 def _adapt_from_volume(s: Start, info: dict) -> Start:

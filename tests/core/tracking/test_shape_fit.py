@@ -101,10 +101,10 @@ def test_track_adapts_sizes_and_records_them(scene8, tmp_path):
 def test_sizes_and_shapes_are_fitted_over_the_first_frames(scene8, tmp_path):
     """``truth+sizes`` fits the cross-sections and the trunk's shapes over the volume calibration's frames
     (the run's first frame first), each posed from its truth joints: the weight it records at the end is
-    the adapted model's mean weight over those frames, and it is more than the first frame alone gives the
-    model adapted to the lengths only."""
+    the adapted model's mean weight over those frames, and each step raised that mean."""
     from core.measure.weight import observe
     from core.model.ik import solve_ik, solve_ik_warm
+    from core.model.kinematics import forward_kinematics_batch
     from core.model.xml import loads_body
     from core.tracking.params import FilterParams
     from core.tracking.result import TrackResult
@@ -112,7 +112,6 @@ def test_sizes_and_shapes_are_fitted_over_the_first_frames(scene8, tmp_path):
     from core.tracking.shape_fit import weigh_frames
     from core.tracking.volume_calibration import calibration_frames
     from core.volume.scene import Frames
-    from core.model.kinematics import forward_kinematics_batch
 
     folder, Q, J = scene8
     p = FilterParams.from_dict(
